@@ -1,0 +1,61 @@
+"""The ``coarsen`` command line: run (and later resume, inspect, sweep, similarity, predict).
+
+Errors the user can act on (``CoarsenError``) print as one line on stderr with exit status 2
+(bad input) or 3 (numerical failure); nothing else is printed.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from coarsen.errors import CoarsenError, ConfigError
+
+
+class _Group(click.Group):
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except ConfigError as exc:
+            click.echo(f"coarsen: error: {exc}", err=True)
+            sys.exit(2)
+        except CoarsenError as exc:
+            click.echo(f"coarsen: failed: {exc}", err=True)
+            sys.exit(3)
+
+
+@click.group(cls=_Group)
+@click.version_option(package_name="coarsen")
+def main():
+    """Wrinkle coarsening in a floating elastic sheet after impact."""
+
+
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--out", "out", required=True, type=click.Path(dir_okay=False),
+              help="HDF5 run file to write.")
+@click.option("--t-end", type=float, default=None, help="Override time.t_end.")
+@click.option("--no-remesh", is_flag=True,
+              help="Keep the initial grid for the whole run (brute-force reference).")
+@click.option("--overwrite", is_flag=True, help="Replace an existing output file.")
+@click.option("--progress/--no-progress", default=None,
+              help="Progress bar (default: on when stderr is a terminal).")
+def run(config, out, t_end, no_remesh, overwrite, progress):
+    """Integrate CONFIG (TOML) and write series and spectra to --out."""
+    import math
+
+    from coarsen.config import load_config
+    from coarsen.job import run_to_file
+
+    if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
+        raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
+    cfg = load_config(config)
+    if t_end is not None and t_end <= cfg.time.t0:
+        raise ConfigError(f"--t-end = {t_end!r} must be > time.t0 = {cfg.time.t0!r}")
+    state = run_to_file(cfg, out, t_end=t_end, overwrite=overwrite, progress=progress)
+    click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

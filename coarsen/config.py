@@ -1,0 +1,186 @@
+"""The run configuration: TOML schema and validation, the one place for every bad-input message.
+
+A config has five tables; every key is optional except where noted, and unknown keys are errors.
+
+    [grid]        kind = "uniform" (dk, k_max) | "geometric" (k_min, k_max, n_modes)
+    [initial]     kind = "uniform" | "random_phase" | "file";  k_cut, amplitude, seed, file,
+                  velocity = "rest" | "consistent" | "oscillator"
+    [constraint]  n (exponent of C = c0 t^n), c0
+    [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
+    [output]      first (first output time after t0), per_decade, spectra_per_decade
+
+``load_config`` raises ``ConfigError`` with a one-line message naming the key and the value.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+from typing import Literal, Optional
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from coarsen.errors import ConfigError
+from coarsen.kernels.rattle import DEFAULT_H_OMEGA, MAX_H_OMEGA
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class GridConfig(BaseModel):
+    model_config = _STRICT
+    kind: Literal["uniform", "geometric"] = "uniform"
+    dk: Optional[float] = Field(default=None, gt=0)
+    k_max: float = Field(default=15.0, gt=0)
+    k_min: Optional[float] = Field(default=None, gt=0)
+    n_modes: Optional[int] = Field(default=None, ge=2, le=50_000_000)
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "uniform":
+            if self.dk is None:
+                raise ValueError("grid.dk is required for a uniform grid")
+            if self.dk > self.k_max:
+                raise ValueError(f"grid.dk = {self.dk} must not exceed grid.k_max = {self.k_max}")
+            if self.k_min is not None or self.n_modes is not None:
+                raise ValueError("grid.k_min and grid.n_modes belong to kind = \"geometric\"")
+            if self.k_max / self.dk > 50_000_000:
+                raise ValueError(f"grid.k_max / grid.dk = {self.k_max / self.dk:.3g} modes is too many")
+        else:
+            if self.k_min is None or self.n_modes is None:
+                raise ValueError("a geometric grid needs grid.k_min and grid.n_modes")
+            if self.k_min >= self.k_max:
+                raise ValueError(f"grid.k_min = {self.k_min} must be < grid.k_max = {self.k_max}")
+            if self.dk is not None:
+                raise ValueError("grid.dk belongs to kind = \"uniform\"")
+        return self
+
+
+class InitialConfig(BaseModel):
+    model_config = _STRICT
+    kind: Literal["uniform", "random_phase", "file"] = "uniform"
+    k_cut: float = Field(default=15.0, gt=0)
+    amplitude: float = Field(default=1.0, gt=0)
+    velocity: Literal["rest", "consistent", "oscillator"] = "rest"
+    seed: Optional[int] = Field(default=None, ge=0)
+    file: Optional[str] = None
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "random_phase" and self.seed is None:
+            raise ValueError("initial.seed is required for kind = \"random_phase\"")
+        if self.kind == "file" and not self.file:
+            raise ValueError("initial.file is required for kind = \"file\"")
+        if self.velocity == "oscillator" and self.kind != "random_phase":
+            raise ValueError("initial.velocity = \"oscillator\" needs kind = \"random_phase\"")
+        return self
+
+
+class ConstraintConfig(BaseModel):
+    model_config = _STRICT
+    n: float = Field(default=0.0, ge=0)
+    c0: float = Field(default=1.0, gt=0)
+
+
+class TimeConfig(BaseModel):
+    model_config = _STRICT
+    t0: float = Field(default=0.0, ge=0)
+    t_end: float = Field(gt=0)
+    h_omega: float = Field(default=DEFAULT_H_OMEGA, gt=0, lt=MAX_H_OMEGA)
+
+
+class OutputConfig(BaseModel):
+    model_config = _STRICT
+    first: float = Field(default=1e-2, gt=0)
+    per_decade: int = Field(default=20, ge=1, le=10_000)
+    spectra_per_decade: int = Field(default=1, ge=0, le=1000)
+
+
+class RunConfig(BaseModel):
+    """A whole run: validated, immutable, hashable through ``canonical_json``."""
+
+    model_config = _STRICT
+    grid: GridConfig
+    initial: InitialConfig = InitialConfig()
+    constraint: ConstraintConfig = ConstraintConfig()
+    time: TimeConfig
+    output: OutputConfig = OutputConfig()
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.time.t_end <= self.time.t0:
+            raise ValueError(f"time.t_end = {self.time.t_end} must be > time.t0 = {self.time.t0}")
+        if self.constraint.n > 0 and self.time.t0 <= 0:
+            raise ValueError(f"time.t0 = {self.time.t0}: with constraint.n = {self.constraint.n} "
+                             "C(t0) = 0 would force a = 0; start at t0 > 0")
+        return self
+
+    def canonical_json(self) -> str:
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+    def hash(self) -> str:
+        """SHA-256 of the canonical JSON: identifies the physics and numerics of a run."""
+        return hashlib.sha256(self.canonical_json().encode()).hexdigest()
+
+    def with_t_end(self, t_end: float) -> "RunConfig":
+        data = self.model_dump()
+        data["time"]["t_end"] = t_end
+        return parse_config(data)
+
+
+def _describe(err) -> str:
+    loc = ".".join(str(p) for p in err["loc"])
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if err["type"] == "extra_forbidden":
+        return f"unknown key {loc!r}" + (f" (= {err['input']!r})" if not isinstance(err['input'], dict) else "")
+    if err["type"] == "missing":
+        return f"missing required key {loc!r}"
+    if loc:
+        return f"{loc} = {err.get('input')!r}: {msg}"
+    return msg
+
+
+def parse_config(data: dict) -> RunConfig:
+    """Validate a mapping (as read from TOML); raise ConfigError with a one-line message."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"config must be a table, got {type(data).__name__}")
+    try:
+        return RunConfig.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        first = _describe(errors[0])
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        raise ConfigError(f"config: {first}{more}") from None
+
+
+def load_config(path) -> RunConfig:
+    """Read and validate a TOML config file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"config file not found: {path}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    cfg = parse_config(data)
+    if cfg.initial.kind == "file":
+        spec = Path(cfg.initial.file)
+        if not spec.is_absolute():
+            spec = (path.parent / spec).resolve()
+        if not spec.exists():
+            raise ConfigError(f"initial.file = {cfg.initial.file!r}: file not found ({spec})")
+        data.setdefault("initial", {})["file"] = str(spec)
+        cfg = parse_config(data)
+    return cfg

@@ -1,0 +1,74 @@
+"""What a run reports about a state: k*, energy, constraint residuals and the index-reduced P.
+
+All sums use the one-sided convention of ``coarsen.modes.grid`` (modes k > 0 only).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+
+
+def constraint_value(grid: ModeGrid, a: np.ndarray) -> float:
+    """sum w k^2 a^2, the left side of (A2)."""
+    return float(np.dot(grid.w * grid.k ** 2, a * a))
+
+
+def constraint_rate(grid: ModeGrid, a: np.ndarray, v: np.ndarray) -> float:
+    """sum w k^2 a a' = C'(t)/2 on the constraint manifold."""
+    return float(np.dot(grid.w * grid.k ** 2, a * v))
+
+
+def constraint_residual(grid: ModeGrid, a: np.ndarray, C: float) -> float:
+    """Relative residual |sum w k^2 a^2 - C| / C."""
+    return abs(constraint_value(grid, a) - C) / C
+
+
+def constraint_rate_residual(grid: ModeGrid, a: np.ndarray, v: np.ndarray, rate: float) -> float:
+    """|sum w k^2 a a' - C'/2|, relative to sum w k^2 |a a'| (the scale of its rounding error)."""
+    q = grid.w * grid.k ** 2 * a * v
+    scale = float(np.sum(np.abs(q)))
+    return abs(float(np.sum(q)) - 0.5 * rate) / scale if scale > 0 else abs(0.5 * rate)
+
+
+def energy(grid: ModeGrid, a: np.ndarray, v: np.ndarray) -> float:
+    """E = sum w [ a'^2 / (2k) + k^4 a^2 / 2 ]; dE/dt = -(P/2) C'(t)."""
+    k, w = grid.k, grid.w
+    return float(np.sum(w * (0.5 * v * v / k + 0.5 * k ** 4 * a * a)))
+
+
+def multiplier_index_reduced(grid: ModeGrid, a: np.ndarray, v: np.ndarray,
+                             constraint: Constraint, t: float) -> float:
+    """P from differentiating (A2) twice: (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2."""
+    k, w = grid.k, grid.w
+    k2 = k * k
+    num = np.dot(w * k2, v * v) - np.dot(w * k2 ** 3 * k, a * a) - 0.5 * constraint.accel(t)
+    den = np.dot(w * k2 * k2 * k, a * a)
+    return float(num / den)
+
+
+def omega_max(grid: ModeGrid, P: float = 0.0) -> float:
+    """Largest free-mode frequency sqrt(|k| (k^4 + P k^2)) on the grid (P > 0 stiffens)."""
+    k = grid.k
+    return float(np.sqrt(np.max(k * np.abs(k ** 4 + P * k * k))))
+
+
+def dominant_wavenumber(k: np.ndarray, a: np.ndarray) -> float:
+    """k* = argmax |a_k|, refined by the vertex of the parabola through the three nodes around
+    the discrete maximum (exact for a quadratic peak on any node spacing)."""
+    amp = np.abs(a)
+    i = int(np.argmax(amp))
+    if i == 0 or i == k.size - 1:
+        return float(k[i])
+    x0, x1, x2 = k[i - 1], k[i], k[i + 1]
+    y0, y1, y2 = amp[i - 1], amp[i], amp[i + 1]
+    d01 = (y1 - y0) / (x1 - x0)
+    d12 = (y2 - y1) / (x2 - x1)
+    curv = (d12 - d01) / (x2 - x0)
+    if not curv < 0:
+        return float(x1)
+    # vertex of y0 + d01 (x - x0) + curv (x - x0)(x - x1)
+    xv = 0.5 * (x0 + x1) - 0.5 * d01 / curv
+    return float(min(max(xv, x0), x2))

@@ -1,0 +1,1 @@
+"""File formats: the run file (series, spectra, config) and checkpoints. Numerics never open files."""

@@ -1,0 +1,250 @@
+"""RATTLE for the constrained mode system (A1)-(A2), with closed-form multipliers.
+
+The system is a mechanical one: mode j has mass w_j/k_j, stiffness w_j k_j^4 and the constraint
+g(a) = sum_j w_j k_j^2 a_j^2 - C(t) = 0 with force -P w_j k_j^2 a_j, so that
+a_j'' = -k_j^5 a_j - P k_j^3 a_j. One RATTLE step of size h (velocity v = a'):
+
+    v+ = v - (h/2) (k^5 a + L k^3 a)            L: position multiplier
+    a' = a + h v+                               chosen so that g(a', t + h) = 0
+    v' = v+ - (h/2) (k^5 a' + M k^3 a')         M: velocity multiplier, chosen so that
+                                                sum w k^2 a' v' = C'(t + h) / 2
+
+a' = b - L c is linear in L, so g(a') = 0 is the quadratic  A L^2 - 2 B L + D = 0  with
+A = sum q2 c^2, B = sum q2 b c, D = sum q2 b^2 - C (q2 = w k^2). Of its two roots we take the one
+that stays bounded as h -> 0, L = D / (B + sign(B) sqrt(B^2 - A D)): it tends to P, while the
+other grows like 2B/A ~ h^-2 and would reflect the amplitudes through the constraint surface.
+This form also avoids cancellation. A negative discriminant B^2 - A D means no real multiplier
+satisfies the constraint at this step size: the step fails with the discriminant reported.
+The velocity multiplier solves a linear equation. M approximates P(t + h) to O(h^2) and is
+what the engine reports as P.
+
+Step size. The free modes are oscillators with omega_j^2 = k_j (k_j^4 + P k_j^2). Stoermer-Verlet
+(RATTLE's unconstrained core) is linearly stable for h omega < 2 and its phase error per period
+is about (h omega)^2 / 24, so the bound on h omega_max sets both stability and the phase accuracy
+of the stiffest mode. The engine's default is h omega_max = 0.35 (see ``DEFAULT_H_OMEGA``).
+
+Speed. All nine sums that fix L and M are quadratic in the (a, v) of the *start* of the step,
+so a step needs a single pass over the modes: that pass first finishes the previous step's
+update (with the previous L, M), then accumulates the nine sums for the next one. A call of
+``nsteps`` steps makes nsteps + 1 passes and always returns the arrays fully updated.
+``advance_plain`` is the straightforward three-pass version kept as a reference.
+
+Status codes written to ``out[0]``: 0 ok, 1 no real position multiplier, 2 non-finite values.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+DEFAULT_H_OMEGA = 0.35
+"""Default h * omega_max: phase error of the stiffest mode ~ 0.5% per period, stable (< 2);
+measured to give k*(10) to ~1e-4 on the paper set-up (analysis/work_precision.py)."""
+
+MAX_H_OMEGA = 2.0
+"""Linear stability limit of Stoermer-Verlet for the stiffest mode."""
+
+OK, NO_REAL_ROOT, NOT_FINITE = 0, 1, 2
+N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, unused]
+
+_FM = {"reassoc", "contract", "nsz"}  # vectorise the sums; keep NaN/Inf semantics for checks
+
+
+@nb.njit(fastmath=_FM, cache=True, inline="always")
+def _targets(t, c0, n):
+    if n == 0.0:
+        return c0, 0.0
+    return c0 * t ** n, n * c0 * t ** (n - 1.0)
+
+
+@nb.njit(fastmath=_FM, cache=True)
+def _update(a, v, k3, k5, h, lam, mu):
+    """Finish a step in place: (a, v) at its start -> (a, v) at its end, given L and M."""
+    g = 0.5 * h * h
+    hh = 0.5 * h
+    for j in range(a.size):
+        aj = a[j]
+        vj = v[j]
+        s = 1.0 - g * k5[j]
+        b = aj * s + h * vj
+        c = g * k3[j] * aj
+        e = vj - hh * k5[j] * (aj + b)
+        f = hh * k3[j] * aj * s
+        an = b - lam * c
+        a[j] = an
+        v[j] = e - lam * f - hh * mu * k3[j] * an
+
+
+@nb.njit(fastmath=_FM, cache=True)
+def _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
+    """One pass: optionally finish the pending step, then the nine sums of the next one."""
+    g = 0.5 * h * h
+    hh = 0.5 * h
+    s_cc = 0.0
+    s_bc = 0.0
+    s_bb = 0.0
+    s_be = 0.0
+    s_x = 0.0
+    s_cf = 0.0
+    r_bb = 0.0
+    r_bc = 0.0
+    r_cc = 0.0
+    for j in range(a.size):
+        aj = a[j]
+        vj = v[j]
+        s = 1.0 - g * k5[j]
+        if pending:
+            b = aj * s + h * vj
+            c = g * k3[j] * aj
+            e = vj - hh * k5[j] * (aj + b)
+            f = hh * k3[j] * aj * s
+            aj = b - lam * c
+            vj = e - lam * f - hh * mu * k3[j] * aj
+            a[j] = aj
+            v[j] = vj
+        b = aj * s + h * vj
+        c = g * k3[j] * aj
+        e = vj - hh * k5[j] * (aj + b)
+        f = hh * k3[j] * aj * s
+        qb = q2[j] * b
+        qc = q2[j] * c
+        s_cc += qc * c
+        s_bc += qb * c
+        s_bb += qb * b
+        s_be += qb * e
+        s_x += qb * f + qc * e
+        s_cf += qc * f
+        rb = q5[j] * b
+        r_bb += rb * b
+        r_bc += rb * c
+        r_cc += q5[j] * c * c
+    sums[0] = s_cc
+    sums[1] = s_bc
+    sums[2] = s_bb
+    sums[3] = s_be
+    sums[4] = s_x
+    sums[5] = s_cf
+    sums[6] = r_bb
+    sums[7] = r_bc
+    sums[8] = r_cc
+
+
+@nb.njit(cache=True)
+def _multipliers(sums, h, C, Cp, out):
+    """Closed-form L (quadratic, bounded root) and M (linear) from the nine sums."""
+    A = sums[0]
+    B = sums[1]
+    D = sums[2] - C
+    disc = B * B - A * D
+    if not (disc >= 0.0):  # also catches NaN
+        out[5] = disc
+        return NO_REAL_ROOT, 0.0, 0.0
+    root = np.sqrt(disc)
+    lam = D / (B + root) if B >= 0.0 else D / (B - root)
+    num = sums[3] - lam * sums[4] + lam * lam * sums[5] - 0.5 * Cp
+    den = 0.5 * h * (sums[6] - 2.0 * lam * sums[7] + lam * lam * sums[8])
+    mu = num / den
+    if not (np.isfinite(lam) and np.isfinite(mu)):
+        return NOT_FINITE, lam, mu
+    return OK, lam, mu
+
+
+@nb.njit(cache=True)
+def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
+    """Take ``nsteps`` RATTLE steps of size h from t_start, in place (fused single-pass form).
+
+    ``P_start`` is P at t_start (for the trapezoidal work integral of the energy balance).
+    On return ``out`` = [status, steps done, P at the end, L of the last step, work
+    int (P/2) C' dt over the steps done, discriminant (on failure), t of failure, 0] and
+    (a, v) hold the state after the last successful step.
+    """
+    sums = np.empty(9)
+    lam = 0.0
+    mu = 0.0
+    P_prev = P_start
+    Cp_prev = _targets(t_start, c0, n)[1]
+    work = 0.0
+    status = OK
+    done = 0
+    for s in range(nsteps):
+        t_next = t_start + (s + 1) * h
+        C, Cp = _targets(t_next, c0, n)
+        _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
+        status, new_lam, new_mu = _multipliers(sums, h, C, Cp, out)
+        if status != OK:
+            out[6] = t_next
+            break
+        lam = new_lam
+        mu = new_mu
+        work += 0.25 * h * (P_prev * Cp_prev + mu * Cp)
+        P_prev = mu
+        Cp_prev = Cp
+        done = s + 1
+    if status == OK and done > 0:  # on failure the last pass already left the last good state
+        _update(a, v, k3, k5, h, lam, mu)
+    out[0] = status
+    out[1] = done
+    out[2] = P_prev
+    out[3] = lam
+    out[4] = work
+
+
+@nb.njit(fastmath=_FM, cache=True)
+def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
+    """Same contract as ``advance``; three passes per step, as one would first write it."""
+    g = 0.5 * h * h
+    hh = 0.5 * h
+    P_prev = P_start
+    Cp_prev = _targets(t_start, c0, n)[1]
+    work = 0.0
+    status = OK
+    done = 0
+    lam = 0.0
+    N = a.size
+    for s in range(nsteps):
+        t_next = t_start + (s + 1) * h
+        C, Cp = _targets(t_next, c0, n)
+        A = 0.0
+        B = 0.0
+        D = 0.0
+        for j in range(N):  # unconstrained drift-kick and the quadratic's coefficients
+            b = a[j] + h * v[j] - g * k5[j] * a[j]
+            c = g * k3[j] * a[j]
+            A += q2[j] * c * c
+            B += q2[j] * b * c
+            D += q2[j] * b * b
+        D -= C
+        disc = B * B - A * D
+        if not (disc >= 0.0):
+            status = NO_REAL_ROOT
+            out[5] = disc
+            out[6] = t_next
+            break
+        root = np.sqrt(disc)
+        lam = D / (B + root) if B >= 0.0 else D / (B - root)
+        num = 0.0
+        den = 0.0
+        for j in range(N):  # positions, half-kicked velocities, the linear equation for M
+            vh = v[j] - hh * (k5[j] + lam * k3[j]) * a[j]
+            an = a[j] + h * vh
+            u = vh - hh * k5[j] * an
+            a[j] = an
+            v[j] = u
+            num += q2[j] * an * u
+            den += q5[j] * an * an
+        mu = (num - 0.5 * Cp) / (hh * den)
+        if not (np.isfinite(lam) and np.isfinite(mu)):
+            status = NOT_FINITE
+            out[6] = t_next
+            break
+        for j in range(N):
+            v[j] -= hh * mu * k3[j] * a[j]
+        work += 0.25 * h * (P_prev * Cp_prev + mu * Cp)
+        P_prev = mu
+        Cp_prev = Cp
+        done = s + 1
+    out[0] = status
+    out[1] = done
+    out[2] = P_prev
+    out[3] = lam
+    out[4] = work

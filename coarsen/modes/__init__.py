@@ -1,0 +1,1 @@
+"""The mode representation: wavenumber grids, the constraint C(t) and initial spectra."""

@@ -1,0 +1,70 @@
+"""Initial spectra (a_k, a_k') and their projection onto the constraint and its derivative.
+
+Every start is projected onto both (A2) and its time derivative before the first step: the
+amplitudes are scaled so that sum w k^2 a^2 = C(t0), and the velocities are corrected along the
+constraint-force direction k^3 a (the RATTLE projection) so that sum w k^2 a a' = C'(t0)/2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+
+
+def uniform(grid: ModeGrid, k_cut: float, amplitude: float = 1.0) -> np.ndarray:
+    """a_k = amplitude on 0 < k <= k_cut, zero beyond (the source's set-ups)."""
+    return np.where(grid.k <= k_cut * (1 + 1e-12), float(amplitude), 0.0)
+
+
+def random_phase(grid: ModeGrid, k_cut: float, seed: int, amplitude: float = 1.0):
+    """a_k = amplitude cos(phi_k) with phases phi_k uniform on [0, 2 pi) from ``seed``.
+
+    Returns (a, phi); a velocity -amplitude omega_k sin(phi_k), omega_k = k^(5/2), makes each
+    mode a free oscillator caught at a random phase.
+    """
+    rng = np.random.default_rng(seed)
+    phi = rng.uniform(0.0, 2.0 * np.pi, grid.size)
+    inside = grid.k <= k_cut * (1 + 1e-12)
+    return np.where(inside, amplitude * np.cos(phi), 0.0), np.where(inside, phi, 0.0)
+
+
+def read_spectrum(path: Path):
+    """Read k, a and optionally a' from a text file (columns k a [v]) or an .npz (keys k, a, v)."""
+    path = Path(path)
+    if path.suffix == ".npz":
+        with np.load(path) as data:
+            k = np.asarray(data["k"], float)
+            a = np.asarray(data["a"], float)
+            v = np.asarray(data["v"], float) if "v" in data else None
+    else:
+        table = np.loadtxt(path, ndmin=2)
+        if table.shape[1] not in (2, 3):
+            raise ValueError(f"{path}: expected 2 or 3 columns (k a [v]), found {table.shape[1]}")
+        k, a = table[:, 0], table[:, 1]
+        v = table[:, 2] if table.shape[1] == 3 else None
+    if k.size < 2 or not np.all(np.diff(k) > 0) or not np.all(np.isfinite(k)):
+        raise ValueError(f"{path}: k must be finite and strictly increasing with >= 2 points")
+    if not np.all(np.isfinite(a)) or (v is not None and not np.all(np.isfinite(v))):
+        raise ValueError(f"{path}: the spectrum contains non-finite values")
+    return k, a, v
+
+
+def interpolate(grid: ModeGrid, k: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Linear interpolation onto the grid, zero outside the given range."""
+    return np.interp(grid.k, k, values, left=0.0, right=0.0)
+
+
+def project(grid: ModeGrid, a: np.ndarray, v: np.ndarray, constraint: Constraint, t0: float):
+    """Scale a onto (A2) at t0 and correct v along k^3 a onto its derivative; returns copies."""
+    q2 = grid.w * grid.k ** 2
+    s = float(np.dot(q2, a * a))
+    if not s > 0:
+        raise ValueError("the initial spectrum is zero on the grid: nothing to scale onto C(t0)")
+    a = a * np.sqrt(constraint.value(t0) / s)
+    k3a = grid.k ** 3 * a
+    beta = (float(np.dot(q2, a * v)) - 0.5 * constraint.rate(t0)) / float(np.dot(q2, k3a * a))
+    return a, v - beta * k3a

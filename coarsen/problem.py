@@ -1,0 +1,52 @@
+"""From a validated config to the objects the engine integrates: grid, constraint, initial state."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coarsen.config import RunConfig
+from coarsen.modes import initial
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+from coarsen.stepper import ModeState, initial_state, step_size
+
+
+def build_grid(cfg: RunConfig) -> ModeGrid:
+    g = cfg.grid
+    if g.kind == "uniform":
+        return ModeGrid.uniform(g.dk, g.k_max)
+    return ModeGrid.geometric(g.k_min, g.k_max, g.n_modes)
+
+
+def build_constraint(cfg: RunConfig) -> Constraint:
+    return Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
+
+
+def initial_spectrum(cfg: RunConfig, grid: ModeGrid, constraint: Constraint):
+    """(a, a') at t0 before projection, as the [initial] table asks."""
+    ini = cfg.initial
+    t0 = cfg.time.t0
+    if ini.kind == "uniform":
+        a = initial.uniform(grid, ini.k_cut, ini.amplitude)
+        v = np.zeros_like(a)
+    elif ini.kind == "random_phase":
+        a, phi = initial.random_phase(grid, ini.k_cut, ini.seed, ini.amplitude)
+        v = (-ini.amplitude * grid.k ** 2.5 * np.sin(phi) * (a != 0)
+             if ini.velocity == "oscillator" else np.zeros_like(a))
+    else:
+        k, a_file, v_file = initial.read_spectrum(ini.file)
+        a = initial.interpolate(grid, k, a_file)
+        v = initial.interpolate(grid, k, v_file) if v_file is not None else np.zeros_like(a)
+    if ini.velocity == "consistent":
+        # a' = a C'/(2C): uniform amplitude gives uniform velocity, exactly on the constraint rate
+        v = a * constraint.rate(t0) / (2.0 * constraint.value(t0))
+    return a, v
+
+
+def build_state(cfg: RunConfig) -> ModeState:
+    """The projected initial state of a run, with the step fixed by time.h_omega."""
+    grid = build_grid(cfg)
+    constraint = build_constraint(cfg)
+    a, v = initial_spectrum(cfg, grid, constraint)
+    a, v = initial.project(grid, a, v, constraint, cfg.time.t0)
+    return initial_state(grid, a, v, constraint, cfg.time.t0, step_size(grid, cfg.time.h_omega))
