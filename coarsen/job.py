@@ -6,6 +6,7 @@ writes nothing.
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -15,20 +16,34 @@ from coarsen import problem, runner
 from coarsen.config import RunConfig
 from coarsen.errors import ConfigError
 from coarsen.io.runfile import RunFile, RunFileWriter
-from coarsen.schedule import output_steps
+from coarsen.schedule import output_times
 
 
 class ProgressBar:
-    """tqdm over steps, showing t and k*; silent when stderr is not a terminal."""
+    """tqdm over simulated time, showing t, k* and P; silent when stderr is not a terminal.
 
-    def __init__(self, total_steps: int, enabled=None):
+    Progress is measured in t on a fixed grid (cost per unit time is constant there) and in
+    log10 t when remeshing (cost per decade is then about constant), so the ETA is honest.
+    """
+
+    def __init__(self, t0: float, t_end: float, log: bool = False, enabled=None,
+                 t_first: float = 1e-2):
         disable = (not sys.stderr.isatty()) if enabled is None else not enabled
-        self.bar = tqdm(total=int(total_steps), unit="step", unit_scale=True, disable=disable,
-                        dynamic_ncols=True, smoothing=0.05)
+        self.log = log
+        self.origin = math.log10(max(t0, t_first)) if log else t0
+        total = (math.log10(t_end) - self.origin) if log else (t_end - t0)
+        self.bar = tqdm(total=total, unit="decade" if log else "t", disable=disable,
+                        dynamic_ncols=True, smoothing=0.05,
+                        bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}")
+        self.done = 0.0
 
-    def __call__(self, state, row, nsteps):
-        self.bar.update(nsteps)
-        self.bar.set_postfix_str(f"t={row['t']:.4g} k*={row['kstar']:.4g} P={row['P']:.3g}",
+    def __call__(self, state, row):
+        t = row["t"]
+        x = (math.log10(t) - self.origin) if self.log and t > 0 else (0.0 if self.log else t - self.origin)
+        x = min(max(x, self.done), self.bar.total)
+        self.bar.update(x - self.done)
+        self.done = x
+        self.bar.set_postfix_str(f"t={t:.4g} k*={row['kstar']:.4g} P={row['P']:.3g}",
                                  refresh=False)
 
     def close(self):
@@ -51,12 +66,12 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
         raise ConfigError(f"config: {exc}") from None
     constraint = problem.build_constraint(cfg)
     o = cfg.output
-    steps, spectra = output_steps(cfg.time.t0, cfg.time.t_end, state.h, o.first, o.per_decade,
+    times, spectra = output_times(cfg.time.t0, cfg.time.t_end, o.first, o.per_decade,
                                   o.spectra_per_decade)
-    bar = ProgressBar(steps[-1], progress)
+    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=False, enabled=progress, t_first=o.first)
     with RunFile(out, cfg.canonical_json(), cfg.hash()) as rf:
         try:
-            runner.run(state, constraint, steps, spectra, handlers=[RunFileWriter(rf)], progress=bar)
+            runner.run(state, constraint, times, spectra, handlers=[RunFileWriter(rf)], progress=bar)
         finally:
             bar.close()
     return state

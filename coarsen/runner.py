@@ -44,16 +44,33 @@ def diagnose(state: ModeState, constraint: Constraint) -> dict:
     }
 
 
-def run(state: ModeState, constraint: Constraint, steps: Iterable[int], spectra: Iterable[bool],
-        handlers=(), progress=None, stepper: RattleStepper | None = None) -> ModeState:
-    """Advance ``state`` through the output step counts ``steps`` (from ``state.t_start``)."""
-    stepper = stepper or RattleStepper(state.grid, constraint)
+class Remesher(Protocol):
+    """Decides at each output whether to move to a new grid, and makes the move."""
+
+    def due(self, state: ModeState, row: dict) -> bool: ...
+
+    def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
+        """A new state on a new grid at the same t (t_start = t, step = 0, its own h)."""
+        ...
+
+
+def steps_to(state: ModeState, t_target: float) -> int:
+    """Whole steps from the current state to the step time nearest t_target (never negative)."""
+    return max(0, int(round((t_target - state.t_start) / state.h)) - state.step)
+
+
+def run(state: ModeState, constraint: Constraint, times: Iterable[float], spectra: Iterable[bool],
+        handlers=(), progress=None, remesher: Remesher | None = None,
+        stepper_factory=RattleStepper) -> ModeState:
+    """Advance ``state`` through the output times (each rounded to the step grid of the
+    current segment), writing a row at each and a spectrum where flagged."""
+    stepper = stepper_factory(state.grid, constraint)
     try:
-        for target, spectrum in zip(steps, spectra):
-            if target < state.step:
-                continue
-            before = state.step
-            stepper.advance(state, target - state.step)
+        for i, (t_target, spectrum) in enumerate(zip(times, spectra)):
+            n = steps_to(state, t_target)
+            if n == 0 and i > 0:
+                continue  # two output times on the same step: one row
+            stepper.advance(state, n)
             row = diagnose(state, constraint)
             if not row["constraint_residual"] <= DRIFT_TOLERANCE:
                 raise NumericalFailure(
@@ -62,7 +79,12 @@ def run(state: ModeState, constraint: Constraint, steps: Iterable[int], spectra:
             for hnd in handlers:
                 hnd.on_output(state, row, spectrum)
             if progress is not None:
-                progress(state, row, state.step - before)
+                progress(state, row)
+            if remesher is not None and remesher.due(state, row):
+                state, info = remesher.remesh(state, constraint)
+                stepper = stepper_factory(state.grid, constraint)
+                for hnd in handlers:
+                    getattr(hnd, "on_remesh", lambda *_: None)(state, info)
     except NumericalFailure as exc:
         for hnd in handlers:
             hnd.on_failure(state, str(exc))
