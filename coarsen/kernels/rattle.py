@@ -15,8 +15,9 @@ that stays bounded as h -> 0, L = D / (B + sign(B) sqrt(B^2 - A D)): it tends to
 other grows like 2B/A ~ h^-2 and would reflect the amplitudes through the constraint surface.
 This form also avoids cancellation. A negative discriminant B^2 - A D means no real multiplier
 satisfies the constraint at this step size: the step fails with the discriminant reported.
-The velocity multiplier solves a linear equation. M approximates P(t + h) to O(h^2) and is
-what the engine reports as P.
+The velocity multiplier solves a linear equation. Each multiplier alone is an O(h)-biased
+estimate of P (L leans forward in time, M backward); the engine reports P at a step time as
+(M of the step before + L of the step after) / 2, which is O(h^2) by the method's symmetry.
 
 Step size. The free modes are oscillators with omega_j^2 = k_j (k_j^4 + P k_j^2). Stoermer-Verlet
 (RATTLE's unconstrained core) is linearly stable for h omega < 2 and its phase error per period
@@ -26,7 +27,8 @@ of the stiffest mode. The engine's default is h omega_max = 0.35 (see ``DEFAULT_
 Speed. All nine sums that fix L and M are quadratic in the (a, v) of the *start* of the step,
 so a step needs a single pass over the modes: that pass first finishes the previous step's
 update (with the previous L, M), then accumulates the nine sums for the next one. A call of
-``nsteps`` steps makes nsteps + 1 passes and always returns the arrays fully updated.
+``nsteps`` steps makes nsteps + 1 passes (the last one also gives the look-ahead L for P at the
+end) and always returns the arrays fully updated.
 ``advance_plain`` is the straightforward three-pass version kept as a reference.
 
 Status codes written to ``out[0]``: 0 ok, 1 no real position multiplier, 2 non-finite values.
@@ -55,24 +57,6 @@ def _targets(t, c0, n):
     if n == 0.0:
         return c0, 0.0
     return c0 * t ** n, n * c0 * t ** (n - 1.0)
-
-
-@nb.njit(fastmath=_FM, cache=True)
-def _update(a, v, k3, k5, h, lam, mu):
-    """Finish a step in place: (a, v) at its start -> (a, v) at its end, given L and M."""
-    g = 0.5 * h * h
-    hh = 0.5 * h
-    for j in range(a.size):
-        aj = a[j]
-        vj = v[j]
-        s = 1.0 - g * k5[j]
-        b = aj * s + h * vj
-        c = g * k3[j] * aj
-        e = vj - hh * k5[j] * (aj + b)
-        f = hh * k3[j] * aj * s
-        an = b - lam * c
-        a[j] = an
-        v[j] = e - lam * f - hh * mu * k3[j] * an
 
 
 @nb.njit(fastmath=_FM, cache=True)
@@ -136,7 +120,9 @@ def _multipliers(sums, h, C, Cp, out):
     B = sums[1]
     D = sums[2] - C
     disc = B * B - A * D
-    if not (disc >= 0.0):  # also catches NaN
+    if not np.isfinite(disc):
+        return NOT_FINITE, 0.0, 0.0
+    if disc < 0.0:
         out[5] = disc
         return NO_REAL_ROOT, 0.0, 0.0
     root = np.sqrt(disc)
@@ -153,10 +139,11 @@ def _multipliers(sums, h, C, Cp, out):
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Take ``nsteps`` RATTLE steps of size h from t_start, in place (fused single-pass form).
 
-    ``P_start`` is P at t_start (for the trapezoidal work integral of the energy balance).
-    On return ``out`` = [status, steps done, P at the end, L of the last step, work
-    int (P/2) C' dt over the steps done, discriminant (on failure), t of failure, 0] and
-    (a, v) hold the state after the last successful step.
+    ``P_start`` is P at t_start. On return ``out`` = [status, steps done, P at the end, L of
+    the look-ahead step, work int (P/2) C' dt over the steps done (trapezoidal rule), the
+    discriminant (on failure), t of failure, 0] and (a, v) hold the state after the last
+    successful step. P at a step time t_s is reported as (M_{s-1} + L_s)/2, the symmetric
+    combination that is second-order accurate (each multiplier alone is biased by O(h)).
     """
     sums = np.empty(9)
     lam = 0.0
@@ -166,22 +153,28 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     work = 0.0
     status = OK
     done = 0
-    for s in range(nsteps):
-        t_next = t_start + (s + 1) * h
-        C, Cp = _targets(t_next, c0, n)
+    for s in range(nsteps + 1):
+        t_s = t_start + s * h
+        t_next = t_s + h
+        # finishes step s-1 (if any) and prepares step s
         _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
+        C, Cp = _targets(t_next, c0, n)
         status, new_lam, new_mu = _multipliers(sums, h, C, Cp, out)
+        if s > 0:
+            P_s = 0.5 * (mu + new_lam) if status == OK else mu
+            Cp_s = _targets(t_s, c0, n)[1]
+            work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_prev = P_s
+            Cp_prev = Cp_s
+            done = s
+        if s == nsteps:
+            status = OK  # the look-ahead only serves P at the end; the next call will retry
+            break
         if status != OK:
             out[6] = t_next
             break
         lam = new_lam
         mu = new_mu
-        work += 0.25 * h * (P_prev * Cp_prev + mu * Cp)
-        P_prev = mu
-        Cp_prev = Cp
-        done = s + 1
-    if status == OK and done > 0:  # on failure the last pass already left the last good state
-        _update(a, v, k3, k5, h, lam, mu)
     out[0] = status
     out[1] = done
     out[2] = P_prev
@@ -200,9 +193,11 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
     status = OK
     done = 0
     lam = 0.0
+    mu = 0.0
     N = a.size
-    for s in range(nsteps):
-        t_next = t_start + (s + 1) * h
+    for s in range(nsteps + 1):
+        t_s = t_start + s * h
+        t_next = t_s + h
         C, Cp = _targets(t_next, c0, n)
         A = 0.0
         B = 0.0
@@ -215,13 +210,27 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
             D += q2[j] * b * b
         D -= C
         disc = B * B - A * D
-        if not (disc >= 0.0):
-            status = NO_REAL_ROOT
+        ok = disc >= 0.0
+        new_lam = 0.0
+        if ok:
+            root = np.sqrt(disc)
+            new_lam = D / (B + root) if B >= 0.0 else D / (B - root)
+            ok = np.isfinite(new_lam)
+        if s > 0:
+            P_s = 0.5 * (mu + new_lam) if ok else mu
+            Cp_s = _targets(t_s, c0, n)[1]
+            work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_prev = P_s
+            Cp_prev = Cp_s
+            done = s
+        if s == nsteps:
+            break
+        if not ok:
+            status = NO_REAL_ROOT if disc < 0.0 else NOT_FINITE
             out[5] = disc
             out[6] = t_next
             break
-        root = np.sqrt(disc)
-        lam = D / (B + root) if B >= 0.0 else D / (B - root)
+        lam = new_lam
         num = 0.0
         den = 0.0
         for j in range(N):  # positions, half-kicked velocities, the linear equation for M
@@ -233,16 +242,13 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
             num += q2[j] * an * u
             den += q5[j] * an * an
         mu = (num - 0.5 * Cp) / (hh * den)
-        if not (np.isfinite(lam) and np.isfinite(mu)):
+        if not np.isfinite(mu):
             status = NOT_FINITE
             out[6] = t_next
+            done = s  # arrays are past the last good state; report where it broke
             break
         for j in range(N):
             v[j] -= hh * mu * k3[j] * a[j]
-        work += 0.25 * h * (P_prev * Cp_prev + mu * Cp)
-        P_prev = mu
-        Cp_prev = Cp
-        done = s + 1
     out[0] = status
     out[1] = done
     out[2] = P_prev

@@ -1,8 +1,8 @@
 """Initial spectra (a_k, a_k') and their projection onto the constraint and its derivative.
 
 Every start is projected onto both (A2) and its time derivative before the first step: the
-amplitudes are scaled so that sum w k^2 a^2 = C(t0), and the velocities are corrected along the
-constraint-force direction k^3 a (the RATTLE projection) so that sum w k^2 a a' = C'(t0)/2.
+state (a, a') is scaled so that sum w k^2 a^2 = C(t0), and the velocities are corrected along
+the constraint-force direction k^3 a (the RATTLE projection) so that sum w k^2 a a' = C'(t0)/2.
 """
 
 from __future__ import annotations
@@ -59,12 +59,15 @@ def interpolate(grid: ModeGrid, k: np.ndarray, values: np.ndarray) -> np.ndarray
 
 
 def project(grid: ModeGrid, a: np.ndarray, v: np.ndarray, constraint: Constraint, t0: float):
-    """Scale a onto (A2) at t0 and correct v along k^3 a onto its derivative; returns copies."""
+    """Scale (a, a') together onto (A2) at t0 (a symmetry of the linear system (A1)), then
+    correct a' along k^3 a onto the derivative of (A2); returns copies."""
     q2 = grid.w * grid.k ** 2
     s = float(np.dot(q2, a * a))
     if not s > 0:
         raise ValueError("the initial spectrum is zero on the grid: nothing to scale onto C(t0)")
-    a = a * np.sqrt(constraint.value(t0) / s)
+    scale = np.sqrt(constraint.value(t0) / s)
+    a = a * scale
+    v = v * scale
     k3a = grid.k ** 3 * a
     beta = (float(np.dot(q2, a * v)) - 0.5 * constraint.rate(t0)) / float(np.dot(q2, k3a * a))
     return a, v - beta * k3a

@@ -1,0 +1,166 @@
+"""The RATTLE engine: constraint, energy, order, reversibility, multipliers, closed forms."""
+
+import numpy as np
+import pytest
+
+from coarsen import diagnostics as dg
+from coarsen.errors import NumericalFailure
+from coarsen.kernels import rattle
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeArrays, ModeGrid
+from coarsen.stepper import RattleStepper, initial_state
+from conftest import integrate, make_state
+
+
+def orders(errors):
+    e = np.asarray(errors)
+    return np.log2(e[:-1] / e[1:])
+
+
+@pytest.mark.parametrize("n,t0,velocity", [(0.0, 0.0, "rest"), (1.5, 0.1, "consistent")])
+def test_constraint_residual_at_every_output(n, t0, velocity):
+    state, c = make_state(n=n, t0=t0, velocity=velocity, dk=0.02)
+    stepper = RattleStepper(state.grid, c)
+    worst = 0.0
+    worst_rate = 0.0
+    for _ in range(60):
+        stepper.advance(state, 200)
+        worst = max(worst, dg.constraint_residual(state.grid, state.a, c.value(state.t)))
+        worst_rate = max(worst_rate, dg.constraint_rate_residual(state.grid, state.a, state.v,
+                                                                 c.rate(state.t)))
+    assert state.t > 0.5
+    assert worst <= 1e-12
+    assert worst_rate <= 1e-12
+
+
+def test_energy_bounded_over_1e5_steps_and_second_order():
+    """n = 0: the energy error oscillates without secular growth over 1e5 steps, and its
+    time average falls by ~4 when h halves (same physical time, twice the steps)."""
+    means = []
+    for h_omega, chunk in ((0.4, 1000), (0.2, 2000)):
+        state, c = make_state(dk=0.1, k_max=4.0, h_omega=h_omega)
+        stepper = RattleStepper(state.grid, c)
+        E0 = state.energy0
+        err = []
+        for _ in range(100):
+            stepper.advance(state, chunk)
+            err.append(abs(dg.energy(state.grid, state.a, state.v) - E0) / E0)
+        err = np.array(err)
+        assert state.step >= 100_000
+        # bounded: the mean error over the second half is no larger than over the first
+        # (a secular drift would double it); fluctuations are O(1) either way
+        assert err[50:].mean() < 1.5 * err[:50].mean(), err
+        means.append(err.mean())
+    ratio = means[0] / means[1]
+    assert 3.2 < ratio < 4.8, ratio
+
+
+def test_second_order_global_convergence_of_spectrum():
+    T = 0.5
+    ref, c = make_state(h_omega=0.2 / 64)
+    ref = integrate(ref, c, T)
+    errs = []
+    for h_omega in (0.4, 0.2, 0.1, 0.05):
+        s, c = make_state(h_omega=h_omega, h=None)
+        # same final time exactly: choose h = T / m
+        m = int(np.ceil(T * 6.0 ** 2.5 / h_omega))
+        s.h = T / m
+        s = integrate(s, c, T)
+        errs.append(np.linalg.norm(s.a - ref.a) / np.linalg.norm(ref.a))
+    p = orders(errs)
+    assert np.all((p > 1.8) & (p < 2.3)), (errs, p)
+
+
+def test_time_reversible():
+    state, c = make_state(dk=0.05, h_omega=0.3)
+    a0, v0 = state.a.copy(), state.v.copy()
+    stepper = RattleStepper(state.grid, c)
+    stepper.advance(state, 2000)
+    assert np.linalg.norm(state.a - a0) > 1e-2 * np.linalg.norm(a0)  # it did move
+    vscale = np.max(np.abs(state.v))
+    state.v *= -1
+    stepper.advance(state, 2000)
+    # exact symmetry of the scheme: only rounding remains (~1e-10 after 4000 stiff steps)
+    assert np.max(np.abs(state.a - a0)) / np.max(np.abs(a0)) < 2e-10
+    assert np.max(np.abs(-state.v - v0)) / vscale < 2e-10
+
+
+def test_multiplier_agrees_with_index_reduced_formula_to_second_order():
+    T = 0.3
+    diffs = []
+    for h_omega in (0.4, 0.2, 0.1, 0.05):
+        s, c = make_state(n=1.5, t0=0.1, velocity="consistent")
+        m = int(np.ceil((T - 0.1) * 6.0 ** 2.5 / h_omega))
+        s.h = (T - 0.1) / m
+        s = integrate(s, c, T)
+        diffs.append(abs(s.P - dg.multiplier_index_reduced(s.grid, s.a, s.v, c, s.t)))
+    p = orders(diffs)
+    assert np.all((p > 1.7) & (p < 2.4)), (diffs, p)
+
+
+@pytest.mark.parametrize("n", [0.0, 1.5])
+def test_single_mode_closed_form(n):
+    """One mode: (A2) fixes a(t) = sqrt(C/(w k^2)), so a'' = -(k^5 + P k^3) a gives
+    P(t) = -k^2 - a''/(k^3 a) = -k^2 - (n/2)(n/2 - 1) / (k^3 t^2)."""
+    k, w, t0, T = 1.7, 0.3, 1.0, 3.0
+    grid = ModeGrid(np.array([k]), np.array([w]))
+    c = Constraint(n=n)
+    a0 = np.array([np.sqrt(c.value(t0) / (w * k * k))])
+    v0 = a0 * c.rate(t0) / (2 * c.value(t0))
+    errs = []
+    for m in (200, 400):
+        s = initial_state(grid, a0, v0, c, t0, (T - t0) / m)
+        RattleStepper(grid, c).advance(s, m)
+        exact_a = np.sqrt(c.value(T) / (w * k * k))
+        exact_P = -k * k - (n / 2) * (n / 2 - 1) / (k ** 3 * T ** 2)
+        assert abs(s.a[0] - exact_a) < 1e-13 * exact_a
+        errs.append(abs(s.P - exact_P))
+    if n == 0:
+        assert errs[-1] < 1e-12 * k * k * m  # a fixed point: rounding only
+    else:
+        assert 3.5 < errs[0] / errs[1] < 4.5
+
+
+def test_energy_balance_second_order_for_growing_constraint():
+    T = 0.5
+    res = []
+    for h_omega in (0.4, 0.2, 0.1):
+        s, c = make_state(n=1.5, t0=0.1, velocity="consistent", h_omega=h_omega)
+        m = int(np.ceil((T - 0.1) * 6.0 ** 2.5 / h_omega))
+        s.h = (T - 0.1) / m
+        s = integrate(s, c, T)
+        E = dg.energy(s.grid, s.a, s.v)
+        res.append(abs(E - s.energy0 + s.work) / s.energy0)
+    p = orders(res)
+    assert np.all(p > 1.7), (res, p)
+
+
+def test_fused_kernel_equals_plain_kernel():
+    s1, c = make_state(n=1.5, t0=0.1, velocity="consistent")
+    s2, _ = make_state(n=1.5, t0=0.1, velocity="consistent")
+    RattleStepper(s1.grid, c, kernel=rattle.advance).advance(s1, 3000)
+    RattleStepper(s2.grid, c, kernel=rattle.advance_plain).advance(s2, 3000)
+    assert np.max(np.abs(s1.a - s2.a)) < 1e-11 * np.max(np.abs(s1.a))
+    assert abs(s1.P - s2.P) < 1e-9 * abs(s1.P)
+    assert s1.step == s2.step == 3000
+
+
+def test_no_real_root_stops_with_time_and_discriminant():
+    s, c = make_state(dk=0.5, k_max=6.0, h_omega=50.0)  # far beyond the stability bound
+    a_before = None
+    with pytest.raises(NumericalFailure, match=r"t = .*discriminant") as info:
+        stepper = RattleStepper(s.grid, c)
+        for _ in range(100):
+            a_before = s.a.copy()
+            stepper.advance(s, 1)
+    # the state is the last good one: it satisfies the constraint
+    assert dg.constraint_residual(s.grid, s.a, c.value(s.t)) < 1e-12
+    assert np.array_equal(s.a, a_before)
+    assert "no real position multiplier" in str(info.value)
+
+
+def test_nan_stops_the_run():
+    s, c = make_state()
+    s.a[3] = np.nan
+    with pytest.raises(NumericalFailure):
+        RattleStepper(s.grid, c).advance(s, 10)
