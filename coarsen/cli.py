@@ -41,8 +41,10 @@ def main():
 @click.option("--overwrite", is_flag=True, help="Replace an existing output file.")
 @click.option("--progress/--no-progress", default=None,
               help="Progress bar (default: on when stderr is a terminal).")
-def run(config, out, t_end, no_remesh, overwrite, progress):
-    """Integrate CONFIG (TOML) and write series and spectra to --out."""
+@click.option("--checkpoint-every", type=float, default=60.0, show_default=True,
+              help="Wall-clock seconds between checkpoints.")
+def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
+    """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out."""
     import math
 
     from coarsen.config import load_config
@@ -53,8 +55,38 @@ def run(config, out, t_end, no_remesh, overwrite, progress):
     cfg = load_config(config)
     if t_end is not None and t_end <= cfg.time.t0:
         raise ConfigError(f"--t-end = {t_end!r} must be > time.t0 = {cfg.time.t0!r}")
-    state = run_to_file(cfg, out, t_end=t_end, overwrite=overwrite, progress=progress)
+    state = run_to_file(cfg, out, t_end=t_end, overwrite=overwrite, progress=progress,
+                        checkpoint_every=checkpoint_every)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
+
+
+@main.command()
+@click.argument("runfile", type=click.Path(dir_okay=False))
+@click.option("--config", "config", type=click.Path(dir_okay=False), default=None,
+              help="Check that the run was made with this config (refuse if it differs).")
+@click.option("--progress/--no-progress", default=None)
+@click.option("--checkpoint-every", type=float, default=60.0, show_default=True)
+def resume(runfile, config, progress, checkpoint_every):
+    """Continue RUNFILE from its last good checkpoint (bit for bit as if never stopped)."""
+    from coarsen.config import load_config
+    from coarsen.job import resume_file
+
+    cfg = load_config(config) if config else None
+    state = resume_file(runfile, cfg, progress=progress, checkpoint_every=checkpoint_every,
+                        warn=lambda msg: click.echo(msg, err=True))
+    if state is None:
+        click.echo(f"{runfile}: already finished, nothing to do")
+    else:
+        click.echo(f"wrote {runfile}: t = {state.t:.6g}, {state.grid.size} modes")
+
+
+@main.command()
+@click.argument("runfile", type=click.Path(dir_okay=False))
+def inspect(runfile):
+    """One screen on a run file: config, progress, last values, checkpoints, status."""
+    from coarsen.inspect import describe
+
+    click.echo(describe(runfile))
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,22 +1,31 @@
-"""One run from a config to a run file, with a progress bar: what ``coarsen run`` does.
+"""One run from a config to a run file, or a run resumed from its last good checkpoint: what
+``coarsen run`` and ``coarsen resume`` do.
 
 Everything that can be checked is checked before the output file is created, so a bad input
-writes nothing.
+writes nothing. The run file is written at the start (so a checkpoint always exists), then on
+the recorder's schedule.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import sys
 from pathlib import Path
 
+import numpy as np
 from tqdm import tqdm
 
 from coarsen import problem, runner
-from coarsen.config import RunConfig
-from coarsen.errors import ConfigError
-from coarsen.io.runfile import RunFile, RunFileWriter
+from coarsen.config import RunConfig, parse_config
+from coarsen.errors import ConfigError, CoarsenError
+from coarsen.io import checkpoint as ckpt
+from coarsen.io.runfile import RunRecord, load_latest
+from coarsen.modes.grid import ModeGrid
+from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.schedule import output_times
+from coarsen.stepper import ModeState
 
 
 class ProgressBar:
@@ -27,7 +36,7 @@ class ProgressBar:
     """
 
     def __init__(self, t0: float, t_end: float, log: bool = False, enabled=None,
-                 t_first: float = 1e-2):
+                 t_first: float = 1e-2, t_now: float | None = None):
         disable = (not sys.stderr.isatty()) if enabled is None else not enabled
         self.log = log
         self.origin = math.log10(max(t0, t_first)) if log else t0
@@ -36,42 +45,131 @@ class ProgressBar:
                         dynamic_ncols=True, smoothing=0.05,
                         bar_format="{l_bar}{bar}| {elapsed}<{remaining} {postfix}")
         self.done = 0.0
+        if t_now is not None:
+            self._advance(t_now)
+            self.bar.reset(total=total)  # ETA from this session's speed only
+            self.bar.update(self.done)
 
-    def __call__(self, state, row):
-        t = row["t"]
+    def _advance(self, t):
         x = (math.log10(t) - self.origin) if self.log and t > 0 else (0.0 if self.log else t - self.origin)
         x = min(max(x, self.done), self.bar.total)
         self.bar.update(x - self.done)
         self.done = x
-        self.bar.set_postfix_str(f"t={t:.4g} k*={row['kstar']:.4g} P={row['P']:.3g}",
+
+    def __call__(self, state, row):
+        self._advance(row["t"])
+        self.bar.set_postfix_str(f"t={row['t']:.4g} k*={row['kstar']:.4g} P={row['P']:.3g}",
                                  refresh=False)
 
     def close(self):
         self.bar.close()
 
 
+def schedule(cfg: RunConfig):
+    o = cfg.output
+    return output_times(cfg.time.t0, cfg.time.t_end, o.first, o.per_decade, o.spectra_per_decade)
+
+
+def _integrate(cfg, state, path, record, start, progress, every, wall_offset=0.0):
+    times, spectra = schedule(cfg)
+    recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset)
+    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=False, enabled=progress,
+                      t_first=cfg.output.first, t_now=state.t if start > 0 else None)
+    try:
+        runner.run(state, problem.build_constraint(cfg), times, spectra, handlers=[recorder],
+                   progress=bar, start=start)
+    finally:
+        bar.close()
+    return state
+
+
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,
-                progress=None):
+                progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY):
     """Integrate ``cfg`` (optionally to another t_end) and write the run file ``out``."""
     if t_end is not None:
         cfg = cfg.with_t_end(t_end)
     out = Path(out)
+    if not (checkpoint_every > 0 and math.isfinite(checkpoint_every)):
+        raise ConfigError(f"--checkpoint-every = {checkpoint_every!r} must be a positive number of seconds")
     if out.exists() and not overwrite:
-        raise ConfigError(f"output file {out} exists (use --overwrite, or another --out)")
+        raise ConfigError(f"output file {out} exists (use --overwrite, or 'coarsen resume {out}')")
     if not out.parent.exists():
         raise ConfigError(f"output folder {out.parent} does not exist")
     try:
         state = problem.build_state(cfg)
     except ValueError as exc:
         raise ConfigError(f"config: {exc}") from None
-    constraint = problem.build_constraint(cfg)
-    o = cfg.output
-    times, spectra = output_times(cfg.time.t0, cfg.time.t_end, o.first, o.per_decade,
-                                  o.spectra_per_decade)
-    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=False, enabled=progress, t_first=o.first)
-    with RunFile(out, cfg.canonical_json(), cfg.hash()) as rf:
-        try:
-            runner.run(state, constraint, times, spectra, handlers=[RunFileWriter(rf)], progress=bar)
-        finally:
-            bar.close()
-    return state
+    if overwrite:
+        for old in (out, ckpt.prev_path(out), ckpt.tmp_path(out)):
+            if old.exists():
+                old.unlink()
+    record = RunRecord(cfg.canonical_json(), cfg.hash())
+    return _integrate(cfg, state, out, record, 0, progress, checkpoint_every)
+
+
+def _flatten(d, prefix=""):
+    out = {}
+    for key, val in d.items():
+        name = f"{prefix}{key}"
+        if isinstance(val, dict):
+            out.update(_flatten(val, name + "."))
+        else:
+            out[name] = val
+    return out
+
+
+def config_differences(stored: RunConfig, given: RunConfig) -> list[str]:
+    a = _flatten(json.loads(stored.canonical_json()))
+    b = _flatten(json.loads(given.canonical_json()))
+    return [f"{k}: {a.get(k)!r} in the run, {b.get(k)!r} given" for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)]
+
+
+def restore_state(c: dict) -> ModeState:
+    grid = ModeGrid(np.array(c["k"]), np.array(c["w"]))
+    return ModeState(grid, np.array(c["a"], dtype=np.float64), np.array(c["v"], dtype=np.float64),
+                     t_start=float(c["t_start"]), h=float(c["h"]), step=int(c["step"]),
+                     P=float(c["P"]), work=float(c["work"]), energy0=float(c["energy0"]),
+                     extra={k: np.array(v) for k, v in c["extra"].items()})
+
+
+def resume_file(path, config: RunConfig | None = None, progress=None,
+                checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print):
+    """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
+    or None when the run had already finished."""
+    path = Path(path)
+    if not any(p.exists() for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path))):
+        raise ConfigError(f"run file not found: {path}")
+    try:
+        record, source, warnings = load_latest(path)
+    except ckpt.CorruptFile as exc:
+        raise CoarsenError(str(exc)) from None
+    for w in warnings:
+        warn(f"coarsen: warning: {w}")
+    try:
+        cfg = parse_config(json.loads(record.config_json))
+    except (ValueError, ConfigError) as exc:
+        raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
+    if cfg.hash() != record.config_hash:
+        raise CoarsenError(f"{source}: stored config does not match its hash")
+    if config is not None and config.hash() != cfg.hash():
+        diff = "; ".join(config_differences(cfg, config))
+        raise ConfigError(f"refusing to resume {path} with a changed config: {diff}")
+    if record.status == "finished":
+        return None
+    if record.checkpoint is None:
+        raise CoarsenError(f"{source}: no checkpoint to resume from")
+    if source != path:
+        if path.exists():
+            damaged = path.with_name(path.name + ".damaged")
+            os.replace(path, damaged)
+            warn(f"coarsen: warning: kept the damaged {path} as {damaged}")
+        os.replace(source, path)
+        warn(f"coarsen: warning: resuming from the earlier checkpoint {source.name}")
+    c = record.checkpoint
+    record.series = {name: vals[: c["n_rows"]] for name, vals in record.series.items()}
+    record.spectra = record.spectra[: c["n_spectra"]]
+    record.status, record.message = "running", ""
+    state = restore_state(c)
+    return _integrate(cfg, state, path, record, c["next_output"], progress, checkpoint_every,
+                      wall_offset=c["wall_seconds"])

@@ -7,7 +7,7 @@ written stays on disk, and the ``NumericalFailure`` propagates to the caller.
 
 from __future__ import annotations
 
-from typing import Iterable, Protocol
+from typing import Protocol
 
 from coarsen import diagnostics
 from coarsen.errors import NumericalFailure
@@ -20,7 +20,10 @@ rounding level, ~1e-15; a larger value means the state is corrupt)."""
 
 
 class Handler(Protocol):
+    """Output handler: gets each row, then (after any remesh) a chance to checkpoint."""
+
     def on_output(self, state: ModeState, row: dict, spectrum: bool) -> None: ...
+    def after_output(self, state: ModeState, index: int, remeshed: dict | None) -> None: ...
     def on_failure(self, state: ModeState, message: str) -> None: ...
     def on_finish(self, state: ModeState) -> None: ...
 
@@ -59,14 +62,16 @@ def steps_to(state: ModeState, t_target: float) -> int:
     return max(0, int(round((t_target - state.t_start) / state.h)) - state.step)
 
 
-def run(state: ModeState, constraint: Constraint, times: Iterable[float], spectra: Iterable[bool],
-        handlers=(), progress=None, remesher: Remesher | None = None,
-        stepper_factory=RattleStepper) -> ModeState:
-    """Advance ``state`` through the output times (each rounded to the step grid of the
-    current segment), writing a row at each and a spectrum where flagged."""
+def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
+        remesher: Remesher | None = None, stepper_factory=RattleStepper, start: int = 0) -> ModeState:
+    """Advance ``state`` through the output times ``times[start:]`` (each rounded to the step
+    grid of the current segment), writing a row at each and a spectrum where flagged. After each
+    output the remesher may move the state to a new grid; then handlers may checkpoint, so a
+    checkpoint taken after output i resumes exactly with ``start = i + 1``."""
     stepper = stepper_factory(state.grid, constraint)
     try:
-        for i, (t_target, spectrum) in enumerate(zip(times, spectra)):
+        for i in range(start, len(times)):
+            t_target, spectrum = times[i], spectra[i]
             n = steps_to(state, t_target)
             if n == 0 and i > 0:
                 continue  # two output times on the same step: one row
@@ -80,11 +85,12 @@ def run(state: ModeState, constraint: Constraint, times: Iterable[float], spectr
                 hnd.on_output(state, row, spectrum)
             if progress is not None:
                 progress(state, row)
+            info = None
             if remesher is not None and remesher.due(state, row):
                 state, info = remesher.remesh(state, constraint)
                 stepper = stepper_factory(state.grid, constraint)
-                for hnd in handlers:
-                    getattr(hnd, "on_remesh", lambda *_: None)(state, info)
+            for hnd in handlers:
+                hnd.after_output(state, i, info)
     except NumericalFailure as exc:
         for hnd in handlers:
             hnd.on_failure(state, str(exc))

@@ -1,15 +1,15 @@
 """The integrator's state and the RATTLE stepper that advances it.
 
 ``ModeState`` is everything needed to continue a run exactly: grid, (a, a'), time as start time
-plus a whole number of steps of a fixed size, the current multiplier P, and the accumulated work
-int (P/2) C' dt of the energy balance. ``RattleStepper`` is the contract the runner relies on:
+plus a whole number of steps of a fixed size, the current multiplier P, the accumulated work
+int (P/2) C' dt of the energy balance, and any arrays a remesher keeps (``extra``). ``RattleStepper`` is the contract the runner relies on:
 ``advance(state, nsteps)`` either takes exactly nsteps steps or raises ``NumericalFailure``
 leaving ``state`` at the last good step.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -31,6 +31,7 @@ class ModeState:
     P: float            # multiplier at time t
     work: float         # int_{t0}^{t} (P/2) C'(s) ds
     energy0: float      # E(t0), reference of the energy balance
+    extra: dict = field(default_factory=dict)  # arrays a remesher needs to continue exactly
 
     @property
     def t(self) -> float:

@@ -13,7 +13,8 @@ from hypothesis import given, settings, strategies as st
 from coarsen.cli import main
 from coarsen.config import RunConfig, parse_config
 from coarsen.errors import ConfigError, NumericalFailure
-from coarsen.io.runfile import SERIES, RunFile, RunFileWriter, read_series
+from coarsen.io.runfile import SERIES, RunRecord, read_series
+from coarsen.recorder import RunRecorder
 from coarsen import problem, runner
 from coarsen.schedule import output_times
 from coarsen.stepper import RattleStepper
@@ -130,12 +131,15 @@ def test_numerical_failure_keeps_what_was_written(tmp_path):
             super().advance(s, n)
 
     out = tmp_path / "f.h5"
-    with RunFile(out, cfg.canonical_json(), cfg.hash()) as rf:
-        with pytest.raises(NumericalFailure, match="non-finite"):
-            runner.run(state, c, times, spec, handlers=[RunFileWriter(rf)], stepper_factory=Poisoned)
+    recorder = RunRecorder(out, RunRecord(cfg.canonical_json(), cfg.hash()), every=1e9)
+    with pytest.raises(NumericalFailure, match="non-finite"):
+        runner.run(state, c, times, spec, handlers=[recorder], stepper_factory=Poisoned)
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] == "failed" and "non-finite" in f.attrs["message"]
         assert f["series/t"].shape[0] == 5  # the outputs before the failure are all there
+        # the checkpoint kept is the last good one (taken at the first output)
+        assert f["checkpoint"].attrs["next_output"] == 1
+        assert np.all(np.isfinite(f["checkpoint/a"][()]))
 
 
 keys = st.sampled_from(["grid", "time", "initial", "constraint", "output", "dk", "k_max", "t_end",

@@ -1,88 +1,129 @@
-"""The HDF5 run file: config, time series and spectra snapshots.
+"""The HDF5 run file: config, time series, spectra snapshots and the checkpoint to resume from.
 
-Layout (schema ``coarsen-run/1``):
+Layout (schema ``coarsen-run/2``):
 
     /                     attrs: schema, config (canonical JSON), config_hash, status
-                          ("running" | "finished" | "failed"), message, coarsen_version
-    /series/<name>        1-D float64, one entry per output time, extendible; names in SERIES
+                          ("running" | "finished" | "failed"), message, coarsen_version,
+                          sequence (checkpoint number), checksum (SHA-256, see io.checkpoint)
+    /series/<name>        1-D float64, one entry per output time; names in SERIES
     /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; datasets k, a, v
+    /checkpoint           attrs t_start, h, step, P, work, energy0, next_output (index of the
+                          next output time), n_rows, n_spectra (rows and spectra written when
+                          it was taken), wall_seconds;
+                          datasets k, w, a, v; group extra/ (state of a remesher, if any)
 
-Series are flushed at every output, so a file stays readable by plain h5py while the run goes
-on and after the process dies.
+The file is only ever replaced whole (``io.checkpoint.atomic_write``), so it is readable by
+plain h5py at any moment, also after the process was killed.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
 
 from coarsen import __version__
+from coarsen.io import checkpoint as ckpt
 
-SCHEMA = "coarsen-run/1"
+SCHEMA = "coarsen-run/2"
 SERIES = ("t", "P", "kstar", "energy", "energy_balance_residual", "constraint_residual",
           "constraint_rate_residual", "n_modes", "step")
+STATE_SCALARS = ("t_start", "h", "step", "P", "work", "energy0")
 
 
-class RunFile:
-    """Writer for one run file; use as a context manager."""
+@dataclass
+class RunRecord:
+    """Everything a run file holds, in memory."""
 
-    def __init__(self, path, config_json: str, config_hash: str, mode: str = "w"):
-        self.path = Path(path)
-        self.f = h5py.File(self.path, mode)
-        if mode == "w":
-            self.f.attrs["schema"] = SCHEMA
-            self.f.attrs["config"] = config_json
-            self.f.attrs["config_hash"] = config_hash
-            self.f.attrs["coarsen_version"] = __version__
-            self.f.attrs["status"] = "running"
-            self.f.attrs["message"] = ""
-            grp = self.f.create_group("series")
-            for name in SERIES:
-                grp.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(256,))
-            self.f.create_group("spectra")
-            self.f.flush()
+    config_json: str
+    config_hash: str
+    status: str = "running"
+    message: str = ""
+    series: dict = field(default_factory=lambda: {name: [] for name in SERIES})
+    spectra: list = field(default_factory=list)
+    checkpoint: dict | None = None  # arrays k, w, a, v, extra; scalars; next_output; wall_seconds
+    sequence: int = 0
 
-    def append(self, row: dict) -> None:
-        grp = self.f["series"]
+    @property
+    def n_rows(self) -> int:
+        return len(self.series["t"])
+
+
+def state_snapshot(state, next_output: int, wall_seconds: float) -> dict:
+    """A deep copy of a ModeState as a checkpoint dict."""
+    snap = {name: getattr(state, name) for name in STATE_SCALARS}
+    snap.update(k=state.grid.k.copy(), w=state.grid.w.copy(), a=state.a.copy(), v=state.v.copy(),
+                extra={key: np.array(val, copy=True) for key, val in state.extra.items()},
+                next_output=int(next_output), wall_seconds=float(wall_seconds))
+    return snap
+
+
+def _fill(record: RunRecord):
+    def fill(f: h5py.File):
+        f.attrs["schema"] = SCHEMA
+        f.attrs["config"] = record.config_json
+        f.attrs["config_hash"] = record.config_hash
+        f.attrs["coarsen_version"] = __version__
+        f.attrs["status"] = record.status
+        f.attrs["message"] = record.message
+        grp = f.create_group("series")
         for name in SERIES:
-            ds = grp[name]
-            n = ds.shape[0]
-            ds.resize((n + 1,))
-            ds[n] = row[name]
-        self.f.flush()
+            grp.create_dataset(name, data=np.asarray(record.series[name], dtype="f8"))
+        spec = f.create_group("spectra")
+        for i, s in enumerate(record.spectra):
+            g = spec.create_group(f"{i:06d}")
+            for key in ("t", "P", "kstar"):
+                g.attrs[key] = s[key]
+            for key in ("k", "a", "v"):
+                g.create_dataset(key, data=s[key])
+        c = record.checkpoint
+        if c is not None:
+            g = f.create_group("checkpoint")
+            for key in STATE_SCALARS + ("next_output", "n_rows", "n_spectra", "wall_seconds"):
+                g.attrs[key] = c[key]
+            for key in ("k", "w", "a", "v"):
+                g.create_dataset(key, data=c[key])
+            extra = g.create_group("extra")
+            for key, val in c["extra"].items():
+                extra.create_dataset(key, data=val)
+    return fill
 
-    def truncate_series(self, n: int) -> None:
-        """Drop series entries past n (used when a run resumes from an earlier state)."""
-        for name in SERIES:
-            self.f["series"][name].resize((n,))
 
-    def add_spectrum(self, t: float, P: float, kstar: float, k, a, v) -> None:
-        grp = self.f["spectra"]
-        snap = grp.create_group(f"{len(grp):06d}")
-        snap.attrs["t"] = t
-        snap.attrs["P"] = P
-        snap.attrs["kstar"] = kstar
-        snap.create_dataset("k", data=np.asarray(k))
-        snap.create_dataset("a", data=np.asarray(a))
-        snap.create_dataset("v", data=np.asarray(v))
-        self.f.flush()
+def write_record(path, record: RunRecord) -> None:
+    """Atomically replace the run file with ``record`` (one more checkpoint)."""
+    record.sequence += 1
+    ckpt.atomic_write(path, _fill(record), record.sequence)
 
-    def set_status(self, status: str, message: str = "") -> None:
-        self.f.attrs["status"] = status
-        self.f.attrs["message"] = message
-        self.f.flush()
 
-    def close(self) -> None:
-        if self.f.id.valid:
-            self.f.close()
+def read_record(path) -> RunRecord:
+    """Read a run file (no verification: see ``load_latest``)."""
+    with h5py.File(path, "r") as f:
+        rec = RunRecord(config_json=str(f.attrs["config"]), config_hash=str(f.attrs["config_hash"]),
+                        status=str(f.attrs["status"]), message=str(f.attrs["message"]),
+                        sequence=int(f.attrs.get("sequence", 0)))
+        rec.series = {name: list(f["series"][name][()]) for name in SERIES}
+        for key in sorted(f["spectra"]):
+            g = f["spectra"][key]
+            rec.spectra.append({"t": float(g.attrs["t"]), "P": float(g.attrs["P"]),
+                                "kstar": float(g.attrs["kstar"]),
+                                "k": g["k"][()], "a": g["a"][()], "v": g["v"][()]})
+        if "checkpoint" in f:
+            g = f["checkpoint"]
+            c = {key: g.attrs[key].item() for key in STATE_SCALARS + ("next_output", "n_rows", "n_spectra", "wall_seconds")}
+            c["step"] = int(c["step"])
+            for key in ("next_output", "n_rows", "n_spectra"):
+                c[key] = int(c[key])
+            c.update({key: g[key][()] for key in ("k", "w", "a", "v")})
+            c["extra"] = {key: g["extra"][key][()] for key in g["extra"]}
+            rec.checkpoint = c
+    return rec
 
-    def __enter__(self):
-        return self
 
-    def __exit__(self, *exc):
-        self.close()
+def load_latest(path):
+    """(record, source path, warnings) from the newest valid version of a run file."""
+    source, warnings = ckpt.latest_valid(path)
+    return read_record(source), source, warnings
 
 
 def read_series(path) -> dict:
@@ -100,21 +141,3 @@ def read_spectra(path) -> list:
             out.append({"t": g.attrs["t"], "P": g.attrs["P"], "kstar": g.attrs["kstar"],
                         "k": g["k"][()], "a": g["a"][()], "v": g["v"][()]})
         return out
-
-
-class RunFileWriter:
-    """Runner handler that appends each output row (and snapshot) to a ``RunFile``."""
-
-    def __init__(self, runfile: RunFile):
-        self.runfile = runfile
-
-    def on_output(self, state, row, spectrum):
-        self.runfile.append(row)
-        if spectrum:
-            self.runfile.add_spectrum(row["t"], row["P"], row["kstar"], state.grid.k, state.a, state.v)
-
-    def on_failure(self, state, message):
-        self.runfile.set_status("failed", message)
-
-    def on_finish(self, state):
-        self.runfile.set_status("finished")

@@ -1,0 +1,62 @@
+"""``coarsen inspect``: one screen on a run file, from its newest valid version."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from coarsen.io import checkpoint as ckpt
+from coarsen.io.runfile import load_latest
+
+
+def describe(path) -> str:
+    path = Path(path)
+    lines = []
+    versions = []
+    for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path)):
+        if p.exists():
+            try:
+                versions.append(f"{p.name}: checkpoint #{ckpt.verify(p)}, valid")
+            except ckpt.CorruptFile as exc:
+                versions.append(f"{p.name}: DAMAGED ({exc})")
+    if not versions:
+        return f"{path}: no such run file"
+    try:
+        rec, source, _ = load_latest(path)
+    except ckpt.CorruptFile as exc:
+        return "\n".join([f"{path}: no readable version", *versions, str(exc)])
+    cfg = json.loads(rec.config_json)
+    g, t, c, o = cfg["grid"], cfg["time"], cfg["constraint"], cfg["output"]
+    grid = (f"uniform dk = {g['dk']:g}, k_max = {g['k_max']:g}" if g["kind"] == "uniform" else
+            f"geometric {g['n_modes']} modes on [{g['k_min']:g}, {g['k_max']:g}]")
+    lines.append(f"run file   {path}  (read from {source.name})")
+    lines.append(f"status     {rec.status}" + (f": {rec.message}" if rec.message else ""))
+    lines.append(f"config     n = {c['n']:g}, initial {cfg['initial']['kind']} (k_cut = "
+                 f"{cfg['initial']['k_cut']:g}, velocity {cfg['initial']['velocity']}), {grid}")
+    lines.append(f"           t0 = {t['t0']:g} -> t_end = {t['t_end']:g}, h_omega = {t['h_omega']:g}, "
+                 f"{o['per_decade']} outputs/decade; hash {rec.config_hash[:12]}")
+    s = rec.series
+    if s["t"]:
+        tr = s["t"][-1]
+        frac = (tr - t["t0"]) / (t["t_end"] - t["t0"])
+        lines.append(f"progress   t = {tr:.6g} of {t['t_end']:g} ({100 * min(frac, 1):.1f}% of the "
+                     f"time span), {len(s['t'])} outputs, {len(rec.spectra)} spectra, "
+                     f"{int(s['step'][-1])} steps on the current grid of {int(s['n_modes'][-1])} modes")
+        lines.append(f"last       k* = {s['kstar'][-1]:.6g}, k* t^(2/5) = {s['kstar'][-1] * tr ** 0.4:.6g}, "
+                     f"P = {s['P'][-1]:.6g}, P t^(4/5) = {s['P'][-1] * tr ** 0.8:.6g}")
+        lines.append(f"residuals  constraint {max(s['constraint_residual']):.1e} (max), "
+                     f"energy balance {s['energy_balance_residual'][-1]:.1e} (last)")
+    ck = rec.checkpoint
+    if ck is not None:
+        tck = ck["t_start"] + ck["step"] * ck["h"]
+        lines.append(f"checkpoint #{rec.sequence} at t = {tck:.6g}, after {ck['wall_seconds']:.1f} s "
+                     f"of compute; next output index {ck['next_output']}")
+        if rec.status == "running" and tck > t["t0"]:
+            rate = ck["wall_seconds"] / (tck - t["t0"])
+            lines.append(f"estimate   {rate * (t['t_end'] - tck):.0f} s of compute left "
+                         "(fixed-grid cost per unit time)")
+    lines.append("versions   " + "; ".join(versions))
+    finished = rec.status == "finished"
+    lines.append("finished   " + ("yes" if finished else f"no (coarsen resume {path})"
+                                  if rec.status == "running" else "no (failed)"))
+    return "\n".join(lines)

@@ -1,0 +1,69 @@
+"""The run recorder: a runner handler that keeps the run's series and spectra and writes the run
+file (with a checkpoint of the state) on a wall-clock interval, at every remesh, on failure and
+at the end. It decides *when* to write; ``coarsen.io`` decides *how*.
+
+On a numerical failure the file is rewritten with the rows up to the failure and status
+"failed", but the checkpoint inside stays the last good one taken before.
+"""
+
+from __future__ import annotations
+
+import time
+
+from coarsen.io import checkpoint as ckpt
+from coarsen.io.runfile import SERIES, RunRecord, state_snapshot, write_record
+
+DEFAULT_CHECKPOINT_EVERY = 60.0
+"""Seconds of wall time between checkpoints (a run never loses more than this)."""
+
+
+class RunRecorder:
+    def __init__(self, path, record: RunRecord, every: float = DEFAULT_CHECKPOINT_EVERY,
+                 wall_offset: float = 0.0):
+        self.path = path
+        self.record = record
+        self.every = float(every)
+        self.wall_offset = wall_offset  # compute seconds of earlier sessions of this run
+        self.started = time.monotonic()
+        self.last_write = self.started
+        self.outputs = 0
+        self.next_output = 0
+        self.remeshes = []
+
+    def wall_seconds(self) -> float:
+        return self.wall_offset + time.monotonic() - self.started
+
+    def on_output(self, state, row, spectrum):
+        for name in SERIES:
+            self.record.series[name].append(float(row[name]))
+        if spectrum:
+            self.record.spectra.append({"t": row["t"], "P": row["P"], "kstar": row["kstar"],
+                                        "k": state.grid.k.copy(), "a": state.a.copy(),
+                                        "v": state.v.copy()})
+
+    def after_output(self, state, index, remeshed):
+        self.outputs += 1
+        self.next_output = index + 1
+        ckpt._maybe_crash("output", self.outputs)  # test hook (no-op unless set)
+        if remeshed is not None:
+            self.remeshes.append(remeshed)
+        now = time.monotonic()
+        if remeshed is not None or now - self.last_write >= self.every or index == 0:
+            self.checkpoint(state, index + 1)
+
+    def checkpoint(self, state, next_output: int):
+        rec = self.record
+        rec.checkpoint = state_snapshot(state, next_output, self.wall_seconds())
+        rec.checkpoint.update(n_rows=rec.n_rows, n_spectra=len(rec.spectra))
+        write_record(self.path, rec)
+        self.last_write = time.monotonic()
+
+    def on_failure(self, state, message):
+        self.record.status = "failed"
+        self.record.message = message
+        write_record(self.path, self.record)
+
+    def on_finish(self, state):
+        self.record.status = "finished"
+        self.record.message = ""
+        self.checkpoint(state, self.next_output)

@@ -1,0 +1,158 @@
+"""Checkpoints and resume: a run killed at any moment and resumed equals the uninterrupted run
+bit for bit; damaged files are detected and the previous checkpoint used; changed configs are
+refused."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from coarsen.cli import main
+from coarsen.io import checkpoint as ckpt
+from coarsen.io.runfile import read_series, read_spectra
+
+CONFIG = """
+[grid]
+kind = "uniform"
+dk = {dk}
+k_max = 15.0
+[initial]
+kind = "uniform"
+[constraint]
+n = 1.5
+[time]
+t0 = 0.1
+t_end = {t_end}
+[output]
+per_decade = 20
+spectra_per_decade = 4
+"""
+
+
+def coarsen_cmd(*args, env=None):
+    full_env = {k: v for k, v in os.environ.items() if k != ckpt.CRASH_HOOK_ENV}
+    full_env.update(env or {})
+    return subprocess.run([sys.executable, "-m", "coarsen", *args], capture_output=True,
+                          text=True, env=full_env)
+
+
+def assert_same_run(a, b):
+    sa, sb = read_series(a), read_series(b)
+    assert sa.keys() == sb.keys()
+    for name in sa:
+        assert np.array_equal(sa[name], sb[name]), name
+    pa, pb = read_spectra(a), read_spectra(b)
+    assert len(pa) == len(pb)
+    for x, y in zip(pa, pb):
+        assert x["t"] == y["t"]
+        for key in ("k", "a", "v"):
+            assert np.array_equal(x[key], y[key])
+    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+        assert fa.attrs["status"] == fb.attrs["status"] == "finished"
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    d = tmp_path_factory.mktemp("ref")
+    cfg = d / "c.toml"
+    cfg.write_text(CONFIG.format(dk=0.01, t_end=10.0))
+    out = d / "ref.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    return cfg, out
+
+
+@pytest.mark.parametrize("hook", ["output:7", "output:25", "checkpoint:3", "checkpoint:8"])
+def test_kill_then_resume_is_bit_for_bit(tmp_path, reference, hook):
+    cfg, ref = reference
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e-9",
+                       env={ckpt.CRASH_HOOK_ENV: hook})
+    assert proc.returncode == -signal.SIGKILL
+    with h5py.File(out, "r") as f:  # plain h5py reads the file of a killed run
+        assert f.attrs["status"] == "running"
+    proc = coarsen_cmd("resume", str(out), "--checkpoint-every", "1e-9")
+    assert proc.returncode == 0, proc.stderr
+    assert_same_run(out, ref)
+    proc = coarsen_cmd("resume", str(out))
+    assert proc.returncode == 0 and "already finished" in proc.stdout
+
+
+def test_sigkill_at_a_random_moment_then_resume(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(CONFIG.format(dk=0.005, t_end=60.0))
+    ref = tmp_path / "ref.h5"
+    t0 = time.perf_counter()
+    assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
+    wall = time.perf_counter() - t0
+    out = tmp_path / "run.h5"
+    rng = np.random.default_rng(int(time.time()))
+    delay = rng.uniform(0.5, 0.9) * wall
+    p = subprocess.Popen([sys.executable, "-m", "coarsen", "run", str(cfg), "--out", str(out),
+                          "--checkpoint-every", "0.05"], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    time.sleep(delay)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    if p.returncode == 0:
+        pytest.skip("the run finished before the kill (machine faster than measured)")
+    proc = coarsen_cmd("resume", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert_same_run(out, ref)
+
+
+def _make_two_checkpoints(tmp_path, reference):
+    cfg, ref = reference
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e-9",
+                       env={ckpt.CRASH_HOOK_ENV: "output:20"})
+    assert proc.returncode == -signal.SIGKILL
+    assert ckpt.verify(out) == ckpt.verify(ckpt.prev_path(out)) + 1
+    return out, ref
+
+
+@pytest.mark.parametrize("damage", ["truncate", "flip"])
+def test_damaged_checkpoint_is_detected_and_the_previous_used(tmp_path, reference, damage):
+    out, ref = _make_two_checkpoints(tmp_path, reference)
+    data = bytearray(out.read_bytes())
+    if damage == "truncate":
+        data = data[: len(data) // 2]
+    else:  # flip a byte inside the last dataset written: the checkpoint's velocities
+        with h5py.File(out, "r") as f:
+            offset = f["checkpoint/v"].id.get_offset()
+        data[offset + 17] ^= 0x10
+    out.write_bytes(bytes(data))
+    with pytest.raises(ckpt.CorruptFile):
+        ckpt.verify(out)
+    proc = coarsen_cmd("resume", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert "warning" in proc.stderr and "damaged" in proc.stderr
+    assert_same_run(out, ref)
+    assert out.with_name(out.name + ".damaged").exists()  # kept for the user, not deleted
+
+
+def test_resume_with_a_changed_config_is_refused(tmp_path, reference):
+    out, _ = _make_two_checkpoints(tmp_path, reference)
+    changed = tmp_path / "changed.toml"
+    changed.write_text(CONFIG.format(dk=0.02, t_end=10.0))
+    before = out.read_bytes()
+    proc = coarsen_cmd("resume", str(out), "--config", str(changed))
+    assert proc.returncode == 2
+    assert "grid.dk: 0.01 in the run, 0.02 given" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert out.read_bytes() == before
+
+
+def test_inspect_reports_progress_and_checkpoints(tmp_path, reference):
+    out, _ = _make_two_checkpoints(tmp_path, reference)
+    res = CliRunner().invoke(main, ["inspect", str(out)])
+    assert res.exit_code == 0
+    text = res.output
+    assert "status     running" in text and "coarsen resume" in text
+    assert "run.h5.prev: checkpoint #" in text and "k* t^(2/5)" in text
