@@ -81,6 +81,29 @@ def resume(runfile, config, progress, checkpoint_every):
 
 
 @main.command()
+@click.argument("sweepfile", type=click.Path(dir_okay=False))
+@click.option("--scheduler", default=None, help="Address of a dask.distributed scheduler.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Local processes (default: from the sweep file, else the CPU count).")
+@click.option("--dry-run", is_flag=True, help="List the runs and their files, do nothing.")
+def sweep(sweepfile, scheduler, workers, dry_run):
+    """Run every run of SWEEPFILE (skip finished, resume unfinished)."""
+    from coarsen.sweep import load_sweep, run_sweep
+
+    runs, file_workers = load_sweep(sweepfile)
+    if dry_run:
+        for r in runs:
+            click.echo(f"{r.name:30s} {r.out}")
+        return
+    failed = 0
+    for run_, what in run_sweep(runs, workers=workers or file_workers, scheduler=scheduler):
+        click.echo(f"{run_.name:30s} {what}")
+        failed += what.startswith(("failed", "refused"))
+    if failed:
+        raise CoarsenError(f"{failed} of {len(runs)} runs did not finish")
+
+
+@main.command()
 @click.argument("runfile", type=click.Path(dir_okay=False))
 def inspect(runfile):
     """One screen on a run file: config, progress, last values, checkpoints, status."""

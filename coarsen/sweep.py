@@ -1,0 +1,167 @@
+"""Many independent runs over a parameter list, each to its own run file: ``coarsen sweep``.
+
+A sweep file (TOML) names a base config and the changes of each run:
+
+    base = "quick.toml"          # relative to the sweep file
+    out_dir = "sweep_out"        # relative to the sweep file; one FILE.h5 per run
+    workers = 2                  # local processes (default: number of CPUs)
+
+    [vary]                       # the cartesian product of these lists ...
+    "initial.seed" = [1, 2]
+    "constraint.n" = [0.0, 1.5]
+
+    [[run]]                      # ... and/or explicit runs: dotted keys, optional name
+    name = "fine"
+    "grid.dk" = 0.005
+
+Every run's config is validated before any work starts. A run whose file is finished is
+skipped; an unfinished one is resumed from its last checkpoint; a failed one is reported and
+left alone. Runs go to a local process pool, or with ``--scheduler ADDRESS`` to a running
+dask.distributed scheduler.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import json
+import os
+import re
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from coarsen.config import load_config, parse_config
+from coarsen.errors import CoarsenError, ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run"}
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    name: str
+    config_json: str
+    out: str
+
+
+def _set(data: dict, dotted: str, value, where: str):
+    parts = dotted.split(".")
+    node = data
+    for p in parts[:-1]:
+        node = node.setdefault(p, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"{where}: {dotted!r} is not a config key")
+    node[parts[-1]] = value
+
+
+def _name(overrides: dict) -> str:
+    parts = []
+    for key, val in overrides.items():
+        parts.append(f"{key.split('.')[-1]}-{val}")
+    name = "_".join(parts) or "base"
+    return re.sub(r"[^A-Za-z0-9_.+-]", "", name)
+
+
+def load_sweep(path) -> tuple[list[SweepRun], int | None]:
+    """The runs of a sweep file, all validated; ConfigError names the bad run and value."""
+    path = Path(path)
+    try:
+        spec = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"sweep file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    unknown = set(spec) - SWEEP_KEYS
+    if unknown:
+        raise ConfigError(f"{path}: unknown sweep key {sorted(unknown)[0]!r}")
+    if "base" not in spec:
+        raise ConfigError(f"{path}: missing required key 'base'")
+    base = load_config(path.parent / spec["base"])
+    out_dir = path.parent / spec.get("out_dir", path.stem + "_out")
+    workers = spec.get("workers")
+    if workers is not None and not (isinstance(workers, int) and workers >= 1):
+        raise ConfigError(f"{path}: workers = {workers!r} must be a positive integer")
+    variations = []
+    vary = spec.get("vary", {})
+    if not isinstance(vary, dict):
+        raise ConfigError(f"{path}: [vary] must be a table of lists")
+    for key, values in vary.items():
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{path}: vary.{key} = {values!r} must be a non-empty list")
+    if vary:
+        keys = list(vary)
+        for combo in itertools.product(*(vary[k] for k in keys)):
+            variations.append((None, dict(zip(keys, combo))))
+    for i, run in enumerate(spec.get("run", [])):
+        run = dict(run)
+        variations.append((run.pop("name", None), run))
+    if not variations:
+        variations.append((None, {}))
+    runs, names = [], set()
+    for name, overrides in variations:
+        name = name or _name(overrides)
+        if name in names:
+            raise ConfigError(f"{path}: two runs are named {name!r}")
+        names.add(name)
+        data = copy.deepcopy(base.model_dump(mode="json"))
+        for key, val in overrides.items():
+            _set(data, key, val, f"{path}: run {name!r}")
+        try:
+            cfg = parse_config(data)
+        except ConfigError as exc:
+            raise ConfigError(f"{path}: run {name!r}: {exc}") from None
+        runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5")))
+    return runs, workers
+
+
+def run_one(run: SweepRun) -> str:
+    """Bring one run file to 'finished': run, resume or skip. Returns what was done."""
+    from coarsen.io import checkpoint as ckpt
+    from coarsen.io.runfile import load_latest
+    from coarsen.job import resume_file, run_to_file
+
+    cfg = parse_config(json.loads(run.config_json))
+    out = Path(run.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    exists = any(p.exists() for p in (out, ckpt.prev_path(out), ckpt.tmp_path(out)))
+    try:
+        if not exists:
+            run_to_file(cfg, out, progress=False)
+            return "ran"
+        record, _, _ = load_latest(out)
+        if record.config_hash != cfg.hash():
+            return "refused: the existing file was made with another config"
+        if record.status == "finished":
+            return "skipped (finished)"
+        if record.status == "failed":
+            return f"failed earlier: {record.message}"
+        resume_file(out, cfg, progress=False, warn=lambda m: None)
+        return "resumed"
+    except CoarsenError as exc:
+        return f"failed: {exc}"
+    except ckpt.CorruptFile as exc:
+        return f"failed: {exc}"
+
+
+def run_sweep(runs: list[SweepRun], workers: int | None = None, scheduler: str | None = None):
+    """Run all runs; returns [(run, what was done)] in the order given."""
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise ConfigError("--scheduler needs dask.distributed: pip install 'coarsen[dask]'") from None
+        with Client(scheduler) as client:
+            futures = client.map(run_one, runs, pure=False)
+            results = client.gather(futures)
+    elif (workers or os.cpu_count() or 1) == 1 or len(runs) == 1:
+        results = [run_one(r) for r in runs]
+    else:
+        with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
+            results = list(pool.map(run_one, runs))
+    return list(zip(runs, results))

@@ -1,0 +1,84 @@
+"""Sweeps: a dask LocalCluster gives the same files as running one by one; reruns do nothing."""
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from coarsen.cli import main
+from coarsen.errors import ConfigError
+from coarsen.io.runfile import read_series, read_spectra
+from coarsen.sweep import load_sweep, run_sweep
+
+BASE = """
+[grid]
+dk = 0.05
+k_max = 8.0
+[initial]
+kind = "random_phase"
+k_cut = 8.0
+seed = 1
+[time]
+t_end = 3.0
+[output]
+per_decade = 10
+"""
+
+
+def sweep_file(tmp_path, out_dir, extra=""):
+    (tmp_path / "base.toml").write_text(BASE)
+    p = tmp_path / f"{out_dir}.toml"
+    p.write_text(f'base = "base.toml"\nout_dir = "{out_dir}"\n[vary]\n"initial.seed" = [1, 2]\n'
+                 f'"constraint.n" = [0.0, 0.5]\n"time.t0" = [1.0]\n{extra}')
+    return p
+
+
+def same_content(a, b):
+    sa, sb = read_series(a), read_series(b)
+    assert all(np.array_equal(sa[k], sb[k]) for k in sa)
+    for x, y in zip(read_spectra(a), read_spectra(b), strict=True):
+        assert np.array_equal(x["a"], y["a"]) and np.array_equal(x["v"], y["v"])
+
+
+def test_dask_local_cluster_equals_serial_and_reruns_do_nothing(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    serial_runs, _ = load_sweep(sweep_file(tmp_path, "serial"))
+    assert len(serial_runs) == 4
+    assert [w for _, w in run_sweep(serial_runs, workers=1)] == ["ran"] * 4
+    dask_runs, _ = load_sweep(sweep_file(tmp_path, "dask"))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        done = run_sweep(dask_runs, scheduler=cluster.scheduler_address)
+        assert [w for _, w in done] == ["ran"] * 4
+        for a, b in zip(serial_runs, dask_runs):
+            same_content(a.out, b.out)
+        mtimes = [__import__("os").stat(r.out).st_mtime_ns for r in dask_runs]
+        again = run_sweep(dask_runs, scheduler=cluster.scheduler_address)
+        assert [w for _, w in again] == ["skipped (finished)"] * 4
+        assert mtimes == [__import__("os").stat(r.out).st_mtime_ns for r in dask_runs]
+
+
+def test_unfinished_run_is_resumed_by_the_sweep(tmp_path):
+    import h5py
+
+    runs, _ = load_sweep(sweep_file(tmp_path, "s"))
+    run_sweep(runs[:1], workers=1)
+    ref = tmp_path / "ref.h5"
+    __import__("shutil").copy(runs[0].out, ref)
+    # make the file look like a run killed half-way: take its .prev (an earlier checkpoint)
+    prev = runs[0].out + ".prev"
+    __import__("os").replace(prev, runs[0].out)
+    with h5py.File(runs[0].out, "r") as f:
+        assert f.attrs["status"] == "running"
+    assert [w for _, w in run_sweep(runs[:1], workers=1)] == ["resumed"]
+    same_content(runs[0].out, ref)
+
+
+def test_bad_sweep_is_refused_before_any_work(tmp_path):
+    p = sweep_file(tmp_path, "bad", extra='[[run]]\nname = "x"\n"grid.dk" = -1.0\n')
+    with pytest.raises(ConfigError, match=r"run 'x': config: grid.dk = -1.0"):
+        load_sweep(p)
+    res = CliRunner().invoke(main, ["sweep", str(p)])
+    assert res.exit_code == 2 and not (tmp_path / "bad").exists()
+    p.write_text('base = "base.toml"\nbogus = 1\n')
+    with pytest.raises(ConfigError, match="unknown sweep key 'bogus'"):
+        load_sweep(p)
