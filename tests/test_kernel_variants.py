@@ -13,6 +13,7 @@ VARIANTS = {
     "trig": (trig.advance, 2),
     "trig_filtered": (trig.advance_filtered, 2),
     "trig_ref": (trig.advance_ref, 2),
+    "trig_composed": (trig.advance_composed, 4),
     "suzuki": (compose.advance, 4),
     "yoshida": (compose.advance_yoshida, 4),
 }

@@ -19,10 +19,12 @@ Three flavours, all with the contract of ``rattle.advance``:
 * ``advance``: P_ref = 0, psi = 1 (the impulse method). Exact for the free oscillators; the only
   error is the splitting of the coupling P k^3 a. It has the impulse method's resonances: a mode
   with Omega h near a multiple of pi is unstable in a band of width ~ h |P| k^(1/2) (see
-  analysis/trig_resonance.py).
+  analysis/stability_map.py).
 * ``advance_filtered``: P_ref = 0, psi = sinc(Omega h / 2)^2 (a Gautschi-type filter of the force
   direction, which vanishes at Omega h = 2 pi m). The constraint is still enforced exactly;
   the force direction is not the constraint gradient at large Omega h (not symplectic).
+* ``advance_composed``: Suzuki's 4th-order symmetric composition of ``advance`` (5 passes per
+  step).
 * ``advance_ref``: psi = 1 and P_ref = the current multiplier, refreshed every ``REFRESH`` steps
   (and at the start of every call, from P_start): the oscillator is integrated exactly with the
   frozen P, so only the change of P over a refresh interval is split. Modes with
@@ -38,6 +40,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from coarsen.kernels.compose import _p_index_reduced as _compose_p
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT  # noqa: F401
 
 _FM = {"reassoc", "contract", "nsz"}
@@ -245,3 +248,123 @@ def advance_ref(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Exponential RATTLE with the multiplier frozen in the exact flow (P_ref refreshed every
     ``REFRESH`` steps and from P_start at every call)."""
     _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, REFRESH)
+
+
+@nb.njit(fastmath=_FM, cache=True)
+def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
+    """As ``_step_sums`` with the pending substep's coefficients ``cp`` and the next one's ``cn``
+    (rows cs, sn, ws, c1, f1, kk, r5)."""
+    s_cc = 0.0
+    s_bc = 0.0
+    s_bb = 0.0
+    s_be = 0.0
+    s_x = 0.0
+    s_cf = 0.0
+    r_bb = 0.0
+    r_bc = 0.0
+    r_cc = 0.0
+    for j in range(a.size):
+        aj = a[j]
+        vj = v[j]
+        if pending:
+            an = cp[0, j] * aj + cp[1, j] * vj - lam * cp[3, j] * aj
+            vj = cp[0, j] * vj - cp[2, j] * aj - lam * cp[4, j] * aj - mu * cp[5, j] * an
+            aj = an
+            a[j] = aj
+            v[j] = vj
+        b = cn[0, j] * aj + cn[1, j] * vj
+        c = cn[3, j] * aj
+        e = cn[0, j] * vj - cn[2, j] * aj
+        f = cn[4, j] * aj
+        qb = q2[j] * b
+        qc = q2[j] * c
+        s_cc += qc * c
+        s_bc += qb * c
+        s_bb += qb * b
+        s_be += qb * e
+        s_x += qb * f + qc * e
+        s_cf += qc * f
+        rb = cn[6, j] * b
+        r_bb += rb * b
+        r_bc += rb * c
+        r_cc += cn[6, j] * c * c
+    sums[0] = s_cc
+    sums[1] = s_bc
+    sums[2] = s_bb
+    sums[3] = s_be
+    sums[4] = s_x
+    sums[5] = s_cf
+    sums[6] = r_bb
+    sums[7] = r_bc
+    sums[8] = r_cc
+
+
+@nb.njit(cache=True)
+def _coef_set(k3, k5, q5, h):
+    N = k3.size
+    cset = np.empty((7, N))
+    _coefficients(k3, k5, q5, h, 0.0, PSI_NONE, cset[0], cset[1], cset[2], cset[3], cset[4],
+                  cset[5], cset[6])
+    return cset
+
+
+@nb.njit(cache=True)
+def advance_composed(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
+    """Suzuki's 5-stage 4th-order composition of the impulse-type step (``advance``): g = (p, p,
+    1 - 4p, p, p), p = 1 / (4 - 4^(1/3)); contract of ``rattle.advance``. The free oscillators
+    are still exact; the resonance condition applies to the substeps (|1 - 4p| h = 0.658 h).
+    P in ``out[2]`` is the index-reduced multiplier of the final state (as in ``compose``)."""
+    p = 1.0 / (4.0 - 4.0 ** (1.0 / 3.0))
+    gam = np.array([p, p, 1.0 - 4.0 * p, p, p])
+    cA = _coef_set(k3, k5, q5, p * h)
+    cB = _coef_set(k3, k5, q5, (1.0 - 4.0 * p) * h)
+    sums = np.empty(9)
+    lam = 0.0
+    mu = 0.0
+    prevB = False
+    P_prev = P_start
+    Cp_prev = _targets(t_start, c0, n)[1]
+    work = 0.0
+    status = OK
+    done = 0
+    pending = False
+    t_fail = 0.0
+    for s in range(nsteps):
+        t = t_start + s * h
+        for i in range(5):
+            hs = gam[i] * h
+            t = t + hs
+            if i == 4:
+                t = t_start + (s + 1) * h
+            C, Cp = _targets(t, c0, n)
+            isB = i == 2
+            cp = cB if prevB else cA
+            cn = cB if isB else cA
+            _pass2(a, v, cp, cn, q2, lam, mu, pending, sums)
+            st, new_lam, new_mu = _multipliers(sums, hs, C, Cp, out)
+            if st != OK:
+                status = st
+                t_fail = t
+                pending = False
+                break
+            lam = new_lam
+            mu = new_mu
+            prevB = isB
+            pending = True
+            work += 0.25 * hs * (P_prev * Cp_prev + mu * Cp)
+            P_prev = mu
+            Cp_prev = Cp
+        if status != OK:
+            out[6] = t_fail
+            break
+        done = s + 1
+    if pending:
+        cp = cB if prevB else cA
+        _update(a, v, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5], lam, mu)
+    if done > 0:
+        P_prev = _compose_p(a, v, k3, k5, q2, q5, t_start + done * h, c0, n)
+    out[0] = status
+    out[1] = done
+    out[2] = P_prev
+    out[3] = lam
+    out[4] = work

@@ -1,0 +1,642 @@
+"""Work-precision of the engine's kernels against the solvers a user would otherwise pick (issue 8).
+
+    python analysis/work_precision.py [--quick] --out DIR [--problems coarsening,experiment]
+                                      [--methods rattle,dop853,...] [--t-end 10] [--cap 60]
+
+Problems (the repository's configs, integrated to t = --t-end, default 10):
+  coarsening  runs/paper_coarsening.toml  n = 0, at rest, uniform on 0 < k <= 15, dk = 1/400
+  experiment  runs/paper_experiment.toml  n = 3/2, t0 = 0.1, consistent uniform velocity
+--quick uses dk = 1/100 (1500 modes instead of 6000; the same k_max, so the same stiffness
+omega_max = 15^2.5 = 871 and the same step counts), fewer settings, an 8 s cap per run, one timed
+repeat; it finishes in under 3 minutes on this machine.
+
+Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or tolerances rtol):
+  rattle, rattle_plain     the engine (coarsen.kernels.rattle.advance / advance_plain)
+  trig, trig_ref, trig_filt  trigonometric RATTLE (coarsen.kernels.trig: advance, advance_ref,
+                           advance_filtered)
+  trig_comp                Suzuki 4th-order composition of the trigonometric step
+                           (trig.advance_composed)
+  suzuki, yoshida          4th-order compositions of RATTLE (coarsen.kernels.compose)
+  dop853, dop853_bg, rk45, rk45_bg   scipy solve_ivp on the index-reduced ODE y = (a, a'),
+                           P(a, a', t) = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2,
+                           "_bg" with Baumgarte stabilisation g'' + 2 alpha g' + beta^2 g = 0 of
+                           g = sum q2 a^2 - C (alpha = beta = 10, critically damped at rate 10)
+  radau_bg, bdf_bg         scipy implicit solvers on the Baumgarte ODE with an analytic *sparse*
+                           Jacobian: the exact Jacobian is diagonal 2x2 blocks plus a rank-one
+                           (dense) term through P; a dense 2N x 2N Jacobian (N = 6000) does not
+                           fit in a sensible budget, so the rank-one term is dropped (scipy accepts
+                           an approximate Jacobian: it only slows Newton's convergence)
+  ida_bg                   SUNDIALS IDA (scikit-sundae) on the index-1 DAE y = (a, a', P) with the
+                           Baumgarte algebraic equation, sparse direct solver (SuperLU_MT) and the
+                           exact analytic Jacobian (arrowhead: 7N + 1 non-zeros)
+The right-hand sides and residuals of the peers are numba-compiled single passes (the fastest a
+competent user would write); atol is rtol x 1e-2 x the scale of each component.
+
+Errors at t_end against a reference run (Suzuki composition at h omega_max = 0.05; its own error
+is estimated by Richardson from the same method at 0.1 and written as method "reference"; an
+independent check, trig_comp at 0.1 against it, is the row "reference_check"):
+  kstar_error     |k*(t_end) / k*_ref - 1|, k* = diagnostics.dominant_wavenumber
+  spectrum_error  ||a - a_ref||_2 / ||a_ref||_2 over the grid
+Wall time: the solve only (no set-up), median of --repeats timed runs after a warm-up of every
+compiled function, all in this one process; a run slower than 5 s (quick: 1 s) is timed once.
+
+Failures (a kernel's missing real multiplier, non-finite values, a solver giving up, the wall-time
+cap) are rows with kstar_error = spectrum_error = inf and the reason in ``setting``; the chart
+marks them with a red x at the top of the panel. Outputs in DIR: work_precision.csv (the issue's
+columns), work_precision_detail.csv (also constraint residual, steps / RHS calls, status),
+work_precision.png and summary.txt (the fastest run of each method reaching relative error 1e-4
+in k* and 1e-3 in the spectrum, and the speed-up of the best engine method over the best peer).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+import statistics
+import sys
+import time
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+from coarsen import diagnostics as dg
+from coarsen.config import parse_config
+from coarsen.kernels import compose, rattle, trig
+from coarsen.modes.grid import ModeArrays
+from coarsen.problem import build_constraint, build_grid, build_state
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = {"coarsening": ROOT / "runs" / "paper_coarsening.toml",
+           "experiment": ROOT / "runs" / "paper_experiment.toml"}
+ALPHA = 10.0
+BETA = 10.0
+ENGINE = {"rattle", "rattle_plain", "trig", "trig_ref", "trig_filt", "trig_comp", "suzuki",
+          "yoshida"}
+
+KERNELS = {"rattle": rattle.advance, "rattle_plain": rattle.advance_plain, "trig": trig.advance,
+           "trig_ref": trig.advance_ref, "trig_filt": trig.advance_filtered,
+           "trig_comp": trig.advance_composed,
+           "suzuki": compose.advance, "yoshida": compose.advance_yoshida}
+
+FULL = {
+    "rattle": [2.0, 1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175, 0.125, 0.088, 0.0625, 0.044, 0.031,
+               0.022, 0.0156, 0.011],
+    "rattle_plain": [0.35, 0.125, 0.044],
+    "trig": [4.0, 3.0, 2.0, 1.5, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175, 0.125, 0.088, 0.0625],
+    "trig_ref": [4.0, 2.0, 1.5, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175, 0.125, 0.0625],
+    "trig_filt": [4.0, 2.0, 1.5, 1.0, 0.5, 0.25, 0.125],
+    "trig_comp": [2.5, 2.0, 1.4, 1.0, 0.85, 0.7, 0.6, 0.5, 0.42, 0.35, 0.25, 0.175],
+    "suzuki": [3.0, 2.5, 2.0, 1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175, 0.125, 0.088],
+    "yoshida": [1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175],
+    "dop853": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
+    "dop853_bg": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
+    "rk45": [1e-5, 1e-6, 1e-7, 1e-8],
+    "rk45_bg": [1e-5, 1e-6, 1e-7, 1e-8],
+    "radau_bg": [1e-5, 1e-7],
+    "bdf_bg": [1e-5, 1e-7],
+    "ida_bg": [1e-5, 1e-7, 1e-9],
+}
+QUICK = {
+    "rattle": [1.0, 0.35, 0.125, 0.044],
+    "rattle_plain": [0.35],
+    "trig": [2.0, 1.0, 0.35, 0.125],
+    "trig_ref": [2.0, 0.35],
+    "trig_filt": [2.0, 0.35],
+    "trig_comp": [2.0, 1.0, 0.7, 0.5, 0.35],
+    "suzuki": [2.5, 1.4, 0.7, 0.35, 0.175],
+    "yoshida": [0.35],
+    "dop853": [1e-7],
+    "dop853_bg": [1e-5, 1e-7],
+    "rk45": [1e-6],
+    "rk45_bg": [1e-6],
+    "radau_bg": [1e-4],
+    "bdf_bg": [1e-4],
+    "ida_bg": [1e-5],
+}
+REF_H_OMEGA = 0.05
+
+
+@dataclass
+class Problem:
+    name: str
+    grid: object
+    coef: ModeArrays
+    con: object
+    t0: float
+    t1: float
+    a0: np.ndarray
+    v0: np.ndarray
+    P0: float
+
+
+def load_problem(name, t_end, dk=None):
+    data = tomllib.loads(CONFIGS[name].read_text())
+    data["time"]["t_end"] = t_end
+    if dk is not None:
+        data["grid"]["dk"] = dk
+    cfg = parse_config(data)
+    st = build_state(cfg)
+    grid = build_grid(cfg)
+    return Problem(name, grid, ModeArrays.of(grid), build_constraint(cfg), cfg.time.t0, t_end,
+                   st.a.copy(), st.v.copy(), st.P)
+
+
+class Failure(Exception):
+    pass
+
+
+class Timeout(Exception):
+    pass
+
+
+# ---------------------------------------------------------------- engine kernels
+
+def run_kernel(method, prob, h_omega):
+    kern = KERNELS[method]
+    nsteps = int(math.ceil((prob.t1 - prob.t0) * prob.grid.k_max ** 2.5 / h_omega))
+    h = (prob.t1 - prob.t0) / nsteps
+    a = prob.a0.copy()
+    v = prob.v0.copy()
+    out = np.zeros(rattle.N_OUT)
+    c = prob.coef
+    kern(a, v, c.k3, c.k5, c.q2, c.q5, h, prob.t0, nsteps, prob.con.c0, prob.con.n, prob.P0, out)
+    info = {"steps": int(out[1])}
+    if out[0] == rattle.NO_REAL_ROOT:
+        raise Failure(f"no real multiplier at t={out[6]:.4g}")
+    if out[0] == rattle.NOT_FINITE or not np.all(np.isfinite(a)):
+        raise Failure(f"non-finite at t={out[6]:.4g}")
+    return a, v, info
+
+
+# ---------------------------------------------------------------- index-reduced ODE
+
+@nb.njit(cache=True, fastmath={"contract"})
+def _ode_rhs(t, y, k3, k5, q2, q5, q7, c0, n, alpha, beta, out):
+    N = k3.size
+    svv = 0.0
+    s7 = 0.0
+    s5 = 0.0
+    s2 = 0.0
+    sav = 0.0
+    for j in range(N):
+        a = y[j]
+        v = y[N + j]
+        a2 = a * a
+        svv += q2[j] * v * v
+        s7 += q7[j] * a2
+        s5 += q5[j] * a2
+        s2 += q2[j] * a2
+        sav += q2[j] * a * v
+    if n == 0.0:
+        C = c0
+        Cp = 0.0
+        Cpp = 0.0
+    else:
+        C = c0 * t ** n
+        Cp = n * c0 * t ** (n - 1.0)
+        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
+    g = s2 - C
+    gp = 2.0 * sav - Cp
+    P = (svv - s7 - 0.5 * Cpp + alpha * gp + 0.5 * beta * beta * g) / s5
+    for j in range(N):
+        out[j] = y[N + j]
+        out[N + j] = -(k5[j] + P * k3[j]) * y[j]
+    return P
+
+
+def _ode_functions(prob, baumgarte, deadline):
+    c = prob.coef
+    k = prob.grid.k
+    q7 = c.q5 * k * k
+    al, be = (ALPHA, BETA) if baumgarte else (0.0, 0.0)
+    c0, n = prob.con.c0, prob.con.n
+    N = k.size
+    ncall = [0]
+
+    def f(t, y):
+        ncall[0] += 1
+        if (ncall[0] & 63) == 0 and time.perf_counter() > deadline:
+            raise Timeout()
+        out = np.empty(2 * N)
+        _ode_rhs(t, y, c.k3, c.k5, c.q2, c.q5, q7, c0, n, al, be, out)
+        return out
+
+    import scipy.sparse as sp
+    rows = np.concatenate([np.arange(N), np.arange(N, 2 * N)])
+    cols = np.concatenate([np.arange(N, 2 * N), np.arange(N)])
+    tmp = np.empty(2 * N)
+
+    def jac(t, y):
+        P = _ode_rhs(t, y, c.k3, c.k5, c.q2, c.q5, q7, c0, n, al, be, tmp)
+        vals = np.concatenate([np.ones(N), -(c.k5 + P * c.k3)])
+        return sp.csc_matrix((vals, (rows, cols)), shape=(2 * N, 2 * N))
+
+    return f, jac, ncall
+
+
+def run_ivp(method, prob, rtol, cap):
+    from scipy.integrate import solve_ivp
+    scheme = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "bdf": "BDF"}[method.split("_")[0]]
+    baumgarte = method.endswith("_bg")
+    deadline = time.perf_counter() + cap
+    f, jac, ncall = _ode_functions(prob, baumgarte, deadline)
+    N = prob.grid.size
+    sa = float(np.max(np.abs(prob.a0)))
+    atol = np.concatenate([np.full(N, 1e-2 * rtol * sa),
+                           np.full(N, 1e-2 * rtol * sa * prob.grid.k_max ** 2.5)])
+    y0 = np.concatenate([prob.a0, prob.v0])
+    kw = {}
+    if scheme in ("Radau", "BDF"):
+        kw["jac"] = jac
+    try:
+        sol = solve_ivp(f, (prob.t0, prob.t1), y0, method=scheme, rtol=rtol, atol=atol,
+                        t_eval=[prob.t1], **kw)
+    except Timeout:
+        raise Failure(f"cap {cap:.0f}s reached ({ncall[0]} RHS calls)") from None
+    if not sol.success or sol.y.shape[1] == 0:
+        raise Failure(f"solver gave up: {sol.message}")
+    y = sol.y[:, -1]
+    if not np.all(np.isfinite(y)):
+        raise Failure("non-finite")
+    return y[:N], y[N:], {"steps": int(sol.t.size), "nfev": int(sol.nfev)}
+
+
+# ---------------------------------------------------------------- SUNDIALS IDA
+
+@nb.njit(cache=True, fastmath={"contract"})
+def _dae_res(t, y, yp, k3, k5, q2, q5, q7, c0, n, alpha, beta, res):
+    N = k3.size
+    svv = 0.0
+    s7 = 0.0
+    s5 = 0.0
+    s2 = 0.0
+    sav = 0.0
+    P = y[2 * N]
+    for j in range(N):
+        a = y[j]
+        v = y[N + j]
+        a2 = a * a
+        svv += q2[j] * v * v
+        s7 += q7[j] * a2
+        s5 += q5[j] * a2
+        s2 += q2[j] * a2
+        sav += q2[j] * a * v
+        res[j] = yp[j] - v
+        res[N + j] = yp[N + j] + (k5[j] + P * k3[j]) * a
+    if n == 0.0:
+        C = c0
+        Cp = 0.0
+        Cpp = 0.0
+    else:
+        C = c0 * t ** n
+        Cp = n * c0 * t ** (n - 1.0)
+        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
+    R = svv - s7 - 0.5 * Cpp + alpha * (2.0 * sav - Cp) + 0.5 * beta * beta * (s2 - C)
+    res[2 * N] = P - R / s5
+
+
+@nb.njit(cache=True, fastmath={"contract"})
+def _dae_jac_values(t, y, cj, k3, k5, q2, q5, q7, c0, n, alpha, beta, vals):
+    """Values in the COO order of ``_dae_pattern``."""
+    N = k3.size
+    svv = 0.0
+    s7 = 0.0
+    s5 = 0.0
+    s2 = 0.0
+    sav = 0.0
+    P = y[2 * N]
+    for j in range(N):
+        a = y[j]
+        v = y[N + j]
+        a2 = a * a
+        svv += q2[j] * v * v
+        s7 += q7[j] * a2
+        s5 += q5[j] * a2
+        s2 += q2[j] * a2
+        sav += q2[j] * a * v
+    if n == 0.0:
+        C = c0
+        Cp = 0.0
+        Cpp = 0.0
+    else:
+        C = c0 * t ** n
+        Cp = n * c0 * t ** (n - 1.0)
+        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
+    R = svv - s7 - 0.5 * Cpp + alpha * (2.0 * sav - Cp) + 0.5 * beta * beta * (s2 - C)
+    i = 0
+    for j in range(N):  # d res_a / d a = cj, d res_a / d v = -1
+        vals[i] = cj
+        vals[i + 1] = -1.0
+        i += 2
+    for j in range(N):  # d res_v / d a, d res_v / d v, d res_v / d P
+        vals[i] = k5[j] + P * k3[j]
+        vals[i + 1] = cj
+        vals[i + 2] = k3[j] * y[j]
+        i += 3
+    for j in range(N):  # last row: -d(R / s5)/d a_j, -d(R / s5)/d v_j
+        a = y[j]
+        v = y[N + j]
+        dRa = -2.0 * q7[j] * a + 2.0 * alpha * q2[j] * v + beta * beta * q2[j] * a
+        dRv = 2.0 * q2[j] * v + 2.0 * alpha * q2[j] * a
+        vals[i] = -(dRa / s5 - R / (s5 * s5) * 2.0 * q5[j] * a)
+        vals[i + 1] = -dRv / s5
+        i += 2
+    vals[i] = 1.0
+
+
+def _dae_pattern(N):
+    r = []
+    cc = []
+    ia = np.arange(N)
+    r += [ia, ia]
+    cc += [ia, N + ia]
+    r += [N + ia, N + ia, N + ia]
+    cc += [ia, N + ia, np.full(N, 2 * N)]
+    last = np.full(N, 2 * N)
+    r += [last, last]
+    cc += [ia, N + ia]
+    # interleave to match the value order of _dae_jac_values
+    rows = np.concatenate([np.stack([r[0], r[1]], 1).ravel(), np.stack([r[2], r[3], r[4]], 1).ravel(),
+                           np.stack([r[5], r[6]], 1).ravel(), [2 * N]])
+    cols = np.concatenate([np.stack([cc[0], cc[1]], 1).ravel(),
+                           np.stack([cc[2], cc[3], cc[4]], 1).ravel(),
+                           np.stack([cc[5], cc[6]], 1).ravel(), [2 * N]])
+    return rows, cols
+
+
+def run_ida(method, prob, rtol, cap):
+    import scipy.sparse as sp
+    from sksundae.ida import IDA
+    c = prob.coef
+    k = prob.grid.k
+    q7 = c.q5 * k * k
+    N = k.size
+    c0, n = prob.con.c0, prob.con.n
+    rows, cols = _dae_pattern(N)
+    coo = sp.coo_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)),
+                        shape=(2 * N + 1, 2 * N + 1))
+    csc = coo.tocsc()
+    csc.sort_indices()
+    perm = (csc.data - 1).astype(np.int64)  # CSC position -> COO index
+    pattern = sp.csc_matrix((np.ones(rows.size), csc.indices, csc.indptr), shape=csc.shape)
+    vals = np.empty(rows.size)
+    deadline = time.perf_counter() + cap
+    ncall = [0]
+
+    def resfn(t, y, yp, res):
+        ncall[0] += 1
+        _dae_res(t, y, yp, c.k3, c.k5, c.q2, c.q5, q7, c0, n, ALPHA, BETA, res)
+
+    def jacfn(t, y, yp, res, cj, JJ):
+        _dae_jac_values(t, y, cj, c.k3, c.k5, c.q2, c.q5, q7, c0, n, ALPHA, BETA, vals)
+        JJ[:] = vals[perm]
+
+    sa = float(np.max(np.abs(prob.a0)))
+    atol = np.concatenate([np.full(N, 1e-2 * rtol * sa),
+                           np.full(N, 1e-2 * rtol * sa * prob.grid.k_max ** 2.5),
+                           [1e-2 * rtol * max(abs(prob.P0), 1.0)]])
+    y0 = np.concatenate([prob.a0, prob.v0, [prob.P0]])
+    yp0 = np.concatenate([prob.v0, -(c.k5 + prob.P0 * c.k3) * prob.a0, [0.0]])
+    import warnings
+    warnings.filterwarnings("ignore", message="Custom sparse Jacobian approximation")
+    solver = IDA(resfn, jacfn=jacfn, sparsity=pattern, linsolver="sparse", rtol=rtol, atol=atol,
+                 algebraic_idx=[2 * N], max_num_steps=10 ** 7)
+    # step by step (solve() with a 2-point span would store every internal step: GBs here),
+    # checking the wall-time cap between steps
+    sol = solver.init_step(prob.t0, y0, yp0)
+    steps = 0
+    while True:
+        sol = solver.step(prob.t1, method="onestep", tstop=prob.t1)
+        steps += 1
+        if not sol.success:
+            raise Failure(f"IDA gave up at t={float(np.ravel(sol.t)[-1]):.4g}: {sol.message}")
+        if float(np.ravel(sol.t)[-1]) >= prob.t1 * (1 - 1e-14) + 1e-300:
+            break
+        if time.perf_counter() > deadline:
+            raise Failure(f"cap {cap:.0f}s reached at t={float(np.ravel(sol.t)[-1]):.4g} "
+                          f"({steps} steps)")
+    y = np.asarray(sol.y).reshape(-1)[-(2 * N + 1):]
+    if not np.all(np.isfinite(y)):
+        raise Failure("non-finite")
+    return y[:N], y[N:2 * N], {"steps": steps, "nfev": ncall[0]}
+
+
+# ---------------------------------------------------------------- driver
+
+def run_method(method, prob, setting, cap):
+    if method in KERNELS:
+        return run_kernel(method, prob, setting)
+    if method.startswith("ida"):
+        return run_ida(method, prob, setting, cap)
+    return run_ivp(method, prob, setting, cap)
+
+
+def warm_up(methods):
+    """Compile every numba function on a tiny problem (numba caches to disk as well)."""
+    prob = load_problem("experiment", 0.11, dk=0.5)
+    for m in methods:
+        try:
+            run_method(m, prob, 0.35 if m in KERNELS else 1e-3, 30.0)
+        except Failure:
+            pass
+
+
+def errors(prob, a, ref_a, ref_kstar):
+    ks = dg.dominant_wavenumber(prob.grid.k, a)
+    return abs(ks / ref_kstar - 1.0), float(np.linalg.norm(a - ref_a) / np.linalg.norm(ref_a))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--problems", default="coarsening,experiment")
+    ap.add_argument("--methods", default=None, help="comma list (default: all)")
+    ap.add_argument("--t-end", type=float, default=10.0)
+    ap.add_argument("--cap", type=float, default=None, help="wall-time cap per run, s")
+    ap.add_argument("--repeats", type=int, default=None)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table = QUICK if args.quick else FULL
+    methods = args.methods.split(",") if args.methods else list(table)
+    try:
+        import sksundae  # noqa: F401
+    except ImportError:
+        print("scikit-sundae not installed: skipping ida_bg", file=sys.stderr)
+        methods = [m for m in methods if not m.startswith("ida")]
+    cap = args.cap if args.cap is not None else (8.0 if args.quick else 60.0)
+    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
+    slow = 1.0 if args.quick else 5.0
+    dk = 0.01 if args.quick else None
+    t_start = time.perf_counter()
+    warm_up(methods + ["suzuki"])
+    rows = []
+    for pname in args.problems.split(","):
+        prob = load_problem(pname, args.t_end, dk)
+        print(f"== {pname}: N = {prob.grid.size}, t = {prob.t0} .. {prob.t1}, "
+              f"omega_max = {prob.grid.k_max ** 2.5:.1f}", flush=True)
+        t = time.perf_counter()
+        ref_a, _, _ = run_kernel("suzuki", prob, REF_H_OMEGA)
+        t_ref = time.perf_counter() - t
+        chk_a, _, _ = run_kernel("suzuki", prob, 2 * REF_H_OMEGA)
+        ref_k = dg.dominant_wavenumber(prob.grid.k, ref_a)
+        ek, es = errors(prob, chk_a, ref_a, ref_k)
+        ref_row = dict(method="reference", problem=pname,
+                       setting=f"suzuki h_omega={REF_H_OMEGA} (error est. |x(h)-x(2h)|/15; "
+                               f"k*={ref_k:.10g})",
+                       kstar_error=ek / 15, spectrum_error=es / 15, seconds=t_ref,
+                       status="ok", constraint=dg.constraint_residual(prob.grid, ref_a,
+                                                                      prob.con.value(prob.t1)),
+                       steps="", nfev="")
+        rows.append(ref_row)
+        chk2, _, _ = run_kernel("trig_comp", prob, 2 * REF_H_OMEGA)
+        ek2, es2 = errors(prob, chk2, ref_a, ref_k)
+        rows.append(dict(method="reference_check", problem=pname,
+                         setting=f"trig_comp h_omega={2 * REF_H_OMEGA} against the reference",
+                         kstar_error=ek2, spectrum_error=es2, seconds=math.nan, status="ok",
+                         constraint=math.nan, steps="", nfev=""))
+        print(f"   independent check (trig_comp at {2 * REF_H_OMEGA}): k* {ek2:.2e}, "
+              f"spectrum {es2:.2e}", flush=True)
+        print(f"   reference k*({prob.t1}) = {ref_k:.10g}, est. error k* {ek / 15:.2e}, "
+              f"spectrum {es / 15:.2e}, {t_ref:.1f} s", flush=True)
+        for m in methods:
+            for s in table[m]:
+                label = f"h_omega={s:g}" if m in KERNELS else f"rtol={s:g}"
+                times = []
+                status = "ok"
+                info = {}
+                try:
+                    for r in range(repeats):
+                        t = time.perf_counter()
+                        a, v, info = run_method(m, prob, s, cap)
+                        times.append(time.perf_counter() - t)
+                        if times[-1] > slow:
+                            break
+                    ek, es = errors(prob, a, ref_a, ref_k)
+                    if not (np.isfinite(ek) and np.isfinite(es)):
+                        raise Failure("non-finite result")
+                    cres = dg.constraint_residual(prob.grid, a, prob.con.value(prob.t1))
+                except Failure as exc:
+                    times.append(time.perf_counter() - t)
+                    status = f"FAILED: {exc}"
+                    ek = es = math.inf
+                    cres = math.nan
+                sec = statistics.median(times)
+                setting = label if status == "ok" else f"{label} {status}"
+                rows.append(dict(method=m, problem=pname, setting=setting, kstar_error=ek,
+                                 spectrum_error=es, seconds=sec, status=status, constraint=cres,
+                                 steps=info.get("steps", ""), nfev=info.get("nfev", "")))
+                print(f"   {m:12s} {label:16s} k* {ek:9.2e}  a {es:9.2e}  {sec:8.3f} s  "
+                      f"(A2) {cres:8.1e}  {status if status != 'ok' else ''}", flush=True)
+    write(out, rows)
+    summary = summarise(rows, args.problems.split(","))
+    (out / "summary.txt").write_text(summary)
+    print(summary)
+    chart(out, rows, args.problems.split(","))
+    print(f"total {time.perf_counter() - t_start:.0f} s; wrote {out}/work_precision.csv, "
+          f"work_precision_detail.csv, work_precision.png, summary.txt")
+
+
+def write(out, rows):
+    with open(out / "work_precision.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "problem", "setting", "kstar_error", "spectrum_error", "seconds"])
+        for r in rows:
+            w.writerow([r["method"], r["problem"], r["setting"], f"{r['kstar_error']:.6g}",
+                        f"{r['spectrum_error']:.6g}", f"{r['seconds']:.6g}"])
+    with open(out / "work_precision_detail.csv", "w", newline="") as f:
+        keys = ["method", "problem", "setting", "kstar_error", "spectrum_error", "seconds",
+                "status", "constraint", "steps", "nfev"]
+        w = csv.DictWriter(f, keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r[k] for k in keys})
+
+
+def summarise(rows, problems):
+    lines = []
+    for p in problems:
+        for col, target, what in (("kstar_error", 1e-4, "k*"), ("spectrum_error", 1e-3, "a(t_end)")):
+            lines.append(f"{p}: fastest run with relative error of {what} <= {target:g}")
+            best = {}
+            for r in rows:
+                if r["problem"] != p or r["method"].startswith("reference") or r["status"] != "ok":
+                    continue
+                if r[col] <= target and (r["method"] not in best
+                                         or r["seconds"] < best[r["method"]]["seconds"]):
+                    best[r["method"]] = r
+            for m in dict.fromkeys(r["method"] for r in rows if not r["method"].startswith("reference")):
+                if m in best:
+                    b = best[m]
+                    lines.append(f"  {m:13s} {b['seconds']:9.3f} s  ({b['setting']}, error {b[col]:.2e})")
+                else:
+                    lines.append(f"  {m:13s}   not reached")
+            eng = [b for m, b in best.items() if m in ENGINE]
+            peer = [b for m, b in best.items() if m not in ENGINE]
+            if eng and peer:
+                e = min(eng, key=lambda b: b["seconds"])
+                q = min(peer, key=lambda b: b["seconds"])
+                lines.append(f"  speed-up of the best engine method ({e['method']}, {e['seconds']:.3f} s) "
+                             f"over the best peer ({q['method']}, {q['seconds']:.3f} s): "
+                             f"{q['seconds'] / e['seconds']:.1f}x")
+            elif eng:
+                e = min(eng, key=lambda b: b["seconds"])
+                lines.append(f"  best engine method {e['method']} {e['seconds']:.3f} s; no peer reached it")
+            lines.append("")
+    return "\n".join(lines)
+
+
+def chart(out, rows, problems):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    methods = list(dict.fromkeys(r["method"] for r in rows if not r["method"].startswith("reference")))
+    cmap = plt.get_cmap("tab20")
+    style = {m: (cmap(i % 20), "o^sDv<>ph*Xd8P"[i % 14]) for i, m in enumerate(methods)}
+    fig, axes = plt.subplots(len(problems), 2, figsize=(13, 5.2 * len(problems)), squeeze=False)
+    for i, p in enumerate(problems):
+        for j, (col, target, what) in enumerate((("kstar_error", 1e-4, "k*(t_end)"),
+                                                 ("spectrum_error", 1e-3, "spectrum a(t_end)"))):
+            ax = axes[i, j]
+            pr = [r for r in rows if r["problem"] == p]
+            ok = [r for r in pr if r["status"] == "ok" and not r["method"].startswith("reference")]
+            finite = [r[col] for r in ok if r[col] > 0]
+            top = max(finite + [1.0]) * 3
+            bottom = min(finite + [1e-12]) / 3
+            for m in methods:
+                pts = sorted((r["seconds"], max(r[col], bottom)) for r in ok if r["method"] == m)
+                if pts:
+                    x, y = zip(*pts)
+                    ax.loglog(x, y, marker=style[m][1], color=style[m][0], label=m,
+                              ls="-" if m in ENGINE else "--", ms=5)
+                fails = [r["seconds"] for r in pr if r["method"] == m and r["status"] != "ok"]
+                if fails:
+                    ax.scatter(fails, [top] * len(fails), marker="x", color="red", s=60, zorder=5)
+                    ax.scatter(fails, [top] * len(fails), marker=style[m][1], facecolor="none",
+                               edgecolor=style[m][0], s=90, zorder=5)
+            ref = [r for r in pr if r["method"] == "reference"]
+            if ref:
+                ax.axhline(max(ref[0][col], bottom), color="grey", lw=1, ls=":",
+                           label="reference's own error (est.)")
+            ax.axhline(target, color="k", lw=0.8, ls="-.")
+            ax.set_ylim(bottom, top * 2)
+            ax.set_xlabel("wall time [s] (one core, median of repeats)")
+            ax.set_ylabel(f"relative error of {what}")
+            ax.set_title(f"{p}: {what}  (red x at top = failure)")
+            ax.grid(True, which="both", alpha=0.3)
+            if i == 0 and j == 1:
+                ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "work_precision.png", dpi=110)
+
+
+if __name__ == "__main__":
+    main()
