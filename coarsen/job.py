@@ -130,6 +130,7 @@ def restore_state(c: dict) -> ModeState:
     return ModeState(grid, np.array(c["a"], dtype=np.float64), np.array(c["v"], dtype=np.float64),
                      t_start=float(c["t_start"]), h=float(c["h"]), step=int(c["step"]),
                      P=float(c["P"]), work=float(c["work"]), energy0=float(c["energy0"]),
+                     P_integral=float(c["P_integral"]),
                      extra={k: np.array(v) for k, v in c["extra"].items()})
 
 

@@ -28,15 +28,22 @@ class Handler(Protocol):
     def on_finish(self, state: ModeState) -> None: ...
 
 
-def diagnose(state: ModeState, constraint: Constraint) -> dict:
-    """One row of the time series for the current state."""
+def diagnose(state: ModeState, constraint: Constraint, last=None) -> dict:
+    """One row of the time series for the current state; ``last`` = (t, int P dt) at the
+    previous output gives P_mean, the time average of P since then."""
     g, a, v, t = state.grid, state.a, state.v, state.t
     E = diagnostics.energy(g, a, v)
     C = constraint.value(t)
     rate = constraint.rate(t)
+    if last is not None and t > last[0]:
+        P_mean = (state.P_integral - last[1]) / (t - last[0])
+    else:
+        P_mean = state.P
     return {
         "t": t,
         "P": state.P,
+        "P_mean": P_mean,
+        "P_integral": state.P_integral,
         "kstar": diagnostics.dominant_wavenumber(g.k, a),
         "energy": E,
         "energy_balance_residual": (E - state.energy0 + state.work) / abs(state.energy0),
@@ -69,6 +76,7 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     output the remesher may move the state to a new grid; then handlers may checkpoint, so a
     checkpoint taken after output i resumes exactly with ``start = i + 1``."""
     stepper = stepper_factory(state.grid, constraint)
+    last = (state.t, state.P_integral)
     try:
         for i in range(start, len(times)):
             t_target, spectrum = times[i], spectra[i]
@@ -76,7 +84,8 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
             if n == 0 and i > 0:
                 continue  # two output times on the same step: one row
             stepper.advance(state, n)
-            row = diagnose(state, constraint)
+            row = diagnose(state, constraint, last)
+            last = (state.t, state.P_integral)
             if not row["constraint_residual"] <= DRIFT_TOLERANCE:
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "

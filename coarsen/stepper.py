@@ -31,6 +31,7 @@ class ModeState:
     P: float            # multiplier at time t
     work: float         # int_{t0}^{t} (P/2) C'(s) ds
     energy0: float      # E(t0), reference of the energy balance
+    P_integral: float = 0.0  # int_{t0}^{t} P dt (its differences give the time-averaged P)
     extra: dict = field(default_factory=dict)  # arrays a remesher needs to continue exactly
 
     @property
@@ -68,6 +69,7 @@ class RattleStepper:
         if done > 0:
             state.P = float(out[2])
             state.work += float(out[4])
+            state.P_integral += float(out[7])
         status = int(out[0])
         if status == rattle.NO_REAL_ROOT:
             raise NumericalFailure(

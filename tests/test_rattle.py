@@ -164,3 +164,33 @@ def test_nan_stops_the_run():
     s.a[3] = np.nan
     with pytest.raises(NumericalFailure):
         RattleStepper(s.grid, c).advance(s, 10)
+
+
+def test_time_averaged_multiplier_matches_the_closed_form():
+    """P_mean between outputs is int P dt / dt; for one mode with n = 3/2,
+    int P dt = -k^2 dt + c (1/t2 - 1/t1) with c = (n/2)(n/2 - 1)/k^3."""
+    from coarsen import runner
+
+    k, w, n, t0 = 1.3, 0.5, 1.5, 1.0
+    grid = ModeGrid(np.array([k]), np.array([w]))
+    c = Constraint(n=n)
+    a0 = np.array([np.sqrt(c.value(t0) / (w * k * k))])
+    v0 = a0 * c.rate(t0) / (2 * c.value(t0))
+    rows = []
+
+    class Keep:
+        def on_output(self, s, row, spectrum):
+            rows.append(row)
+
+        def after_output(self, *args):
+            pass
+
+        on_failure = on_finish = after_output
+
+    s = initial_state(grid, a0, v0, c, t0, 1e-3)
+    runner.run(s, c, [1.0, 1.5, 2.5, 4.0], [False] * 4, handlers=[Keep()])
+    cc = (n / 2) * (n / 2 - 1) / k ** 3
+    for r0, r1 in zip(rows[:-1], rows[1:]):
+        t1, t2 = r0["t"], r1["t"]
+        exact = (-k * k * (t2 - t1) + cc * (1 / t2 - 1 / t1)) / (t2 - t1)
+        assert r1["P_mean"] == pytest.approx(exact, rel=1e-6)

@@ -7,7 +7,7 @@ Layout (schema ``coarsen-run/2``):
                           sequence (checkpoint number), checksum (SHA-256, see io.checkpoint)
     /series/<name>        1-D float64, one entry per output time; names in SERIES
     /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; datasets k, a, v
-    /checkpoint           attrs t_start, h, step, P, work, energy0, next_output (index of the
+    /checkpoint           attrs t_start, h, step, P, work, energy0, P_integral, next_output (index of the
                           next output time), n_rows, n_spectra (rows and spectra written when
                           it was taken), wall_seconds;
                           datasets k, w, a, v; group extra/ (state of a remesher, if any)
@@ -27,9 +27,9 @@ from coarsen import __version__
 from coarsen.io import checkpoint as ckpt
 
 SCHEMA = "coarsen-run/2"
-SERIES = ("t", "P", "kstar", "energy", "energy_balance_residual", "constraint_residual",
-          "constraint_rate_residual", "n_modes", "step")
-STATE_SCALARS = ("t_start", "h", "step", "P", "work", "energy0")
+SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_residual",
+          "constraint_residual", "constraint_rate_residual", "n_modes", "step")
+STATE_SCALARS = ("t_start", "h", "step", "P", "work", "energy0", "P_integral")
 
 
 @dataclass

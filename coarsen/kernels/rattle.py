@@ -47,7 +47,7 @@ MAX_H_OMEGA = 2.0
 """Linear stability limit of Stoermer-Verlet for the stiffest mode."""
 
 OK, NO_REAL_ROOT, NOT_FINITE = 0, 1, 2
-N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, unused]
+N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, int P dt]
 
 _FM = {"reassoc", "contract", "nsz"}  # vectorise the sums; keep NaN/Inf semantics for checks
 
@@ -151,6 +151,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     P_prev = P_start
     Cp_prev = _targets(t_start, c0, n)[1]
     work = 0.0
+    P_int = 0.0
     status = OK
     done = 0
     for s in range(nsteps + 1):
@@ -164,6 +165,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
             P_s = 0.5 * (mu + new_lam) if status == OK else mu
             Cp_s = _targets(t_s, c0, n)[1]
             work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_int += 0.5 * h * (P_prev + P_s)
             P_prev = P_s
             Cp_prev = Cp_s
             done = s
@@ -180,6 +182,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     out[2] = P_prev
     out[3] = lam
     out[4] = work
+    out[7] = P_int
 
 
 @nb.njit(fastmath=_FM, cache=True)
@@ -190,6 +193,7 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
     P_prev = P_start
     Cp_prev = _targets(t_start, c0, n)[1]
     work = 0.0
+    P_int = 0.0
     status = OK
     done = 0
     lam = 0.0
@@ -220,6 +224,7 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
             P_s = 0.5 * (mu + new_lam) if ok else mu
             Cp_s = _targets(t_s, c0, n)[1]
             work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_int += 0.5 * h * (P_prev + P_s)
             P_prev = P_s
             Cp_prev = Cp_s
             done = s
@@ -254,3 +259,4 @@ def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
     out[2] = P_prev
     out[3] = lam
     out[4] = work
+    out[7] = P_int
