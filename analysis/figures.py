@@ -1,0 +1,204 @@
+"""The study's figures and their numbers, from run files.
+
+    python analysis/figures.py --coarsening RUN.h5 [--experiment RUN.h5]
+        [--universality A.h5 B.h5 ...] [--error-bar 1e-3] [--t-fit 1e3] --out DIR
+
+Writes DIR/*.png and DIR/figures.json:
+  kstar.png         k* t^(2/5) against log10(log10 t), and k* against t with the t^(-2/5) line
+  multiplier.png    -P and -P t^(4/5) against t: raw (instantaneous, sampled at the outputs)
+                    and smoothed (P_mean: the exact time average of P over each output interval)
+  spectra.png       a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10
+  wavelength.png    2 pi / k* against t for the n = 3/2 run, with the t^(2/5) slope
+  conservation.png  n = 0 energy error and the constraint residual over the run
+  universality.png  k* t^(2/5) of several runs (different initial spectra) on one plot
+figures.json holds k* t^(2/5) and P_mean t^(4/5) at each decade (with the error bar), and the
+drift test's verdict (coarsen.drift) for both over t >= --t-fit.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from coarsen.drift import GAMMA, drift_test  # noqa: E402
+from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
+
+
+def at_decades(s, rel_err):
+    t = s["t"]
+    out = []
+    for d in range(0, int(np.floor(np.log10(t[-1]))) + 1):
+        if t[-1] < 10.0 ** d * 0.999:
+            continue
+        i = int(np.argmin(np.abs(np.log10(np.maximum(t, 1e-300)) - d)))
+        ks = s["kstar"][i] * t[i] ** 0.4
+        ps = s["P_mean"][i] * t[i] ** 0.8
+        out.append({"t": float(t[i]), "kstar_t25": float(ks), "kstar_t25_err": float(abs(ks) * rel_err),
+                    "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err)})
+    return out
+
+
+def fig_kstar(s, path):
+    t, k = s["t"], s["kstar"]
+    m = t > 1.0
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    ax[0].plot(np.log10(np.log10(t[m])), k[m] * t[m] ** 0.4, ".-")
+    ax[0].set_xlabel("log10(log10 t)")
+    ax[0].set_ylabel("k* t^(2/5)")
+    ax[0].set_title("compensated dominant wavenumber")
+    p = t > 0
+    ax[1].loglog(t[p], k[p], label="k*")
+    ref = k[p][-1] * (t[p] / t[p][-1]) ** -0.4
+    ax[1].loglog(t[p], ref, "--", label="t^(-2/5)")
+    ax[1].set_xlabel("t")
+    ax[1].set_ylabel("k*")
+    ax[1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def fig_multiplier(s, path):
+    t = s["t"]
+    p = t > 0
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    for y, lab, sty in ((-s["P"], "raw P (at outputs)", "-"), (-s["P_mean"], "P_mean (time average)", "-")):
+        ax[0].semilogx(t[p], y[p], sty, label=lab, lw=1)
+        ax[1].semilogx(t[p], y[p] * t[p] ** 0.8, sty, label=lab, lw=1)
+    ax[0].set_ylabel("-P")
+    ax[1].set_ylabel("-P t^(4/5)")
+    for a in ax:
+        a.set_xlabel("t")
+        a.legend()
+    lo, hi = np.percentile(-s["P_mean"][p] * t[p] ** 0.8, [2, 98])
+    ax[1].set_ylim(lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo))
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def fig_spectra(spectra, path):
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    times = np.array([s["t"] for s in spectra])
+    chosen = [int(np.argmin(np.abs(np.log10(np.maximum(times, 1e-300)) - d)))
+              for d in (2, 4, 6, 8, 10) if times.max() >= 10.0 ** d * 0.5]
+    for i in dict.fromkeys(chosen or [len(spectra) - 1]):  # the last snapshot if none reach 1e2
+        s = spectra[i]
+        a = np.abs(s["a"])
+        i = int(np.argmax(a))
+        ax.loglog(s["k"] / s["kstar"], a / a[i], label=f"t = {s['t']:.3g}")
+    ax.set_xlabel("k / k*")
+    ax.set_ylabel("|a_k| / |a_k*|")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def fig_wavelength(s, path):
+    t = s["t"]
+    lam = 2 * np.pi / s["kstar"]
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.loglog(t, lam, label="2 pi / k*")
+    ax.loglog(t, lam[-1] * (t / t[-1]) ** 0.4, "--", label="t^(2/5)")
+    ax.set_xlabel("t")
+    ax.set_ylabel("wavelength")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def fig_conservation(s, path):
+    t = s["t"]
+    p = t > 0
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ax.loglog(t[p], np.abs(s["energy_balance_residual"][p]) + 1e-300, label="|energy balance| / E0")
+    ax.loglog(t[p], s["constraint_residual"][p] + 1e-300, label="constraint residual")
+    ax.set_xlabel("t")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def fig_universality(files, path):
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for f in files:
+        s = read_series(f)
+        m = s["t"] > 1.0
+        ax.plot(np.log10(np.log10(s["t"][m])), s["kstar"][m] * s["t"][m] ** 0.4, label=Path(f).stem)
+    ax.set_xlabel("log10(log10 t)")
+    ax.set_ylabel("k* t^(2/5)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def verdicts(s, t_fit, rel_err):
+    if t_fit <= 10:
+        raise SystemExit(f"--t-fit = {t_fit} must be > 10 (the laws use log10 log10 t > 0)")
+    m = s["t"] >= t_fit
+    out = {}
+    for key, y, gamma in (("kstar", s["kstar"] * s["t"] ** 0.4, GAMMA["kstar"]),
+                          ("P", -s["P_mean"] * s["t"] ** 0.8, GAMMA["P"])):
+        if m.sum() < 4:
+            out[key] = "not enough late-time points"
+            continue
+        v = drift_test(s["t"][m], y[m], rel_err * np.abs(y[m]), gamma=gamma)
+        out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
+                    "akaike_weights": v.akaike_weights,
+                    "fits": {k: {"params": f.params, "errors": f.errors, "chi2": f.chi2,
+                                 "aic": f.aic, "bic": f.bic} for k, f in v.fits.items()}}
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--coarsening", required=True)
+    ap.add_argument("--experiment")
+    ap.add_argument("--universality", nargs="*", default=[])
+    ap.add_argument("--error-bar", type=float, default=1e-3,
+                    help="relative numerical error of k* and P_mean (from the convergence study)")
+    ap.add_argument("--t-fit", type=float, default=1e3, help="fit the drift over t >= this")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = read_series(args.coarsening)
+    fig_kstar(s, out / "kstar.png")
+    fig_multiplier(s, out / "multiplier.png")
+    fig_spectra(read_spectra(args.coarsening), out / "spectra.png")
+    fig_conservation(s, out / "conservation.png")
+    numbers = {"coarsening": args.coarsening, "error_bar": args.error_bar,
+               "decades": at_decades(s, args.error_bar),
+               "drift": verdicts(s, args.t_fit, args.error_bar)}
+    if args.experiment:
+        e = read_series(args.experiment)
+        fig_wavelength(e, out / "wavelength.png")
+        numbers["experiment_decades"] = at_decades(e, args.error_bar)
+    if args.universality:
+        fig_universality([args.coarsening, *args.universality], out / "universality.png")
+        numbers["universality"] = {}
+        for f in args.universality:
+            u = read_series(f)
+            numbers["universality"][f] = {"decades": at_decades(u, args.error_bar),
+                                          "drift": verdicts(u, args.t_fit, args.error_bar)}
+    (out / "figures.json").write_text(json.dumps(numbers, indent=1))
+    for d in numbers["decades"]:
+        print(f"t = {d['t']:<10.3g} k* t^(2/5) = {d['kstar_t25']:.5f} +- {d['kstar_t25_err']:.1e}   "
+              f"P_mean t^(4/5) = {d['P_mean_t45']:.5f}")
+    for key, v in numbers["drift"].items():
+        print(f"drift test ({key}): {v['summary'] if isinstance(v, dict) else v}")
+
+
+if __name__ == "__main__":
+    main()
