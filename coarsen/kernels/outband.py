@@ -1,0 +1,191 @@
+"""RATTLE for the resolved band coupled to an averaged (adiabatic) out-band.
+
+The modes above the resolved band are stable, nearly free oscillators a_k'' = -Omega_k^2 a_k with
+Omega_k^2 = k^5 + P k^3 and P slowly varying on their time scale. Their action
+J_k = (a_k'^2 + Omega_k^2 a_k^2) / (2 Omega_k) is an adiabatic invariant, so their phase-averaged
+share of the constraint is
+
+    S(P) = sum_out w k^2 <a^2> = sum_out w k^2 J_k / Omega_k(P)
+         = sum_m P^m s_m,   s_m = binom(-1/2, m) sum_out w k^2 J_k k^(-5/2 - 2m)
+
+(the series converges for |P| < min k_out^2; ``coarsen.remesh`` stores the moments s_m). The
+band then obeys (A2) with the effective target C_band(t) = C(t) - S(Pbar(t)), where Pbar is P
+low-pass filtered over a time tau (a few periods of the band's stiffest mode): the out-band
+responds adiabatically to the slow part of P; feeding it the raw multiplier would give P a
+spurious fast dynamics of its own. dC_band/dt = C'(t) - S'(Pbar) (P - Pbar) / tau.
+
+``advance_band`` is ``coarsen.kernels.rattle.advance`` (same fused single pass, same closed-form
+multipliers, same status codes) with that per-step target. With all s_m = 0 beyond s_0 it is a
+band with a frozen out-band share; with s = 0 it is the engine's RATTLE step for step.
+
+out = [status, steps done, P at the end, L of the last step, work int (P/2) C_band' dt,
+       discriminant (on failure), t of failure, Pbar at the end]
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK
+
+N_OUT = 8
+
+
+@nb.njit(cache=True)
+def share(smom, P):
+    """S(P) = sum_m s_m P^m and dS/dP (Horner)."""
+    m = smom.size
+    s = 0.0
+    d = 0.0
+    for i in range(m - 1, -1, -1):
+        d = d * P + s
+        s = s * P + smom[i]
+    return s, d
+
+
+_FM = {"reassoc", "contract", "nsz"}
+
+
+@nb.njit(fastmath=_FM, cache=True)
+def _sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
+    """One pass (as rattle._step_sums): finish the pending step, then the nine sums of the next."""
+    g = 0.5 * h * h
+    hh = 0.5 * h
+    s_cc = 0.0
+    s_bc = 0.0
+    s_bb = 0.0
+    s_be = 0.0
+    s_x = 0.0
+    s_cf = 0.0
+    r_bb = 0.0
+    r_bc = 0.0
+    r_cc = 0.0
+    for j in range(a.size):
+        aj = a[j]
+        vj = v[j]
+        s = 1.0 - g * k5[j]
+        if pending:
+            b = aj * s + h * vj
+            c = g * k3[j] * aj
+            e = vj - hh * k5[j] * (aj + b)
+            f = hh * k3[j] * aj * s
+            aj = b - lam * c
+            vj = e - lam * f - hh * mu * k3[j] * aj
+            a[j] = aj
+            v[j] = vj
+        b = aj * s + h * vj
+        c = g * k3[j] * aj
+        e = vj - hh * k5[j] * (aj + b)
+        f = hh * k3[j] * aj * s
+        qb = q2[j] * b
+        qc = q2[j] * c
+        s_cc += qc * c
+        s_bc += qb * c
+        s_bb += qb * b
+        s_be += qb * e
+        s_x += qb * f + qc * e
+        s_cf += qc * f
+        rb = q5[j] * b
+        r_bb += rb * b
+        r_bc += rb * c
+        r_cc += q5[j] * c * c
+    sums[0] = s_cc
+    sums[1] = s_bc
+    sums[2] = s_bb
+    sums[3] = s_be
+    sums[4] = s_x
+    sums[5] = s_cf
+    sums[6] = r_bb
+    sums[7] = r_bc
+    sums[8] = r_cc
+
+
+@nb.njit(cache=True)
+def _mult(sums, h, C, Cp):
+    A = sums[0]
+    B = sums[1]
+    D = sums[2] - C
+    disc = B * B - A * D
+    if not np.isfinite(disc):
+        return NOT_FINITE, 0.0, 0.0, disc
+    if disc < 0.0:
+        return NO_REAL_ROOT, 0.0, 0.0, disc
+    root = np.sqrt(disc)
+    lam = D / (B + root) if B >= 0.0 else D / (B - root)
+    num = sums[3] - lam * sums[4] + lam * lam * sums[5] - 0.5 * Cp
+    den = 0.5 * h * (sums[6] - 2.0 * lam * sums[7] + lam * lam * sums[8])
+    mu = num / den
+    if not (np.isfinite(lam) and np.isfinite(mu)):
+        return NOT_FINITE, lam, mu, disc
+    return OK, lam, mu, disc
+
+
+@nb.njit(cache=True)
+def _target(t, c0, n, smom, Pbar, Pin, tau):
+    """C_band(t) = C(t) - S(Pbar) and its rate C'(t) - S'(Pbar) (Pin - Pbar) / tau."""
+    if n == 0.0:
+        C = c0
+        Cp = 0.0
+    else:
+        C = c0 * t ** n
+        Cp = n * c0 * t ** (n - 1.0)
+    S0, S1 = share(smom, Pbar)
+    C -= S0
+    if tau > 0.0:
+        Cp -= S1 * (Pin - Pbar) / tau
+    return C, Cp
+
+
+@nb.njit(cache=True)
+def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start, smom,
+                 tau, out):
+    """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
+
+    Same fused single pass and look-ahead as ``rattle.advance``: P at a step time is reported
+    as (M_{s-1} + L_s)/2. The filter Pbar is driven by the velocity multiplier M of the last
+    step (its O(h) bias is far below the filter's own lag tau)."""
+    sums = np.empty(9)
+    lam = 0.0
+    mu = P_start
+    P_prev = P_start
+    Pbar = Pbar_start
+    relax = 1.0 - math.exp(-h / tau) if tau > 0.0 else 1.0
+    Cp_prev = _target(t_start, c0, n, smom, Pbar, P_start, tau)[1]
+    Cp_cur = Cp_prev
+    work = 0.0
+    status = OK
+    done = 0
+    for s in range(nsteps + 1):
+        t_s = t_start + s * h
+        t_next = t_s + h
+        _sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
+        Pbar_next = Pbar + relax * (mu - Pbar)
+        C, Cp = _target(t_next, c0, n, smom, Pbar_next, mu, tau)
+        status, new_lam, new_mu, disc = _mult(sums, h, C, Cp)
+        if s > 0:
+            P_s = 0.5 * (mu + new_lam) if status == OK else mu
+            Cp_s = Cp_cur
+            work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_prev = P_s
+            Cp_prev = Cp_s
+            done = s
+        if s == nsteps:
+            status = OK
+            break
+        if status != OK:
+            out[5] = disc
+            out[6] = t_next
+            break
+        lam = new_lam
+        mu = new_mu
+        Pbar = Pbar_next
+        Cp_cur = Cp
+    out[0] = status
+    out[1] = done
+    out[2] = P_prev
+    out[3] = lam
+    out[4] = work
+    out[7] = Pbar
