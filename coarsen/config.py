@@ -3,7 +3,8 @@
 A config has five tables; every key is optional except where noted, and unknown keys are errors.
 
     [grid]        kind = "uniform" (dk, k_max) | "geometric" (k_min, k_max, n_modes)
-    [initial]     kind = "uniform" | "random_phase" | "file";  k_cut, amplitude, seed, file,
+    [initial]     kind = "uniform" | "random_phase" | "file";  k_cut, amplitude, seed, file
+                  (text k a [v], .npz, or a run file .h5 with snapshot = index),
                   velocity = "rest" | "consistent" | "oscillator"
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
@@ -70,6 +71,7 @@ class InitialConfig(BaseModel):
     velocity: Literal["rest", "consistent", "oscillator"] = "rest"
     seed: Optional[int] = Field(default=None, ge=0)
     file: Optional[str] = None
+    snapshot: int = -1  # with an .h5 run file as initial.file: which spectrum (-1 = last)
 
     @model_validator(mode="after")
     def _complete(self):

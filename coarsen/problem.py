@@ -34,7 +34,7 @@ def initial_spectrum(cfg: RunConfig, grid: ModeGrid, constraint: Constraint):
         v = (-ini.amplitude * grid.k ** 2.5 * np.sin(phi) * (a != 0)
              if ini.velocity == "oscillator" else np.zeros_like(a))
     else:
-        k, a_file, v_file = initial.read_spectrum(ini.file)
+        k, a_file, v_file = initial.read_spectrum(ini.file, ini.snapshot)
         a = initial.interpolate(grid, k, a_file)
         v = initial.interpolate(grid, k, v_file) if v_file is not None else np.zeros_like(a)
     if ini.velocity == "consistent":

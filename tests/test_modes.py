@@ -91,3 +91,31 @@ def test_constraint_derivatives_match_finite_differences():
     assert c.accel(t) == pytest.approx((c.rate(t + d) - c.rate(t - d)) / (2 * d), rel=1e-6)
     with pytest.raises(ValueError, match="n = -1"):
         Constraint(n=-1)
+
+
+def test_config_initial_spectra_from_files_and_seeds(tmp_path):
+    from coarsen import problem
+    from coarsen.config import parse_config
+    from coarsen.job import run_to_file
+
+    base = {"grid": {"dk": 0.05, "k_max": 4.0}, "time": {"t_end": 1.0}}
+    k = np.linspace(0.0, 3.0, 31)
+    np.savetxt(tmp_path / "s.txt", np.column_stack([k, np.exp(-k), 0 * k]))
+    cfg = parse_config({**base, "initial": {"kind": "file", "file": str(tmp_path / "s.txt")}})
+    s = problem.build_state(cfg)
+    inside = s.grid.k <= 3.0
+    ratio = s.a[inside] / np.exp(-s.grid.k[inside])  # interpolated, then scaled onto (A2)
+    assert np.allclose(ratio, ratio[0], rtol=2e-3) and np.all(s.a[~inside] == 0)
+    # a run file's last spectrum continued with another constraint (the universality set-up)
+    run_to_file(parse_config({**base, "constraint": {"n": 1.5}, "time": {"t0": 0.1, "t_end": 0.3},
+                              "initial": {"velocity": "consistent"}}), tmp_path / "r.h5")
+    cont = parse_config({**base, "time": {"t0": 0.3, "t_end": 1.0},
+                         "initial": {"kind": "file", "file": str(tmp_path / "r.h5")}})
+    s2 = problem.build_state(cont)
+    last = __import__("coarsen.io.runfile", fromlist=["x"]).read_spectra(tmp_path / "r.h5")[-1]
+    scale = s2.a[10] / last["a"][10]
+    assert np.allclose(s2.a, scale * last["a"], rtol=1e-12, atol=1e-300)
+    assert dg.constraint_rate(s2.grid, s2.a, s2.v) == pytest.approx(0.0, abs=1e-12)
+    r1 = problem.build_state(parse_config({**base, "initial": {"kind": "random_phase", "seed": 3}}))
+    r2 = problem.build_state(parse_config({**base, "initial": {"kind": "random_phase", "seed": 3}}))
+    assert np.array_equal(r1.a, r2.a)

@@ -32,10 +32,23 @@ def random_phase(grid: ModeGrid, k_cut: float, seed: int, amplitude: float = 1.0
     return np.where(inside, amplitude * np.cos(phi), 0.0), np.where(inside, phi, 0.0)
 
 
-def read_spectrum(path: Path):
-    """Read k, a and optionally a' from a text file (columns k a [v]) or an .npz (keys k, a, v)."""
+def read_spectrum(path: Path, snapshot: int = -1):
+    """Read k, a and optionally a' from a text file (columns k a [v]), an .npz (keys k, a, v),
+    or a run file (.h5: the spectrum snapshot number ``snapshot``, by default the last)."""
     path = Path(path)
-    if path.suffix == ".npz":
+    if path.suffix in (".h5", ".hdf5"):
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            keys = sorted(f["spectra"]) if "spectra" in f else []
+            if not keys:
+                raise ValueError(f"{path}: no spectra in this run file")
+            try:
+                g = f["spectra"][keys[snapshot]]
+            except IndexError:
+                raise ValueError(f"{path}: snapshot {snapshot} out of range ({len(keys)} spectra)") from None
+            k, a, v = g["k"][()], g["a"][()], g["v"][()]
+    elif path.suffix == ".npz":
         with np.load(path) as data:
             k = np.asarray(data["k"], float)
             a = np.asarray(data["a"], float)
