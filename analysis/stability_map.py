@@ -14,10 +14,13 @@ map        For N = 10 .. 1e4 modes (uniform grid on 0 < k <= 15, the coarsening 
            without Baumgarte) run with a fixed step (first_step = max_step = h, tolerances so
            loose that no step is rejected), which is their linear stability limit; the implicit
            peers are A-stable (accuracy, not stability, limits their step) and are left out.
-resonance  The impulse-type trigonometric RATTLE (trig.advance) and its frozen-P and filtered
-           flavours on a fine scan of h*omega_max in [0.25, 12] for N = 30 and N = 1500, error
-           of a(1) against a Suzuki reference, energy, failures; the steps where some mode has
-           Omega_j h = m pi are marked (for N = 30 each one; for N = 1500 they are dense above pi).
+resonance  The trigonometric flavours (trig.advance, advance_ref, advance_filtered,
+           advance_composed) on a fine scan of h*omega_max in [0.2, 12] for N = 30 and N = 1500,
+           from the developed state at t = 1 to t = 3: error of a(3) against a Suzuki reference,
+           energy error, failures (the summary counts a step bad when it fails or the energy
+           error exceeds 1e-2: for N = 30 the dynamics is so sensitive that the error of a(3)
+           is O(1) at every step size, while the energy stays good); the steps where a mode has Omega_j h = m pi are marked (for
+           N = 30 the top modes; for N = 1500 they are dense above pi), and m pi / 2.
 drift      The index-reduced ODE with DOP853 at several rtol, with and without Baumgarte, on the
            coarsening set-up with N = 1500 to t = 10: the relative (A2) residual |g(t)|/C against t
            (and RATTLE's for comparison).
@@ -48,7 +51,8 @@ import work_precision as wp  # noqa: E402  (same folder)
 
 KMAX = 15.0
 KERNELS = {"rattle": rattle.advance, "trig": trig.advance, "trig_ref": trig.advance_ref,
-           "trig_filt": trig.advance_filtered, "suzuki": compose.advance,
+           "trig_filt": trig.advance_filtered, "trig_comp": trig.advance_composed,
+           "suzuki": compose.advance,
            "yoshida": compose.advance_yoshida}
 MONOTONE = {"rattle", "suzuki", "yoshida", "dop853", "dop853_bg", "rk45", "rk45_bg"}
 
@@ -128,27 +132,26 @@ def ivp_trial(method, prob, hw, calls=10):
 def stability_map(out, quick):
     sizes = [10, 30, 100, 300, 1000] if quick else [10, 30, 100, 300, 1000, 3000, 10000]
     ladder = np.round(np.geomspace(0.25, 24.0, 31 if quick else 41), 4)
+    ladder_ivp = np.round(np.geomspace(0.05, 8.0, 17 if quick else 23), 4)
     methods = list(KERNELS) + ["dop853", "dop853_bg", "rk45", "rk45_bg"]
     rows = []
     for N in sizes:
         prob = problem(N)
         for m in methods:
-            first_fail = None
-            for hw in ladder:
-                if m in MONOTONE and first_fail is not None:
+            unstable = False
+            for hw in (ladder if m in KERNELS else ladder_ivp):
+                if m in MONOTONE and unstable:
                     break
                 if m in KERNELS:
                     ok, res, er, why, _ = kernel_trial(m, prob, hw)
                     stable = ok or why == "(A2) > 1e-8"
                 else:
-                    if hw > 8:
-                        break
                     stable, res, er, why, _ = ivp_trial(m, prob, hw)
                     ok = stable and why == ""
                 rows.append(dict(method=m, N=N, h_omega=hw, stable=stable, a2_ok=ok,
                                  a2_residual=res, energy_ratio=er, reason=why))
-                if not ok and first_fail is None:
-                    first_fail = hw
+                if not stable:
+                    unstable = True
         print(f"  map N={N} done", flush=True)
     with open(out / "stability_map.csv", "w", newline="") as f:
         w = csv.DictWriter(f, list(rows[0]))
@@ -205,44 +208,62 @@ def stability_map(out, quick):
 
 
 def resonance(out, quick):
+    """Scan h*omega_max for the trigonometric flavours from a developed state: the reference
+    (Suzuki, h omega = 0.05) at t = 1, where P ~ -1.4 is small against k^2 of the stiff modes
+    (the impulse method's resonance picture applies), integrated to t = 3; energy (conserved)
+    and error of a(3) against the reference, and failures. From t = 0 instead, the early
+    P ~ -170 makes every method fail at large h before any resonance shows (see the map)."""
     rows = []
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(2, 1, figsize=(10, 8))
-    for ax, N in zip(axes, (30, 1500)):
-        prob = problem(N)
+    methods = ("trig", "trig_ref", "trig_filt", "trig_comp")
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), squeeze=False)
+    for row, N in enumerate((30, 1500)):
+        prob0 = problem(N)
+        a1, v1, _ = wp.run_kernel("suzuki", wp.Problem(prob0.name, prob0.grid, prob0.coef,
+                                                       prob0.con, 0.0, 1.0, prob0.a0, prob0.v0,
+                                                       prob0.P0), 0.05)
+        P1 = dg.multiplier_index_reduced(prob0.grid, a1, v1, prob0.con, 1.0)
+        prob = wp.Problem(f"N={N}", prob0.grid, prob0.coef, prob0.con, 1.0, 3.0, a1, v1, P1)
         ref = wp.run_kernel("suzuki", prob, 0.05)[0]
-        scan = np.round(np.linspace(0.25, 12.0, 120 if quick else 471), 4)
-        for m in ("trig", "trig_ref", "trig_filt"):
-            errs = []
+        E0 = dg.energy(prob.grid, a1, v1)
+        scan = np.round(np.linspace(0.2, 12.0, 119 if quick else 473), 4)
+        for m in methods:
+            errs, ens = [], []
             for hw in scan:
                 ok, res, er, why, a = kernel_trial(m, prob, hw, calls=1)
-                err = float(np.linalg.norm(a - ref) / np.linalg.norm(ref)) if np.all(np.isfinite(a)) else math.inf
-                if why.startswith("status") or why == "non-finite":
-                    err = math.inf
+                fin = why == "" or why.startswith("energy")
+                err = float(np.linalg.norm(a - ref) / np.linalg.norm(ref)) if fin else math.inf
+                ee = abs(er - 1.0) if fin else math.inf
                 rows.append(dict(method=m, N=N, h_omega=hw, ok=ok, spectrum_error=err,
-                                 energy_ratio=er, a2_residual=res, reason=why))
+                                 energy_error=ee, a2_residual=res, reason=why))
                 errs.append(err)
-            e = np.array(errs)
-            fin = np.isfinite(e)
-            ax.semilogy(scan[fin], np.minimum(e[fin], 1e3), lw=0.8, label=m)
-            ax.scatter(scan[~fin], np.full((~fin).sum(), 2e3), marker="x", s=12)
+                ens.append(ee)
+            for col, vals in ((0, errs), (1, ens)):
+                ax = axes[row, col]
+                e = np.array(vals)
+                f = np.isfinite(e)
+                line, = ax.semilogy(scan[f], np.maximum(e[f], 1e-16), lw=0.8, label=m)
+                ax.scatter(scan[~f], np.full((~f).sum(), 1e2), marker="x", s=14, color=line.get_color())
         k = prob.grid.k
-        if N == 30:
-            for j in range(N - 6, N):
-                for mm in range(1, 5):
-                    x = mm * math.pi * (KMAX / k[j]) ** 2.5
-                    if x < 12:
-                        ax.axvline(x, color="grey", lw=0.5, alpha=0.6)
-        for mm in range(1, 4):
-            ax.axvline(mm * math.pi, color="k", lw=0.8, ls=":")
-        ax.set_title(f"trigonometric RATTLE, N = {N}: error of a(1) vs h omega_max "
-                     "(x = failure; dotted: pi, 2pi, 3pi; grey: Omega_j h = m pi, top modes)")
-        ax.set_xlabel("h omega_max")
-        ax.set_ylabel("relative error of a(1)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        for col in (0, 1):
+            ax = axes[row, col]
+            if N == 30:
+                for j in range(N - 4, N):
+                    for mm in range(1, 8):
+                        x = mm * math.pi * (KMAX / k[j]) ** 2.5
+                        if x < 12:
+                            ax.axvline(x, color="grey", lw=0.5, alpha=0.5)
+            for mm in range(1, 4):
+                ax.axvline(mm * math.pi, color="k", lw=0.8, ls=":")
+                ax.axvline(mm * math.pi / 2, color="r", lw=0.5, ls=":")
+            ax.set_xlabel("h omega_max")
+            ax.set_ylabel(["relative error of a(3)", "|E(3)/E(1) - 1|"][col])
+            ax.set_title(f"N = {N}, t = 1 -> 3 (x = failure; black: m pi, red: m pi/2"
+                         + ("; grey: Omega_j h = m pi, top 4 modes)" if N == 30 else ")"), fontsize=8)
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7)
         print(f"  resonance N={N} done", flush=True)
     fig.tight_layout()
     fig.savefig(out / "trig_resonance.png", dpi=110)
@@ -250,17 +271,33 @@ def resonance(out, quick):
         w = csv.DictWriter(f, list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    # a compact text summary: first failure and the failing windows
     lines = []
     for N in (30, 1500):
-        for m in ("trig", "trig_ref", "trig_filt"):
+        for m in methods:
             rs = [r for r in rows if r["N"] == N and r["method"] == m]
-            bad = [r["h_omega"] for r in rs if not math.isfinite(r["spectrum_error"]) or r["spectrum_error"] > 0.5]
-            lines.append(f"N={N:5d} {m:10s} first failure/err>0.5 at h_omega={bad[0] if bad else 'none'}; "
-                         f"{len(bad)} of {len(rs)} scan points bad; "
-                         f"bad points: {', '.join(f'{b:g}' for b in bad[:40])}{' ...' if len(bad) > 40 else ''}")
+            bad = [r["h_omega"] for r in rs if not r["energy_error"] < 1e-2]
+            lines.append(f"N={N:5d} {m:10s} energy error >= 1e-2 or failed at {len(bad)} of {len(rs)} "
+                         f"points, first at {bad[0] if bad else 'none'}; windows: {_windows(bad, rs)}")
     (out / "trig_resonance.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def _windows(bad, rs):
+    """Contiguous runs of bad scan points as 'lo-hi' strings."""
+    hs = [r["h_omega"] for r in rs]
+    badset = set(bad)
+    runs = []
+    cur = None
+    for h in hs:
+        if h in badset:
+            cur = [h, h] if cur is None else [cur[0], h]
+        elif cur is not None:
+            runs.append(cur)
+            cur = None
+    if cur is not None:
+        runs.append(cur)
+    return ", ".join(f"{lo:g}-{hi:g}" if lo != hi else f"{lo:g}" for lo, hi in runs[:25]) + (
+        " ..." if len(runs) > 25 else "")
 
 
 def drift(out, quick):
