@@ -73,6 +73,146 @@ def cmd_brute(args):
     print(f"wrote {name}: {rows.shape[0]} samples, wall {time.time() - wall0:.1f} s")
 
 
+
+
+# ------------------------------------------------------------------------------------------
+# remeshed runs
+
+def remeshed(treatment="adiabatic", t_end=1000.0, n=0.0, per_decade=2000, **kw):
+    """One remeshed run of the paper set-up; returns (series dict, params)."""
+    from coarsen import remesh as R
+    if treatment == "schedule":
+        kw.setdefault("h_omega", 0.35)
+    p = R.RemeshParams(treatment=treatment, **kw)
+    extra = [t for t in CHECK_TIMES if t <= t_end] + [10.0 ** m for m in range(1, 11) if 10.0 ** m <= t_end]
+    out = R.run(p, t_end, n=n, per_decade=per_decade, extra_times=extra)
+    return out, p
+
+
+def summary(out):
+    rm = out["remesh"]
+    E = out["energy"]
+    return dict(
+        wall=float(out["wall"][-1]), n_remesh=len(rm),
+        max_remesh_energy_change=max([abs(i["energy_change"]) for i in rm], default=0.0),
+        max_remesh_constraint_residual=max([i["constraint_residual"] for i in rm], default=0.0),
+        max_constraint_residual=float(np.max(out["residual"])),
+        energy_drift=float((E[-1] - E[0]) / abs(E[0])),
+        max_modes=int(np.max(out["n_modes"])))
+
+
+def cmd_compare(args):
+    """Remeshed treatments against the brute-force references (and the references' convergence)."""
+    res = {}
+    n = args.n
+    t_end = 100.0 if n > 0 else args.t_end
+    times = [t for t in CHECK_TIMES if t <= t_end]
+    refs = {dk: load_brute(n, dk) for dk in (1600, 3200, 6400, 12800, 25600)}
+    refs = {dk: r for dk, r in refs.items() if r is not None}
+    finest = max(refs)
+    print(f"# n = {n:g}: brute-force references (uniform dk = 1/DK, k <= 15, h omega_max = 0.35)")
+    print("# k*(t) and running-mean P (+-0.05 decade) ; rel. difference to the finest reference")
+    for dk, r in sorted(refs.items()):
+        line = f"ref 1/{dk:<6d}"
+        for tc in times:
+            if r["t"][-1] < tc * 0.999:
+                continue
+            ks, P = at(r["t"], r["kstar"], tc), running_mean(r["t"], r["P"], tc)
+            kf, Pf = at(refs[finest]["t"], refs[finest]["kstar"], tc), running_mean(refs[finest]["t"], refs[finest]["P"], tc)
+            line += f" | t={tc:g}: k*={ks:.6f} ({ks / kf - 1:+.1e}) <P>={P:.5f} ({P / Pf - 1:+.1e})"
+        print(line)
+    treatments = args.treatments.split(",")
+    for tr in treatments:
+        kw = {}
+        if args.h_omega:
+            kw["h_omega"] = args.h_omega
+        out, p = remeshed(tr, t_end, n=n, **kw)
+        row = summary(out)
+        line = f"{tr:10s}"
+        for tc in times:
+            ks, P = at(out["t"], out["kstar"], tc), running_mean(out["t"], out["P"], tc)
+            kf, Pf = at(refs[finest]["t"], refs[finest]["kstar"], tc), running_mean(refs[finest]["t"], refs[finest]["P"], tc)
+            row[f"kstar_{tc:g}"] = ks
+            row[f"P_{tc:g}"] = P
+            row[f"kstar_rel_{tc:g}"] = ks / kf - 1
+            row[f"P_rel_{tc:g}"] = P / Pf - 1
+            line += f" | t={tc:g}: k*={ks:.6f} ({ks / kf - 1:+.1e}) <P>={P:.5f} ({P / Pf - 1:+.1e})"
+        print(line + f" | wall {row['wall']:.1f}s, dE/E {row['energy_drift']:+.1e}, "
+              f"max remesh res {row['max_remesh_constraint_residual']:.1e}")
+        res[tr] = row
+    (OUT / f"compare_n{n:g}.json").write_text(json.dumps(res, indent=1, default=float))
+
+
+LATE_TIMES = (1e4, 1e6, 1e8, 1e10)
+VARIANTS = {
+    "baseline": {},
+    "spacing/2": {"phase": 0.25, "ppd": 400.0, "dk_max": 1.0 / 800.0},
+    "band x2": {"beta": 20.0},
+    "step/2": {"h_omega": 0.05},
+    "remesh x2": {"growth": 2.0 ** 0.5},
+}
+
+
+def late_row(out):
+    t, ks, P = out["t"], out["kstar"], out["P"]
+    row = {}
+    for tl in LATE_TIMES:
+        if t[-1] < tl * 0.999:
+            continue
+        row[f"kt_{tl:g}"] = at(t, ks, tl) * tl ** 0.4
+        row[f"Pt_{tl:g}"] = running_mean(t, P, tl) * tl ** 0.8
+    dec = []
+    wall = out["wall"]
+    for m in range(1, 10):
+        if t[-1] >= 10.0 ** (m + 1) * 0.999:
+            dec.append(at(t, wall, 10.0 ** (m + 1)) - at(t, wall, 10.0 ** m))
+    row["wall_per_decade"] = dec
+    return row
+
+
+def cmd_late(args):
+    variants = args.variants.split(",") if args.variants else list(VARIANTS)
+    path = OUT / "late.json"
+    res = json.loads(path.read_text()) if path.exists() else {}
+    for name in variants:
+        kw = dict(VARIANTS[name]) if name in VARIANTS else {}
+        tr = "schedule" if name == "schedule" else args.treatment
+        out, p = remeshed(tr, args.t_end, per_decade=400, **kw)
+        row = late_row(out)
+        row.update(summary(out))
+        res[name] = row
+        path.write_text(json.dumps(res, indent=1, default=float))
+        print(name, json.dumps({k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()
+                                if not isinstance(v, list)}), flush=True)
+    print_late(res)
+
+
+def print_late(res):
+    base = res.get("baseline")
+    print("\n# k* t^(2/5) and running-mean P t^(4/5); in brackets the change from the baseline")
+    head = "variant       " + "".join(f"| t={tl:<8g} k*t^.4   (rel)     P t^.8   (rel)    " for tl in LATE_TIMES)
+    print(head)
+    for name, row in res.items():
+        line = f"{name:13s} "
+        for tl in LATE_TIMES:
+            k = row.get(f"kt_{tl:g}")
+            P = row.get(f"Pt_{tl:g}")
+            if k is None:
+                line += "| " + " " * 52
+                continue
+            rk = (k / base[f"kt_{tl:g}"] - 1) if base and f"kt_{tl:g}" in base else 0.0
+            rP = (P / base[f"Pt_{tl:g}"] - 1) if base and f"Pt_{tl:g}" in base else 0.0
+            line += f"| {k:9.6f} ({rk:+.1e}) {P:9.5f} ({rP:+.1e}) "
+        wpd = row.get("wall_per_decade", [])
+        line += f"| wall {row.get('wall', 0):.0f}s, per decade " + " ".join(f"{x:.1f}" for x in wpd)
+        print(line)
+
+
+def cmd_show(args):
+    path = OUT / "late.json"
+    print_late(json.loads(path.read_text()))
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -82,13 +222,26 @@ def main(argv=None):
     b.add_argument("--n", type=float, default=0.0)
     b.add_argument("--per-decade", type=int, default=2000)
     b.set_defaults(func=cmd_brute)
+    c = sub.add_parser("compare")
+    c.add_argument("--n", type=float, default=0.0)
+    c.add_argument("--t-end", type=float, default=1000.0)
+    c.add_argument("--treatments", default="adiabatic,frozen,plain,schedule")
+    c.add_argument("--h-omega", type=float, default=None)
+    c.set_defaults(func=cmd_compare)
+    lt = sub.add_parser("late")
+    lt.add_argument("--t-end", type=float, default=1e10)
+    lt.add_argument("--treatment", default="adiabatic")
+    lt.add_argument("--variants", default=None, help="comma list from " + ",".join(VARIANTS) + ",schedule")
+    lt.set_defaults(func=cmd_late)
+    sh = sub.add_parser("show")
+    sh.set_defaults(func=cmd_show)
     args = p.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     args.func(args)
 
 
-if __name__ == "__main__":
-    main()
+
+
 
 
 # ------------------------------------------------------------------------------------------
@@ -113,3 +266,7 @@ def load_brute(n, dk, t_end=None):
         return None
     d = np.load(cands[-1])
     return {k: d[k] for k in d.files}
+
+
+if __name__ == "__main__":
+    main()

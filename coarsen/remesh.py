@@ -65,7 +65,7 @@ class RemeshParams:
     taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
     growth: float = 2.0       # remesh when t >= growth * t_last
     phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
-    ppd: float = 100.0        # geometric nodes per decade at low k
+    ppd: float = 200.0        # geometric nodes per decade at low k (sets the k* resolution: 1.1% of k*)
     k_min: float = 1e-7       # lowest node (fixed for the whole run)
     dk_max: float = 1.0 / 400.0
     h_omega: float = 0.1      # h = h_omega / K^2.5 (0.35 leaves a 1e-3 error in k*; see study)
@@ -157,6 +157,23 @@ def demod_interp(k_old, a, v, t, k_new):
     a_n = zr_n * c - zi_n * s
     v_n = -w_new * (zr_n * s + zi_n * c)
     return a_n, v_n
+
+
+def kstar_refined(k, a, half=4):
+    """k* = argmax |a_k| refined by the maximum of a cubic spline through the 2*half+1 nodes
+    around the discrete maximum (on the band's non-uniform nodes the three-point parabola of
+    ``diagnostics.dominant_wavenumber`` is off by ~(dk/k*)^2)."""
+    amp = np.abs(a)
+    i = int(np.argmax(amp))
+    lo, hi = max(0, i - half), min(k.size, i + half + 1)
+    if hi - lo < 4:
+        return diagnostics.dominant_wavenumber(k, a)
+    cs = CubicSpline(k[lo:hi], amp[lo:hi])
+    d = cs.derivative()
+    roots = [r for r in d.roots(extrapolate=False) if k[max(i - 1, 0)] <= r <= k[min(i + 1, k.size - 1)]]
+    if not roots:
+        return float(k[i])
+    return float(max(roots, key=lambda r: cs(r)))
 
 
 def plain_interp(k_old, a, v, k_new):
@@ -543,7 +560,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
         res = diagnostics.constraint_residual(state.grid, state.a, eff.value(state.t)) * \
             eff.value(state.t) / constraint.value(state.t)
         E = total_energy(state)
-        rows.append((state.t, state.P, state.Pbar, diagnostics.dominant_wavenumber(state.grid.k, state.a),
+        rows.append((state.t, state.P, state.Pbar, kstar_refined(state.grid.k, state.a),
                      state.grid.size, time.perf_counter() - wall0, E, res, state.K, state.h))
         for ts_ in spectra_at:
             if abs(state.t - ts_) <= 0.5 * state.h and ts_ not in spectra:

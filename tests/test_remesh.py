@@ -1,0 +1,123 @@
+"""Remeshing (issue 3): the transfer keeps (A2) and its rate, a smooth spectrum survives a round
+trip, the out-band share series is right, and a remeshed run matches brute force."""
+
+import math
+
+import numpy as np
+import pytest
+
+from coarsen import diagnostics
+from coarsen import remesh as R
+from coarsen.kernels import outband as ob
+from coarsen.modes import initial
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+from coarsen.stepper import RattleStepper, initial_state, step_size
+
+
+def _small_params(**kw):
+    base = dict(k_cut=6.0, t_first=1.0, beta=10.0, ppd=60.0, phase=0.5, dk_max=1 / 200, h_omega=0.1)
+    base.update(kw)
+    return R.RemeshParams(**base)
+
+
+def _state_at(params, t):
+    c = Constraint()
+    st = R.initial_band_state(params, c)
+    stp = R.BandStepper(st.grid, c)
+    stp.advance(st, int(round(t / st.h)))
+    return st, c
+
+
+@pytest.mark.parametrize("treatment", ["adiabatic", "frozen", "plain"])
+def test_transfer_keeps_constraint_and_rate(treatment):
+    p = _small_params(treatment=treatment)
+    st, c = _state_at(p, 1.5)
+    # force a real removal: pretend the band must shrink to 4 k*
+    p2 = R.RemeshParams(**{**p.__dict__, "beta": 4.0})
+    new, info = R.Remesher(p2).remesh(st, c)
+    eff = R.EffectiveConstraint(c).bind(new)
+    assert info["share_out"] > 0.05
+    total = diagnostics.constraint_value(new.grid, new.a) + ob.share(new.smom, new.Pbar)[0]
+    assert abs(total - c.value(new.t)) <= 1e-12 * c.value(new.t)
+    assert info["constraint_residual"] <= 1e-12
+    if treatment != "plain":  # plain removal deliberately leaves the rate to the first step
+        assert abs(float(np.dot(new.grid.w * new.grid.k ** 2, new.a * new.v)) - 0.5 * eff.rate(new.t)) \
+            <= 1e-12 * float(np.sum(np.abs(new.grid.w * new.grid.k ** 2 * new.a * new.v)))
+    assert new.t == st.t and new.step == 0 and new.t_start == st.t
+    assert abs(info["energy_change"]) < 1e-3
+
+
+def test_smooth_spectrum_round_trip():
+    """Phase-scrambled oscillators (phase step ~0.5 rad between neighbours) with a smooth envelope:
+    demodulated interpolation to a finer grid and back is at interpolation accuracy."""
+    t = 40.0
+    k1 = R.band_nodes(1e-4, 4.0, t, 0.5, 80.0, 1 / 200)
+    k2 = R.band_nodes(1e-4, 4.0, 1.7 * t, 0.5, 97.0, 1 / 200)
+    env = np.exp(-((np.log(k1) - np.log(0.7)) ** 2))
+    phi = 0.3 + 0.1 * k1
+    w = k1 ** 2.5
+    a1 = env * np.cos(w * t + phi)
+    v1 = -w * env * np.sin(w * t + phi)
+    a2, v2 = R.demod_interp(k1, a1, v1, t, k2)
+    a3, v3 = R.demod_interp(k2, a2, v2, t, k1)
+    assert np.max(np.abs(a3 - a1)) < 1e-5 * np.max(np.abs(a1))
+    assert np.max(np.abs(v3 - v1) / w) < 1e-5 * np.max(np.abs(a1))
+    # plain (non-demodulated) linear interpolation fails on the same data
+    a_lin = np.interp(k1, k2, np.interp(k2, k1, a1))
+    assert np.max(np.abs(a_lin - a1)) > 1e-2 * np.max(np.abs(a1))
+
+
+def test_outband_series_matches_direct_sum():
+    k = np.linspace(2.0, 5.0, 300)
+    wJ = np.full(k.size, 0.01)
+    s = R.moments(k, wJ, 24)
+    for P in (-1.0, -0.1, 0.0, 0.5):
+        S, dS = ob.share(s, P)
+        assert S == pytest.approx(R.share_exact(k, wJ, P), rel=1e-12)
+        eps = 1e-6
+        num = (R.share_exact(k, wJ, P + eps) - R.share_exact(k, wJ, P - eps)) / (2 * eps)
+        assert dS == pytest.approx(num, rel=1e-6)
+
+
+def test_band_kernel_without_outband_is_rattle():
+    """With no out-band the band kernel takes the engine's RATTLE steps (same P, same a)."""
+    g = ModeGrid.uniform(1 / 100, 5.0)
+    c = Constraint()
+    a = initial.uniform(g, 5.0)
+    a, v = initial.project(g, a, np.zeros_like(a), c, 0.0)
+    h = step_size(g, 0.35)
+    s1 = initial_state(g, a, v, c, 0.0, h)
+    s2 = R.BandState(g, a.copy(), v.copy(), 0.0, h, 0, s1.P, 0.0, s1.energy0, Pbar=s1.P)
+    RattleStepper(g, c).advance(s1, 500)
+    R.BandStepper(g, c).advance(s2, 500)
+    assert np.allclose(s1.a, s2.a, rtol=0, atol=1e-12)
+    assert s2.P == pytest.approx(s1.P, rel=1e-10)
+
+
+def test_remeshed_run_matches_brute_force():
+    """Uniform on k <= 6 to t = 12: remeshed (three remeshes, ~40% of (A2) out-band) vs a fixed
+    fine grid: k* within 0.1%, running-mean P within 1%."""
+    k_cut, t_end = 6.0, 12.0
+    p = _small_params(k_cut=k_cut, t_first=1.5, beta=8.0)
+    out = R.run(p, t_end, per_decade=400, extra_times=(t_end,))
+    assert len(out["remesh"]) >= 2
+    assert out["remesh"][-1]["share_out"] > 0.25
+    g = ModeGrid.uniform(1 / 2000, k_cut)
+    c = Constraint()
+    a = initial.uniform(g, k_cut)
+    a, v = initial.project(g, a, np.zeros_like(a), c, 0.0)
+    st = initial_state(g, a, v, c, 0.0, step_size(g, 0.35))
+    stp = RattleStepper(g, c)
+    ts, Ps = [], []
+    for tt in out["t"]:
+        stp.advance(st, max(0, int(round(tt / st.h)) - st.step))
+        ts.append(st.t)
+        Ps.append(st.P)
+    ks_bf = diagnostics.dominant_wavenumber(g.k, st.a)
+    ks_rm = out["kstar"][-1]
+    assert abs(ks_rm / ks_bf - 1) < 1e-3
+    sel = np.abs(np.log10(out["t"]) - math.log10(10.0)) < 0.05
+    P_rm = np.mean(out["P"][sel])
+    P_bf = np.mean(np.array(Ps)[sel])
+    assert abs(P_rm / P_bf - 1) < 1e-2
