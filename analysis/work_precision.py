@@ -462,9 +462,29 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--cap", type=float, default=None, help="wall-time cap per run, s")
     ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--replot", nargs="*", default=None,
+                    help="only redraw the chart and summary of DIR (or of these DIRs merged) "
+                         "from work_precision_detail.csv")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.replot is not None:
+        dirs = [Path(d) for d in args.replot] or [out]
+        rows = []
+        for d in dirs:
+            with open(d / "work_precision_detail.csv") as f:
+                for r in csv.DictReader(f):
+                    for k in ("kstar_error", "spectrum_error", "seconds"):
+                        r[k] = float(r[k])
+                    rows.append(r)
+        problems = list(dict.fromkeys(r["problem"] for r in rows))
+        if len(dirs) > 1 or dirs[0] != out:
+            write(out, rows)
+        summary = summarise(rows, problems)
+        (out / "summary.txt").write_text(summary)
+        print(summary)
+        chart(out, rows, problems)
+        return
     table = QUICK if args.quick else FULL
     methods = args.methods.split(",") if args.methods else list(table)
     try:
@@ -617,7 +637,8 @@ def chart(out, rows, problems):
                     x, y = zip(*pts)
                     ax.loglog(x, y, marker=style[m][1], color=style[m][0], label=m,
                               ls="-" if m in ENGINE else "--", ms=5)
-                fails = [r["seconds"] for r in pr if r["method"] == m and r["status"] != "ok"]
+                fails = [max(r["seconds"], 1e-4) for r in pr
+                         if r["method"] == m and r["status"] != "ok"]
                 if fails:
                     ax.scatter(fails, [top] * len(fails), marker="x", color="red", s=60, zorder=5)
                     ax.scatter(fails, [top] * len(fails), marker=style[m][1], facecolor="none",
@@ -632,9 +653,14 @@ def chart(out, rows, problems):
             ax.set_ylabel(f"relative error of {what}")
             ax.set_title(f"{p}: {what}  (red x at top = failure)")
             ax.grid(True, which="both", alpha=0.3)
-            if i == 0 and j == 1:
-                ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    from matplotlib.lines import Line2D
+    handles = [Line2D([], [], color=style[m][0], marker=style[m][1], ls="-" if m in ENGINE else "--",
+                      label=m + ("" if m in ENGINE else " (peer)")) for m in methods]
+    handles += [Line2D([], [], color="grey", ls=":", label="reference's own error (est.)"),
+                Line2D([], [], color="k", ls="-.", label="target (1e-4 k*, 1e-3 spectrum)"),
+                Line2D([], [], color="red", marker="x", ls="", label="failure (at its wall time)")]
+    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=8)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(out / "work_precision.png", dpi=110)
 
 
