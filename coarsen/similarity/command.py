@@ -1,0 +1,145 @@
+"""``coarsen similarity``: the transverse-wave similarity solution from the command line.
+
+What: a click command object ``similarity`` (wired into the main CLI elsewhere) that prints, for
+one scaled sphere radius ``--alpha`` (0 = point impactor), the contact radius, wavefront,
+retraction prefactors, tail fit and error estimate (``--json`` for one JSON object), or with
+``--sweep`` tabulates alpha over 0.01..100 and writes a CSV table and PNG figures to ``--out``.
+
+Why separate: keeps the solver importable without click/matplotlib and gives the CLI one job.
+Bad input (alpha < 0, NaN, a failed root search) ends with a one-line message and exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import click
+import numpy as np
+
+from .solve import Resolution, SimilarityError, solve
+
+SWEEP_ALPHAS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+CSV_KEYS = ("alpha", "xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap",
+            "retraction_noslip", "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent", "status")
+
+
+def _jsonable(d):
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out[k] = _jsonable(v)
+        elif isinstance(v, float) and not math.isfinite(v):
+            out[k] = None
+        else:
+            out[k] = v
+    return out
+
+
+def _fail(msg: str):
+    click.echo(f"Error: {msg}", err=True)
+    raise SystemExit(2)
+
+
+def _parse_alpha(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        _fail(f"alpha must be a number, got {text!r}")
+
+
+def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: float = 100.0):
+    """Solve for each alpha; returns (rows, results). Failures are recorded, not raised."""
+    rows, results = [], []
+    for a in alphas:
+        if a > max_alpha:
+            rows.append({"alpha": a, "status": "skipped"})
+            continue
+        try:
+            r = solve(a, res)
+            d = r.summary()
+            d["status"] = "ok"
+            rows.append(d)
+            results.append(r)
+        except SimilarityError as exc:
+            rows.append({"alpha": a, "status": f"failed: {exc}"})
+    return rows, results
+
+
+def _write_sweep(rows, results, out):
+    os.makedirs(out, exist_ok=True)
+    csv = os.path.join(out, "similarity_sweep.csv")
+    with open(csv, "w") as fh:
+        fh.write(",".join(CSV_KEYS) + "\n")
+        for r in rows:
+            fh.write(",".join(str(r.get(k, "")) for k in CSV_KEYS) + "\n")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    for r in results[:: max(1, len(results) // 5)]:
+        xi = np.linspace(0, min(r.L, 8.0), 3000)
+        ax[0].plot(xi, r.H_at(xi), lw=0.8, label=f"alpha={r.alpha:g}")
+    ax[0].set_xlabel("xi = r / t^1/2")
+    ax[0].set_ylabel("H = w / t")
+    ax[0].legend(fontsize=7)
+    a = np.array([r.alpha for r in results])
+    for key, lab in (("xi_c", "xi_c"), ("xi_m", "xi_m"), ("retraction_wrap", "R_wrap"),
+                     ("retraction_noslip", "R_noslip")):
+        ax[1].loglog(a, [getattr(r, key) for r in results], "o-", ms=3, label=lab)
+    ax[1].loglog(a, np.sqrt(3 * a), "k:", lw=0.8, label="Wagner sqrt(3 alpha)")
+    ax[1].set_xlabel("alpha")
+    ax[1].legend(fontsize=7)
+    fig.tight_layout()
+    png = os.path.join(out, "similarity_sweep.png")
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    return csv, png
+
+
+@click.command("similarity")
+@click.option("--alpha", "alpha_text", default="0", show_default=True,
+              help="Scaled sphere radius R_s/l*; 0 = point impactor.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@click.option("--sweep", is_flag=True, help="Tabulate alpha = 0.01..100 and plot (PNG, CSV).")
+@click.option("--out", default="similarity_out", show_default=True, type=click.Path(),
+              help="Directory for the sweep PNG/CSV.")
+@click.option("--error/--no-error", "with_error", default=True, show_default=True,
+              help="Also solve on a coarser set-up and report the differences.")
+def similarity(alpha_text, as_json, sweep, out, with_error):
+    """Early-time transverse-wave similarity solution (MODEL.md B)."""
+    if sweep:
+        rows, results = sweep_table()
+        csv, png = _write_sweep(rows, results, out)
+        if as_json:
+            click.echo(json.dumps([_jsonable(r) for r in rows]))
+        else:
+            click.echo(f"{'alpha':>8} {'xi_c':>12} {'xi_m':>12} {'R_wrap':>12} {'R_noslip':>12}")
+            for r in rows:
+                if r["status"] == "ok":
+                    click.echo(f"{r['alpha']:8.3g} {r['xi_c']:12.7g} {r['xi_m']:12.7g} "
+                               f"{r['retraction_wrap']:12.7g} {r['retraction_noslip']:12.7g}")
+                else:
+                    click.echo(f"{r['alpha']:8.3g}  {r['status']}")
+            click.echo(f"wrote {csv} and {png}")
+        return
+    alpha = _parse_alpha(alpha_text)
+    try:
+        r = solve(alpha, estimate_error=with_error)
+    except SimilarityError as exc:
+        _fail(str(exc))
+    d = _jsonable(r.summary())
+    if as_json:
+        click.echo(json.dumps(d))
+        return
+    kind = "point impactor" if alpha == 0 else f"sphere, alpha = {alpha:g}"
+    click.echo(f"transverse-wave similarity solution ({kind})")
+    for k in ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip",
+              "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent", "L", "n_nodes"):
+        v = d[k]
+        click.echo(f"  {k:18s} {v:.10g}" if isinstance(v, float) else f"  {k:18s} {v}")
+    for k, v in d.get("error_estimate", {}).items():
+        click.echo(f"  err({k}) {'':{max(0, 12 - len(k))}s}{v:.2e}")

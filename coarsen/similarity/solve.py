@@ -1,0 +1,636 @@
+"""Similarity solution of the axisymmetric transverse wave (MODEL.md part B, (B1)-(B4)).
+
+What: for a point impactor (``alpha = 0``) or a sphere of scaled radius ``alpha > 0`` this
+module computes the sheet shape ``H(xi)``, the contact radius ``xi_c``, the wavefront ``xi_m``
+(first local minimum of ``H`` beyond contact), ``H'(0)`` (point case), the edge-retraction
+prefactors ``R_wrap`` and ``R_noslip``, the far-field tail and an error estimate.
+
+Method (why it is accurate and fast):
+
+* The half-space potential is eliminated with the ring kernel of :mod:`.surface`
+  (``f = N g``, the inverse of the Dirichlet-to-Neumann map ``|k|``), so only the line
+  ``zeta = 0`` is discretised, on composite Gauss-Legendre panels graded geometrically toward
+  the contact point and sized to the local wavelength ``2 pi / kappa``, ``kappa = xi^3 / 4``
+  (WKB: the tail oscillates like ``cos(xi^4/16 + ...)``).
+* Unknowns are ``s = H''`` on ``(xi_c, L)``, the contact slope ``b = H'(xi_c)`` and two far-field
+  coefficients; ``H`` and ``H'`` follow from spectrally accurate cumulative integration, so the
+  height condition ``H(xi_c)`` is exact and the collocated equation is
+  ``s = (xi/2) (f - xi f')`` (B4) with ``f = N[H - xi H'/2]`` (B2) plus the disc (B3).
+* Far field (tail closure): beyond ``L``, ``H = A3 xi^-3 + A5 xi^-5`` (the surface potential
+  decays like ``xi^-6``, so ``df/dzeta`` is the field of the multipoles of ``f``). The
+  multipole relations ``A3 = -(2/5) int f rho d rho`` and ``A5 = -(9/14) int f rho^3 d rho`` close
+  the system exactly for the smooth part; the tail enters ``N`` through closed-form integrals.
+  The remaining truncation error comes only from the oscillatory part, whose amplitude falls
+  like ``xi^-6.5`` (WKB energy flux), so the error against ``L`` falls like ``L^-5.5`` or
+  faster instead of ``1/L``-``1/L^2`` for a bare truncation (``analysis/similarity_convergence.py``).
+* Sphere: for fixed ``xi_c`` the problem is linear in the contact height, so two right-hand
+  sides give the contact slope exactly as an affine function of ``1/alpha``; ``xi_c`` is the root
+  of the slope-matching residual ``H'(xi_c) - xi_c/alpha``, found by a bracketed Brent search.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, asdict
+
+import numpy as np
+from scipy import linalg, optimize
+from numpy.polynomial import legendre as npleg
+
+from .surface import (
+    PanelGrid,
+    _panel_matrices,
+    disc_potential,
+    potential_matrix,
+    ring_kernel,
+    tail_potential,
+)
+
+__all__ = [
+    "SimilarityError",
+    "SimilarityResult",
+    "Resolution",
+    "solve_point",
+    "solve_sphere",
+    "solve",
+    "wagner_contact_constant",
+]
+
+
+class SimilarityError(ValueError):
+    """Bad input to, or failure of, the similarity solver."""
+
+
+def wagner_contact_constant() -> float:
+    """Classical 3-D Wagner constant ``lim xi_c / sqrt(alpha) = sqrt(3)`` for a paraboloid.
+
+    Derivation (no surface tension, ``alpha -> inf``): the free surface then carries no
+    pressure, so ``f = 0`` on ``xi > xi_c`` while ``df/dzeta = -1`` on the disc. This is the
+    impulsively moving disc, ``f = -(2/pi) sqrt(xi_c^2 - xi^2)``, whose surface velocity outside is
+    ``g = (2/pi) [xi_c / sqrt(xi^2 - xi_c^2) - arcsin(xi_c/xi)]``. The kinematic condition
+    ``H - xi H'/2 = g`` with ``H -> 0`` integrates to ``H(xi) = xi^2 int_xi^inf 2 g(s) s^-3 ds``;
+    at the contact edge, substituting ``s = xi_c/x``,
+    ``H(xi_c) = 2 int_0^1 g x dx = (4/pi) (pi/4 - pi/8) = 1/2``.
+    The Wagner condition (free surface meets the body) ``H(xi_c) = -1 + xi_c^2/(2 alpha)``
+    then gives ``xi_c^2 = 3 alpha``, i.e. the dimensional ``c^2 = 3 R V t``.
+    """
+    return math.sqrt(3.0)
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Discretisation parameters.
+
+    The line is split into a wave zone ``(xi_c, xi_s)`` resolved at ``ppw`` panels per local
+    wavelength ``8 pi / xi^3``, an absorbing layer ``(xi_s, xi_s + W)`` (same resolution) in which
+    the oscillatory part is damped, and a smooth far zone up to ``L`` with coarse panels, beyond
+    which the multipole tail ``A3 xi^-3 + A5 xi^-5`` is used.
+
+    Parameters
+    ----------
+    p : int
+        Gauss nodes per panel.
+    ppw : float
+        Panels per local wavelength in the wave zone and the layer.
+    hmax : float
+        Largest panel in the wave zone.
+    grade : int
+        Geometric panels toward the contact point.
+    xs_point : float
+        Start of the absorbing layer for the point impactor.
+    xs_factor : float
+        Sphere: layer starts at ``max(xs_point, xs_factor * xi_c)``.
+    sponge : float
+        Damping strength gamma (0 switches the layer off).
+    sponge_waves : float
+        Layer width in local wavelengths.
+    L_factor : float
+        Truncation ``L = L_factor * (xi_s + W)``.
+    """
+
+    p: int = 16
+    ppw: float = 0.6
+    hmax: float = 0.4
+    grade: int = 10
+    xs_point: float = 6.0
+    xs_factor: float = 1.35
+    sponge: float = 0.25
+    sponge_waves: float = 16.0
+    L_factor: float = 1.0
+    closure: str = "multipole"
+
+    def layout(self, xc: float):
+        """(xi_s, W, L) for contact radius ``xc``."""
+        xs = max(self.xs_point, self.xs_factor * xc)
+        W = self.sponge_waves * 8 * np.pi / xs ** 3
+        return xs, W, self.L_factor * (xs + W)
+
+    def coarser(self) -> "Resolution":
+        """A visibly coarser set-up (fewer nodes, shorter wave zone), for the error estimate."""
+        return Resolution(p=self.p - 4, ppw=self.ppw * 0.75, hmax=self.hmax, grade=self.grade,
+                          xs_point=self.xs_point - 1.0, xs_factor=self.xs_factor,
+                          sponge=self.sponge, sponge_waves=self.sponge_waves,
+                          L_factor=self.L_factor, closure=self.closure)
+
+
+@dataclass
+class SimilarityResult:
+    """Outputs of one similarity solve (see MODEL.md B).
+
+    Attributes
+    ----------
+    alpha : float
+        Scaled sphere radius (0 = point impactor).
+    xi_c : float
+        Contact radius (0 for the point impactor).
+    xi_m : float
+        Wavefront: first local minimum of ``H`` beyond contact.
+    H_min : float
+        ``H(xi_m)``.
+    H_prime_0 : float
+        ``H'(xi_c)`` (for the point impactor ``H'(0)``; for a sphere equal to ``xi_c/alpha``).
+    retraction_wrap, retraction_noslip : float
+        Edge-retraction prefactors ``R`` (sheet wraps the sphere / no slip).
+    tail_A3, tail_A5 : float
+        Far-field smooth tail ``H ~ A3 xi^-3 + A5 xi^-5``.
+    osc_amplitude, osc_exponent : float
+        Fit of the oscillation envelope ``|H - tail| ~ C xi^-beta`` (WKB: ``beta = 6.5``).
+    error_estimate : dict
+        Differences against a coarser solve (absolute), if requested.
+    xi, H, H_prime : ndarray
+        Nodes on ``(xi_c, L)`` and the solution there.
+    """
+
+    alpha: float
+    xi_c: float
+    xi_m: float
+    H_min: float
+    H_prime_0: float
+    retraction_wrap: float
+    retraction_noslip: float
+    tail_A3: float
+    tail_A5: float
+    osc_amplitude: float
+    osc_exponent: float
+    L: float
+    n_nodes: int
+    error_estimate: dict = field(default_factory=dict)
+    xi: np.ndarray = field(default=None, repr=False)
+    H: np.ndarray = field(default=None, repr=False)
+    H_prime: np.ndarray = field(default=None, repr=False)
+
+    def summary(self) -> dict:
+        """Scalar outputs as a JSON-ready dict."""
+        d = asdict(self)
+        for k in ("xi", "H", "H_prime"):
+            d.pop(k)
+        return d
+
+    def H_at(self, x):
+        """``H`` anywhere: contact paraboloid inside, solution, smooth tail beyond ``L``."""
+        x = np.asarray(x, dtype=float)
+        out = np.interp(x, self.xi, self.H)
+        if self.alpha > 0:
+            out = np.where(x <= self.xi_c, -1 + x ** 2 / (2 * self.alpha), out)
+        big = x > self.L
+        out = np.where(big, self.tail_A3 * np.maximum(x, 1e-300) ** -3.0
+                       + self.tail_A5 * np.maximum(x, 1e-300) ** -5.0, out)
+        return out
+
+
+# ----------------------------------------------------------------------------------------------
+# grid
+# ----------------------------------------------------------------------------------------------
+def _density(x, xw, res: Resolution):
+    """Panels per unit length: wavelength-resolved up to ``xw``, coarse beyond."""
+    x = np.asarray(x, dtype=float)
+    h = np.minimum(res.hmax, 8 * np.pi / (res.ppw * np.maximum(x, 1e-12) ** 3))
+    hf = np.clip(0.12 * x, res.hmax, 2.0)
+    return np.where(x <= xw, 1.0 / h, 1.0 / hf)
+
+
+def _count_panels(xc, res: Resolution):
+    xs, W, L = res.layout(xc)
+    x0 = xc + _first_length(xc, res)
+    xx = np.linspace(x0, L, 20001)
+    d = _density(xx, xs + W, res)
+    return int(math.ceil(np.sum(0.5 * (d[1:] + d[:-1]) * np.diff(xx)))) + 2
+
+
+def _first_length(xc, res):
+    return float(min(res.hmax, 8 * np.pi / (res.ppw * max(xc, 1e-12) ** 3)))
+
+
+def _make_breaks(xc, npan, res: Resolution):
+    """Breaks: geometric toward ``xc``, then ``npan`` panels equidistributing the density."""
+    xs, W, L = res.layout(xc)
+    l0 = _first_length(xc, res)
+    geo = xc + l0 * 2.0 ** (-np.arange(res.grade, 0, -1, dtype=float))
+    x0 = xc + l0
+    xx = np.linspace(x0, L, 40001)
+    d = _density(xx, xs + W, res)
+    Phi = np.concatenate([[0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(xx))])
+    reg = np.interp(np.linspace(0, Phi[-1], npan + 1), Phi, xx)
+    j = int(np.argmin(np.abs(reg - xs)))  # make the layer start a panel break
+    if 0 < j < len(reg) - 1:
+        reg[j] = xs
+    return np.concatenate([[xc], geo, reg]), xs, L
+
+
+# ----------------------------------------------------------------------------------------------
+# linear problem for fixed contact radius
+# ----------------------------------------------------------------------------------------------
+class _Problem:
+    """Discrete linear problem for a fixed contact radius ``xc`` (point impactor: ``xc = 0``)."""
+
+    def __init__(self, xc: float, npan: int, res: Resolution):
+        breaks, self.xs, L = _make_breaks(xc, npan, res)
+        self.xc, self.L, self.res = xc, L, res
+        grid = PanelGrid(breaks, res.p)
+        self.grid = grid
+        x, w = grid.nodes, grid.weights
+        n = grid.n
+        p = grid.p
+        _, _, Dref, Iref, _ = _panel_matrices(p)
+        C = grid.cumint_matrix()
+        self.C = C
+        # H = hc + b (x - xc) + x*(C s) - C (x s)  ->  H = Hs s + b (x - xc) + hc
+        Hs = x[:, None] * C - C * x[None, :]
+        Gs = Hs - 0.5 * x[:, None] * C  # g = H - x H'/2
+        Gb = (x - xc) - 0.5 * x
+        self.Hs, self.Gs, self.Gb = Hs, Gs, Gb
+        M = potential_matrix(grid, x)
+        T3 = tail_potential(x, L, 3.0)
+        T5 = tail_potential(x, L, 5.0)
+        Dd = disc_potential(x, xc) if xc > 0 else np.zeros(n)
+        # f = Fs s + Fb b + F3 A3 + F5 A5 + hc * Fh + gd * Fd
+        Fs = grid.right_cumint(M * (0.5 * x)[None, :]) - grid.right_cumint(M) * x[None, :]
+        Fb = M @ Gb
+        Fh = M @ np.ones(n)
+        Fd = -Dd
+        F3, F5 = 2.5 * T3, 3.5 * T5
+        # moments F0 = int f rho, F2 = int f rho^3 over (0, inf)
+        wr, wr3 = w * x, w * x ** 3
+        rowF0 = [wr @ Fs, wr @ Fb, wr @ F3 + 6 / 7 * L ** -4, wr @ F5 + 10 / 9 * L ** -6,
+                 wr @ Fh, wr @ Fd]
+        rowF2 = [wr3 @ Fs, wr3 @ Fb, wr3 @ F3 + 12 / 7 * L ** -2, wr3 @ F5 + 5 / 3 * L ** -4,
+                 wr3 @ Fh, wr3 @ Fd]
+        if xc > 0:
+            db = xc - xc * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
+            dgrid = PanelGrid(np.concatenate([db, [xc]]), p)
+            y, wy = dgrid.nodes, dgrid.weights
+            Md = potential_matrix(grid, y)
+            T3d, T5d = tail_potential(y, L, 3.0), tail_potential(y, L, 5.0)
+            Dy = disc_potential(y, xc)
+            for row, wgt in ((rowF0, wy * y), (rowF2, wy * y ** 3)):
+                row[0] = row[0] + wgt @ (dgrid_Fs := (grid.right_cumint(Md * (0.5 * x)[None, :]) - grid.right_cumint(Md) * x[None, :]))
+                row[1] = row[1] + wgt @ (Md @ Gb)
+                row[2] = row[2] + 2.5 * (wgt @ T3d)
+                row[3] = row[3] + 3.5 * (wgt @ T5d)
+                row[4] = row[4] + wgt @ Md.sum(axis=1)
+                row[5] = row[5] - wgt @ Dy
+        # P = f - x f'  (f' by panel-wise spectral differentiation)
+        def Pop(F):
+            F2 = F.reshape(grid.npanel, p, -1) if F.ndim == 2 else F.reshape(grid.npanel, p)
+            dF = np.einsum("ij,kj...->ki...", Dref, F2) / grid.half.reshape(
+                (-1, 1) + (1,) * (F.ndim - 1))
+            dF = dF.reshape(F.shape)
+            return F - (x.reshape((-1,) + (1,) * (F.ndim - 1))) * dF
+
+        half_x = 0.5 * x
+        A = np.zeros((n + 3, n + 3))
+        A[:n, :n] = np.eye(n) - half_x[:, None] * Pop(Fs)
+        A[:n, n] = -half_x * Pop(Fb)
+        A[:n, n + 1] = -half_x * Pop(F3)
+        A[:n, n + 2] = -half_x * Pop(F5)
+        rhs_h = half_x * Pop(Fh)
+        rhs_d = half_x * Pop(Fd)
+        # BC at L: H(L) - A3 L^-3 - A5 L^-5 = 0, H(L) = hc + b (L - xc) + sum w (L - x) s
+        A[n, :n] = w * (L - x)
+        A[n, n] = L - xc
+        A[n, n + 1] = -L ** -3
+        A[n, n + 2] = -L ** -5
+        # multipole closure rows: A3 + 2/5 F0 = 0 ; A5 + 9/14 F2 = 0
+        for r, (row, c) in enumerate(((rowF0, 0.4), (rowF2, 9 / 14))):
+            A[n + 1 + r, :n] = c * row[0]
+            A[n + 1 + r, n] = c * row[1]
+            A[n + 1 + r, n + 1] = c * row[2] + (1.0 if r == 0 else 0.0)
+            A[n + 1 + r, n + 2] = c * row[3] + (1.0 if r == 1 else 0.0)
+        rh = np.concatenate([rhs_h, [-1.0, -0.4 * rowF0[4], -9 / 14 * rowF2[4]]])
+        rd = np.concatenate([rhs_d, [0.0, -0.4 * rowF0[5], -9 / 14 * rowF2[5]]])
+        if res.sponge > 0:
+            # Absorbing layer beyond xi_s = L_wave: a dashpot on the oscillatory part only.
+            # For the WKB waves g_osc = -g''/kappa^2 = (xi/2) s'/kappa^2 (kappa = xi^3/4), so the
+            # damping term sigma xi g_osc, sigma = gamma (xi/4) ramp, becomes
+            # 2 gamma ramp s' / xi^3, negligible on the smooth part (relative (kappa xi)^-2).
+            W = res.layout(xc)[1]
+            u = np.clip((x - self.xs) / W, 0.0, 1.0)
+            ramp = u ** 3 * (10 - 15 * u + 6 * u * u)
+            cdamp = 2.0 * res.sponge * ramp / x ** 3
+            Dp = grid.diff_matrix()
+            A[:n, :n] -= cdamp[:, None] * Dp
+        if res.closure == "radiation":
+            # Radiation-type closure for the oscillatory WKB part u = g - g_tail (H'' ~ -kappa^2 H,
+            # kappa = xi^3/4): (i) the part of N[u] beyond L is the end-point term of an
+            # oscillatory integral, int_L^inf k(xi, rho) u d rho ~ k(xi, L) u'(L) / kappa^2;
+            # (ii) the value of H at L includes its oscillation, H_osc(L) = -s_osc(L)/kappa^2.
+            kap2 = (L ** 3 / 4.0) ** 2
+            eL = grid.interp_matrix(np.array([L]))[0]  # s(L) = eL @ s
+            # g'(L) = H'(L)/2 - L s(L)/2,  H'(L) = b + w @ s
+            up_s = 0.5 * w - 0.5 * L * eL
+            up_b = 0.5
+            up_3 = 7.5 * L ** -4  # minus g_tail'(L)
+            up_5 = 17.5 * L ** -6
+            kL = np.zeros(n)
+            far = x < L * (1 - 1e-12)
+            kL[far] = ring_kernel(x[far], L)
+            col = kL / kap2
+            # f += col * u'(L): add to the collocation rows through P
+            Pc = Pop(col)
+            A[:n, :n] -= half_x[:, None] * np.outer(Pc, up_s)
+            A[:n, n] -= half_x * Pc * up_b
+            A[:n, n + 1] -= half_x * Pc * up_3
+            A[:n, n + 2] -= half_x * Pc * up_5
+            # BC: H(L) + (s(L) - s_tail(L))/kappa^2 - A3 L^-3 - A5 L^-5 = 0
+            A[n, :n] += eL / kap2
+            A[n, n + 1] -= 12 * L ** -5 / kap2
+            A[n, n + 2] -= 30 * L ** -7 / kap2
+        self.A = A
+        self.lu = linalg.lu_factor(A)
+        X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]))
+        self.Xh, self.Xd = X[:, 0], X[:, 1]  # responses to hc = 1 and to the disc (gd = 1)
+
+    def combine(self, hc: float, gd: float):
+        return hc * self.Xh + gd * self.Xd
+
+    def fields(self, X, hc):
+        n = self.grid.n
+        s, b, A3, A5 = X[:n], X[n], X[n + 1], X[n + 2]
+        x = self.grid.nodes
+        H = self.Hs @ s + b * (x - self.xc) + hc
+        Hp = b + self.C @ s
+        return s, b, A3, A5, H, Hp
+
+
+# ----------------------------------------------------------------------------------------------
+# post-processing
+# ----------------------------------------------------------------------------------------------
+def _first_minimum(grid: PanelGrid, Hp, s, xc):
+    """First zero of H' (from - to +) beyond ``xc``, located on the panel polynomial."""
+    p = grid.p
+    _, _, _, _, Vinv = _panel_matrices(p)
+    neg_seen = False
+    for j in range(grid.npanel):
+        seg = Hp[j * p:(j + 1) * p]
+        coef = Vinv @ seg
+        roots = npleg.legroots(coef)
+        roots = np.sort(roots[np.isreal(roots)].real)
+        roots = roots[(roots >= -1) & (roots <= 1)]
+        # classify sign changes inside this panel
+        for r in roots:
+            dval = npleg.legval(r, npleg.legder(coef))
+            if dval > 0 and (neg_seen or npleg.legval(max(r - 1e-6, -1), coef) < 0):
+                xr = grid.mid[j] + grid.half[j] * r
+                if xr > xc + 1e-14:
+                    return float(xr)
+        if np.any(seg < 0):
+            neg_seen = True
+    return float("nan")
+
+
+def _window_ms(x, w, Hp, a, b, deg=4):
+    """Tapered mean square of ``H'`` minus a least-squares polynomial on ``(a, b)``."""
+    sel = (x > a) & (x < b)
+    xw, hw, ww = x[sel], Hp[sel], w[sel]
+    if len(xw) < 3 * deg:
+        return float("nan")
+    t = (xw - 0.5 * (a + b)) / (0.5 * (b - a))
+    V = np.polynomial.legendre.legvander(t, deg)
+    cf, *_ = np.linalg.lstsq(V * np.sqrt(ww)[:, None], hw * np.sqrt(ww), rcond=None)
+    r = hw - V @ cf
+    taper = ww * np.sin(np.pi * (xw - a) / (b - a)) ** 2
+    return float(np.sum(taper * r * r) / np.sum(taper))
+
+
+def _oscillation_energy(x, w, Hp, xs, deg=4):
+    """``<H'_osc^2 xi^7>`` just inside ``xs`` (WKB: constant), over a window of many waves."""
+    lam = 8 * np.pi / xs ** 3
+    a = xs - max(1.0, 12 * lam)
+    sel = (x > a) & (x < xs)
+    xw, hw, ww = x[sel], Hp[sel], w[sel]
+    if len(xw) < 3 * deg:
+        return float("nan")
+    t = (xw - 0.5 * (a + xs)) / (0.5 * (xs - a))
+    V = np.polynomial.legendre.legvander(t, deg)
+    cf, *_ = np.linalg.lstsq(V * np.sqrt(ww)[:, None], hw * np.sqrt(ww), rcond=None)
+    r = hw - V @ cf
+    taper = ww * np.sin(np.pi * (xw - a) / (xs - a)) ** 2
+    return float(np.sum(taper * r * r * xw ** 7) / np.sum(taper))
+
+
+def _envelope_fit(x, w, Hp, xs, xc):
+    """Fit ``H_osc ~ C xi^-beta cos(...)`` from windowed mean squares of ``H'_osc``.
+
+    WKB: ``H'_osc ~ (xi^3/4) C xi^-beta cos``, so ``<H'_osc^2> = (C^2/32) xi^(6 - 2 beta)``.
+    """
+    half = min(0.5, max(0.25, 8 * 8 * np.pi / xs ** 3))
+    x0 = max(0.6 * xs, xc + 0.3 * (xs - xc)) + half
+    xm, ms = [], []
+    for c in np.linspace(x0, xs - half, 6):
+        m = _window_ms(x, w, Hp, c - half, c + half)
+        if np.isfinite(m) and m > 0:
+            xm.append(c)
+            ms.append(m)
+    if len(xm) < 3:
+        return float("nan"), float("nan")
+    slope, icpt = np.polyfit(np.log(xm), np.log(ms), 1)
+    beta = 3.0 - 0.5 * slope
+    return float(math.sqrt(32 * math.exp(icpt))), float(beta)
+
+
+def _retraction(prob, Hp, A3, A5):
+    """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored by its WKB envelope."""
+    grid, L, xs = prob.grid, prob.L, prob.xs
+    x, w = grid.nodes, grid.weights
+    W = prob.res.layout(prob.xc)[1]
+    inner = x < xs
+    tot = w[inner] @ Hp[inner] ** 2
+    if prob.res.sponge > 0:
+        E = _oscillation_energy(x, w, Hp, xs)
+        # smooth part of H' on (xs, xs + W): polynomial fit across the layer
+        lam = 8 * np.pi / xs ** 3
+        a, bnd = xs - max(1.0, 12 * lam), min(xs + W + max(1.0, 12 * lam), L)
+        fit = (x > a) & (x < bnd)
+        t = (x[fit] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+        V = np.polynomial.legendre.legvander(t, 8)
+        cf, *_ = np.linalg.lstsq(V, Hp[fit], rcond=None)
+        lay = (x >= xs) & (x < xs + W)
+        tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+        sm = np.polynomial.legendre.legvander(tl, 8) @ cf
+        tot += w[lay] @ sm ** 2
+        rest = x >= xs + W
+        tot += w[rest] @ Hp[rest] ** 2
+        tot += E * xs ** -6 / 6.0
+    else:
+        tot = w @ Hp ** 2
+    tot += 9 * A3 ** 2 / 7 * L ** -7 + 30 * A3 * A5 / 9 * L ** -9 + 25 * A5 ** 2 / 11 * L ** -11
+    return 0.5 * tot
+
+
+def _result(prob: _Problem, X, hc, alpha, xc):
+    grid = prob.grid
+    s, b, A3, A5, H, Hp = prob.fields(X, hc)
+    x = grid.nodes
+    noslip = _retraction(prob, Hp, A3, A5)
+    wrap = noslip + (xc ** 3 / (6 * alpha ** 2) if alpha > 0 else 0.0)
+    xm = _first_minimum(grid, Hp, s, xc)
+    Hm = float((grid.interp_matrix([xm]) @ H)[0]) if np.isfinite(xm) else float("nan")
+    C, beta = _envelope_fit(x, grid.weights, Hp, prob.xs, xc)
+    return SimilarityResult(alpha=float(alpha), xi_c=float(xc), xi_m=xm, H_min=Hm,
+                            H_prime_0=float(b), retraction_wrap=float(wrap),
+                            retraction_noslip=float(noslip), tail_A3=float(A3),
+                            tail_A5=float(A5), osc_amplitude=C, osc_exponent=beta,
+                            L=float(prob.L), n_nodes=grid.n, xi=x.copy(), H=H.copy(),
+                            H_prime=Hp.copy())
+
+
+# ----------------------------------------------------------------------------------------------
+# public solvers
+# ----------------------------------------------------------------------------------------------
+def _check_alpha(alpha):
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        raise SimilarityError(f"alpha must be a number, got {alpha!r}") from None
+    if not math.isfinite(a):
+        raise SimilarityError(f"alpha must be finite, got {alpha!r}")
+    if a < 0:
+        raise SimilarityError(f"alpha must be >= 0 (0 = point impactor), got {alpha!r}")
+    return a
+
+
+def solve_point(res: Resolution = Resolution(), estimate_error: bool = False) -> SimilarityResult:
+    """Point impactor: ``xi_c = 0``, ``H(0) = -1``; no free parameter.
+
+    Parameters
+    ----------
+    res : Resolution
+        Discretisation.
+    estimate_error : bool
+        Also solve on ``res.coarser()`` and store the differences in ``error_estimate``.
+
+    Returns
+    -------
+    SimilarityResult
+    """
+    prob = _Problem(0.0, _count_panels(0.0, res), res)
+    out = _result(prob, prob.combine(-1.0, 0.0), -1.0, 0.0, 0.0)
+    if estimate_error:
+        _attach_error(out, solve_point(res.coarser()))
+    return out
+
+
+def _attach_error(out, other):
+    keys = ("xi_c", "xi_m", "H_prime_0", "retraction_wrap", "retraction_noslip", "tail_A3")
+    out.error_estimate = {k: abs(getattr(out, k) - getattr(other, k)) for k in keys}
+
+
+def contact_guess(alpha: float) -> float:
+    """Asymptotic estimate of ``xi_c``: ``H'_p(0) alpha (1 + alpha/3)`` capped by ``sqrt(3 alpha)``.
+
+    Small alpha: the sheet leaves the sphere where its slope matches the point-impactor cone,
+    ``xi_c ~ H'_p(0) alpha`` (``H'_p(0) ~ 0.8655``); large alpha: Wagner, ``sqrt(3 alpha)``.
+    Only used to start the bracket.
+    """
+    return min(0.8655 * alpha * (1 + alpha / 3), math.sqrt(3 * alpha))
+
+
+def _alpha_of(prob: "_Problem") -> float:
+    """The alpha for which ``prob.xc`` is the contact radius (slope condition, exact)."""
+    n, xc = prob.grid.n, prob.xc
+    bh, bd = prob.Xh[n], prob.Xd[n]
+    # b = bd + hc bh with hc = -1 + xc^2/(2 alpha); slope condition b = xc / alpha
+    beta = (bd - bh) / (xc - 0.5 * xc * xc * bh)
+    return 1.0 / beta if beta > 0 else float("inf")
+
+
+def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False,
+                 xtol: float = 1e-12) -> SimilarityResult:
+    """Sphere of scaled radius ``alpha``: contact radius from the slope condition.
+
+    For fixed ``xi_c`` the discrete problem is solved for two right-hand sides (unit contact
+    height; unit disc velocity). The contact slope is affine in the contact height, so the
+    slope condition ``H'(xi_c) = xi_c/alpha`` with ``H(xi_c) = -1 + xi_c^2/(2 alpha)`` gives, in
+    closed form, the ``alpha(xi_c)`` for which a trial ``xi_c`` is the contact radius. The root
+    of ``log alpha(xi_c) - log alpha`` (the slope-matching residual in a nearly linear
+    variable) is bracketed from :func:`contact_guess` and found by Brent's method in
+    ``log xi_c``.
+
+    Parameters
+    ----------
+    alpha : float
+        Scaled sphere radius, ``> 0`` (0 dispatches to :func:`solve_point`).
+    res : Resolution
+    estimate_error : bool
+        Also solve on ``res.coarser()`` and report differences.
+    xtol : float
+        Tolerance on ``log xi_c``.
+
+    Returns
+    -------
+    SimilarityResult
+
+    Raises
+    ------
+    SimilarityError
+        ``alpha`` negative or not finite, or no sign change of the residual found.
+    """
+    alpha = _check_alpha(alpha)
+    if alpha == 0:
+        return solve_point(res, estimate_error)
+    g = contact_guess(alpha)
+    lo, hi = 0.85 * g, 1.12 * g
+    # fixed panel count per alpha (from the largest trial) -> residual continuous in xi_c
+    npan = _count_panels(1.3 * hi, res)
+    cache = {}
+
+    def residual(lx):
+        xc = math.exp(lx)
+        prob = _Problem(xc, npan, res)
+        cache[lx] = prob
+        a = _alpha_of(prob)
+        return math.log(a / alpha) if np.isfinite(a) else 50.0
+
+    a, b = math.log(lo), math.log(hi)
+    ra, rb = residual(a), residual(b)
+    k = 0
+    while ra * rb > 0 and k < 8:
+        if ra > 0:  # both alphas too large -> smaller xi_c
+            b, rb = a, ra
+            a = a - 0.2
+            ra = residual(a)
+        else:
+            a, ra = b, rb
+            b = b + 0.1
+            rb = residual(b)
+        k += 1
+    if not (np.isfinite(ra) and np.isfinite(rb)) or ra * rb > 0:
+        raise SimilarityError(f"contact root search failed for alpha={alpha!r}: no sign change "
+                              f"of the slope residual for xi_c in [{math.exp(a):.4g}, "
+                              f"{math.exp(b):.4g}]")
+    lx = optimize.brentq(residual, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=60)
+    prob = cache.get(lx) or (residual(lx), cache[lx])[1]
+    xc = prob.xc
+    hc = -1.0 + xc * xc / (2 * alpha)
+    out = _result(prob, prob.combine(hc, 1.0), hc, alpha, xc)
+    if estimate_error:
+        _attach_error(out, solve_sphere(alpha, res.coarser(), xtol=xtol))
+    return out
+
+
+def solve(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False):
+    """Dispatch: ``alpha = 0`` point impactor, ``alpha > 0`` sphere (see the two solvers)."""
+    alpha = _check_alpha(alpha)
+    if alpha == 0:
+        return solve_point(res, estimate_error)
+    return solve_sphere(alpha, res, estimate_error)

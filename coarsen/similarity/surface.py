@@ -1,0 +1,346 @@
+"""Surface operators for the half-space Laplace problem of the transverse wave (MODEL.md B).
+
+What: discretisations, on a line of composite Gauss-Legendre panels, of
+
+* the Neumann-to-Dirichlet map of the lower half space (inverse of the Dirichlet-to-Neumann map
+  ``|k|`` in Hankel space), written as the axisymmetric ring kernel
+  ``f(xi) = int_0^inf k(xi, rho) g(rho) d rho``,  ``k = 2 rho K(m) / (pi (xi + rho))``,
+  ``m = 4 xi rho / (xi + rho)^2``, with ``K`` the complete elliptic integral of the first kind;
+* its closed forms for a uniformly moving disc and for power-law far-field tails;
+* panel-wise spectral differentiation and cumulative (Volterra) integration.
+
+Why: reducing (B1)-(B3) to the surface ``zeta = 0`` turns the similarity problem into a 1-D
+integro-differential equation.  The kernel has a logarithmic singularity at ``rho = xi``; it is
+split exactly as ``k = A + B log|xi - rho|`` with ``A, B`` smooth (using
+``K(m) = S(1-m) - K(1-m) log(1-m) / pi``, ``S`` analytic), and the log part is integrated against
+the panel polynomial with exact Legendre moments, so the quadrature stays spectrally accurate for
+targets on or near a panel.  Far panels use plain Gauss rules.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.polynomial import legendre as npleg
+from scipy import special
+
+__all__ = [
+    "PanelGrid",
+    "ring_kernel",
+    "potential_matrix",
+    "disc_potential",
+    "disc_potential_combo",
+    "tail_potential",
+    "log_moments",
+]
+
+LOG4 = np.log(4.0)
+
+
+# ----------------------------------------------------------------------------------------------
+# Gauss-Legendre panels
+# ----------------------------------------------------------------------------------------------
+@lru_cache(maxsize=None)
+def _gauss(p: int):
+    x, w = npleg.leggauss(p)
+    return x, w
+
+
+@lru_cache(maxsize=None)
+def _panel_matrices(p: int):
+    """Reference-panel matrices on [-1, 1] for p Gauss nodes.
+
+    Returns (x, w, Dref, Iref, Vinv) with Dref the spectral differentiation matrix, Iref the
+    cumulative integration matrix ``(Iref u)_i = int_{-1}^{x_i} u`` and Vinv mapping nodal
+    values to Legendre coefficients.
+    """
+    x, w = _gauss(p)
+    V = npleg.legvander(x, p - 1)  # V[i, k] = P_k(x_i)
+    Vinv = (V * w[:, None]).T * ((2 * np.arange(p) + 1) / 2.0)[:, None]
+    # derivative
+    Dref = np.zeros((p, p))
+    for k in range(p):
+        c = np.zeros(p)
+        c[k] = 1.0
+        Dref[:, :] += np.outer(npleg.legval(x, npleg.legder(c)), Vinv[k])
+    Iref = np.zeros((p, p))
+    for k in range(p):
+        c = np.zeros(p)
+        c[k] = 1.0
+        Iref += np.outer(npleg.legval(x, npleg.legint(c, lbnd=-1)), Vinv[k])
+    return x, w, Dref, Iref, Vinv
+
+
+@dataclass
+class PanelGrid:
+    """Composite Gauss-Legendre discretisation of ``[breaks[0], breaks[-1]]``.
+
+    Parameters
+    ----------
+    breaks : array_like
+        Increasing panel end points.
+    p : int
+        Gauss nodes per panel.
+    """
+
+    breaks: np.ndarray
+    p: int = 16
+
+    def __post_init__(self):
+        self.breaks = np.asarray(self.breaks, dtype=float)
+        if np.any(np.diff(self.breaks) <= 0):
+            raise ValueError("panel breaks must increase")
+        x, w, _, _, _ = _panel_matrices(self.p)
+        a, b = self.breaks[:-1], self.breaks[1:]
+        self.half = 0.5 * (b - a)
+        self.mid = 0.5 * (a + b)
+        self.nodes = (self.mid[:, None] + self.half[:, None] * x[None, :]).ravel()
+        self.weights = (self.half[:, None] * w[None, :]).ravel()
+        self.npanel = len(a)
+        self.n = self.npanel * self.p
+
+    @property
+    def a(self) -> float:
+        return float(self.breaks[0])
+
+    @property
+    def b(self) -> float:
+        return float(self.breaks[-1])
+
+    def diff_matrix(self) -> np.ndarray:
+        """Block-diagonal spectral differentiation matrix (d/dxi on each panel)."""
+        _, _, Dref, _, _ = _panel_matrices(self.p)
+        D = np.zeros((self.n, self.n))
+        p = self.p
+        for j in range(self.npanel):
+            D[j * p:(j + 1) * p, j * p:(j + 1) * p] = Dref / self.half[j]
+        return D
+
+    def cumint_matrix(self) -> np.ndarray:
+        """Matrix ``C`` with ``(C u)_i = int_{a}^{xi_i} u``, spectrally accurate."""
+        _, w, _, Iref, _ = _panel_matrices(self.p)
+        p = self.p
+        C = np.zeros((self.n, self.n))
+        for j in range(self.npanel):
+            sl = slice(j * p, (j + 1) * p)
+            C[sl, sl] = Iref * self.half[j]
+            if j > 0:
+                C[sl, : j * p] = self.weights[None, : j * p]
+        return C
+
+    def right_cumint(self, M: np.ndarray) -> np.ndarray:
+        """``M @ C`` for the cumulative integration matrix ``C``, in O(rows * n * p)."""
+        _, _, _, Iref, _ = _panel_matrices(self.p)
+        p, npan = self.p, self.npanel
+        M3 = M.reshape(M.shape[0], npan, p)
+        S = M3.sum(axis=2)  # (rows, npan)
+        later = np.cumsum(S[:, ::-1], axis=1)[:, ::-1] - S  # sum over panels after j
+        out = later[:, :, None] * self.weights.reshape(npan, p)[None, :, :]
+        out += np.einsum("rki,ij->rkj", M3, Iref) * self.half[None, :, None]
+        return out.reshape(M.shape[0], self.n)
+
+    def interp_matrix(self, xq: np.ndarray) -> np.ndarray:
+        """Matrix evaluating the panel interpolant at points ``xq`` (inside the grid)."""
+        xq = np.atleast_1d(np.asarray(xq, dtype=float))
+        _, _, _, _, Vinv = _panel_matrices(self.p)
+        j = np.clip(np.searchsorted(self.breaks, xq, side="right") - 1, 0, self.npanel - 1)
+        t = (xq - self.mid[j]) / self.half[j]
+        P = npleg.legvander(t, self.p - 1) @ Vinv  # (nq, p)
+        M = np.zeros((len(xq), self.n))
+        for i, jj in enumerate(j):
+            M[i, jj * self.p:(jj + 1) * self.p] = P[i]
+        return M
+
+    def panel_of(self, xq):
+        return np.clip(np.searchsorted(self.breaks, xq, side="right") - 1, 0, self.npanel - 1)
+
+
+# ----------------------------------------------------------------------------------------------
+# kernel
+# ----------------------------------------------------------------------------------------------
+def ring_kernel(xi, rho):
+    """Ring kernel ``k(xi, rho) = 2 rho K(m) / (pi (xi + rho))`` of the Neumann-to-Dirichlet map.
+
+    ``f(xi) = int_0^inf k(xi, rho) g(rho) d rho`` is the surface value of the harmonic function in
+    ``zeta < 0`` that decays at infinity and has ``df/dzeta = g`` on ``zeta = 0``.
+
+    Parameters
+    ----------
+    xi, rho : array_like
+        Target and source radii (broadcast), ``xi + rho > 0``.
+
+    Returns
+    -------
+    ndarray
+        Kernel values (``+inf`` at ``xi == rho``).
+    """
+    xi = np.asarray(xi, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    s = xi + rho
+    m1 = ((xi - rho) / s) ** 2
+    with np.errstate(divide="ignore"):
+        return 2.0 * rho / (np.pi * s) * special.ellipkm1(m1)
+
+
+def _kernel_split(xi, rho):
+    """Smooth parts ``A, B`` with ``k(xi, rho) = A + B log|xi - rho|`` (for rho ~ xi)."""
+    s = xi + rho
+    m1 = ((xi - rho) / s) ** 2
+    c = 2.0 * rho / (np.pi * s)
+    Km1 = special.ellipk(m1)  # K(1 - m) with 1 - m = m1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        S = special.ellipkm1(m1) + Km1 * np.log(m1) / np.pi
+    S = np.where(m1 < 1e-300, LOG4, S)
+    A = c * (S + (2.0 / np.pi) * Km1 * np.log(s))
+    B = -(2.0 / np.pi) * c * Km1
+    return A, B
+
+
+# ----------------------------------------------------------------------------------------------
+# Legendre log moments  M_k(x) = int_{-1}^{1} P_k(t) log|x - t| dt
+# ----------------------------------------------------------------------------------------------
+@lru_cache(maxsize=None)
+def _graded_rule(q: int = 16, levels: int = 26):
+    """Gauss rule on [-1, 1] graded dyadically toward t = 1."""
+    xg, wg = _gauss(q)
+    edges = [-1.0, 0.0] + [1.0 - 2.0 ** (-j) for j in range(1, levels)] + [1.0]
+    edges = np.array(sorted(set(edges)))
+    a, b = edges[:-1], edges[1:]
+    t = (0.5 * (a + b))[:, None] + (0.5 * (b - a))[:, None] * xg[None, :]
+    w = (0.5 * (b - a))[:, None] * wg[None, :]
+    return t.ravel(), w.ravel()
+
+
+def log_moments(x, kmax: int) -> np.ndarray:
+    """Legendre moments of the logarithm, ``M_k(x) = int_{-1}^1 P_k(t) log|x - t| dt``.
+
+    Exact recurrence (via Legendre functions of the second kind) for ``|x| < 1``; a dyadically
+    graded Gauss rule toward the nearest end point for ``|x| >= 1``.
+
+    Parameters
+    ----------
+    x : array_like
+        Points (local panel coordinate).
+    kmax : int
+        Number of moments (k = 0 .. kmax-1).
+
+    Returns
+    -------
+    ndarray, shape (len(x), kmax)
+    """
+    x = np.atleast_1d(np.asarray(x, dtype=float))
+    M = np.empty((len(x), kmax))
+    inside = np.abs(x) < 1.0
+    if np.any(inside):
+        xi = x[inside]
+        Q = np.empty((len(xi), kmax + 1))
+        Q[:, 0] = 0.5 * np.log((1 + xi) / (1 - xi))
+        if kmax >= 1:
+            Q[:, 1] = xi * Q[:, 0] - 1.0
+        for n in range(1, kmax):
+            Q[:, n + 1] = ((2 * n + 1) * xi * Q[:, n] - n * Q[:, n - 1]) / (n + 1)
+        Mi = np.empty((len(xi), kmax))
+        Mi[:, 0] = (xi + 1) * np.log(1 + xi) - (xi - 1) * np.log(1 - xi) - 2.0
+        for k in range(1, kmax):
+            Mi[:, k] = 2.0 * (Q[:, k + 1] - Q[:, k - 1]) / (2 * k + 1)
+        M[inside] = Mi
+    out = ~inside
+    if np.any(out):
+        xo = x[out]
+        t, w = _graded_rule()
+        sgn = np.where(xo >= 0, 1.0, -1.0)  # reflect so the nearest end is t = +1
+        P = npleg.legvander(t, kmax - 1)  # (nt, kmax)
+        L = np.log(np.abs((sgn * xo)[:, None] - t[None, :]))  # (nx, nt)
+        Mo = (L * w[None, :]) @ P
+        # reflection t -> -t multiplies P_k by (-1)^k
+        par = (-1.0) ** np.arange(kmax)
+        Mo = np.where(sgn[:, None] > 0, Mo, Mo * par[None, :])
+        M[out] = Mo
+    return M
+
+
+# ----------------------------------------------------------------------------------------------
+# potential matrix
+# ----------------------------------------------------------------------------------------------
+def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
+    """Matrix of the ring-kernel integral over the panels of ``grid``.
+
+    ``(M g)_i ~ int_{grid} k(targets_i, rho) g(rho) d rho`` for ``g`` sampled at ``grid.nodes``.
+
+    Parameters
+    ----------
+    grid : PanelGrid
+    targets : array_like
+        Target radii (> 0 or on the grid).
+    near : float
+        A panel is "near" a target closer than ``near`` panel lengths; near pairs use the
+        log-split product rule, far pairs plain Gauss.
+
+    Returns
+    -------
+    ndarray, shape (len(targets), grid.n)
+    """
+    targets = np.atleast_1d(np.asarray(targets, dtype=float))
+    p = grid.p
+    xg, wg, _, _, Vinv = _panel_matrices(p)
+    rho = grid.nodes
+    M = grid.weights[None, :] * ring_kernel(targets[:, None], rho[None, :])
+    # near pairs
+    a, b = grid.breaks[:-1], grid.breaks[1:]
+    h = b - a
+    dist = np.maximum(np.maximum(a[None, :] - targets[:, None], targets[:, None] - b[None, :]), 0)
+    ii, jj = np.nonzero(dist < near * h[None, :])
+    if len(ii):
+        xloc = (targets[ii] - grid.mid[jj]) / grid.half[jj]
+        Mom = log_moments(xloc, p)  # (npair, p)
+        # product weights for the Lagrange basis at Gauss nodes: Lam_q = sum_k Vinv[k,q] M_k
+        Lam = Mom @ Vinv  # (npair, p)
+        idx = jj[:, None] * p + np.arange(p)[None, :]
+        r = rho[idx]
+        A, B = _kernel_split(targets[ii][:, None], r)
+        hh = grid.half[jj][:, None]
+        W = (hh * wg[None, :]) * (A + B * np.log(hh)) + hh * Lam * B
+        M[ii[:, None], idx] = W
+    return M
+
+
+def disc_potential(xi, c: float):
+    """Surface potential of a uniform unit source on the disc ``rho < c``.
+
+    ``D(xi) = int_0^c k(xi, rho) d rho = (2 c / pi) E(xi^2/c^2)`` for ``xi <= c`` and
+    ``(2 xi / pi) [E(m) - (1 - m) K(m)]``, ``m = c^2/xi^2`` for ``xi > c``.
+    """
+    xi = np.asarray(xi, dtype=float)
+    out = np.empty_like(xi)
+    ins = xi <= c
+    out[ins] = 2 * c / np.pi * special.ellipe((xi[ins] / c) ** 2)
+    m = (c / xi[~ins]) ** 2
+    out[~ins] = 2 * xi[~ins] / np.pi * (special.ellipe(m) - (1 - m) * special.ellipk(m))
+    return out
+
+
+def disc_potential_combo(xi, c: float):
+    """``D - xi D'`` for the uniform disc, ``xi > c``: ``(2 c^2 / (pi xi)) K(c^2/xi^2)``."""
+    xi = np.asarray(xi, dtype=float)
+    return 2 * c * c / (np.pi * xi) * special.ellipk((c / xi) ** 2)
+
+
+@lru_cache(maxsize=64)
+def _tail_rule(q: int = 12, levels: int = 24):
+    t, w = _graded_rule(q, levels)
+    u = 0.5 * (t + 1.0)  # (0, 1], graded toward u = 1
+    return u, 0.5 * w
+
+
+def tail_potential(targets, L: float, power: float) -> np.ndarray:
+    """``int_L^inf k(xi, rho) rho^(-power) d rho`` for targets ``xi < L`` (power > 1).
+
+    Uses ``rho = L / u`` with a Gauss rule graded toward ``u = 1``.
+    """
+    targets = np.atleast_1d(np.asarray(targets, dtype=float))
+    u, w = _tail_rule()
+    rho = L / u
+    K = ring_kernel(targets[:, None], rho[None, :])
+    return L ** (1 - power) * (K * (u ** (power - 2) * w)[None, :]).sum(axis=1)

@@ -1,0 +1,155 @@
+"""Tests of the transverse-wave similarity solver (MODEL.md B, issue 5).
+
+Every expected value is either an analytic constant derived in the solver's docstrings
+(Wagner's sqrt(3), the multipole relation A3 = (4/15) H'(0), the WKB exponent 13/2) or the
+output of an independent computation (another resolution, another truncation, the point
+problem, the finite-difference cross-check).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy import integrate
+
+from coarsen.similarity import (
+    Resolution,
+    SimilarityError,
+    solve,
+    solve_point,
+    solve_sphere,
+    wagner_contact_constant,
+)
+from coarsen.similarity.command import similarity
+
+
+@pytest.fixture(scope="module")
+def point():
+    return solve_point()
+
+
+def _rel(a, b):
+    return abs(a - b) / abs(b)
+
+
+# ---------------------------------------------------------------------------------------------
+# refinement study (point impactor): two resolutions x two truncations
+# ---------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def refinement():
+    out = {}
+    for res_name, kw in (("base", {}), ("fine", dict(p=20, ppw=0.8))):
+        for trunc_name, xs in (("short", 6.0), ("long", 7.0)):
+            out[res_name, trunc_name] = solve_point(Resolution(xs_point=xs, **kw))
+    return out
+
+
+@pytest.mark.parametrize("key", ["xi_m", "retraction_noslip", "H_prime_0"])
+def test_point_refinement_five_digits(refinement, key):
+    vals = np.array([getattr(r, key) for r in refinement.values()])
+    spread = (vals.max() - vals.min()) / abs(vals.mean())
+    assert spread < 5e-6, (key, vals)
+
+
+def test_point_truncation_actually_changes_the_grid(refinement):
+    # the four set-ups differ (different node counts / truncation radius)
+    assert len({(r.n_nodes, round(r.L, 6)) for r in refinement.values()}) == 4
+
+
+# ---------------------------------------------------------------------------------------------
+# far field: multipole relation and WKB envelope
+# ---------------------------------------------------------------------------------------------
+def test_tail_multipole_relation(point):
+    # integrating (B4) gives int f xi dxi = -(2/3) H'(0); the dipole far field then gives
+    # H ~ A3 xi^-3 with A3 = -(2/5) int f xi dxi = (4/15) H'(0)
+    assert _rel(point.tail_A3, 4.0 / 15.0 * point.H_prime_0) < 3e-4
+
+
+def test_oscillation_envelope_wkb(point):
+    # WKB (energy flux along rays xi ~ t^(1/4)): |H_osc| ~ C xi^(-13/2)
+    assert abs(point.osc_exponent - 6.5) < 0.3
+    assert point.osc_amplitude > 0
+
+
+def test_point_shape(point):
+    # H(0) = -1: the first node sits just off the origin on the cone -1 + H'(0) xi
+    assert point.H[0] == pytest.approx(-1.0 + point.H_prime_0 * point.xi[0], abs=1e-9)
+    assert point.H_prime_0 > 0  # cone rising from the impact point
+    assert point.H_min < point.H_at(point.xi_m - 0.05)
+    assert point.H_min < point.H_at(point.xi_m + 0.05)
+
+
+# ---------------------------------------------------------------------------------------------
+# limits
+# ---------------------------------------------------------------------------------------------
+def test_alpha_to_zero_recovers_point(point):
+    # inner region xi ~ xi_c: the free sheet is tension-dominated, H'' = O(xi), i.e. a cone
+    # that must match the point-impactor cone: H'(xi_c) = xi_c/alpha -> H'_p(0)
+    s1, s2 = solve_sphere(0.005), solve_sphere(0.01)
+    c1, c2 = s1.xi_c / s1.alpha, s2.xi_c / s2.alpha
+    extrap = 2 * c1 - c2  # linear in alpha
+    assert _rel(extrap, point.H_prime_0) < 2e-3
+    assert _rel(c1, point.H_prime_0) < _rel(c2, point.H_prime_0)
+    assert _rel(s1.xi_m, point.xi_m) < 1e-4
+    assert _rel(s1.retraction_noslip, point.retraction_noslip) < 2e-2
+
+
+def test_wagner_constant_derivation():
+    # the Wagner condition H(xi_c) = 2 int_0^1 g(x) x dx with the disc velocity field
+    g = lambda x: 2 / np.pi * (x / np.sqrt(1 - x * x) - np.arcsin(x))
+    val = 2 * integrate.quad(lambda x: g(x) * x, 0, 1, limit=200)[0]
+    assert val == pytest.approx(0.5, abs=1e-9)
+    # -1 + xi_c^2/(2 alpha) = 1/2  ->  xi_c / sqrt(alpha) = sqrt(3)
+    assert wagner_contact_constant() == pytest.approx(math.sqrt(2 * (1 + val)), abs=1e-12)
+
+
+def test_alpha_to_infinity_trend_to_wagner():
+    k = wagner_contact_constant()
+    dev = []
+    for a in (5.0, 10.0):
+        r = solve_sphere(a)
+        dev.append(abs(r.xi_c / (k * math.sqrt(a)) - 1))
+    assert dev[1] < dev[0]
+    assert dev[1] < 6e-3
+
+
+# ---------------------------------------------------------------------------------------------
+# sphere: consistency of the contact conditions
+# ---------------------------------------------------------------------------------------------
+def test_sphere_contact_conditions():
+    a = 0.5
+    r = solve_sphere(a)
+    assert r.H_prime_0 == pytest.approx(r.xi_c / a, rel=1e-9)  # slope condition
+    assert r.H[0] == pytest.approx(-1 + r.xi_c ** 2 / (2 * a), abs=1e-5)  # height continuity
+    assert r.retraction_wrap - r.retraction_noslip == pytest.approx(r.xi_c ** 3 / (6 * a * a))
+
+
+# ---------------------------------------------------------------------------------------------
+# bad input
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), "x"])
+def test_bad_alpha_raises(bad):
+    with pytest.raises(SimilarityError) as exc:
+        solve(bad)
+    assert isinstance(exc.value, ValueError)
+    assert repr(bad) in str(exc.value) or str(bad) in str(exc.value)
+
+
+@pytest.mark.parametrize("bad", ["-1", "nan", "abc"])
+def test_cli_bad_alpha_one_line(bad):
+    res = CliRunner().invoke(similarity, ["--alpha", bad])
+    assert res.exit_code != 0
+    text = (res.stderr if hasattr(res, "stderr") else res.output).strip()
+    assert len(text.splitlines()) == 1 and bad in text
+    assert "Traceback" not in res.output
+
+
+def test_cli_json_point():
+    res = CliRunner().invoke(similarity, ["--alpha", "0", "--json", "--no-error"])
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.output)
+    for k in ("alpha", "xi_c", "xi_m", "retraction_wrap", "retraction_noslip"):
+        assert k in d
+    assert d["xi_c"] == 0.0 and d["retraction_wrap"] == d["retraction_noslip"]
