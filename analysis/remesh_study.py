@@ -160,10 +160,10 @@ def late_row(out):
         if t[-1] < tl * 0.999:
             continue
         row[f"kt_{tl:g}"] = at(t, ks, tl) * tl ** 0.4
-        row[f"Pt_{tl:g}"] = running_mean(t, P, tl) * tl ** 0.8
+        row[f"Pt_{tl:g}"] = running_mean(t, P * t ** 0.8, tl)
     dec = []
     wall = out["wall"]
-    for m in range(1, 10):
+    for m in range(0, 10):
         if t[-1] >= 10.0 ** (m + 1) * 0.999:
             dec.append(at(t, wall, 10.0 ** (m + 1)) - at(t, wall, 10.0 ** m))
     row["wall_per_decade"] = dec
@@ -229,7 +229,7 @@ def main(argv=None):
     c.add_argument("--h-omega", type=float, default=None)
     c.set_defaults(func=cmd_compare)
     lt = sub.add_parser("late")
-    lt.add_argument("--t-end", type=float, default=1e10)
+    lt.add_argument("--t-end", type=float, default=1.3e10, help="past 1e10 so the P window is symmetric")
     lt.add_argument("--treatment", default="adiabatic")
     lt.add_argument("--variants", default=None, help="comma list from " + ",".join(VARIANTS) + ",schedule")
     lt.set_defaults(func=cmd_late)

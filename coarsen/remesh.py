@@ -28,6 +28,16 @@ The pieces (all documented where they are implemented):
   velocities corrected along k^3 a onto its derivative (both corrections are recorded in the
   info and are at interpolation accuracy for the tapered treatments).
 
+Interface. ``from_config(cfg, table) -> Remesher`` (``table`` = the [remesh] table, keys = the
+``RemeshParams`` fields); ``Remesher.initial_state(t0, velocity)`` gives the first band state (a
+geometric low-k tail down to k_min is needed from t = 0: k*(1e10) ~ 2.5e-4 lies below the
+paper's first node 1/400); pass ``Remesher.constraint`` (the band's target C - S(Pbar), rebound
+at every remesh) and ``Remesher.stepper_factory`` to ``runner.run``. ``run(params, t_end, ...)``
+is the driver of the study (analysis/remesh_study.py). Energy: the runner's band-level balance is
+kept continuous across remeshes; the physical check is ``total_energy(state)`` (band plus the
+out-band's phase-averaged energy) against ``state.energy_total0``; each remesh's change of it
+is ``info["energy_change"]`` (relative).
+
 Treatments (``RemeshParams.treatment``):
     "adiabatic"  taper + out-band share S(P) with its P-dependence (default; kept, see the study)
     "frozen"     taper + out-band share frozen at its value at removal
@@ -346,9 +356,20 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
 class Remesher:
     """``due(state, row)`` and ``remesh(state, constraint) -> (new_state, info)``."""
 
-    def __init__(self, params: RemeshParams):
+    def __init__(self, params: RemeshParams, constraint: Constraint | None = None):
         self.params = params
         self.log: list[dict] = []
+        self.constraint = EffectiveConstraint(constraint) if constraint is not None else None
+        """The constraint to hand to ``runner.run``: (A2) of the band, C - S(Pbar), bound to the
+        current state (rebound at each remesh), so the runner's residual checks are right."""
+
+    def initial_state(self, t0: float = 0.0, velocity: str = "rest") -> BandState:
+        """The first band state of a run (needs the constraint given at construction)."""
+        st = initial_band_state(self.params, self.constraint.base, t0, velocity)
+        self.constraint.bind(st)
+        return st
+
+    stepper_factory = staticmethod(stepper_factory)
 
     # the rule ------------------------------------------------------------------------------
     def due(self, state: BandState, row=None) -> bool:
@@ -399,6 +420,8 @@ class Remesher:
         new.work = state.work
         new.energy_total0 = state.energy_total0
         self.log.append(info)
+        if self.constraint is not None:
+            self.constraint.bind(new)
         return new, info
 
     def _band(self, state: BandState, base: Constraint, t: float, kstar: float) -> BandState:
@@ -524,13 +547,25 @@ def params_from_config(table: dict | None) -> RemeshParams:
     return RemeshParams(**table)
 
 
-def from_config(cfg=None, table: dict | None = None) -> Remesher:
-    """A Remesher for a run config (its [remesh] table, passed as ``table`` until the config
-    schema carries it) with h_omega and k_cut taken from the config."""
+def from_config(cfg, table: dict | None = None) -> Remesher:
+    """A Remesher for a run config. ``table`` is the [remesh] table (keys: the RemeshParams
+    fields; defaults are the study's). k_cut comes from [initial]; the band keeps its own
+    h_omega (default 0.1: the config's 0.35 leaves ~1e-3 in k* at the band top).
+
+    Use with the runner::
+
+        rem = remesh.from_config(cfg, table)
+        state = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
+        runner.run(state, rem.constraint, times, spectra, handlers, remesher=rem,
+                   stepper_factory=rem.stepper_factory)
+    """
+    if cfg.initial.kind != "uniform":
+        raise ValueError("remeshing is implemented for initial.kind = \"uniform\" (the paper set-ups)")
+    if cfg.initial.velocity not in ("rest", "consistent"):
+        raise ValueError("remeshing needs initial.velocity = \"rest\" or \"consistent\"")
     p = params_from_config(table)
-    if cfg is not None:
-        p = replace(p, h_omega=cfg.time.h_omega, k_cut=cfg.initial.k_cut)
-    return Remesher(p)
+    p = replace(p, k_cut=cfg.initial.k_cut)
+    return Remesher(p, Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0))
 
 
 def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = None,

@@ -121,3 +121,39 @@ def test_remeshed_run_matches_brute_force():
     P_rm = np.mean(out["P"][sel])
     P_bf = np.mean(np.array(Ps)[sel])
     assert abs(P_rm / P_bf - 1) < 1e-2
+
+
+def test_runner_integration_from_config():
+    """from_config + runner.run: the runner's residual checks pass across remeshes."""
+    from coarsen import runner
+    from coarsen.config import parse_config
+    from coarsen.schedule import output_times
+    cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
+                        "initial": {"kind": "uniform", "k_cut": 6.0},
+                        "time": {"t0": 0.0, "t_end": 30.0}})
+    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200})
+    st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
+    times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
+    rows = []
+
+    class H:
+        def on_output(self, s, row, sp):
+            rows.append(row)
+
+        def after_output(self, *a):
+            pass
+
+        def on_remesh(self, *a):
+            pass
+
+        def on_failure(self, s, m):
+            raise AssertionError(m)
+
+        def on_finish(self, s):
+            pass
+
+    st = runner.run(st, rem.constraint, times, spectra, handlers=[H()], remesher=rem,
+                    stepper_factory=rem.stepper_factory)
+    assert len(rem.log) >= 3 and st.t == pytest.approx(30.0, rel=1e-3)
+    assert max(r["constraint_residual"] for r in rows) < 1e-12
+    assert abs(R.total_energy(st) / st.energy_total0 - 1) < 5e-3  # coarse test grid
