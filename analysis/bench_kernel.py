@@ -37,7 +37,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen.kernels import compose, rattle, trig  # noqa: E402
+from coarsen.kernels import rattle, trig  # noqa: E402
+from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
 from coarsen.modes import initial  # noqa: E402
 from coarsen.modes.constraint import Constraint  # noqa: E402
 from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
@@ -49,9 +50,9 @@ KERNELS = {
     "rattle.advance": (rattle.advance, 1),
     "rattle.advance_plain": (rattle.advance_plain, 1),
     "trig.advance": (trig.advance, 1),
-    "trig.advance_ref": (trig.advance_ref, 1),
+    "trig_extra.advance_ref": (trig_extra.advance_ref, 1),
     "trig.advance_composed (per sub)": (trig.advance_composed, 5),
-    "compose.advance (per substep)": (compose.advance, 5),
+    "compose_rattle (per substep)": (compose.advance, 5),
 }
 
 

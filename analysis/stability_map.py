@@ -42,7 +42,8 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from coarsen import diagnostics as dg  # noqa: E402
-from coarsen.kernels import compose, rattle, trig  # noqa: E402
+from coarsen.kernels import rattle, trig  # noqa: E402
+from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
 from coarsen.modes import initial  # noqa: E402
 from coarsen.modes.constraint import Constraint  # noqa: E402
 from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
@@ -50,8 +51,8 @@ from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
 import work_precision as wp  # noqa: E402  (same folder)
 
 KMAX = 15.0
-KERNELS = {"rattle": rattle.advance, "trig": trig.advance, "trig_ref": trig.advance_ref,
-           "trig_filt": trig.advance_filtered, "trig_comp": trig.advance_composed,
+KERNELS = {"rattle": rattle.advance, "trig": trig.advance, "trig_ref": trig_extra.advance_ref,
+           "trig_filt": trig_extra.advance_filtered, "trig_comp": trig.advance_composed,
            "suzuki": compose.advance,
            "yoshida": compose.advance_yoshida}
 MONOTONE = {"rattle", "suzuki", "yoshida", "dop853", "dop853_bg", "rk45", "rk45_bg"}

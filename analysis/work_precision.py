@@ -12,11 +12,11 @@ repeat; it finishes in under 3 minutes on this machine.
 
 Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or tolerances rtol):
   rattle, rattle_plain     the engine (coarsen.kernels.rattle.advance / advance_plain)
-  trig, trig_ref, trig_filt  trigonometric RATTLE (coarsen.kernels.trig: advance, advance_ref,
-                           advance_filtered)
+  trig                     trigonometric RATTLE (coarsen.kernels.trig.advance)
+  trig_ref, trig_filt      its frozen-P and filtered flavours (analysis/variants/trig_extra.py)
   trig_comp                Suzuki 4th-order composition of the trigonometric step
                            (trig.advance_composed)
-  suzuki, yoshida          4th-order compositions of RATTLE (coarsen.kernels.compose)
+  suzuki, yoshida          4th-order compositions of RATTLE (analysis/variants/compose_rattle.py)
   dop853, dop853_bg, rk45, rk45_bg   scipy solve_ivp on the index-reduced ODE y = (a, a'),
                            P(a, a', t) = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2,
                            "_bg" with Baumgarte stabilisation g'' + 2 alpha g' + beta^2 g = 0 of
@@ -68,7 +68,8 @@ import numpy as np
 
 from coarsen import diagnostics as dg
 from coarsen.config import parse_config
-from coarsen.kernels import compose, rattle, trig
+from coarsen.kernels import rattle, trig
+from variants import compose_rattle as compose, trig_extra  # analysis/variants (did not pay)
 from coarsen.modes.grid import ModeArrays
 from coarsen.problem import build_constraint, build_grid, build_state
 
@@ -81,7 +82,7 @@ ENGINE = {"rattle", "rattle_plain", "trig", "trig_ref", "trig_filt", "trig_comp"
           "yoshida"}
 
 KERNELS = {"rattle": rattle.advance, "rattle_plain": rattle.advance_plain, "trig": trig.advance,
-           "trig_ref": trig.advance_ref, "trig_filt": trig.advance_filtered,
+           "trig_ref": trig_extra.advance_ref, "trig_filt": trig_extra.advance_filtered,
            "trig_comp": trig.advance_composed,
            "suzuki": compose.advance, "yoshida": compose.advance_yoshida}
 

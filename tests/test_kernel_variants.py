@@ -1,18 +1,24 @@
 """Kernel variants (trigonometric and composed RATTLE): constraint, convergence order, agreement."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from coarsen import diagnostics as dg
-from coarsen.kernels import compose, rattle, trig
+from coarsen.kernels import rattle, trig
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
+from variants import compose_rattle as compose, trig_extra  # noqa: E402  (did not pay: analysis/)
 from coarsen.modes import initial
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeArrays, ModeGrid
 
 VARIANTS = {
     "trig": (trig.advance, 2),
-    "trig_filtered": (trig.advance_filtered, 2),
-    "trig_ref": (trig.advance_ref, 2),
+    "trig_filtered": (trig_extra.advance_filtered, 2),
+    "trig_ref": (trig_extra.advance_ref, 2),
     "trig_composed": (trig.advance_composed, 4),
     "suzuki": (compose.advance, 4),
     "yoshida": (compose.advance_yoshida, 4),

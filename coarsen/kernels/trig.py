@@ -14,7 +14,10 @@ solves a linear equation; the nine sums are the same and the kernel is the same 
 with other per-mode coefficients. The constraint (A2) and its rate hold to rounding at every step
 whatever h is.
 
-Three flavours, all with the contract of ``rattle.advance``:
+Flavours, all with the contract of ``rattle.advance``. Only ``advance`` and ``advance_composed``
+are public here: they pay in the issue 8 work-precision (the spectrum a(10) to 1e-3 about 20 times
+faster than RATTLE). The filtered and frozen-P flavours did not pay; their wrappers live in
+analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
 
 * ``advance``: P_ref = 0, psi = 1 (the impulse method). Exact for the free oscillators; the only
   error is the splitting of the coupling P k^3 a. It has the impulse method's resonances: a mode
@@ -40,7 +43,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from coarsen.kernels.compose import _p_index_reduced as _compose_p
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT  # noqa: F401
 
 _FM = {"reassoc", "contract", "nsz"}
@@ -237,17 +239,21 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, 0)
 
 
-@nb.njit(cache=True)
-def advance_filtered(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
-    """As ``advance`` with the force direction filtered by sinc(Omega h / 2)^2."""
-    _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_SINC2, 0)
-
-
-@nb.njit(cache=True)
-def advance_ref(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
-    """Exponential RATTLE with the multiplier frozen in the exact flow (P_ref refreshed every
-    ``REFRESH`` steps and from P_start at every call)."""
-    _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, REFRESH)
+@nb.njit(fastmath=_FM, cache=True)
+def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
+    """P = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2 (diagnostics.multiplier_index_reduced)."""
+    s_vv = 0.0
+    s_7 = 0.0
+    s_5 = 0.0
+    for j in range(a.size):
+        a2 = a[j] * a[j]
+        s_vv += q2[j] * v[j] * v[j]
+        s_7 += q5[j] * (k5[j] / k3[j]) * a2
+        s_5 += q5[j] * a2
+    cpp = 0.0
+    if n != 0.0 and n != 1.0:
+        cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
+    return (s_vv - s_7 - 0.5 * cpp) / s_5
 
 
 @nb.njit(fastmath=_FM, cache=True)
@@ -362,7 +368,7 @@ def advance_composed(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, o
         cp = cB if prevB else cA
         _update(a, v, cp[0], cp[1], cp[2], cp[3], cp[4], cp[5], lam, mu)
     if done > 0:
-        P_prev = _compose_p(a, v, k3, k5, q2, q5, t_start + done * h, c0, n)
+        P_prev = _p_index_reduced(a, v, k3, k5, q2, q5, t_start + done * h, c0, n)
     out[0] = status
     out[1] = done
     out[2] = P_prev

@@ -1,5 +1,10 @@
 """Fourth-order symmetric compositions of the RATTLE step (same contract as ``rattle.advance``).
 
+Kept under analysis/ and not in coarsen.kernels because it does not pay (issue 8 work-precision):
+on k*(10) plain RATTLE at h omega_max = 0.35 is as fast at 1e-4, and on the spectrum the
+trigonometric kernels (coarsen.kernels.trig.advance / advance_composed) are 4x faster at 1e-3.
+It is the independent reference method of analysis/work_precision.py.
+
 A step of size h is the composition Phi_{g_s h} o ... o Phi_{g_1 h} of RATTLE steps (each one
 imposing (A2) at its own end time, so the constraint holds to rounding after every substep) with
 symmetric coefficients that cancel the h^3 local error:
