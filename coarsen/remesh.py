@@ -106,6 +106,7 @@ class BandState(ModeState):
     out_k: np.ndarray = field(default_factory=lambda: np.zeros(0))
     out_wJ: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (1 - f^2) w J per node
     S_frozen: float = 0.0          # frozen/plain treatments: share held fixed
+    emom: np.ndarray = field(default_factory=lambda: np.zeros(1))  # out-band energy series
     n_remesh: int = 0
     energy_total0: float = 0.0
 
@@ -224,6 +225,21 @@ def moments(k, wJ, m):
     return s
 
 
+def energy_moments(k, wJ, m):
+    """e_j with sum_j e_j P^j = sum wJ (2 k^5 + P k^3) / (2 k Omega(P)) (the out-band energy)."""
+    c = _binom_half(m)
+    e = c.copy()
+    e[1:] += 0.5 * c[:-1]
+    base = wJ * k ** 1.5
+    inv = k ** -2.0
+    out = np.empty(m)
+    term = base.copy()
+    for j in range(m):
+        out[j] = e[j] * term.sum()
+        term *= inv
+    return out
+
+
 def share_exact(k, wJ, P):
     """Direct S(P) from the stored out-band nodes (check of the series)."""
     return float(np.sum(wJ * k * k / np.sqrt(k ** 5 + P * k ** 3)))
@@ -322,7 +338,8 @@ def _base(constraint):
 # states
 
 def total_energy(state: BandState) -> float:
-    return diagnostics.energy(state.grid, state.a, state.v) + out_energy(state.out_k, state.out_wJ, state.Pbar)
+    """Band energy plus the out-band's phase-averaged energy (its P-series at Pbar)."""
+    return diagnostics.energy(state.grid, state.a, state.v) + ob.share(state.emom, state.Pbar)[0]
 
 
 def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float = 0.0,
@@ -450,9 +467,13 @@ class Remesher:
             Cb = base.value(t) - S_new
             sc = math.sqrt(Cb / diagnostics.constraint_value(grid, a_n))
             a_n = a_n * sc
+            emom = _pad(state.emom, p.n_moments)
+            if K < K_old:
+                emom += energy_moments(k_old[sel], g_old.w[sel] * J, p.n_moments)
             new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                             work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
-                            tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new)
+                            tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
+                            emom=emom)
             new._transfer_info = dict(scale_minus_1=sc - 1.0, projection=0.0,
                                       moved=float(removed.sum()) / base.value(t))
             return new
@@ -473,22 +494,25 @@ class Remesher:
         moved_inst = float(np.sum(frac * g_old.w * k_old ** 2 * a_old ** 2))
         if p.treatment == "adiabatic":
             smom = state.smom.copy() if state.smom.size == p.n_moments else _pad(state.smom, p.n_moments)
-            smom += moments(k_old[sel], wJ, p.n_moments)
+            dmom = moments(k_old[sel], wJ, p.n_moments)
+            smom += dmom
             S_frozen = 0.0
-            # series check against the direct sum
-            s_series = ob.share(smom, Pref)[0]
-            s_direct = share_exact(out_k, out_wJ, Pref)
+            # series check against the direct sum (for the slab moved now)
+            s_series = ob.share(dmom, Pref)[0]
+            s_direct = share_exact(k_old[sel], wJ, Pref)
             if abs(s_series - s_direct) > 1e-10 * max(abs(s_direct), 1e-300):
                 raise NumericalFailure(f"out-band P-series not converged at t = {t:.6g}: "
                                        f"{s_series:.16g} vs {s_direct:.16g}")
         else:  # frozen: the phase-averaged share at removal, fixed
             S_frozen = state.S_frozen + share_exact(k_old[sel], wJ, Pref)
             smom = np.array([S_frozen])
+        emom = _pad(state.emom, p.n_moments) + energy_moments(k_old[sel], wJ, p.n_moments)
         grid = ModeGrid.from_nodes(nodes)
         tau = p.tau_omega / K ** 2.5 if p.treatment == "adiabatic" else 0.0
         new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                         work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
-                        tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen)
+                        tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen,
+                        emom=emom)
         # exact (A2) and its derivative
         target = EffectiveConstraint(base).bind(new)
         Cb = target.value(t)

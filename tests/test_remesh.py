@@ -157,3 +157,11 @@ def test_runner_integration_from_config():
     assert len(rem.log) >= 3 and st.t == pytest.approx(30.0, rel=1e-3)
     assert max(r["constraint_residual"] for r in rows) < 1e-12
     assert abs(R.total_energy(st) / st.energy_total0 - 1) < 5e-3  # coarse test grid
+
+
+def test_outband_energy_series():
+    k = np.linspace(2.0, 5.0, 300)
+    wJ = np.full(k.size, 0.01)
+    e = R.energy_moments(k, wJ, 24)
+    for P in (-1.0, -0.1, 0.0, 0.5):
+        assert ob.share(e, P)[0] == pytest.approx(R.out_energy(k, wJ, P), rel=1e-12)
