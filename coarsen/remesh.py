@@ -67,6 +67,9 @@ from coarsen.stepper import ModeState
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")
 
+VALID_FACTOR = 1.6
+"""A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
+
 
 @dataclass(frozen=True)
 class RemeshParams:
@@ -107,6 +110,7 @@ class BandState(ModeState):
     out_wJ: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (1 - f^2) w J per node
     S_frozen: float = 0.0          # frozen/plain treatments: share held fixed
     emom: np.ndarray = field(default_factory=lambda: np.zeros(1))  # out-band energy series
+    t_design: float = 0.0          # the grid keeps the phase step <= phase up to this time
     n_remesh: int = 0
     energy_total0: float = 0.0
 
@@ -268,6 +272,12 @@ class BandStepper:
     def advance(self, state: BandState, nsteps: int) -> None:
         if nsteps <= 0:
             return
+        t_to = state.t + nsteps * state.h
+        if state.t_design > 0 and t_to > VALID_FACTOR * state.t_design:
+            raise NumericalFailure(
+                f"band grid designed up to t = {state.t_design:.4g} asked to reach t = {t_to:.4g}: "
+                "outputs (where the remesher is asked) must be at least every factor "
+                f"{VALID_FACTOR:g} in t beyond the remesh growth factor")
         c = self.coef
         out = self._out
         out[:] = 0.0
@@ -362,7 +372,8 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
     h = p.h_omega / K ** 2.5
     st = BandState(grid, a, v, t_start=t0, h=h, step=0, P=P, work=0.0,
                    energy0=diagnostics.energy(grid, a, v), smom=np.zeros(1), Pbar=P,
-                   tau=p.tau_omega / K ** 2.5, K=K, t_last=max(t0, 1e-300))
+                   tau=p.tau_omega / K ** 2.5, K=K, t_last=max(t0, 1e-300),
+                   t_design=(p.growth * p.t_first if p.treatment != "schedule" else 0.0))
     st.energy_total0 = st.energy0
     return st
 
@@ -418,6 +429,7 @@ class Remesher:
             new = self._band(state, base, t, kstar)
         new.t_last = t
         new.n_remesh = state.n_remesh + 1
+        new.t_design = p.growth * t if p.treatment != "schedule" else 0.0
         E_after = total_energy(new)
         Cb = base.value(t) - ob.share(new.smom, new.Pbar)[0]
         info = dict(
