@@ -104,6 +104,45 @@ def sweep(sweepfile, scheduler, workers, dry_run):
 
 
 @main.command()
+@click.option("--Rf", "R_f", type=float, default=13.30e-3, show_default=True, help="sheet radius [m]")
+@click.option("--h", "h", type=float, default=450e-9, show_default=True, help="sheet thickness [m]")
+@click.option("--Rs", "R_s", type=float, default=1.25e-3, show_default=True, help="sphere radius [m]")
+@click.option("--V", "V", type=float, default=1.11, show_default=True, help="impact speed [m/s]")
+@click.option("--rho-s", "rho_s", type=float, default=7720.0, show_default=True, help="sphere density [kg/m^3]")
+@click.option("--E", "E", type=float, default=3.46e9, show_default=True, help="sheet modulus [Pa]")
+@click.option("--gamma", "gamma", type=float, default=0.073, show_default=True, help="surface tension [N/m]")
+@click.option("--times-ms", type=str, default="0.25,0.5,1,1.5,2,2.5,3", show_default=True,
+              help="comma-separated times after impact [ms]")
+@click.option("--radius", "r_frac", type=float, default=0.8, show_default=True,
+              help="radius where wrinkles are counted, as a fraction of R_f")
+@click.option("--t0", type=float, default=0.1, show_default=True, help="wrinkle start time t~0")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
+              help="write PNGs of r_m(t) and lambda(t) here")
+def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot_dir):
+    """Predictions in mm and ms for one impact experiment (SI inputs)."""
+    import json
+
+    from coarsen.physical import Experiment, ParameterError
+    from coarsen.predict import format_prediction, plot_prediction, predict as run_predict
+
+    try:
+        times = [float(x) for x in times_ms.split(",") if x.strip()]
+    except ValueError:
+        raise ConfigError(f"--times-ms = {times_ms!r}: not a comma-separated list of numbers") from None
+    try:
+        exp = Experiment(R_f=R_f, h=h, R_s=R_s, V=V, rho_s=rho_s, E=E, gamma=gamma)
+        if not (t0 > 0):
+            raise ParameterError("t0", t0, "must be > 0")
+        p = run_predict(exp, times, r_frac=r_frac, t0=t0)
+    except ParameterError as exc:
+        raise ConfigError(str(exc)) from None
+    if plot_dir:
+        plot_prediction(p, plot_dir)
+    click.echo(json.dumps(p) if as_json else format_prediction(p))
+
+
+@main.command()
 @click.argument("runfile", type=click.Path(dir_okay=False))
 def inspect(runfile):
     """One screen on a run file: config, progress, last values, checkpoints, status."""

@@ -1,0 +1,170 @@
+"""The experiment scene: from SI parameters to predictions in mm and ms (MODEL.md parts B, C).
+
+For one impact (``physical.Experiment``) this combines
+  * the dimensional scales and the neglected-effect checks (``coarsen.physical``),
+  * the similarity wave for alpha = R_s / l* (``coarsen.similarity``): wavefront
+    r_m = xi_m t^(1/2) l*, contact radius xi_c t^(1/2) l*, edge retraction
+    -u_r = R t^(3/2) l* for both contact models, valid for t << 1 and t << (alpha/xi_c)^2,
+  * the wrinkle engine for the n = 3/2 set-up (uniform amplitude and consistent velocity from
+    t~0, MODEL.md part A), whose k*(t~) gives the wavelength lambda = 2 pi delta l* / k* at
+    wrinkle time t~ = t / delta^(1/2), and the number of wrinkles 2 pi r / lambda.
+The start time t~0 of the wrinkle model is not fixed by the model; ``t0_scan`` reports how the
+wavelength at the requested times depends on it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coarsen import problem, runner
+from coarsen.config import parse_config
+from coarsen.physical import Experiment, ParameterError
+
+DEFAULT_TIMES_MS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+T0_SCAN = (0.01, 0.03, 0.1, 0.3, 1.0)
+
+
+class _Keep:
+    def __init__(self):
+        self.rows = []
+
+    def on_output(self, state, row, spectrum):
+        self.rows.append(row)
+
+    def after_output(self, *args):
+        pass
+
+    def on_failure(self, *args):
+        pass
+
+    def on_finish(self, *args):
+        pass
+
+
+def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = 1 / 400, k_max: float = 15.0):
+    """k*(t~) of the n = 3/2 engine set-up at the wrinkle times ``t_tilde`` (> t0)."""
+    t_tilde = np.atleast_1d(np.asarray(t_tilde, float))
+    if np.any(t_tilde <= t0):
+        raise ParameterError("t0", t0, f"wrinkle start time must precede the times asked "
+                             f"(earliest t~ = {t_tilde.min():.3g})")
+    cfg = parse_config({"grid": {"dk": dk, "k_max": k_max},
+                        "initial": {"kind": "uniform", "k_cut": k_max, "velocity": "consistent"},
+                        "constraint": {"n": 1.5},
+                        "time": {"t0": t0, "t_end": float(t_tilde.max())}})
+    state = problem.build_state(cfg)
+    keep = _Keep()
+    times = np.concatenate(([t0], np.sort(t_tilde)))
+    runner.run(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
+    got_t = np.array([r["t"] for r in keep.rows[1:]])
+    got_k = np.array([r["kstar"] for r in keep.rows[1:]])
+    order = np.argsort(np.argsort(t_tilde))
+    return got_k[order], got_t[order]
+
+
+def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0: float = 0.1,
+            t0_scan=T0_SCAN, similarity=None) -> dict:
+    """Everything ``coarsen predict`` prints, as a JSON-ready dict (lengths in mm, times in ms)."""
+    times_ms = np.asarray(times_ms, float)
+    if times_ms.size == 0 or not np.all(np.isfinite(times_ms)) or np.any(times_ms <= 0):
+        raise ParameterError("times_ms", times_ms.tolist(), "must be finite and > 0")
+    if not 0 < r_frac <= 1:
+        raise ParameterError("r_frac", r_frac, "must be in (0, 1] (radius as a fraction of R_f)")
+    sc = exp.scales()
+    if similarity is None:
+        from coarsen.similarity.solve import solve
+
+        similarity = solve(sc.alpha)
+    sim = similarity
+    t = sc.to_scaled_time(times_ms * 1e-3)
+    tt = sc.seconds_to_wrinkle_time(times_ms * 1e-3)
+    lim = sc.validity_limits(sim.xi_c if sim.xi_c > 0 else None)
+    kstar, _ = wrinkle_kstar(tt, t0=t0)
+    lam = sc.wavelength(kstar)
+    r = r_frac * exp.R_f
+    rows = []
+    for i in range(times_ms.size):
+        rows.append({
+            "t_ms": float(times_ms[i]), "t": float(t[i]), "t_wrinkle": float(tt[i]),
+            "r_m_mm": float(sc.to_mm(sim.xi_m * t[i] ** 0.5)),
+            "contact_radius_mm": float(sc.to_mm(sim.xi_c * t[i] ** 0.5)),
+            "u_r_wrap_mm": float(sc.to_mm(sim.retraction_wrap * t[i] ** 1.5)),
+            "u_r_noslip_mm": float(sc.to_mm(sim.retraction_noslip * t[i] ** 1.5)),
+            "similarity_valid": bool(t[i] < 0.3 * lim.t_max),
+            "kstar": float(kstar[i]), "wavelength_mm": float(lam[i] * 1e3),
+            "n_wrinkles": float(2 * np.pi * r / lam[i]),
+        })
+    scan = {}
+    for t0_i in t0_scan:
+        if t0_i < tt.min():
+            k_i, _ = wrinkle_kstar(tt, t0=t0_i)
+            scan[f"{t0_i:g}"] = [float(x * 1e3) for x in sc.wavelength(k_i)]
+    return {
+        "experiment": exp.as_dict(),
+        "scales": sc.as_dict(),
+        "warnings": sc.warnings(),
+        "similarity": {k: v for k, v in sim.summary().items() if k != "error_estimate"},
+        "validity_ms": {"t_global_ms": float(lim.t_global * sc.time_scale * 1e3),
+                        "t_contact_ms": (float(lim.t_contact * sc.time_scale * 1e3)
+                                         if lim.t_contact is not None else None)},
+        "wrinkle_t0": t0, "radius_mm": float(r * 1e3),
+        "rows": rows,
+        "wavelength_mm_by_t0": scan,
+    }
+
+
+def format_prediction(p: dict) -> str:
+    sc, sim, v = p["scales"], p["similarity"], p["validity_ms"]
+    lines = [
+        f"scales     l* = {sc['l_star'] * 1e3:.4g} mm, l*/V = {sc['time_scale'] * 1e3:.4g} ms, "
+        f"alpha = {sc['alpha']:.4g}, delta = {sc['delta']:.4g}, wrinkle length delta l* = "
+        f"{sc['wrinkle_length_scale'] * 1e3:.4g} mm, wrinkle time delta^(1/2) l*/V = "
+        f"{sc['wrinkle_time_scale'] * 1e3:.4g} ms",
+        f"neglected  sheet inertia {sc['sheet_inertia']:.2g}, gravity {sc['gravity']:.2g}, "
+        f"stretching {sc['stretching']:.2g}" + ("; WARNING: " + "; ".join(p["warnings"]) if p["warnings"] else ""),
+        f"wave       xi_c = {sim['xi_c']:.6g}, xi_m = {sim['xi_m']:.6g}, R_wrap = "
+        f"{sim['retraction_wrap']:.6g}, R_noslip = {sim['retraction_noslip']:.6g}",
+        f"validity   similarity solution needs t << {v['t_global_ms']:.3g} ms"
+        + (f" and t << {v['t_contact_ms']:.3g} ms (contact radius << R_s)" if v["t_contact_ms"] else ""),
+        f"wrinkles   engine n = 3/2 from t~0 = {p['wrinkle_t0']:g}; count at r = {p['radius_mm']:.3g} mm",
+        "",
+        "  t [ms]   r_m [mm]  -u_r wrap  -u_r noslip [mm]   t~      k*     lambda [mm]  wrinkles",
+    ]
+    for r in p["rows"]:
+        flag = "" if r["similarity_valid"] else "  (similarity out of range)"
+        lines.append(f"  {r['t_ms']:6.3g}  {r['r_m_mm']:8.4g}  {r['u_r_wrap_mm']:9.4g}  "
+                     f"{r['u_r_noslip_mm']:11.4g}      {r['t_wrinkle']:6.3g}  {r['kstar']:6.4g}  "
+                     f"{r['wavelength_mm']:10.4g}  {r['n_wrinkles']:8.4g}{flag}")
+    if p["wavelength_mm_by_t0"]:
+        lines.append("")
+        lines.append("  lambda [mm] at these times for other wrinkle start times t~0:")
+        for t0, lams in p["wavelength_mm_by_t0"].items():
+            lines.append(f"    t~0 = {t0:>5s}: " + "  ".join(f"{x:.4g}" for x in lams))
+    return "\n".join(lines)
+
+
+def plot_prediction(p: dict, out_dir) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from pathlib import Path
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = [r["t_ms"] for r in p["rows"]]
+    files = []
+    for key, ylabel, name in (("r_m_mm", "wavefront r_m [mm]", "wavefront.png"),
+                              ("wavelength_mm", "wrinkle wavelength [mm]", "wavelength.png")):
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        ax.plot(t, [r[key] for r in p["rows"]], "o-", label="prediction")
+        if key == "wavelength_mm":
+            for t0, lams in p["wavelength_mm_by_t0"].items():
+                ax.plot(t, lams, "--", lw=0.8, label=f"t~0 = {t0}")
+        ax.set_xlabel("t [ms]")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=130)
+        plt.close(fig)
+        files.append(out / name)
+    return files
