@@ -463,6 +463,8 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=10.0)
     ap.add_argument("--cap", type=float, default=None, help="wall-time cap per run, s")
     ap.add_argument("--repeats", type=int, default=None)
+    ap.add_argument("--settings", default=None,
+                    help="override settings: 'method=v1,v2;method2=v3' (h_omega or rtol)")
     ap.add_argument("--replot", nargs="*", default=None,
                     help="only redraw the chart and summary of DIR (or of these DIRs merged) "
                          "from work_precision_detail.csv")
@@ -486,7 +488,11 @@ def main(argv=None):
         print(summary)
         chart(out, rows, problems)
         return
-    table = QUICK if args.quick else FULL
+    table = dict(QUICK if args.quick else FULL)
+    if args.settings:
+        for part in args.settings.split(";"):
+            m, vals = part.split("=")
+            table[m.strip()] = [float(x) for x in vals.split(",")]
     methods = args.methods.split(",") if args.methods else list(table)
     try:
         import sksundae  # noqa: F401
