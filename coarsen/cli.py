@@ -13,7 +13,22 @@ import click
 from coarsen.errors import CoarsenError, ConfigError
 
 
+LAZY_COMMANDS = {"similarity": "coarsen.similarity.command:similarity"}
+"""Subcommands defined in their own subsystem, imported only when used (fast start-up)."""
+
+
 class _Group(click.Group):
+    def list_commands(self, ctx):
+        return sorted(set(super().list_commands(ctx)) | set(LAZY_COMMANDS))
+
+    def get_command(self, ctx, name):
+        if name in LAZY_COMMANDS:
+            import importlib
+
+            module, attr = LAZY_COMMANDS[name].split(":")
+            return getattr(importlib.import_module(module), attr)
+        return super().get_command(ctx, name)
+
     def invoke(self, ctx):
         try:
             return super().invoke(ctx)
