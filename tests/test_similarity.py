@@ -147,9 +147,42 @@ def test_cli_bad_alpha_one_line(bad):
 
 
 def test_cli_json_point():
-    res = CliRunner().invoke(similarity, ["--alpha", "0", "--json", "--no-error"])
+    res = CliRunner().invoke(similarity, ["--alpha", "0", "--json"])
     assert res.exit_code == 0, res.output
     d = json.loads(res.output)
     for k in ("alpha", "xi_c", "xi_m", "retraction_wrap", "retraction_noslip"):
         assert k in d
     assert d["xi_c"] == 0.0 and d["retraction_wrap"] == d["retraction_noslip"]
+    assert d["error_estimate"]["xi_m"] < 1e-4  # coarser set-up agrees
+
+
+def test_cli_text_point():
+    res = CliRunner().invoke(similarity, ["--alpha", "0"])
+    assert res.exit_code == 0, res.output
+    assert "xi_m" in res.output and "retraction_wrap" in res.output and "err(" in res.output
+
+
+def test_sweep_writes_table_and_figure(tmp_path, point):
+    from coarsen.similarity.command import _write_sweep, sweep_table
+
+    rows, results = sweep_table((0.02, -1.0))
+    assert rows[0]["status"] == "ok" and rows[1]["status"].startswith("failed")
+    csv, png = _write_sweep(rows, results + [point], str(tmp_path))
+    lines = open(csv).read().splitlines()
+    assert lines[0].startswith("alpha,xi_c,xi_m") and len(lines) == 3
+    assert (tmp_path / "similarity_sweep.png").stat().st_size > 1000
+
+
+# ---------------------------------------------------------------------------------------------
+# independent 2-D finite-difference cross-check (point impactor)
+# ---------------------------------------------------------------------------------------------
+def test_fd_crosscheck_second_order(point):
+    from coarsen.similarity.fd2d import solve_point_fd
+
+    coarse, fine = solve_point_fd(scale=2.0), solve_point_fd(scale=1.0)
+    for key in ("xi_m", "H_prime_0"):
+        ref = getattr(point, key)
+        e2, e1 = getattr(coarse, key) - ref, getattr(fine, key) - ref
+        assert 3.0 < e2 / e1 < 5.0, (key, e2, e1)  # second-order convergence toward the BIE value
+        rich = getattr(fine, key) + (getattr(fine, key) - getattr(coarse, key)) / 3.0
+        assert abs(rich - ref) < 0.2 * abs(e1), (key, rich, ref)

@@ -107,10 +107,12 @@ def _write_sweep(rows, results, out):
 @click.option("--sweep", is_flag=True, help="Tabulate alpha = 0.01..100 and plot (PNG, CSV).")
 @click.option("--out", default="similarity_out", show_default=True, type=click.Path(),
               help="Directory for the sweep PNG/CSV.")
-@click.option("--error/--no-error", "with_error", default=True, show_default=True,
-              help="Also solve on a coarser set-up and report the differences.")
-def similarity(alpha_text, as_json, sweep, out, with_error):
-    """Early-time transverse-wave similarity solution (MODEL.md B)."""
+def similarity(alpha_text, as_json, sweep, out):
+    """Early-time transverse-wave similarity solution (MODEL.md B).
+
+    For one alpha the error estimate (differences against a coarser, shorter set-up) is
+    included.
+    """
     if sweep:
         rows, results = sweep_table()
         csv, png = _write_sweep(rows, results, out)
@@ -128,7 +130,7 @@ def similarity(alpha_text, as_json, sweep, out, with_error):
         return
     alpha = _parse_alpha(alpha_text)
     try:
-        r = solve(alpha, estimate_error=with_error)
+        r = solve(alpha, estimate_error=True)
     except SimilarityError as exc:
         _fail(str(exc))
     d = _jsonable(r.summary())

@@ -98,8 +98,11 @@ class Resolution:
         Geometric panels toward the contact point.
     xs_point : float
         Start of the absorbing layer for the point impactor.
-    xs_factor : float
-        Sphere: layer starts at ``max(xs_point, xs_factor * xi_c)``.
+    xs_margin, xs_ref : float
+        Sphere: the layer starts at ``max(xs_point, xi_c (1 + m))`` with
+        ``m = xs_margin min(1, (xs_ref/xi_c)^2)``: the wave zone shrinks relative to ``xi_c`` for
+        large contact radii, where the wavelength ``8 pi / xi^3`` is tiny and a zone of fixed
+        relative width would cost ``O(xi_c^4)`` panels.
     sponge : float
         Damping strength gamma (0 switches the layer off).
     sponge_waves : float
@@ -113,7 +116,8 @@ class Resolution:
     hmax: float = 0.4
     grade: int = 10
     xs_point: float = 6.0
-    xs_factor: float = 1.35
+    xs_margin: float = 0.35
+    xs_ref: float = 8.0
     sponge: float = 0.25
     sponge_waves: float = 16.0
     L_factor: float = 1.0
@@ -121,14 +125,16 @@ class Resolution:
 
     def layout(self, xc: float):
         """(xi_s, W, L) for contact radius ``xc``."""
-        xs = max(self.xs_point, self.xs_factor * xc)
+        m = self.xs_margin * (min(1.0, (self.xs_ref / xc) ** 2) if xc > 0 else 1.0)
+        xs = max(self.xs_point, xc * (1.0 + m))
         W = self.sponge_waves * 8 * np.pi / xs ** 3
         return xs, W, self.L_factor * (xs + W)
 
     def coarser(self) -> "Resolution":
         """A visibly coarser set-up (fewer nodes, shorter wave zone), for the error estimate."""
         return Resolution(p=self.p - 4, ppw=self.ppw * 0.75, hmax=self.hmax, grade=self.grade,
-                          xs_point=self.xs_point - 1.0, xs_factor=self.xs_factor,
+                          xs_point=self.xs_point - 1.0, xs_margin=self.xs_margin,
+                          xs_ref=self.xs_ref,
                           sponge=self.sponge, sponge_waves=self.sponge_waves,
                           L_factor=self.L_factor, closure=self.closure)
 
@@ -192,10 +198,8 @@ class SimilarityResult:
         out = np.interp(x, self.xi, self.H)
         if self.alpha > 0:
             out = np.where(x <= self.xi_c, -1 + x ** 2 / (2 * self.alpha), out)
-        big = x > self.L
-        out = np.where(big, self.tail_A3 * np.maximum(x, 1e-300) ** -3.0
-                       + self.tail_A5 * np.maximum(x, 1e-300) ** -5.0, out)
-        return out
+        xl = np.maximum(x, self.L)
+        return np.where(x > self.L, self.tail_A3 * xl ** -3.0 + self.tail_A5 * xl ** -5.0, out)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -589,9 +593,10 @@ def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: b
     if alpha == 0:
         return solve_point(res, estimate_error)
     g = contact_guess(alpha)
-    lo, hi = 0.85 * g, 1.12 * g
+    # the Wagner estimate is within ~1% for alpha >~ 5: a tighter first bracket saves solves
+    lo, hi = (0.85 * g, 1.12 * g) if alpha < 5 else (0.96 * g, 1.03 * g)
     # fixed panel count per alpha (from the largest trial) -> residual continuous in xi_c
-    npan = _count_panels(1.3 * hi, res)
+    npan = _count_panels(1.05 * g, res)
     cache = {}
 
     def residual(lx):
