@@ -16,16 +16,24 @@ Method (why it is accurate and fast):
   coefficients; ``H`` and ``H'`` follow from spectrally accurate cumulative integration, so the
   height condition ``H(xi_c)`` is exact and the collocated equation is
   ``s = (xi/2) (f - xi f')`` (B4) with ``f = N[H - xi H'/2]`` (B2) plus the disc (B3).
-* Far field (tail closure): beyond ``L``, ``H = A3 xi^-3 + A5 xi^-5`` (the surface potential
-  decays like ``xi^-6``, so ``df/dzeta`` is the field of the multipoles of ``f``). The
-  multipole relations ``A3 = -(2/5) int f rho d rho`` and ``A5 = -(9/14) int f rho^3 d rho`` close
-  the system exactly for the smooth part; the tail enters ``N`` through closed-form integrals.
-  The remaining truncation error comes only from the oscillatory part, whose amplitude falls
-  like ``xi^-6.5`` (WKB energy flux), so the error against ``L`` falls like ``L^-5.5`` or
-  faster instead of ``1/L``-``1/L^2`` for a bare truncation (``analysis/similarity_convergence.py``).
+* Far field, smooth part: beyond ``L``, ``H = A3 xi^-3 + A5 xi^-5`` (the surface potential
+  decays like ``xi^-6``, so ``df/dzeta`` there is the field of the multipoles of ``f``). The
+  multipole relations ``A3 = -(2/5) int f rho d rho`` and ``A5 = -(9/14) int f rho^3 d rho``
+  close the system; the tail enters ``N`` through closed-form integrals. For the point
+  impactor, integrating (B4) gives ``int f rho d rho = -(2/3) H'(0)``, so ``A3 = (4/15) H'(0)``
+  (a test).
+* Far field, oscillatory part: WKB gives ``H_osc ~ C xi^-13/2 cos(xi^4/16 + ...)`` (energy
+  conservation along rays ``xi ~ t^(1/4)``). It is small in ``H`` but not in ``g`` or ``H''``,
+  and any local condition at ``L`` reflects it: a bare truncation leaves errors of 1e-5..1e-4
+  that wander with ``L``. An absorbing layer (a dashpot acting only on the oscillatory part,
+  ``sigma xi g_osc = 2 gamma ramp s' / xi^3`` with ``s = H''``, negligible on the smooth part)
+  removes it before ``L``; the radiated part of ``int H'^2`` beyond the layer start is
+  restored from the measured WKB envelope. ``analysis/similarity_convergence.py`` prints both.
 * Sphere: for fixed ``xi_c`` the problem is linear in the contact height, so two right-hand
-  sides give the contact slope exactly as an affine function of ``1/alpha``; ``xi_c`` is the root
-  of the slope-matching residual ``H'(xi_c) - xi_c/alpha``, found by a bracketed Brent search.
+  sides give, in closed form, the ``alpha`` whose slope condition ``H'(xi_c) = xi_c/alpha`` this
+  ``xi_c`` satisfies; the root of the residual is found by a bracketed Brent search.
+* Cost: the wave zone needs ``O(xi_c^4)`` panels (wavelength ``8 pi / xi^3``), so large alpha
+  (``xi_c ~ sqrt(3 alpha)``) is expensive and uses a relatively narrower wave zone.
 """
 
 from __future__ import annotations
@@ -42,7 +50,6 @@ from .surface import (
     _panel_matrices,
     disc_potential,
     potential_matrix,
-    ring_kernel,
     tail_potential,
 )
 
@@ -82,9 +89,9 @@ class Resolution:
     """Discretisation parameters.
 
     The line is split into a wave zone ``(xi_c, xi_s)`` resolved at ``ppw`` panels per local
-    wavelength ``8 pi / xi^3``, an absorbing layer ``(xi_s, xi_s + W)`` (same resolution) in which
-    the oscillatory part is damped, and a smooth far zone up to ``L`` with coarse panels, beyond
-    which the multipole tail ``A3 xi^-3 + A5 xi^-5`` is used.
+    wavelength ``8 pi / xi^3`` and an absorbing layer ``(xi_s, xi_s + W)`` (same resolution) in
+    which the oscillatory part is damped; beyond ``L = xi_s + W`` the multipole tail
+    ``A3 xi^-3 + A5 xi^-5`` is used.
 
     Parameters
     ----------
@@ -107,8 +114,11 @@ class Resolution:
         Damping strength gamma (0 switches the layer off).
     sponge_waves : float
         Layer width in local wavelengths.
-    L_factor : float
-        Truncation ``L = L_factor * (xi_s + W)``.
+    Notes
+    -----
+    The truncation is ``L = xi_s + W``: beyond it the multipole tail is exact for the smooth
+    part, and the oscillatory part has been absorbed. (A longer, coarsely resolved smooth zone
+    beyond the layer was tried and excites a spurious smooth mode; not supported.)
     """
 
     p: int = 16
@@ -120,23 +130,20 @@ class Resolution:
     xs_ref: float = 8.0
     sponge: float = 0.25
     sponge_waves: float = 16.0
-    L_factor: float = 1.0
-    closure: str = "multipole"
 
     def layout(self, xc: float):
         """(xi_s, W, L) for contact radius ``xc``."""
         m = self.xs_margin * (min(1.0, (self.xs_ref / xc) ** 2) if xc > 0 else 1.0)
         xs = max(self.xs_point, xc * (1.0 + m))
         W = self.sponge_waves * 8 * np.pi / xs ** 3
-        return xs, W, self.L_factor * (xs + W)
+        return xs, W, xs + W
 
     def coarser(self) -> "Resolution":
         """A visibly coarser set-up (fewer nodes, shorter wave zone), for the error estimate."""
         return Resolution(p=self.p - 4, ppw=self.ppw * 0.75, hmax=self.hmax, grade=self.grade,
                           xs_point=self.xs_point - 1.0, xs_margin=self.xs_margin,
                           xs_ref=self.xs_ref,
-                          sponge=self.sponge, sponge_waves=self.sponge_waves,
-                          L_factor=self.L_factor, closure=self.closure)
+                          sponge=self.sponge, sponge_waves=self.sponge_waves)
 
 
 @dataclass
@@ -333,32 +340,6 @@ class _Problem:
             cdamp = 2.0 * res.sponge * ramp / x ** 3
             Dp = grid.diff_matrix()
             A[:n, :n] -= cdamp[:, None] * Dp
-        if res.closure == "radiation":
-            # Radiation-type closure for the oscillatory WKB part u = g - g_tail (H'' ~ -kappa^2 H,
-            # kappa = xi^3/4): (i) the part of N[u] beyond L is the end-point term of an
-            # oscillatory integral, int_L^inf k(xi, rho) u d rho ~ k(xi, L) u'(L) / kappa^2;
-            # (ii) the value of H at L includes its oscillation, H_osc(L) = -s_osc(L)/kappa^2.
-            kap2 = (L ** 3 / 4.0) ** 2
-            eL = grid.interp_matrix(np.array([L]))[0]  # s(L) = eL @ s
-            # g'(L) = H'(L)/2 - L s(L)/2,  H'(L) = b + w @ s
-            up_s = 0.5 * w - 0.5 * L * eL
-            up_b = 0.5
-            up_3 = 7.5 * L ** -4  # minus g_tail'(L)
-            up_5 = 17.5 * L ** -6
-            kL = np.zeros(n)
-            far = x < L * (1 - 1e-12)
-            kL[far] = ring_kernel(x[far], L)
-            col = kL / kap2
-            # f += col * u'(L): add to the collocation rows through P
-            Pc = Pop(col)
-            A[:n, :n] -= half_x[:, None] * np.outer(Pc, up_s)
-            A[:n, n] -= half_x * Pc * up_b
-            A[:n, n + 1] -= half_x * Pc * up_3
-            A[:n, n + 2] -= half_x * Pc * up_5
-            # BC: H(L) + (s(L) - s_tail(L))/kappa^2 - A3 L^-3 - A5 L^-5 = 0
-            A[n, :n] += eL / kap2
-            A[n, n + 1] -= 12 * L ** -5 / kap2
-            A[n, n + 2] -= 30 * L ** -7 / kap2
         self.A = A
         self.lu = linalg.lu_factor(A)
         X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]))
