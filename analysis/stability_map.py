@@ -107,7 +107,7 @@ def ivp_trial(method, prob, hw, calls=10):
     from scipy.integrate import solve_ivp
     scheme = {"dop853": "DOP853", "rk45": "RK45"}[method.split("_")[0]]
     h = hw / KMAX ** 2.5
-    f, _, ncall = wp._ode_functions(prob, method.endswith("_bg"), time.perf_counter() + 120)
+    f, _, ncall = wp._ode_functions(prob, method.endswith("_bg"), time.process_time() + 120)
     N = prob.grid.size
     y0 = np.concatenate([prob.a0, prob.v0])
     ts = np.linspace(prob.t0, prob.t1, calls + 1)[1:]
@@ -314,7 +314,7 @@ def drift(out, quick):
     rtols = [1e-6, 1e-9] if quick else [1e-5, 1e-7, 1e-9, 1e-11]
     for bg in (False, True):
         for rtol in rtols:
-            f, _, ncall = wp._ode_functions(prob, bg, time.perf_counter() + 600)
+            f, _, ncall = wp._ode_functions(prob, bg, time.process_time() + 600)
             sa = float(np.max(np.abs(prob.a0)))
             atol = np.concatenate([np.full(N, 1e-2 * rtol * sa), np.full(N, 1e-2 * rtol * sa * KMAX ** 2.5)])
             t = time.perf_counter()

@@ -38,12 +38,17 @@ independent check, trig_comp at 0.1 against it, is the row "reference_check"):
   kstar_error     |k*(t_end) / k*_ref - 1|, k* = diagnostics.dominant_wavenumber
   spectrum_error  ||a - a_ref||_2 / ||a_ref||_2 over the grid
 Wall time: the solve only (no set-up), median of --repeats timed runs after a warm-up of every
-compiled function, all in this one process; a run slower than 5 s (quick: 1 s) is timed once.
+compiled function, all in this one process; a run slower than 5 CPU-s (quick: 1) is timed once.
+The CPU time of the process (time.process_time) is recorded as well (detail CSV, summary): on a
+shared, oversubscribed machine it is the better estimate of the uncontended wall time of these
+single-threaded runs (numba kernels, NUMBA_NUM_THREADS=1; set OMP/OPENBLAS_NUM_THREADS=1 for the
+peers). The per-run cap (--cap, default 40, quick 8) is on CPU time.
 
 Failures (a kernel's missing real multiplier, non-finite values, a solver giving up, the wall-time
 cap) are rows with kstar_error = spectrum_error = inf and the reason in ``setting``; the chart
 marks them with a red x at the top of the panel. Outputs in DIR: work_precision.csv (the issue's
-columns), work_precision_detail.csv (also constraint residual, steps / RHS calls, status),
+columns), work_precision_detail.csv (also CPU seconds, constraint residual, steps / RHS calls,
+status),
 work_precision.png and summary.txt (the fastest run of each method reaching relative error 1e-4
 in k* and 1e-3 in the spectrum, and the speed-up of the best engine method over the best peer).
 """
@@ -96,13 +101,13 @@ FULL = {
     "trig_comp": [2.5, 2.0, 1.4, 1.0, 0.85, 0.7, 0.6, 0.5, 0.42, 0.35, 0.25, 0.175],
     "suzuki": [3.0, 2.5, 2.0, 1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175, 0.125, 0.088],
     "yoshida": [1.4, 1.0, 0.7, 0.5, 0.35, 0.25, 0.175],
-    "dop853": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
-    "dop853_bg": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10],
-    "rk45": [1e-5, 1e-6, 1e-7, 1e-8],
-    "rk45_bg": [1e-5, 1e-6, 1e-7, 1e-8],
-    "radau_bg": [1e-5, 1e-7],
-    "bdf_bg": [1e-5, 1e-7],
-    "ida_bg": [1e-5, 1e-7, 1e-9],
+    "dop853": [1e-6, 1e-7, 1e-8, 1e-9],
+    "dop853_bg": [1e-5, 1e-6, 1e-7, 1e-8, 1e-9],
+    "rk45": [1e-6, 1e-7],
+    "rk45_bg": [1e-6, 1e-7],
+    "radau_bg": [1e-5],
+    "bdf_bg": [1e-5],
+    "ida_bg": [1e-5, 1e-7],
 }
 QUICK = {
     "rattle": [1.0, 0.35, 0.125, 0.044],
@@ -223,7 +228,7 @@ def _ode_functions(prob, baumgarte, deadline):
 
     def f(t, y):
         ncall[0] += 1
-        if (ncall[0] & 63) == 0 and time.perf_counter() > deadline:
+        if (ncall[0] & 63) == 0 and time.process_time() > deadline:
             raise Timeout()
         out = np.empty(2 * N)
         _ode_rhs(t, y, c.k3, c.k5, c.q2, c.q5, q7, c0, n, al, be, out)
@@ -246,7 +251,7 @@ def run_ivp(method, prob, rtol, cap):
     from scipy.integrate import solve_ivp
     scheme = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "bdf": "BDF"}[method.split("_")[0]]
     baumgarte = method.endswith("_bg")
-    deadline = time.perf_counter() + cap
+    deadline = time.process_time() + cap
     f, jac, ncall = _ode_functions(prob, baumgarte, deadline)
     N = prob.grid.size
     sa = float(np.max(np.abs(prob.a0)))
@@ -260,7 +265,7 @@ def run_ivp(method, prob, rtol, cap):
         sol = solve_ivp(f, (prob.t0, prob.t1), y0, method=scheme, rtol=rtol, atol=atol,
                         t_eval=[prob.t1], **kw)
     except Timeout:
-        raise Failure(f"cap {cap:.0f}s reached ({ncall[0]} RHS calls)") from None
+        raise Failure(f"cap {cap:.0f} CPU-s reached ({ncall[0]} RHS calls)") from None
     if not sol.success or sol.y.shape[1] == 0:
         raise Failure(f"solver gave up: {sol.message}")
     y = sol.y[:, -1]
@@ -388,7 +393,7 @@ def run_ida(method, prob, rtol, cap):
     perm = (csc.data - 1).astype(np.int64)  # CSC position -> COO index
     pattern = sp.csc_matrix((np.ones(rows.size), csc.indices, csc.indptr), shape=csc.shape)
     vals = np.empty(rows.size)
-    deadline = time.perf_counter() + cap
+    deadline = time.process_time() + cap
     ncall = [0]
 
     def resfn(t, y, yp, res):
@@ -420,8 +425,8 @@ def run_ida(method, prob, rtol, cap):
             raise Failure(f"IDA gave up at t={float(np.ravel(sol.t)[-1]):.4g}: {sol.message}")
         if float(np.ravel(sol.t)[-1]) >= prob.t1 * (1 - 1e-14) + 1e-300:
             break
-        if time.perf_counter() > deadline:
-            raise Failure(f"cap {cap:.0f}s reached at t={float(np.ravel(sol.t)[-1]):.4g} "
+        if time.process_time() > deadline:
+            raise Failure(f"cap {cap:.0f} CPU-s reached at t={float(np.ravel(sol.t)[-1]):.4g} "
                           f"({steps} steps)")
     y = np.asarray(sol.y).reshape(-1)[-(2 * N + 1):]
     if not np.all(np.isfinite(y)):
@@ -461,7 +466,7 @@ def main(argv=None):
     ap.add_argument("--problems", default="coarsening,experiment")
     ap.add_argument("--methods", default=None, help="comma list (default: all)")
     ap.add_argument("--t-end", type=float, default=10.0)
-    ap.add_argument("--cap", type=float, default=None, help="wall-time cap per run, s")
+    ap.add_argument("--cap", type=float, default=None, help="CPU-time cap per run, s")
     ap.add_argument("--repeats", type=int, default=None)
     ap.add_argument("--settings", default=None,
                     help="override settings: 'method=v1,v2;method2=v3' (h_omega or rtol)")
@@ -477,8 +482,9 @@ def main(argv=None):
         for d in dirs:
             with open(d / "work_precision_detail.csv") as f:
                 for r in csv.DictReader(f):
-                    for k in ("kstar_error", "spectrum_error", "seconds"):
-                        r[k] = float(r[k])
+                    r.setdefault("cpu_seconds", "nan")
+                    for k in ("kstar_error", "spectrum_error", "seconds", "cpu_seconds"):
+                        r[k] = float(r[k] or "nan")
                     rows.append(r)
         problems = list(dict.fromkeys(r["problem"] for r in rows))
         if len(dirs) > 1 or dirs[0] != out:
@@ -499,7 +505,7 @@ def main(argv=None):
     except ImportError:
         print("scikit-sundae not installed: skipping ida_bg", file=sys.stderr)
         methods = [m for m in methods if not m.startswith("ida")]
-    cap = args.cap if args.cap is not None else (8.0 if args.quick else 60.0)
+    cap = args.cap if args.cap is not None else (8.0 if args.quick else 40.0)
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
     slow = 1.0 if args.quick else 5.0
     dk = 0.01 if args.quick else None
@@ -520,6 +526,7 @@ def main(argv=None):
                        setting=f"suzuki h_omega={REF_H_OMEGA} (error est. |x(h)-x(2h)|/15; "
                                f"k*={ref_k:.10g})",
                        kstar_error=ek / 15, spectrum_error=es / 15, seconds=t_ref,
+                       cpu_seconds=math.nan,
                        status="ok", constraint=dg.constraint_residual(prob.grid, ref_a,
                                                                       prob.con.value(prob.t1)),
                        steps="", nfev="")
@@ -528,7 +535,8 @@ def main(argv=None):
         ek2, es2 = errors(prob, chk2, ref_a, ref_k)
         rows.append(dict(method="reference_check", problem=pname,
                          setting=f"trig_comp h_omega={2 * REF_H_OMEGA} against the reference",
-                         kstar_error=ek2, spectrum_error=es2, seconds=math.nan, status="ok",
+                         kstar_error=ek2, spectrum_error=es2, seconds=math.nan,
+                         cpu_seconds=math.nan, status="ok",
                          constraint=math.nan, steps="", nfev=""))
         print(f"   independent check (trig_comp at {2 * REF_H_OMEGA}): k* {ek2:.2e}, "
               f"spectrum {es2:.2e}", flush=True)
@@ -538,14 +546,17 @@ def main(argv=None):
             for s in table[m]:
                 label = f"h_omega={s:g}" if m in KERNELS else f"rtol={s:g}"
                 times = []
+                cpus = []
                 status = "ok"
                 info = {}
                 try:
                     for r in range(repeats):
                         t = time.perf_counter()
+                        tc = time.process_time()
                         a, v, info = run_method(m, prob, s, cap)
                         times.append(time.perf_counter() - t)
-                        if times[-1] > slow:
+                        cpus.append(time.process_time() - tc)
+                        if cpus[-1] > slow:
                             break
                     ek, es = errors(prob, a, ref_a, ref_k)
                     if not (np.isfinite(ek) and np.isfinite(es)):
@@ -553,15 +564,19 @@ def main(argv=None):
                     cres = dg.constraint_residual(prob.grid, a, prob.con.value(prob.t1))
                 except Failure as exc:
                     times.append(time.perf_counter() - t)
+                    cpus.append(time.process_time() - tc)
                     status = f"FAILED: {exc}"
                     ek = es = math.inf
                     cres = math.nan
                 sec = statistics.median(times)
+                cpu = statistics.median(cpus)
                 setting = label if status == "ok" else f"{label} {status}"
                 rows.append(dict(method=m, problem=pname, setting=setting, kstar_error=ek,
-                                 spectrum_error=es, seconds=sec, status=status, constraint=cres,
+                                 spectrum_error=es, seconds=sec, cpu_seconds=cpu, status=status,
+                                 constraint=cres,
                                  steps=info.get("steps", ""), nfev=info.get("nfev", "")))
-                print(f"   {m:12s} {label:16s} k* {ek:9.2e}  a {es:9.2e}  {sec:8.3f} s  "
+                print(f"   {m:12s} {label:16s} k* {ek:9.2e}  a {es:9.2e}  {sec:8.3f} s "
+                      f"(cpu {cpu:8.3f})  "
                       f"(A2) {cres:8.1e}  {status if status != 'ok' else ''}", flush=True)
     write(out, rows)
     summary = summarise(rows, args.problems.split(","))
@@ -581,7 +596,7 @@ def write(out, rows):
                         f"{r['spectrum_error']:.6g}", f"{r['seconds']:.6g}"])
     with open(out / "work_precision_detail.csv", "w", newline="") as f:
         keys = ["method", "problem", "setting", "kstar_error", "spectrum_error", "seconds",
-                "status", "constraint", "steps", "nfev"]
+                "cpu_seconds", "status", "constraint", "steps", "nfev"]
         w = csv.DictWriter(f, keys)
         w.writeheader()
         for r in rows:
@@ -590,34 +605,39 @@ def write(out, rows):
 
 def summarise(rows, problems):
     lines = []
-    for p in problems:
-        for col, target, what in (("kstar_error", 1e-4, "k*"), ("spectrum_error", 1e-3, "a(t_end)")):
-            lines.append(f"{p}: fastest run with relative error of {what} <= {target:g}")
-            best = {}
-            for r in rows:
-                if r["problem"] != p or r["method"].startswith("reference") or r["status"] != "ok":
-                    continue
-                if r[col] <= target and (r["method"] not in best
-                                         or r["seconds"] < best[r["method"]]["seconds"]):
-                    best[r["method"]] = r
-            for m in dict.fromkeys(r["method"] for r in rows if not r["method"].startswith("reference")):
-                if m in best:
-                    b = best[m]
-                    lines.append(f"  {m:13s} {b['seconds']:9.3f} s  ({b['setting']}, error {b[col]:.2e})")
-                else:
-                    lines.append(f"  {m:13s}   not reached")
-            eng = [b for m, b in best.items() if m in ENGINE]
-            peer = [b for m, b in best.items() if m not in ENGINE]
-            if eng and peer:
-                e = min(eng, key=lambda b: b["seconds"])
-                q = min(peer, key=lambda b: b["seconds"])
-                lines.append(f"  speed-up of the best engine method ({e['method']}, {e['seconds']:.3f} s) "
-                             f"over the best peer ({q['method']}, {q['seconds']:.3f} s): "
-                             f"{q['seconds'] / e['seconds']:.1f}x")
-            elif eng:
-                e = min(eng, key=lambda b: b["seconds"])
-                lines.append(f"  best engine method {e['method']} {e['seconds']:.3f} s; no peer reached it")
-            lines.append("")
+    for clock in ("seconds", "cpu_seconds"):
+        if not any(math.isfinite(r.get(clock, math.nan)) for r in rows
+                   if not r["method"].startswith("reference")):
+            continue
+        lines.append(f"=== times: {'wall' if clock == 'seconds' else 'CPU (process_time)'} seconds")
+        for p in problems:
+            for col, target, what in (("kstar_error", 1e-4, "k*"), ("spectrum_error", 1e-3, "a(t_end)")):
+                lines.append(f"{p}: fastest run with relative error of {what} <= {target:g}")
+                best = {}
+                for r in rows:
+                    if r["problem"] != p or r["method"].startswith("reference") or r["status"] != "ok":
+                        continue
+                    if r[col] <= target and (r["method"] not in best
+                                             or r[clock] < best[r["method"]][clock]):
+                        best[r["method"]] = r
+                for m in dict.fromkeys(r["method"] for r in rows if not r["method"].startswith("reference")):
+                    if m in best:
+                        b = best[m]
+                        lines.append(f"  {m:13s} {b[clock]:9.3f} s  ({b['setting']}, error {b[col]:.2e})")
+                    else:
+                        lines.append(f"  {m:13s}   not reached")
+                eng = [b for m, b in best.items() if m in ENGINE]
+                peer = [b for m, b in best.items() if m not in ENGINE]
+                if eng and peer:
+                    e = min(eng, key=lambda b: b[clock])
+                    q = min(peer, key=lambda b: b[clock])
+                    lines.append(f"  speed-up of the best engine method ({e['method']}, {e[clock]:.3f} s) "
+                                 f"over the best peer ({q['method']}, {q[clock]:.3f} s): "
+                                 f"{q[clock] / e[clock]:.1f}x")
+                elif eng:
+                    e = min(eng, key=lambda b: b[clock])
+                    lines.append(f"  best engine method {e['method']} {e[clock]:.3f} s; no peer reached it")
+                lines.append("")
     return "\n".join(lines)
 
 
