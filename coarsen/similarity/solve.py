@@ -138,6 +138,12 @@ class Resolution:
         W = self.sponge_waves * 8 * np.pi / xs ** 3
         return xs, W, xs + W
 
+    def search(self) -> "Resolution":
+        """A cheap set-up used to bracket and locate the contact root before polishing."""
+        return Resolution(p=12, ppw=0.45, hmax=self.hmax, grade=self.grade,
+                          xs_point=self.xs_point, xs_margin=self.xs_margin, xs_ref=self.xs_ref,
+                          sponge=self.sponge, sponge_waves=self.sponge_waves)
+
     def coarser(self) -> "Resolution":
         """A visibly coarser set-up (fewer nodes, shorter wave zone), for the error estimate."""
         return Resolution(p=self.p - 4, ppw=self.ppw * 0.75, hmax=self.hmax, grade=self.grade,
@@ -269,7 +275,7 @@ class _Problem:
         Hs = x[:, None] * C - C * x[None, :]
         Gs = Hs - 0.5 * x[:, None] * C  # g = H - x H'/2
         Gb = (x - xc) - 0.5 * x
-        self.Hs, self.Gs, self.Gb = Hs, Gs, Gb
+        self.Hs = Hs
         M = potential_matrix(grid, x)
         T3 = tail_potential(x, L, 3.0)
         T5 = tail_potential(x, L, 5.0)
@@ -340,8 +346,7 @@ class _Problem:
             cdamp = 2.0 * res.sponge * ramp / x ** 3
             Dp = grid.diff_matrix()
             A[:n, :n] -= cdamp[:, None] * Dp
-        self.A = A
-        self.lu = linalg.lu_factor(A)
+        self.lu = linalg.lu_factor(A, overwrite_a=True)
         X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]))
         self.Xh, self.Xd = X[:, 0], X[:, 1]  # responses to hc = 1 and to the disc (gd = 1)
 
@@ -539,6 +544,27 @@ def _alpha_of(prob: "_Problem") -> float:
     return 1.0 / beta if beta > 0 else float("inf")
 
 
+def _bracketed_root(residual, a, b, xtol, alpha):
+    """Brent's method after growing ``[a, b]`` until the residual changes sign."""
+    ra, rb = residual(a), residual(b)
+    k = 0
+    while ra * rb > 0 and k < 8:
+        if ra > 0:  # both alphas too large -> smaller xi_c
+            b, rb = a, ra
+            a = a - 0.2
+            ra = residual(a)
+        else:
+            a, ra = b, rb
+            b = b + 0.1
+            rb = residual(b)
+        k += 1
+    if not (np.isfinite(ra) and np.isfinite(rb)) or ra * rb > 0:
+        raise SimilarityError(f"contact root search failed for alpha={alpha!r}: no sign change "
+                              f"of the slope residual for xi_c in [{math.exp(a):.4g}, "
+                              f"{math.exp(b):.4g}]")
+    return optimize.brentq(residual, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=60)
+
+
 def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False,
                  xtol: float = 1e-12) -> SimilarityResult:
     """Sphere of scaled radius ``alpha``: contact radius from the slope condition.
@@ -576,36 +602,46 @@ def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: b
     g = contact_guess(alpha)
     # the Wagner estimate is within ~1% for alpha >~ 5: a tighter first bracket saves solves
     lo, hi = (0.85 * g, 1.12 * g) if alpha < 5 else (0.96 * g, 1.03 * g)
-    # fixed panel count per alpha (from the largest trial) -> residual continuous in xi_c
-    npan = _count_panels(1.05 * g, res)
-    cache = {}
 
-    def residual(lx):
-        xc = math.exp(lx)
-        prob = _Problem(xc, npan, res)
-        cache[lx] = prob
-        a = _alpha_of(prob)
-        return math.log(a / alpha) if np.isfinite(a) else 50.0
+    def make_residual(r):
+        # fixed panel count per alpha -> the discrete residual is continuous in xi_c
+        npan = _count_panels(1.05 * g, r)
+        cache = {}
 
-    a, b = math.log(lo), math.log(hi)
-    ra, rb = residual(a), residual(b)
-    k = 0
-    while ra * rb > 0 and k < 8:
-        if ra > 0:  # both alphas too large -> smaller xi_c
-            b, rb = a, ra
-            a = a - 0.2
-            ra = residual(a)
-        else:
-            a, ra = b, rb
-            b = b + 0.1
-            rb = residual(b)
-        k += 1
-    if not (np.isfinite(ra) and np.isfinite(rb)) or ra * rb > 0:
-        raise SimilarityError(f"contact root search failed for alpha={alpha!r}: no sign change "
-                              f"of the slope residual for xi_c in [{math.exp(a):.4g}, "
-                              f"{math.exp(b):.4g}]")
-    lx = optimize.brentq(residual, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=60)
-    prob = cache.get(lx) or (residual(lx), cache[lx])[1]
+        def residual(lx):
+            prob = _Problem(math.exp(lx), npan, r)
+            cache.clear()  # keep only the latest problem (dense matrices are large)
+            cache[lx] = prob
+            a = _alpha_of(prob)
+            return math.log(a / alpha) if np.isfinite(a) else 50.0
+
+        return residual, cache
+
+    # 1) bracketed Brent search on a cheap discretisation
+    rc, _ = make_residual(res.search())
+    lx0 = _bracketed_root(rc, math.log(lo), math.log(hi), 1e-9, alpha)
+    # 2) polish on the requested discretisation: secant steps from the coarse root (the
+    #    residual is smooth and nearly linear in log xi_c); Brent in a bracket as fallback
+    rf, cache = make_residual(res)
+    x1, f1 = lx0, rf(lx0)
+    x2 = x1 - f1 / 1.5
+    f2 = rf(x2)
+    lx = x2
+    for _ in range(6):
+        if abs(f2) < 1e-14 or f2 == f1:
+            lx = x2
+            break
+        x3 = x2 - f2 * (x2 - x1) / (f2 - f1)
+        x1, f1, x2 = x2, f2, x3
+        f2 = rf(x2)
+        lx = x2
+        if abs(x2 - x1) < xtol:
+            break
+    else:
+        lx = _bracketed_root(rf, lx0 - 0.01, lx0 + 0.01, xtol, alpha)
+    if abs(lx - lx0) > 0.05 or not np.isfinite(f2):
+        lx = _bracketed_root(rf, math.log(lo), math.log(hi), xtol, alpha)
+    prob = cache.get(lx) or (rf(lx), cache[lx])[1]
     xc = prob.xc
     hc = -1.0 + xc * xc / (2 * alpha)
     out = _result(prob, prob.combine(hc, 1.0), hc, alpha, xc)
