@@ -165,7 +165,7 @@ def test_cli_text_point():
 def test_sweep_writes_table_and_figure(tmp_path, point):
     from coarsen.similarity.command import _write_sweep, sweep_table
 
-    rows, results = sweep_table((0.02, -1.0))
+    rows, results = sweep_table((0.02, -1.0), res=Resolution().search())
     assert rows[0]["status"] == "ok" and rows[1]["status"].startswith("failed")
     csv, png = _write_sweep(rows, results + [point], str(tmp_path))
     lines = open(csv).read().splitlines()
