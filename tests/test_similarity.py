@@ -90,7 +90,7 @@ def test_alpha_to_zero_recovers_point(point):
     s1, s2 = solve_sphere(0.005), solve_sphere(0.01)
     c1, c2 = s1.xi_c / s1.alpha, s2.xi_c / s2.alpha
     extrap = 2 * c1 - c2  # linear in alpha
-    assert _rel(extrap, point.H_prime_0) < 2e-3
+    assert _rel(extrap, point.H_prime_0) < 1e-4
     assert _rel(c1, point.H_prime_0) < _rel(c2, point.H_prime_0)
     assert _rel(s1.xi_m, point.xi_m) < 1e-4
     assert _rel(s1.retraction_noslip, point.retraction_noslip) < 2e-2
