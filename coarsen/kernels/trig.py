@@ -35,6 +35,12 @@ analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), desc
   flavour is symmetric only between refreshes; its result depends (to the splitting error) on how a
   run is cut into calls.
 
+P reported in ``out[2]``: the index-reduced multiplier of the final state (one extra pass per
+call). The velocity multiplier M of the last step is a poor estimate of the instantaneous P here:
+P(t) carries the stiff modes' oscillation at 2 Omega_j, and at h omega_max = 0.5 on the coarsening
+set-up (N = 1500, t = 3) M was -10.8 against P = -12.87, the index-reduced value -13.2.
+The work integral still uses the steps' M (trapezoidal rule).
+
 Status codes as in ``rattle``: 0 ok, 1 no real position multiplier, 2 non-finite values.
 """
 
@@ -180,6 +186,23 @@ def _multipliers(sums, h, C, Cp, out):
     return OK, lam, mu
 
 
+@nb.njit(fastmath=_FM, cache=True)
+def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
+    """P = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2 (diagnostics.multiplier_index_reduced)."""
+    s_vv = 0.0
+    s_7 = 0.0
+    s_5 = 0.0
+    for j in range(a.size):
+        a2 = a[j] * a[j]
+        s_vv += q2[j] * v[j] * v[j]
+        s_7 += q5[j] * (k5[j] / k3[j]) * a2
+        s_5 += q5[j] * a2
+    cpp = 0.0
+    if n != 0.0 and n != 1.0:
+        cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
+    return (s_vv - s_7 - 0.5 * cpp) / s_5
+
+
 @nb.njit(cache=True)
 def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, refresh):
     N = a.size
@@ -226,6 +249,8 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
         done = s + 1
     if pending:
         _update(a, v, cs, sn, ws, c1, f1, kk, lam, mu)
+    if done > 0:
+        P_prev = _p_index_reduced(a, v, k3, k5, q2, q5, t_start + done * h, c0, n)
     out[0] = status
     out[1] = done
     out[2] = P_prev
@@ -237,23 +262,6 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Impulse-type trigonometric RATTLE (P_ref = 0, no filter); contract of ``rattle.advance``."""
     _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, 0)
-
-
-@nb.njit(fastmath=_FM, cache=True)
-def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
-    """P = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2 (diagnostics.multiplier_index_reduced)."""
-    s_vv = 0.0
-    s_7 = 0.0
-    s_5 = 0.0
-    for j in range(a.size):
-        a2 = a[j] * a[j]
-        s_vv += q2[j] * v[j] * v[j]
-        s_7 += q5[j] * (k5[j] / k3[j]) * a2
-        s_5 += q5[j] * a2
-    cpp = 0.0
-    if n != 0.0 and n != 1.0:
-        cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
-    return (s_vv - s_7 - 0.5 * cpp) / s_5
 
 
 @nb.njit(fastmath=_FM, cache=True)
