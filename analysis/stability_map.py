@@ -13,7 +13,8 @@ map        For N = 10 .. 1e4 modes (uniform grid on 0 < k <= 15, the coarsening 
            beyond. The explicit peers (scipy DOP853, RK45 on the index-reduced ODE, with and
            without Baumgarte) run with a fixed step (first_step = max_step = h, tolerances so
            loose that no step is rejected), which is their linear stability limit; the implicit
-           peers are A-stable (accuracy, not stability, limits their step) and are left out.
+           peers are A-stable (accuracy, not stability, limits their step) and are left out;
+           the explicit peers only up to N = 1000 (each ladder point costs minutes beyond).
 resonance  The trigonometric flavours (trig.advance, advance_ref, advance_filtered,
            advance_composed) on a fine scan of h*omega_max in [0.2, 12] for N = 30 and N = 1500,
            from the developed state at t = 1 to t = 3: error of a(3) against a Suzuki reference,
@@ -133,12 +134,15 @@ def ivp_trial(method, prob, hw, calls=10):
 def stability_map(out, quick):
     sizes = [10, 30, 100, 300, 1000] if quick else [10, 30, 100, 300, 1000, 3000, 10000]
     ladder = np.round(np.geomspace(0.25, 24.0, 31 if quick else 41), 4)
-    ladder_ivp = np.round(np.geomspace(0.05, 8.0, 17 if quick else 23), 4)
+    ladder_ivp = np.round(np.geomspace(0.1, 8.0, 13 if quick else 15), 4)
+    ivp_max_n = 1000  # fixed-step scipy at N = 1e4 costs minutes per ladder point here
     methods = list(KERNELS) + ["dop853", "dop853_bg", "rk45", "rk45_bg"]
     rows = []
     for N in sizes:
         prob = problem(N)
         for m in methods:
+            if m not in KERNELS and N > ivp_max_n:
+                continue
             unstable = False
             for hw in (ladder if m in KERNELS else ladder_ivp):
                 if m in MONOTONE and unstable:
@@ -166,6 +170,10 @@ def stability_map(out, quick):
         cells = []
         for N in sizes:
             rs = [r for r in rows if r["method"] == m and r["N"] == N]
+            if not rs:
+                table[(m, N)] = (math.nan, math.nan, [])
+                cells.append(f"{'-':>14s}")
+                continue
             best = 0.0
             best_stable = 0.0
             failed = False
