@@ -1,7 +1,9 @@
 """Convergence of the transverse-wave similarity solver (issue 5): error against truncation L
 and against resolution, for the point impactor, plus timings of single alphas.
 
-Run: ``python analysis/similarity_convergence.py [--quick]``. Prints tables (no timed test):
+Run from the repository root: ``PYTHONPATH=. python analysis/similarity_convergence.py
+[--quick]`` (the path makes sure this checkout's ``coarsen`` is used). Prints tables (no
+timed test):
 
 1. truncation: the absorbing layer start xi_s (hence L) varied at fixed resolution, with the
    multipole tail + absorbing layer (the method) and, for contrast, a bare truncation

@@ -11,6 +11,7 @@ Bad input (alpha < 0, NaN, a failed root search) ends with a one-line message an
 
 from __future__ import annotations
 
+import csv as csvmod
 import json
 import math
 import os
@@ -50,7 +51,11 @@ def _parse_alpha(text: str) -> float:
 
 
 def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: float = 100.0):
-    """Solve for each alpha; returns (rows, results). Failures are recorded, not raised."""
+    """Solve for each alpha; returns (rows, results). Failures are recorded, not raised.
+
+    Rows whose contact radius exceeds ``res.xs_ref`` are flagged: their wave zone is narrowed
+    relative to ``xi_c`` to keep the cost bounded, which biases ``xi_c`` at the percent level.
+    """
     rows, results = [], []
     for a in alphas:
         if a > max_alpha:
@@ -59,7 +64,9 @@ def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: 
         try:
             r = solve(a, res)
             d = r.summary()
-            d["status"] = "ok"
+            # large contact radii get a relatively narrower wave zone (cost ~ xi_c^4): flag them
+            narrowed = r.xi_c > res.xs_ref
+            d["status"] = "ok (narrowed wave zone; low accuracy)" if narrowed else "ok"
             rows.append(d)
             results.append(r)
         except SimilarityError as exc:
@@ -70,10 +77,11 @@ def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: 
 def _write_sweep(rows, results, out):
     os.makedirs(out, exist_ok=True)
     csv = os.path.join(out, "similarity_sweep.csv")
-    with open(csv, "w") as fh:
-        fh.write(",".join(CSV_KEYS) + "\n")
+    with open(csv, "w", newline="") as fh:
+        wr = csvmod.writer(fh)
+        wr.writerow(CSV_KEYS)
         for r in rows:
-            fh.write(",".join(str(r.get(k, "")) for k in CSV_KEYS) + "\n")
+            wr.writerow([r.get(k, "") for k in CSV_KEYS])
     import matplotlib
 
     matplotlib.use("Agg")
@@ -121,11 +129,14 @@ def similarity(alpha_text, as_json, sweep, out):
         else:
             click.echo(f"{'alpha':>8} {'xi_c':>12} {'xi_m':>12} {'R_wrap':>12} {'R_noslip':>12}")
             for r in rows:
-                if r["status"] == "ok":
+                if r["status"].startswith("ok"):
                     click.echo(f"{r['alpha']:8.3g} {r['xi_c']:12.7g} {r['xi_m']:12.7g} "
-                               f"{r['retraction_wrap']:12.7g} {r['retraction_noslip']:12.7g}")
+                               f"{r['retraction_wrap']:12.7g} {r['retraction_noslip']:12.7g}"
+                               + ("" if r["status"] == "ok" else "  *"))
                 else:
                     click.echo(f"{r['alpha']:8.3g}  {r['status']}")
+            if any(r["status"].startswith("ok (") for r in rows):
+                click.echo("* narrowed wave zone (xi_c > xs_ref): see the solver notes")
             click.echo(f"wrote {csv} and {png}")
         return
     alpha = _parse_alpha(alpha_text)
