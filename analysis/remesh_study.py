@@ -110,15 +110,21 @@ def cmd_compare(args):
     refs = {dk: load_brute(n, dk) for dk in (1600, 3200, 6400, 12800, 25600)}
     refs = {dk: r for dk, r in refs.items() if r is not None}
     finest = max(refs)
+
+    def finest_at(tc):
+        """The finest reference that reaches tc (past its +-0.05 decade P window where it can)."""
+        ok = [dk for dk, r in refs.items() if r["t"][-1] >= tc * 0.999]
+        return max(ok)
     print(f"# n = {n:g}: brute-force references (uniform dk = 1/DK, k <= 15, h omega_max = 0.35)")
-    print("# k*(t) and running-mean P (+-0.05 decade) ; rel. difference to the finest reference")
+    print("# k*(t) and running-mean P (+-0.05 decade) ; rel. difference to the finest reference reaching t")
     for dk, r in sorted(refs.items()):
         line = f"ref 1/{dk:<6d}"
         for tc in times:
             if r["t"][-1] < tc * 0.999:
                 continue
             ks, P = at(r["t"], r["kstar"], tc), running_mean(r["t"], r["P"], tc)
-            kf, Pf = at(refs[finest]["t"], refs[finest]["kstar"], tc), running_mean(refs[finest]["t"], refs[finest]["P"], tc)
+            f = finest_at(tc)
+            kf, Pf = at(refs[f]["t"], refs[f]["kstar"], tc), running_mean(refs[f]["t"], refs[f]["P"], tc)
             line += f" | t={tc:g}: k*={ks:.6f} ({ks / kf - 1:+.1e}) <P>={P:.5f} ({P / Pf - 1:+.1e})"
         print(line)
     treatments = args.treatments.split(",")
@@ -131,7 +137,9 @@ def cmd_compare(args):
         line = f"{tr:10s}"
         for tc in times:
             ks, P = at(out["t"], out["kstar"], tc), running_mean(out["t"], out["P"], tc)
-            kf, Pf = at(refs[finest]["t"], refs[finest]["kstar"], tc), running_mean(refs[finest]["t"], refs[finest]["P"], tc)
+            f = finest_at(tc)
+            kf, Pf = at(refs[f]["t"], refs[f]["kstar"], tc), running_mean(refs[f]["t"], refs[f]["P"], tc)
+            row[f"ref_{tc:g}"] = f
             row[f"kstar_{tc:g}"] = ks
             row[f"P_{tc:g}"] = P
             row[f"kstar_rel_{tc:g}"] = ks / kf - 1
