@@ -175,7 +175,24 @@ def late_row(out):
         if t[-1] >= 10.0 ** (m + 1) * 0.999:
             dec.append(at(t, wall, 10.0 ** (m + 1)) - at(t, wall, 10.0 ** m))
     row["wall_per_decade"] = dec
+    row["mode_steps_per_decade"] = mode_steps_per_decade(out)
     return row
+
+
+def mode_steps_per_decade(out, t0=None):
+    """Deterministic cost: sum over grid segments of (time in the decade / h) * modes."""
+    rm = out["remesh"]
+    t_end = float(out["t"][-1])
+    segs = [(0.0, rm[0]["t"] if rm else t_end, float(out["h"][0]), int(out["n_modes"][0]))]
+    for i, inf in enumerate(rm):
+        segs.append((inf["t"], rm[i + 1]["t"] if i + 1 < len(rm) else t_end, inf["h"], inf["n_modes"]))
+    res = []
+    for m in range(0, 10):
+        lo, hi = 10.0 ** m, 10.0 ** (m + 1)
+        if t_end < hi * 0.999:
+            break
+        res.append(sum(max(0.0, min(b, hi) - max(a, lo)) / h * n for a, b, h, n in segs))
+    return res
 
 
 def cmd_late(args):
@@ -213,6 +230,9 @@ def print_late(res):
             line += f"| {k:9.6f} ({rk:+.1e}) {P:9.5f} ({rP:+.1e}) "
         wpd = row.get("wall_per_decade", [])
         line += f"| wall {row.get('wall', 0):.0f}s, per decade " + " ".join(f"{x:.1f}" for x in wpd)
+        msd = row.get("mode_steps_per_decade")
+        if msd:
+            line += " | 1e9 mode-steps per decade " + " ".join(f"{x / 1e9:.2f}" for x in msd)
         print(line)
 
 
