@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from coarsen.io import checkpoint as ckpt
-from coarsen.io.runfile import load_latest
+from coarsen.io.runfile import checkpoint_time, load_latest
 
 
 def describe(path) -> str:
@@ -48,7 +48,7 @@ def describe(path) -> str:
                      f"energy balance {s['energy_balance_residual'][-1]:.1e} (last)")
     ck = rec.checkpoint
     if ck is not None:
-        tck = ck["t_start"] + ck["step"] * ck["h"]
+        tck = checkpoint_time(ck)
         lines.append(f"checkpoint #{rec.sequence} at t = {tck:.6g}, after {ck['wall_seconds']:.1f} s "
                      f"of compute; next output index {ck['next_output']}")
         if rec.status == "running" and tck > t["t0"]:

@@ -14,18 +14,15 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from coarsen import problem, runner
 from coarsen.config import RunConfig, parse_config
 from coarsen.errors import ConfigError, CoarsenError
 from coarsen.io import checkpoint as ckpt
-from coarsen.io.runfile import RunRecord, load_latest
-from coarsen.modes.grid import ModeGrid
+from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.schedule import output_times
-from coarsen.stepper import ModeState
 
 
 class ProgressBar:
@@ -123,15 +120,6 @@ def config_differences(stored: RunConfig, given: RunConfig) -> list[str]:
     b = _flatten(json.loads(given.canonical_json()))
     return [f"{k}: {a.get(k)!r} in the run, {b.get(k)!r} given" for k in sorted(set(a) | set(b))
             if a.get(k) != b.get(k)]
-
-
-def restore_state(c: dict) -> ModeState:
-    grid = ModeGrid(np.array(c["k"]), np.array(c["w"]))
-    return ModeState(grid, np.array(c["a"], dtype=np.float64), np.array(c["v"], dtype=np.float64),
-                     t_start=float(c["t_start"]), h=float(c["h"]), step=int(c["step"]),
-                     P=float(c["P"]), work=float(c["work"]), energy0=float(c["energy0"]),
-                     P_integral=float(c["P_integral"]),
-                     extra={k: np.array(v) for k, v in c["extra"].items()})
 
 
 def resume_file(path, config: RunConfig | None = None, progress=None,

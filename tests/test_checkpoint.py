@@ -125,7 +125,7 @@ def test_damaged_checkpoint_is_detected_and_the_previous_used(tmp_path, referenc
         data = data[: len(data) // 2]
     else:  # flip a byte inside the last dataset written: the checkpoint's velocities
         with h5py.File(out, "r") as f:
-            offset = f["checkpoint/v"].id.get_offset()
+            offset = f["checkpoint/state/v"].id.get_offset()
         data[offset + 17] ^= 0x10
     out.write_bytes(bytes(data))
     with pytest.raises(ckpt.CorruptFile):

@@ -139,7 +139,7 @@ def test_numerical_failure_keeps_what_was_written(tmp_path):
         assert f["series/t"].shape[0] == 5  # the outputs before the failure are all there
         # the checkpoint kept is the last good one (taken at the first output)
         assert f["checkpoint"].attrs["next_output"] == 1
-        assert np.all(np.isfinite(f["checkpoint/a"][()]))
+        assert np.all(np.isfinite(f["checkpoint/state/a"][()]))
 
 
 keys = st.sampled_from(["grid", "time", "initial", "constraint", "output", "dk", "k_max", "t_end",

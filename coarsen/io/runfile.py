@@ -7,10 +7,11 @@ Layout (schema ``coarsen-run/2``):
                           sequence (checkpoint number), checksum (SHA-256, see io.checkpoint)
     /series/<name>        1-D float64, one entry per output time; names in SERIES
     /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; datasets k, a, v
-    /checkpoint           attrs t_start, h, step, P, work, energy0, P_integral, next_output (index of the
-                          next output time), n_rows, n_spectra (rows and spectra written when
-                          it was taken), wall_seconds;
-                          datasets k, w, a, v; group extra/ (state of a remesher, if any)
+    /checkpoint           attrs state_class (module:Class of the state), next_output (index of
+                          the next output time), n_rows, n_spectra (rows and spectra written
+                          when it was taken), wall_seconds; datasets k, w (the grid)
+    /checkpoint/state     every field of the state: scalars as attrs (t_start, h, step, P, work,
+                          energy0, P_integral, ...), arrays as datasets (a, v, ...), extra/
 
 The file is only ever replaced whole (``io.checkpoint.atomic_write``), so it is readable by
 plain h5py at any moment, also after the process was killed.
@@ -18,6 +19,7 @@ plain h5py at any moment, also after the process was killed.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import h5py
@@ -29,7 +31,7 @@ from coarsen.io import checkpoint as ckpt
 SCHEMA = "coarsen-run/2"
 SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_residual",
           "constraint_residual", "constraint_rate_residual", "n_modes", "step")
-STATE_SCALARS = ("t_start", "h", "step", "P", "work", "energy0", "P_integral")
+CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "wall_seconds")
 
 
 @dataclass
@@ -42,7 +44,7 @@ class RunRecord:
     message: str = ""
     series: dict = field(default_factory=lambda: {name: [] for name in SERIES})
     spectra: list = field(default_factory=list)
-    checkpoint: dict | None = None  # arrays k, w, a, v, extra; scalars; next_output; wall_seconds
+    checkpoint: dict | None = None  # see state_snapshot; plus n_rows, n_spectra
     sequence: int = 0
 
     @property
@@ -51,12 +53,41 @@ class RunRecord:
 
 
 def state_snapshot(state, next_output: int, wall_seconds: float) -> dict:
-    """A deep copy of a ModeState as a checkpoint dict."""
-    snap = {name: getattr(state, name) for name in STATE_SCALARS}
-    snap.update(k=state.grid.k.copy(), w=state.grid.w.copy(), a=state.a.copy(), v=state.v.copy(),
-                extra={key: np.array(val, copy=True) for key, val in state.extra.items()},
-                next_output=int(next_output), wall_seconds=float(wall_seconds))
-    return snap
+    """A deep copy of a state (a ModeState or a dataclass subclass of it, e.g. a remesher's)
+    as a checkpoint dict: every dataclass field, scalars and arrays alike."""
+    fields = {}
+    for f in dataclasses.fields(state):
+        val = getattr(state, f.name)
+        if f.name == "grid":
+            continue
+        if f.name == "extra":
+            val = {key: np.array(x, copy=True) for key, x in val.items()}
+        elif isinstance(val, np.ndarray):
+            val = val.copy()
+        fields[f.name] = val
+    cls = type(state)
+    return {"state_class": f"{cls.__module__}:{cls.__qualname__}", "fields": fields,
+            "k": state.grid.k.copy(), "w": state.grid.w.copy(),
+            "next_output": int(next_output), "wall_seconds": float(wall_seconds)}
+
+
+def restore_state(c: dict):
+    """The state a checkpoint dict describes, of the class it was saved from."""
+    import importlib
+
+    from coarsen.modes.grid import ModeGrid
+
+    module, name = c["state_class"].split(":")
+    cls = getattr(importlib.import_module(module), name)
+    kwargs = dict(c["fields"])
+    for key in ("step",):
+        kwargs[key] = int(kwargs[key])
+    return cls(grid=ModeGrid(np.array(c["k"]), np.array(c["w"])), **kwargs)
+
+
+def checkpoint_time(c: dict) -> float:
+    f = c["fields"]
+    return f["t_start"] + f["step"] * f["h"]
 
 
 def _fill(record: RunRecord):
@@ -80,13 +111,20 @@ def _fill(record: RunRecord):
         c = record.checkpoint
         if c is not None:
             g = f.create_group("checkpoint")
-            for key in STATE_SCALARS + ("next_output", "n_rows", "n_spectra", "wall_seconds"):
+            for key in CHECKPOINT_ATTRS:
                 g.attrs[key] = c[key]
-            for key in ("k", "w", "a", "v"):
-                g.create_dataset(key, data=c[key])
-            extra = g.create_group("extra")
-            for key, val in c["extra"].items():
-                extra.create_dataset(key, data=val)
+            g.create_dataset("k", data=c["k"])
+            g.create_dataset("w", data=c["w"])
+            st = g.create_group("state")
+            for key, val in c["fields"].items():
+                if key == "extra":
+                    extra = st.create_group("extra")
+                    for name, arr in val.items():
+                        extra.create_dataset(name, data=arr)
+                elif isinstance(val, np.ndarray):
+                    st.create_dataset(key, data=val)
+                else:
+                    st.attrs[key] = val
     return fill
 
 
@@ -110,12 +148,20 @@ def read_record(path) -> RunRecord:
                                 "k": g["k"][()], "a": g["a"][()], "v": g["v"][()]})
         if "checkpoint" in f:
             g = f["checkpoint"]
-            c = {key: g.attrs[key].item() for key in STATE_SCALARS + ("next_output", "n_rows", "n_spectra", "wall_seconds")}
-            c["step"] = int(c["step"])
+            c = {key: g.attrs[key] for key in CHECKPOINT_ATTRS}
+            c["state_class"] = str(c["state_class"])
             for key in ("next_output", "n_rows", "n_spectra"):
                 c[key] = int(c[key])
-            c.update({key: g[key][()] for key in ("k", "w", "a", "v")})
-            c["extra"] = {key: g["extra"][key][()] for key in g["extra"]}
+            c["wall_seconds"] = float(c["wall_seconds"])
+            c["k"], c["w"] = g["k"][()], g["w"][()]
+            st = g["state"]
+            fields = {key: st.attrs[key].item() for key in st.attrs}
+            for key in st:
+                if key == "extra":
+                    fields["extra"] = {n: st["extra"][n][()] for n in st["extra"]}
+                else:
+                    fields[key] = st[key][()]
+            c["fields"] = fields
             rec.checkpoint = c
     return rec
 
