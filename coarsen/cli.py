@@ -52,7 +52,8 @@ def main():
               help="HDF5 run file to write.")
 @click.option("--t-end", type=float, default=None, help="Override time.t_end.")
 @click.option("--no-remesh", is_flag=True,
-              help="Keep the initial grid for the whole run (brute-force reference).")
+              help="Keep the initial grid for the whole run (brute-force reference); the "
+                   "config's [remesh] table is stored as disabled.")
 @click.option("--overwrite", is_flag=True, help="Replace an existing output file.")
 @click.option("--progress/--no-progress", default=None,
               help="Progress bar (default: on when stderr is a terminal).")
@@ -71,7 +72,7 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
     if t_end is not None and t_end <= cfg.time.t0:
         raise ConfigError(f"--t-end = {t_end!r} must be > time.t0 = {cfg.time.t0!r}")
     state = run_to_file(cfg, out, t_end=t_end, overwrite=overwrite, progress=progress,
-                        checkpoint_every=checkpoint_every)
+                        checkpoint_every=checkpoint_every, remesh=not no_remesh)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
 
 

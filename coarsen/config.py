@@ -9,6 +9,8 @@ A config has five tables; every key is optional except where noted, and unknown 
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
     [output]      first (first output time after t0), per_decade, spectra_per_decade
+    [remesh]      optional: enabled (default true when the table is present), treatment and
+                  the band parameters of coarsen.remesh.RemeshParams
 
 ``load_config`` raises ``ConfigError`` with a one-line message naming the key and the value.
 """
@@ -104,6 +106,30 @@ class OutputConfig(BaseModel):
     spectra_per_decade: int = Field(default=1, ge=0, le=1000)
 
 
+class RemeshConfig(BaseModel):
+    """[remesh]: a band of modes that follows k* (coarsen.remesh). Unset keys take the
+    defaults of ``coarsen.remesh.RemeshParams``, chosen by the remeshing study."""
+
+    model_config = _STRICT
+    enabled: bool = True
+    treatment: Optional[Literal["adiabatic", "frozen", "plain", "schedule"]] = None
+    beta: Optional[float] = Field(default=None, gt=1)
+    taper: Optional[float] = Field(default=None, gt=1)
+    growth: Optional[float] = Field(default=None, gt=1)
+    phase: Optional[float] = Field(default=None, gt=0)
+    ppd: Optional[float] = Field(default=None, gt=0)
+    k_min: Optional[float] = Field(default=None, gt=0)
+    dk_max: Optional[float] = Field(default=None, gt=0)
+    h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
+    tau_omega: Optional[float] = Field(default=None, gt=0)
+    t_first: Optional[float] = Field(default=None, gt=0)
+    n_moments: Optional[int] = Field(default=None, ge=1, le=200)
+
+    def table(self) -> dict:
+        """The keys that were set, as coarsen.remesh.params_from_config takes them."""
+        return {k: v for k, v in self.model_dump().items() if v is not None and k != "enabled"}
+
+
 class RunConfig(BaseModel):
     """A whole run: validated, immutable, hashable through ``canonical_json``."""
 
@@ -113,6 +139,19 @@ class RunConfig(BaseModel):
     constraint: ConstraintConfig = ConstraintConfig()
     time: TimeConfig
     output: OutputConfig = OutputConfig()
+    remesh: Optional[RemeshConfig] = None
+
+    @property
+    def remeshing(self) -> bool:
+        return self.remesh is not None and self.remesh.enabled
+
+    def without_remesh(self) -> "RunConfig":
+        """The same run on the initial grid throughout (the brute-force reference)."""
+        if not self.remeshing:
+            return self
+        data = self.model_dump()
+        data["remesh"]["enabled"] = False
+        return parse_config(data)
 
     @model_validator(mode="after")
     def _consistent(self):

@@ -29,6 +29,10 @@ def describe(path) -> str:
     g, t, c, o = cfg["grid"], cfg["time"], cfg["constraint"], cfg["output"]
     grid = (f"uniform dk = {g['dk']:g}, k_max = {g['k_max']:g}" if g["kind"] == "uniform" else
             f"geometric {g['n_modes']} modes on [{g['k_min']:g}, {g['k_max']:g}]")
+    if cfg.get("remesh") and cfg["remesh"].get("enabled"):
+        rm = {k: v for k, v in cfg["remesh"].items() if v is not None and k != "enabled"}
+        grid = "remeshing band" + (f" ({', '.join(f'{k} = {v}' for k, v in rm.items())})" if rm else
+                                   " (default parameters)") + f", starting from {grid}"
     lines.append(f"run file   {path}  (read from {source.name})")
     lines.append(f"status     {rec.status}" + (f": {rec.message}" if rec.message else ""))
     lines.append(f"config     n = {c['n']:g}, initial {cfg['initial']['kind']} (k_cut = "
@@ -46,6 +50,10 @@ def describe(path) -> str:
                      f"P = {s['P'][-1]:.6g}, P t^(4/5) = {s['P'][-1] * tr ** 0.8:.6g}")
         lines.append(f"residuals  constraint {max(s['constraint_residual']):.1e} (max), "
                      f"energy balance {s['energy_balance_residual'][-1]:.1e} (last)")
+    if rec.remeshes:
+        last = rec.remeshes[-1]
+        lines.append(f"remeshes   {len(rec.remeshes)}, last at t = {last.get('t', float('nan')):.4g}"
+                     + (f" (energy change {last['energy_change']:.1e})" if "energy_change" in last else ""))
     ck = rec.checkpoint
     if ck is not None:
         tck = checkpoint_time(ck)

@@ -22,6 +22,7 @@ from coarsen.errors import ConfigError, CoarsenError
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
+from coarsen.stepper import RattleStepper
 from coarsen.schedule import output_times
 
 
@@ -67,24 +68,65 @@ def schedule(cfg: RunConfig):
     return output_times(cfg.time.t0, cfg.time.t_end, o.first, o.per_decade, o.spectra_per_decade)
 
 
-def _integrate(cfg, state, path, record, start, progress, every, wall_offset=0.0):
+class Engine:
+    """What integrates a config: the constraint the runner checks, the remesher (or None) and
+    the stepper factory. With remeshing these come from coarsen.remesh."""
+
+    def __init__(self, cfg: RunConfig):
+        self.cfg = cfg
+        if cfg.remeshing:
+            from coarsen import remesh
+
+            try:
+                self.remesher = remesh.from_config(cfg, cfg.remesh.table())
+            except ValueError as exc:
+                raise ConfigError(f"config: {exc}") from None
+            self.constraint = self.remesher.constraint
+            self.stepper_factory = self.remesher.stepper_factory
+        else:
+            self.remesher = None
+            self.constraint = problem.build_constraint(cfg)
+            self.stepper_factory = RattleStepper
+
+    def initial_state(self):
+        try:
+            if self.remesher is not None:
+                return self.remesher.initial_state(self.cfg.time.t0, self.cfg.initial.velocity)
+            return problem.build_state(self.cfg)
+        except ValueError as exc:
+            raise ConfigError(f"config: {exc}") from None
+
+    def adopt(self, state):
+        """Continue from a restored state (binds the remesher's constraint view to it)."""
+        if self.remesher is not None:
+            self.remesher.constraint.bind(state)
+        return state
+
+
+def _integrate(cfg, engine, state, path, record, start, progress, every, wall_offset=0.0):
     times, spectra = schedule(cfg)
     recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset)
-    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=False, enabled=progress,
-                      t_first=cfg.output.first, t_now=state.t if start > 0 else None)
+    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=engine.remesher is not None,
+                      enabled=progress, t_first=cfg.output.first,
+                      t_now=state.t if start > 0 else None)
     try:
-        runner.run(state, problem.build_constraint(cfg), times, spectra, handlers=[recorder],
-                   progress=bar, start=start)
+        state = runner.run(state, engine.constraint, times, spectra, handlers=[recorder],
+                           progress=bar, start=start, remesher=engine.remesher,
+                           stepper_factory=engine.stepper_factory)
     finally:
         bar.close()
     return state
 
 
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,
-                progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY):
-    """Integrate ``cfg`` (optionally to another t_end) and write the run file ``out``."""
+                progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY,
+                remesh: bool = True):
+    """Integrate ``cfg`` (optionally to another t_end, or without its remeshing) and write the
+    run file ``out``; the config stored in the file is the one that ran."""
     if t_end is not None:
         cfg = cfg.with_t_end(t_end)
+    if not remesh:
+        cfg = cfg.without_remesh()
     out = Path(out)
     if not (checkpoint_every > 0 and math.isfinite(checkpoint_every)):
         raise ConfigError(f"--checkpoint-every = {checkpoint_every!r} must be a positive number of seconds")
@@ -92,16 +134,14 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
         raise ConfigError(f"output file {out} exists (use --overwrite, or 'coarsen resume {out}')")
     if not out.parent.exists():
         raise ConfigError(f"output folder {out.parent} does not exist")
-    try:
-        state = problem.build_state(cfg)
-    except ValueError as exc:
-        raise ConfigError(f"config: {exc}") from None
+    engine = Engine(cfg)
+    state = engine.initial_state()
     if overwrite:
         for old in (out, ckpt.prev_path(out), ckpt.tmp_path(out)):
             if old.exists():
                 old.unlink()
     record = RunRecord(cfg.canonical_json(), cfg.hash())
-    return _integrate(cfg, state, out, record, 0, progress, checkpoint_every)
+    return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every)
 
 
 def _flatten(d, prefix=""):
@@ -159,6 +199,8 @@ def resume_file(path, config: RunConfig | None = None, progress=None,
     record.series = {name: vals[: c["n_rows"]] for name, vals in record.series.items()}
     record.spectra = record.spectra[: c["n_spectra"]]
     record.status, record.message = "running", ""
-    state = restore_state(c)
-    return _integrate(cfg, state, path, record, c["next_output"], progress, checkpoint_every,
-                      wall_offset=c["wall_seconds"])
+    record.remeshes = record.remeshes[: c["n_remeshes"]]
+    engine = Engine(cfg)
+    state = engine.adopt(restore_state(c))
+    return _integrate(cfg, engine, state, path, record, c["next_output"], progress,
+                      checkpoint_every, wall_offset=c["wall_seconds"])

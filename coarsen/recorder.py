@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import SERIES, RunRecord, state_snapshot, write_record
 
@@ -28,7 +30,6 @@ class RunRecorder:
         self.last_write = self.started
         self.outputs = 0
         self.next_output = 0
-        self.remeshes = []
 
     def wall_seconds(self) -> float:
         return self.wall_offset + time.monotonic() - self.started
@@ -46,7 +47,8 @@ class RunRecorder:
         self.next_output = index + 1
         ckpt._maybe_crash("output", self.outputs)  # test hook (no-op unless set)
         if remeshed is not None:
-            self.remeshes.append(remeshed)
+            self.record.remeshes.append({k: float(v) for k, v in remeshed.items()
+                                         if isinstance(v, (int, float, np.floating, np.integer))})
         now = time.monotonic()
         if remeshed is not None or now - self.last_write >= self.every or index == 0:
             self.checkpoint(state, index + 1)
@@ -54,7 +56,8 @@ class RunRecorder:
     def checkpoint(self, state, next_output: int):
         rec = self.record
         rec.checkpoint = state_snapshot(state, next_output, self.wall_seconds())
-        rec.checkpoint.update(n_rows=rec.n_rows, n_spectra=len(rec.spectra))
+        rec.checkpoint.update(n_rows=rec.n_rows, n_spectra=len(rec.spectra),
+                              n_remeshes=len(rec.remeshes))
         write_record(self.path, rec)
         self.last_write = time.monotonic()
 

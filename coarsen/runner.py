@@ -95,7 +95,7 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
             if progress is not None:
                 progress(state, row)
             info = None
-            if remesher is not None and remesher.due(state, row):
+            if remesher is not None and i < len(times) - 1 and remesher.due(state, row):
                 state, info = remesher.remesh(state, constraint)
                 stepper = stepper_factory(state.grid, constraint)
             for hnd in handlers:

@@ -156,3 +156,28 @@ def test_inspect_reports_progress_and_checkpoints(tmp_path, reference):
     text = res.output
     assert "status     running" in text and "coarsen resume" in text
     assert "run.h5.prev: checkpoint #" in text and "k* t^(2/5)" in text
+
+
+REMESH = CONFIG.replace("[output]", "[remesh]\nt_first = 0.3\ngrowth = 1.5\n[output]")
+
+
+def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
+    """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(REMESH.format(dk=0.01, t_end=10.0))
+    ref = tmp_path / "ref.h5"
+    assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
+    with h5py.File(ref, "r") as f:
+        n_remesh = f["remesh/t"].shape[0]
+        assert n_remesh >= 5
+        assert f["checkpoint"].attrs["state_class"].endswith(":BandState")
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
+                       env={ckpt.CRASH_HOOK_ENV: "output:30"})
+    assert proc.returncode == -signal.SIGKILL
+    assert coarsen_cmd("resume", str(out)).returncode == 0
+    assert_same_run(out, ref)
+    with h5py.File(out, "r") as fa, h5py.File(ref, "r") as fb:
+        for key in fb["remesh"]:
+            if key != "wall":
+                assert np.array_equal(fa["remesh"][key][()], fb["remesh"][key][()]), key

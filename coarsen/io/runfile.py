@@ -7,6 +7,7 @@ Layout (schema ``coarsen-run/2``):
                           sequence (checkpoint number), checksum (SHA-256, see io.checkpoint)
     /series/<name>        1-D float64, one entry per output time; names in SERIES
     /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; datasets k, a, v
+    /remesh/<name>        1-D, one entry per remesh: t, kstar, n_modes, energy_change, ...
     /checkpoint           attrs state_class (module:Class of the state), next_output (index of
                           the next output time), n_rows, n_spectra (rows and spectra written
                           when it was taken), wall_seconds; datasets k, w (the grid)
@@ -31,7 +32,8 @@ from coarsen.io import checkpoint as ckpt
 SCHEMA = "coarsen-run/2"
 SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_residual",
           "constraint_residual", "constraint_rate_residual", "n_modes", "step")
-CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "wall_seconds")
+CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
+                    "wall_seconds")
 
 
 @dataclass
@@ -44,7 +46,8 @@ class RunRecord:
     message: str = ""
     series: dict = field(default_factory=lambda: {name: [] for name in SERIES})
     spectra: list = field(default_factory=list)
-    checkpoint: dict | None = None  # see state_snapshot; plus n_rows, n_spectra
+    remeshes: list = field(default_factory=list)  # one dict of numbers per remesh
+    checkpoint: dict | None = None  # see state_snapshot; plus n_rows, n_spectra, n_remeshes
     sequence: int = 0
 
     @property
@@ -108,6 +111,11 @@ def _fill(record: RunRecord):
                 g.attrs[key] = s[key]
             for key in ("k", "a", "v"):
                 g.create_dataset(key, data=s[key])
+        if record.remeshes:
+            rem = f.create_group("remesh")
+            keys = sorted(set().union(*record.remeshes))
+            for key in keys:
+                rem.create_dataset(key, data=np.array([r.get(key, np.nan) for r in record.remeshes]))
         c = record.checkpoint
         if c is not None:
             g = f.create_group("checkpoint")
@@ -146,11 +154,15 @@ def read_record(path) -> RunRecord:
             rec.spectra.append({"t": float(g.attrs["t"]), "P": float(g.attrs["P"]),
                                 "kstar": float(g.attrs["kstar"]),
                                 "k": g["k"][()], "a": g["a"][()], "v": g["v"][()]})
+        if "remesh" in f:
+            cols = {key: f["remesh"][key][()] for key in f["remesh"]}
+            n = len(next(iter(cols.values()))) if cols else 0
+            rec.remeshes = [{key: float(col[i]) for key, col in cols.items()} for i in range(n)]
         if "checkpoint" in f:
             g = f["checkpoint"]
             c = {key: g.attrs[key] for key in CHECKPOINT_ATTRS}
             c["state_class"] = str(c["state_class"])
-            for key in ("next_output", "n_rows", "n_spectra"):
+            for key in ("next_output", "n_rows", "n_spectra", "n_remeshes"):
                 c[key] = int(c[key])
             c["wall_seconds"] = float(c["wall_seconds"])
             c["k"], c["w"] = g["k"][()], g["w"][()]
