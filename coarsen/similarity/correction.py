@@ -260,81 +260,93 @@ def forcing(lf: LeadingFields):
     return q_out, q_disc, R
 
 
-def _linear_solve(lf: LeadingFields, q_out, q_disc, R):
-    """Solve the correction operator for given right-hand sides; returns the unknown vector."""
+def _linear_solve(lf: LeadingFields, q_out, q_disc, R, m: float = 1.5, hc: float = 0.0):
+    """Solve the surface problem of similarity exponent ``m`` for given right-hand sides.
+
+    ``w = t^m H``, ``phi = t^(m - 1/2) f``: kinematic ``df/dzeta = m H - (xi/2) H' + q``
+    outside, ``df/dzeta = q_disc`` on the disc, dynamic ``(m - 1/2) f - (xi/2) f' - H''/xi = R``,
+    ``H(xi_c0) = hc``. ``m = 3/2, hc = 0`` is the first correction; ``m = 1``, ``q = 0``,
+    ``q_disc = -1``, ``R = 0``, ``hc = H0(xi_c0)`` is the leading order (a test of this
+    assembly against :mod:`.solve`). Beyond ``L``: ``H = B3 xi^-3 + B5 xi^-5``, so
+    ``g = (m + 3/2) B3 xi^-3 + (m + 5/2) B5 xi^-5`` and ``f = c3 xi^-6 + c5 xi^-8`` with
+    ``c3 = 12 B3/(m + 5/2)``, ``c5 = 30 B5/(m + 7/2)``; closure ``(m + 3/2) B3 = -F0``,
+    ``(m + 5/2) B5 = -(9/4) F2``. Returns ``(s, b, B3, B5, H, H')``.
+    """
     prob, grid = lf.prob, lf.grid
     res, L, xc = prob.res, prob.L, lf.xc
     x, w = grid.nodes, grid.weights
     n = grid.n
     C, Hs = prob.C, prob.Hs
     D = grid.diff_matrix()
-    # H1 = Hs s1 + b1 (x - xc);  H1' = b1 + C s1 ; g1 = (3/2) H1 - (x/2) H1' + q
-    G1s = 1.5 * Hs - 0.5 * x[:, None] * C
-    G1b = 1.5 * (x - xc) - 0.5 * x
+    gt3, gt5 = m + 1.5, m + 2.5
+    c3, c5 = 12.0 / (m + 2.5), 30.0 / (m + 3.5)
+    # H = Hs s + b (x - xc) + hc;  H' = b + C s ; g = m H - (x/2) H' + q
+    Gs = m * Hs - 0.5 * x[:, None] * C
+    Gb = m * (x - xc) - 0.5 * x
+    qk = q_out + m * hc
     M = potential_matrix(grid, x)
     T3, T5 = tail_potential(x, L, 3.0), tail_potential(x, L, 5.0)
-    F = np.zeros((n, n + 3))  # f1 on the outer nodes, columns (s1, b1, B3, B5)
-    F[:, :n] = M @ G1s
-    F[:, n] = M @ G1b
-    F[:, n + 1] = 3.0 * T3
-    F[:, n + 2] = 4.0 * T5
-    f_known = M @ q_out
+    F = np.zeros((n, n + 3))  # f on the outer nodes, columns (s, b, B3, B5)
+    F[:, :n] = M @ Gs
+    F[:, n] = M @ Gb
+    F[:, n + 1] = gt3 * T3
+    F[:, n + 2] = gt5 * T5
+    f_known = M @ qk
     wr, wr3 = w * x, w * x ** 3
     row0 = wr @ F
     row2 = wr3 @ F
-    k0 = wr @ f_known
-    k2 = wr3 @ f_known
-    # f1 beyond L implied by the tail (f1 = 3 B3 xi^-6 + 6 B5 xi^-8)
-    row0[n + 1] += 0.75 * L ** -4
-    row0[n + 2] += L ** -6
-    row2[n + 1] += 1.5 * L ** -2
-    row2[n + 2] += 1.5 * L ** -4
+    # f beyond L implied by the tail
+    row0[n + 1] += c3 * L ** -4 / 4.0
+    row0[n + 2] += c5 * L ** -6 / 6.0
+    row2[n + 1] += c3 * L ** -2 / 2.0
+    row2[n + 2] += c5 * L ** -4 / 4.0
     if xc > 0:
         dg = lf.dgrid
         y, wy = dg.nodes, dg.weights
         f_known = f_known + potential_matrix(dg, x) @ q_disc
-        k0 = wr @ f_known
-        k2 = wr3 @ f_known
         Md = potential_matrix(grid, y)
         Fy = np.zeros((len(y), n + 3))
-        Fy[:, :n] = Md @ G1s
-        Fy[:, n] = Md @ G1b
-        Fy[:, n + 1] = 3.0 * tail_potential(y, L, 3.0)
-        Fy[:, n + 2] = 4.0 * tail_potential(y, L, 5.0)
-        fy_known = Md @ q_out + potential_matrix(dg, y) @ q_disc
+        Fy[:, :n] = Md @ Gs
+        Fy[:, n] = Md @ Gb
+        Fy[:, n + 1] = gt3 * tail_potential(y, L, 3.0)
+        Fy[:, n + 2] = gt5 * tail_potential(y, L, 5.0)
+        fy_known = Md @ qk + potential_matrix(dg, y) @ q_disc
         row0 = row0 + (wy * y) @ Fy
         row2 = row2 + (wy * y ** 3) @ Fy
-        k0 += (wy * y) @ fy_known
-        k2 += (wy * y ** 3) @ fy_known
+        k0 = wr @ f_known + (wy * y) @ fy_known
+        k2 = wr3 @ f_known + (wy * y ** 3) @ fy_known
+    else:
+        k0, k2 = wr @ f_known, wr3 @ f_known
 
-    def P1(A):  # f - (x/2) f'
-        return A - 0.5 * x.reshape((-1,) + (1,) * (A.ndim - 1)) * (D @ A)
+    def P(A):  # (m - 1/2) f - (x/2) f'
+        return (m - 0.5) * A - 0.5 * x.reshape((-1,) + (1,) * (A.ndim - 1)) * (D @ A)
 
     A = np.zeros((n + 3, n + 3))
     rhs = np.zeros(n + 3)
-    A[:n, :] = -x[:, None] * P1(F)
+    A[:n, :] = -x[:, None] * P(F)
     A[:n, :n] += np.eye(n)
-    rhs[:n] = x * P1(f_known) - x * R
+    rhs[:n] = x * P(f_known) - x * R
     if res.sponge > 0:
         W = res.layout(xc)[1]
         u = np.clip((x - prob.xs) / W, 0.0, 1.0)
         ramp = u ** 3 * (10 - 15 * u + 6 * u * u)
         A[:n, :n] -= (2.0 * res.sponge * ramp / x ** 3)[:, None] * D
-    # H1(L) = B3 L^-3 + B5 L^-5 (H1(xc) = 0)
+    # H(L) = B3 L^-3 + B5 L^-5
     A[n, :n] = w * (L - x)
     A[n, n] = L - xc
     A[n, n + 1] = -L ** -3
     A[n, n + 2] = -L ** -5
-    # multipoles: 3 B3 = -F0 ; 4 B5 = -(9/4) F2
-    A[n + 1] = row0 / 3.0
+    rhs[n] = -hc
+    # multipoles
+    A[n + 1] = row0 / gt3
     A[n + 1, n + 1] += 1.0
-    rhs[n + 1] = -k0 / 3.0
-    A[n + 2] = row2 * (9.0 / 16.0)
+    rhs[n + 1] = -k0 / gt3
+    A[n + 2] = row2 * (2.25 / gt5)
     A[n + 2, n + 2] += 1.0
-    rhs[n + 2] = -k2 * 9.0 / 16.0
+    rhs[n + 2] = -k2 * 2.25 / gt5
     Xs = linalg.solve(A, rhs)
     s1, b1, B3, B5 = Xs[:n], Xs[n], Xs[n + 1], Xs[n + 2]
-    H1 = Hs @ s1 + b1 * (x - xc)
+    H1 = Hs @ s1 + b1 * (x - xc) + hc
     H1p = b1 + C @ s1
     return s1, float(b1), float(B3), float(B5), H1, H1p
 

@@ -1,0 +1,140 @@
+"""Impactor deceleration on the similarity solution (issue 6).
+
+Newton's law for the sphere (mass ``(4/3) pi alpha^3 rho_s/rho`` in units ``rho l*^3``) under the
+liquid pressure on the contact disc, ``p = -phi_t = -(1/2) t^(-1/2) (f0 - xi f0_xi)``, the
+vertical pull of the sheet tension ``1/r`` at the contact line (slope ``t^(1/2) xi_c0/alpha``)
+and gravity gives the upward force ``2 pi t^(1/2) B`` with the bracket
+
+    B = xi_c0/alpha - (1/2) int_0^xi_c0 (f0 - xi f0_xi) xi dxi,
+
+so ``z'' = (3/2) alpha^-3 (rho/rho_s) B t^(1/2) - g l*/V^2`` and, with ``z(0) = alpha``,
+``z'(0) = -1``,
+
+    z(t)  = alpha - t + (2/5) alpha^-3 (rho/rho_s) B t^(5/2) - (g l*/(2 V^2)) t^2,
+    z'(t) + 1 = alpha^-3 (rho/rho_s) B t^(3/2) - (g l*/V^2) t        (speed lost, units of V).
+
+The constant-speed assumption fails when the deceleration term is comparable to ``t``:
+``t_dec = alpha^2 ((2/5)(rho/rho_s) B)^(-2/3)``.
+
+Three routes to ``B`` (used as cross-checks in the tests):
+
+* ``direct``: the formula, with ``f0`` on a disc grid graded toward ``xi_c0`` and ``f0_xi`` by
+  panel differentiation;
+* ``parts``: integration by parts, ``int_0^c (f - xi f') xi = 3 int_0^c f xi - c^2 f(c)``, on a
+  differently graded disc grid with more nodes, no derivative;
+* ``momentum``: outside the disc (B4) says ``(1/2)(f0 - xi f0_xi) xi = H0''``, whose integral is
+  ``-H0'(xi_c0) = -xi_c0/alpha``; so ``B = -(1/2) int_0^inf (f0 - xi f0_xi) xi = -(3/2) F0`` with
+  ``F0 = int_0^inf f0 xi``, and the multipole closure ``A3 = -(2/5) F0`` gives
+  ``B = (15/4) A3``: the force on the sphere is read off the far-field tail of the sheet.
+  (The absorbing layer modifies (B4) beyond ``xi_s`` slightly, so this route agrees to the
+  solver's accuracy, not to rounding.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, asdict
+
+import numpy as np
+
+from .solve import Resolution, SimilarityError
+from .surface import PanelGrid
+
+__all__ = [
+    "DecelerationResult",
+    "bracket",
+    "bracket_routes",
+    "deceleration",
+    "impactor_height",
+    "speed_lost",
+    "deceleration_time",
+]
+
+
+def bracket_routes(lf, parts_grade: int = None, parts_p: int = None) -> dict:
+    """``B`` by the three routes of the module docstring, from :class:`LeadingFields`."""
+    from .correction import _disc_grid, _neumann_to_dirichlet
+
+    if lf.alpha <= 0:
+        raise SimilarityError("the deceleration bracket needs a sphere (alpha > 0)")
+    xc, a = lf.xc, lf.alpha
+    y, wy = lf.dgrid.nodes, lf.dgrid.weights
+    direct = xc / a - 0.5 * wy @ ((lf.f0_disc - y * lf.f0x_disc) * y)
+    # parts: another disc grid, f0 re-evaluated by the ring kernel there and at xi_c0
+    p = parts_p or lf.dgrid.p + 6
+    grade = parts_grade or 2 * (len(lf.dgrid.breaks) - 2) + 4
+    dg2 = _disc_grid(xc, p, grade)
+    y2, w2 = dg2.nodes, dg2.weights
+    tails = [(2.5 * lf.A3, 3.0), (3.5 * lf.A5, 5.0)]
+    f2 = _neumann_to_dirichlet(lf.grid, lf.g0, np.concatenate([y2, [xc]]), xc, -1.0, None,
+                               tails, lf.prob.L)
+    parts = xc / a - 0.5 * (3.0 * (w2 @ (f2[:-1] * y2)) - xc * xc * f2[-1])
+    momentum = 15.0 / 4.0 * lf.A3
+    return {"direct": float(direct), "parts": float(parts), "momentum": float(momentum)}
+
+
+def bracket(lf) -> float:
+    """The deceleration bracket ``B`` (direct route)."""
+    return bracket_routes(lf)["direct"]
+
+
+def _check(alpha, rho_over_rho_s, gravity):
+    if not (alpha > 0 and math.isfinite(alpha)):
+        raise SimilarityError(f"deceleration needs a sphere: alpha > 0, got {alpha!r}")
+    if not (rho_over_rho_s > 0 and math.isfinite(rho_over_rho_s)):
+        raise SimilarityError(f"rho/rho_s must be > 0, got {rho_over_rho_s!r}")
+    if not (gravity >= 0 and math.isfinite(gravity)):
+        raise SimilarityError(f"gravity g l*/V^2 must be >= 0, got {gravity!r}")
+
+
+def impactor_height(t, alpha, rho_over_rho_s, B, gravity=0.0):
+    """``z(t) = alpha - t + (2/5) alpha^-3 (rho/rho_s) B t^(5/2) - (gravity/2) t^2``."""
+    t = np.asarray(t, dtype=float)
+    return (alpha - t + 0.4 * alpha ** -3 * rho_over_rho_s * B * t ** 2.5
+            - 0.5 * gravity * t ** 2)
+
+
+def speed_lost(t, alpha, rho_over_rho_s, B, gravity=0.0):
+    """``dz/dt + 1 = alpha^-3 (rho/rho_s) B t^(3/2) - gravity t`` (in units of ``V``)."""
+    t = np.asarray(t, dtype=float)
+    return alpha ** -3 * rho_over_rho_s * B * t ** 1.5 - gravity * t
+
+
+def deceleration_time(alpha, rho_over_rho_s, B) -> float:
+    """``t_dec = alpha^2 ((2/5)(rho/rho_s) B)^(-2/3)`` (inf if ``B <= 0``)."""
+    c = 0.4 * rho_over_rho_s * B
+    return float(alpha ** 2 * c ** (-2.0 / 3.0)) if c > 0 else float("inf")
+
+
+@dataclass
+class DecelerationResult:
+    alpha: float
+    rho_over_rho_s: float
+    gravity: float
+    B: float
+    B_routes: dict
+    t_dec: float
+
+    def z(self, t):
+        return impactor_height(t, self.alpha, self.rho_over_rho_s, self.B, self.gravity)
+
+    def speed_lost(self, t):
+        return speed_lost(t, self.alpha, self.rho_over_rho_s, self.B, self.gravity)
+
+    def summary(self) -> dict:
+        return asdict(self)
+
+
+def deceleration(alpha: float, rho_over_rho_s: float, gravity: float = 0.0,
+                 res: Resolution = Resolution(), lf=None) -> DecelerationResult:
+    """Bracket ``B``, ``t_dec`` and the trajectory for a sphere (see the module docstring)."""
+    from .correction import leading_fields
+
+    _check(float(alpha), float(rho_over_rho_s), float(gravity))
+    if lf is None:
+        lf = leading_fields(alpha, res)
+    routes = bracket_routes(lf)
+    B = routes["direct"]
+    return DecelerationResult(alpha=float(alpha), rho_over_rho_s=float(rho_over_rho_s),
+                              gravity=float(gravity), B=B, B_routes=routes,
+                              t_dec=deceleration_time(alpha, rho_over_rho_s, B))

@@ -1,0 +1,194 @@
+"""Finite-difference cross-check of the first correction, point impactor (issue 6).
+
+What: the leading order and the first correction (:mod:`.correction`) for the point impactor,
+both solved on a 2-D stretched ``(xi, zeta)`` grid with second-order finite differences (grid
+and far-field conditions as in :mod:`.fd2d`). It shares no code with the ring-kernel solver and
+takes the correction's right-hand sides by a different route:
+
+* ``f0_zetazeta`` on the surface is differenced from the 2-D field (not obtained from surface
+  values by Laplace's equation), and ``q = -H0 f0_zz + H0' f0_xi`` is used in the issue's
+  original (non-divergence) form;
+* ``f0_zeta`` and ``f0_zetaxi`` are differenced from the 2-D field;
+* the far field is a dipole Robin condition on the box, not a multipole closure.
+
+The dynamic condition of exponent ``m`` is ``(m - 1/2) f - (xi/2) f_xi - H''/xi = R`` and the
+kinematic ``f_zeta = m H - (xi/2) H' + q``; ``m = 1`` is the leading order, ``m = 3/2`` the
+correction. The absorbing layer is the ring-kernel solver's dashpot ``+ (2 gamma ramp/xi^4) H'''``
+(negligible on the smooth part). ``H(0) = -1`` (leading) or ``0`` (correction); at ``Lx`` the
+smooth tail ``H ~ xi^-3`` (Robin ``xi H' + 3 H = 0``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+from scipy.sparse.linalg import spsolve
+
+from .fd2d import _fd_weights, _xi_nodes
+
+__all__ = ["FDCorrection", "solve_point_correction_fd"]
+
+
+@dataclass
+class FDCorrection:
+    xi_m0: float
+    xi_m1: float
+    H1_prime_m: float
+    H0_pp_m: float
+    n_unknowns: int
+
+
+def _grid(scale, xs, W, Lx, Lz):
+    X = _xi_nodes(scale, xs, W, Lx)
+    d = scale * 0.002
+    Z = [0.0]
+    while Z[-1] > -Lz:
+        Z.append(Z[-1] - d)
+        d *= 1.0 + 0.08 * scale
+    return X, np.array(Z)
+
+
+def _assemble_solve(X, Z, m, hc, q, R, cdamp):
+    nx, nz = len(X), len(Z)
+    nf = nx * nz
+    N = nf + nx
+    fid = lambda i, j: j * nx + i  # noqa: E731
+    hid = lambda i: nf + i  # noqa: E731
+    rows, cols, vals = [], [], []
+    rhs = np.zeros(N)
+
+    def add(r, c, v):
+        rows.append(r)
+        cols.append(c)
+        vals.append(v)
+
+    wz = _fd_weights(0.0, Z[:3], 1)
+    wx1 = [None] + [_fd_weights(X[i], X[i - 1:i + 2], 1) for i in range(1, nx - 1)]
+    wx2 = [None] + [_fd_weights(X[i], X[i - 1:i + 2], 2) for i in range(1, nx - 1)]
+    for j in range(nz):
+        ze = Z[j]
+        wzz = _fd_weights(ze, Z[j - 1:j + 2], 2) if 0 < j < nz - 1 else None
+        for i in range(nx):
+            r = fid(i, j)
+            xi = X[i]
+            if j == 0:
+                if i == nx - 1:
+                    add(r, r, 1.0)
+                    continue
+                for k in range(3):
+                    add(r, fid(i, k), wz[k])
+                add(r, hid(i), -m)
+                if i > 0:
+                    for k in range(3):
+                        add(r, hid(i - 1 + k), 0.5 * xi * wx1[i][k])
+                rhs[r] = q[i]
+                continue
+            if i == nx - 1 or j == nz - 1:
+                ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
+                if i == 0:
+                    ii = np.array([0, 1, 2])
+                w1 = _fd_weights(xi, X[ii], 1)
+                jj = np.arange(j - 2, j + 1) if j == nz - 1 else np.arange(j - 1, j + 2)
+                wz1 = _fd_weights(ze, Z[jj], 1)
+                for k, ik in enumerate(ii):
+                    add(r, fid(ik, j), xi * w1[k])
+                for k, jk in enumerate(jj):
+                    add(r, fid(i, jk), ze * wz1[k])
+                add(r, r, 2.0)
+                continue
+            for k in range(3):
+                add(r, fid(i, j - 1 + k), wzz[k])
+            if i == 0:
+                h = X[1]
+                add(r, fid(0, j), -4.0 / h ** 2)
+                add(r, fid(1, j), 4.0 / h ** 2)
+            else:
+                for k in range(3):
+                    add(r, fid(i - 1 + k, j), wx2[i][k] + wx1[i][k] / xi)
+    for i in range(nx):
+        r = hid(i)
+        xi = X[i]
+        if i == 0:
+            add(r, hid(0), 1.0)
+            rhs[r] = hc
+            continue
+        if i == nx - 1:
+            w1 = _fd_weights(xi, X[i - 2:i + 1], 1)
+            for k in range(3):
+                add(r, hid(i - 2 + k), xi * w1[k])
+            add(r, hid(i), 3.0)
+            continue
+        add(r, fid(i, 0), m - 0.5)
+        for k in range(3):
+            add(r, fid(i - 1 + k, 0), -0.5 * xi * wx1[i][k])
+            add(r, hid(i - 1 + k), -wx2[i][k] / xi)
+        if cdamp[i] > 0 and 2 <= i <= nx - 3:
+            w3 = _fd_weights(xi, X[i - 2:i + 3], 3)
+            for k in range(5):
+                add(r, hid(i - 2 + k), cdamp[i] / xi * w3[k])
+        rhs[r] = R[i]
+    A = sparse.csc_matrix((vals, (rows, cols)), shape=(N, N))
+    sol = spsolve(A, rhs)
+    return sol[:nf].reshape(nz, nx), sol[nf:], N
+
+
+def _d1(X, u):
+    """Second-order first derivative on the nonuniform nodes (one-sided at the ends)."""
+    out = np.empty_like(u)
+    for i in range(len(X)):
+        sl = slice(0, 3) if i == 0 else (slice(len(X) - 3, len(X)) if i == len(X) - 1
+                                         else slice(i - 1, i + 2))
+        out[i] = _fd_weights(X[i], X[sl], 1) @ u[sl]
+    return out
+
+
+def _d2(X, u):
+    out = np.empty_like(u)
+    for i in range(len(X)):
+        sl = slice(0, 4) if i == 0 else (slice(len(X) - 4, len(X)) if i == len(X) - 1
+                                         else slice(i - 1, i + 2))
+        out[i] = _fd_weights(X[i], X[sl], 2) @ u[sl]
+    return out
+
+
+def _first_minimum(X, H):
+    dH = np.diff(H)
+    k = int(np.argmax((dH[:-1] < 0) & (dH[1:] >= 0))) + 1
+    cf = np.polyfit(X[k - 1:k + 2], H[k - 1:k + 2], 2)
+    return float(-cf[1] / (2 * cf[0])), k
+
+
+def solve_point_correction_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
+                              Lx: float = 40.0, Lz: float = 40.0) -> FDCorrection:
+    """Point-impactor ``xi_m0`` and ``xi_m1`` by 2-D finite differences (second order)."""
+    W = 16 * 8 * np.pi / xs ** 3
+    X, Z = _grid(scale, xs, W, Lx, Lz)
+    nx = len(X)
+    u = np.clip((X - xs) / W, 0, 1)
+    cdamp = 2.0 * sponge * u ** 3 * (10 - 15 * u + 6 * u * u) / np.maximum(X, 1e-9) ** 3
+    zero = np.zeros(nx)
+    f0, H0, N = _assemble_solve(X, Z, 1.0, -1.0, zero, zero, cdamp)
+    # right-hand sides of the correction from the 2-D field
+    fs = f0[0]
+    f0x = _d1(X, fs)
+    f0x[0] = 0.0  # symmetry axis
+    wz1 = _fd_weights(0.0, Z[:4], 1)
+    wz2 = _fd_weights(0.0, Z[:5], 2)
+    f0z = wz1 @ f0[:4]
+    f0zz = wz2 @ f0[:5]
+    f0zx = _d1(X, f0z)
+    H0p = _d1(X, H0)
+    q = -H0 * f0zz + H0p * f0x
+    R = 0.5 * X * H0 * f0zx - 0.5 * (f0x ** 2 + f0z ** 2)
+    q[-1] = 0.0
+    _, H1, _ = _assemble_solve(X, Z, 1.5, 0.0, q, R, cdamp)
+    xm, k = _first_minimum(X, H0)
+    H0pp = _d2(X, H0)
+    H1p = _d1(X, H1)
+    sl = slice(k - 2, k + 3)
+    H1pm = float(np.polyval(np.polyfit(X[sl], H1p[sl], 2), xm))
+    H0ppm = float(np.polyval(np.polyfit(X[sl], H0pp[sl], 2), xm))
+    return FDCorrection(xi_m0=xm, xi_m1=-H1pm / H0ppm, H1_prime_m=H1pm, H0_pp_m=H0ppm,
+                        n_unknowns=N)
