@@ -28,7 +28,8 @@ from scipy.sparse.linalg import spsolve
 
 from .fd2d import _fd_weights, _xi_nodes
 
-__all__ = ["FDCorrection", "solve_point_correction_fd"]
+__all__ = ["FDCorrection", "FDSphereCorrection", "solve_point_correction_fd",
+           "solve_sphere_correction_fd"]
 
 
 @dataclass
@@ -50,7 +51,9 @@ def _grid(scale, xs, W, Lx, Lz):
     return X, np.array(Z)
 
 
-def _assemble_solve(X, Z, m, hc, q, R, cdamp):
+def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
+    """Sparse solve; nodes ``i < ic`` are the contact disc (``f_zeta = q``, ``H = Hfix``),
+    ``X[ic]`` is the contact point (``H = hc``, sheet kinematic condition with one-sided ``H'``)."""
     nx, nz = len(X), len(Z)
     nf = nx * nz
     N = nf + nx
@@ -79,11 +82,18 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp):
                     continue
                 for k in range(3):
                     add(r, fid(i, k), wz[k])
+                rhs[r] = q[i]
+                if i < ic:
+                    continue
                 add(r, hid(i), -m)
                 if i > 0:
-                    for k in range(3):
-                        add(r, hid(i - 1 + k), 0.5 * xi * wx1[i][k])
-                rhs[r] = q[i]
+                    if i == ic:
+                        wr = _fd_weights(xi, X[i:i + 3], 1)
+                        for k in range(3):
+                            add(r, hid(i + k), 0.5 * xi * wr[k])
+                    else:
+                        for k in range(3):
+                            add(r, hid(i - 1 + k), 0.5 * xi * wx1[i][k])
                 continue
             if i == nx - 1 or j == nz - 1:
                 ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
@@ -110,9 +120,9 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp):
     for i in range(nx):
         r = hid(i)
         xi = X[i]
-        if i == 0:
-            add(r, hid(0), 1.0)
-            rhs[r] = hc
+        if i <= ic:
+            add(r, hid(i), 1.0)
+            rhs[r] = hc if i == ic else Hfix[i]
             continue
         if i == nx - 1:
             w1 = _fd_weights(xi, X[i - 2:i + 1], 1)
@@ -192,3 +202,104 @@ def solve_point_correction_fd(scale: float = 1.0, xs: float = 5.5, sponge: float
     H0ppm = float(np.polyval(np.polyfit(X[sl], H0pp[sl], 2), xm))
     return FDCorrection(xi_m0=xm, xi_m1=-H1pm / H0ppm, H1_prime_m=H1pm, H0_pp_m=H0ppm,
                         n_unknowns=N)
+
+
+def _xi_nodes_sphere(scale, xc, xs, W, Lx, hmax=0.05, hmin=0.002, grade=0.25):
+    """Nodes with one at ``xc``, graded toward it from both sides (log singularities there)."""
+    def h(x):
+        lam = 8 * np.pi / max(x, 1e-9) ** 3 / 12.0
+        return scale * min(hmax, lam, max(hmin, grade * abs(x - xc)))
+
+    left = [xc]
+    while left[-1] > 0:
+        left.append(left[-1] - h(left[-1]))
+    if left[-2] < 0.5 * h(left[-2]):
+        left.pop()
+    left[-1] = 0.0
+    right = [xc]
+    while right[-1] < xs + W:
+        right.append(right[-1] + h(right[-1]))
+    step = right[-1] - right[-2]
+    while right[-1] < Lx:
+        step *= 1.04
+        right.append(right[-1] + step)
+    X = np.array(left[::-1] + right[1:])
+    return X, len(left) - 1
+
+
+@dataclass
+class FDSphereCorrection:
+    alpha: float
+    xi_c0: float
+    slope_mismatch: float  # H0'(xi_c0+) - xi_c0/alpha of the FD leading order (its own error)
+    xi_c1: float
+    xi_m0: float
+    xi_m1: float
+    H1_prime_c: float
+    H0_pp_c: float
+    n_unknowns: int
+
+
+def _piecewise_d1(X, u, ic):
+    """Derivative on ``[0, xc]`` and ``[xc, Lx]`` separately (value at ``xc`` from outside)."""
+    out = np.empty_like(u)
+    out[:ic + 1] = _d1(X[:ic + 1], u[:ic + 1])
+    out[ic:] = _d1(X[ic:], u[ic:])
+    return out
+
+
+def solve_sphere_correction_fd(alpha: float, xi_c0: float, scale: float = 1.0,
+                               xs: float = 6.0, sponge: float = 0.25, Lx: float = 40.0,
+                               Lz: float = 40.0) -> FDSphereCorrection:
+    """Sphere: leading order and first correction by 2-D finite differences, for a given
+    contact radius ``xi_c0`` (from the ring-kernel solver; the FD leading order's slope
+    mismatch at contact is reported as a measure of its own error)."""
+    W = 16 * 8 * np.pi / xs ** 3
+    X, ic = _xi_nodes_sphere(scale, xi_c0, xs, W, Lx)
+    d = scale * 0.002
+    Z = [0.0]
+    while Z[-1] > -Lz:
+        Z.append(Z[-1] - d)
+        d *= 1.0 + 0.08 * scale
+    Z = np.array(Z)
+    nx = len(X)
+    u = np.clip((X - xs) / W, 0, 1)
+    cdamp = 2.0 * sponge * u ** 3 * (10 - 15 * u + 6 * u * u) / np.maximum(X, 1e-9) ** 3
+    hc = -1.0 + xi_c0 ** 2 / (2 * alpha)
+    Hdisc = -1.0 + X ** 2 / (2 * alpha)
+    disc = np.arange(nx) < ic
+    q0 = np.where(disc, -1.0, 0.0)
+    zero = np.zeros(nx)
+    f0, H0, N = _assemble_solve(X, Z, 1.0, hc, q0, zero, cdamp, ic, Hdisc)
+    H0 = np.where(disc, Hdisc, H0)
+    fs = f0[0]
+    f0x = _piecewise_d1(X, fs, ic)
+    f0x[0] = 0.0
+    wz1 = _fd_weights(0.0, Z[:4], 1)
+    wz2 = _fd_weights(0.0, Z[:5], 2)
+    f0z = wz1 @ f0[:4]
+    f0zz = wz2 @ f0[:5]
+    f0zx = _piecewise_d1(X, f0z, ic)
+    H0p = _piecewise_d1(X, H0, ic)
+    H0p[:ic] = X[:ic] / alpha
+    q = -H0 * f0zz + H0p * f0x
+    R = np.where(disc, 0.0, 0.5 * X * H0 * f0zx - 0.5 * (f0x ** 2 + f0z ** 2))
+    q[-1] = 0.0
+    _, H1, _ = _assemble_solve(X, Z, 1.5, 0.0, q, R, cdamp, ic, zero)
+    H1[:ic] = 0.0
+    w1 = _fd_weights(X[ic], X[ic:ic + 3], 1)
+    w2 = _fd_weights(X[ic], X[ic:ic + 4], 2)
+    H1pc = float(w1 @ H1[ic:ic + 3])
+    H0ppc = float(w2 @ H0[ic:ic + 4])
+    slope = float(w1 @ H0[ic:ic + 3]) - xi_c0 / alpha
+    xm, k = _first_minimum(X[ic:], H0[ic:])
+    k += ic
+    H0pp = _d2(X, H0)
+    H1p = _d1(X, H1)
+    sl = slice(k - 2, k + 3)
+    H1pm = float(np.polyval(np.polyfit(X[sl], H1p[sl], 2), xm))
+    H0ppm = float(np.polyval(np.polyfit(X[sl], H0pp[sl], 2), xm))
+    return FDSphereCorrection(alpha=float(alpha), xi_c0=float(xi_c0), slope_mismatch=slope,
+                              xi_c1=H1pc / (1.0 / alpha - H0ppc), xi_m0=xm,
+                              xi_m1=-H1pm / H0ppm, H1_prime_c=H1pc, H0_pp_c=H0ppc,
+                              n_unknowns=N)
