@@ -1,7 +1,8 @@
-"""Finite-difference cross-check of the first correction, point impactor (issue 6).
+"""Finite-difference cross-check of the first correction (issue 6).
 
-What: the leading order and the first correction (:mod:`.correction`) for the point impactor,
-both solved on a 2-D stretched ``(xi, zeta)`` grid with second-order finite differences (grid
+What: the leading order and the first correction (:mod:`.correction`) for the point impactor
+and for a sphere (at the ring-kernel contact radius ``xi_c0``, which the FD leading order then
+confirms through its slope mismatch at contact), both solved on a 2-D stretched ``(xi, zeta)`` grid with second-order finite differences (grid
 and far-field conditions as in :mod:`.fd2d`). It shares no code with the ring-kernel solver and
 takes the correction's right-hand sides by a different route:
 
@@ -9,7 +10,12 @@ takes the correction's right-hand sides by a different route:
   values by Laplace's equation), and ``q = -H0 f0_zz + H0' f0_xi`` is used in the issue's
   original (non-divergence) form;
 * ``f0_zeta`` and ``f0_zetaxi`` are differenced from the 2-D field;
-* the far field is a dipole Robin condition on the box, not a multipole closure.
+* the far field is a dipole Robin condition on the box, not a multipole closure;
+* sphere: nodes graded toward ``xi_c0`` from both sides (``f0_xixi`` and ``H1''`` are
+  log-singular there), the contact node carries the sheet's kinematic condition with a
+  one-sided ``H'``; ``H1'(xi_c0)`` and ``H0''(xi_c0+)`` are one-sided differences. The
+  contact singularity lowers the observed order for ``xi_c1`` to about 1-1.5; ``xi_m1``
+  converges at second order.
 
 The dynamic condition of exponent ``m`` is ``(m - 1/2) f - (xi/2) f_xi - H''/xi = R`` and the
 kinematic ``f_zeta = m H - (xi/2) H' + q``; ``m = 1`` is the leading order, ``m = 3/2`` the
