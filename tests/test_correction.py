@@ -185,3 +185,15 @@ def test_summary_point_and_bad_input():
         correction_summary(ALPHA, RHO, -1.0)
     with pytest.raises(SimilarityError):
         deceleration(0.0, RHO, 0.0)
+
+
+def test_forcing_q_is_a_divergence(sphere):
+    # q = (1/xi)(xi H0 f0_xi)': its flux int q xi dxi over (0, inf) is [xi H0 f0_xi] = 0
+    from coarsen.similarity.correction import forcing
+
+    lf, _ = sphere
+    q, qd, _ = forcing(lf)
+    w, x, wy, y = lf.grid.weights, lf.x, lf.dgrid.weights, lf.y
+    flux = w @ (q * x) + wy @ (qd * y)
+    scale = w @ np.abs(q * x) + wy @ np.abs(qd * y)
+    assert abs(flux) < 1e-5 * scale

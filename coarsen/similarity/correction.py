@@ -407,8 +407,13 @@ def wavefront(corr: CorrectionResult, t, terms: int = 2):
 # ----------------------------------------------------------------------------------------------
 # summary for the predict scene
 # ----------------------------------------------------------------------------------------------
-#: finer and longer set-up used for the convergence estimate of :func:`correction_summary`
-CHECK_RESOLUTION = Resolution(p=20, ppw=0.8, xs_point=7.0)
+#: finer and longer set-up used for the convergence estimate of :func:`correction_summary`:
+#: more nodes per panel and per wavelength, a longer wave zone and three more geometric levels
+#: toward the contact point (the forcing is log-singular there; its weight grows with alpha,
+#: so for alpha >~ 2.5 the grading, not the wave zone, limits the digits). Much deeper grading
+#: (>~ 18 levels) is counter-productive: the twice-differentiated f0 on panels of 1e-6 and
+#: below is round-off dominated.
+CHECK_RESOLUTION = Resolution(p=20, ppw=0.8, xs_point=7.0, grade=13)
 
 
 def _digits(a, b):
