@@ -44,7 +44,10 @@ DEFAULT_H_OMEGA = 0.35
 measured to give k*(10) to ~1e-4 on the paper set-up (analysis/work_precision.py)."""
 
 MAX_H_OMEGA = 2.0
-"""Linear stability limit of Stoermer-Verlet for the stiffest mode."""
+"""Linear stability limit of Stoermer-Verlet for the stiffest mode. The constrained system is
+less forgiving: the measured largest stable h omega_max is 1.55-1.74 for 1e3-1e4 modes and
+0.5-1.1 for 10-100 modes (analysis/stability_map.py); beyond it a step fails with no real
+multiplier, or (n = 3/2) gives wrong results that the runner's energy-balance check stops."""
 
 OK, NO_REAL_ROOT, NOT_FINITE = 0, 1, 2
 N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, int P dt]
@@ -187,7 +190,8 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
 
 @nb.njit(fastmath=_FM, cache=True)
 def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
-    """Same contract as ``advance``; three passes per step, as one would first write it."""
+    """Same contract as ``advance``; three passes per step, as one would first write it.
+    (Reference only: on a non-finite velocity multiplier the arrays are left mid-step.)"""
     g = 0.5 * h * h
     hh = 0.5 * h
     P_prev = P_start
