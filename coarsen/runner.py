@@ -14,6 +14,11 @@ from coarsen.errors import NumericalFailure
 from coarsen.modes.constraint import Constraint
 from coarsen.stepper import ModeState, RattleStepper
 
+ENERGY_TOLERANCE = 0.1
+"""Relative energy-balance residual above which a run is stopped: RATTLE keeps it at
+O((h omega_max)^2) (2e-3 at the default step); a step beyond the stability region can give
+garbage that still meets the constraint (measured on the n = 3/2 set-up at h omega_max = 2)."""
+
 DRIFT_TOLERANCE = 1e-9
 """Relative constraint residual above which a run is stopped as drifting (RATTLE keeps it at
 rounding level, ~1e-15; a larger value means the state is corrupt)."""
@@ -90,6 +95,11 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "
                     f"{row['constraint_residual']:.3e} > {DRIFT_TOLERANCE:g}")
+            if remesher is None and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
+                raise NumericalFailure(
+                    f"energy balance violated at t = {state.t:.10g}: relative residual "
+                    f"{row['energy_balance_residual']:.3e} (tolerance {ENERGY_TOLERANCE:g}); "
+                    f"the step h = {state.h:.3e} is outside the method's stability region")
             for hnd in handlers:
                 hnd.on_output(state, row, spectrum)
             if progress is not None:

@@ -194,3 +194,26 @@ def test_time_averaged_multiplier_matches_the_closed_form():
         t1, t2 = r0["t"], r1["t"]
         exact = (-k * k * (t2 - t1) + cc * (1 / t2 - 1 / t1)) / (t2 - t1)
         assert r1["P_mean"] == pytest.approx(exact, rel=1e-6)
+
+
+def test_runner_stops_a_run_whose_energy_balance_breaks():
+    """A step far outside the stability region but with real multipliers: stopped, not kept."""
+    from coarsen import runner
+
+    s, c = make_state(n=1.5, t0=0.1, velocity="consistent", dk=0.02, k_max=15.0, h_omega=1.99)
+    times = np.linspace(0.1, 5.0, 60)
+
+    class Keep:
+        rows = []
+
+        def on_output(self, st, row, spectrum):
+            Keep.rows.append(row)
+
+        def after_output(self, *a):
+            pass
+
+        on_failure = on_finish = after_output
+
+    with pytest.raises(NumericalFailure, match="energy balance violated|no real position"):
+        runner.run(s, c, times, [False] * times.size, handlers=[Keep()])
+    assert all(abs(r["energy_balance_residual"]) <= runner.ENERGY_TOLERANCE for r in Keep.rows)
