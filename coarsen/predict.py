@@ -5,6 +5,9 @@ For one impact (``physical.Experiment``) this combines
   * the similarity wave for alpha = R_s / l* (``coarsen.similarity``): wavefront
     r_m = xi_m t^(1/2) l*, contact radius xi_c t^(1/2) l*, edge retraction
     -u_r = R t^(3/2) l* for both contact models, valid for t << 1 and t << (alpha/xi_c)^2,
+  * the first correction (``similarity.correction``): two-term wavefront
+    r_m = (xi_m0 t^(1/2) + xi_m1 t) l*, and the impactor's deceleration and the time where the
+    constant-speed assumption fails (``similarity.deceleration``),
   * the wrinkle engine for the n = 3/2 set-up (uniform amplitude and consistent velocity from
     t~0, MODEL.md part A), whose k*(t~) gives the wavelength lambda = 2 pi delta l* / k* at
     wrinkle time t~ = t / delta^(1/2), and the number of wrinkles 2 pi r / lambda.
@@ -75,6 +78,11 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
 
         similarity = solve(sc.alpha)
     sim = similarity
+    corr = None
+    if sc.alpha > 0:
+        from coarsen.similarity.correction import correction_summary
+
+        corr = correction_summary(sc.alpha, exp.rho / exp.rho_s, sc.gravity, estimate_error=False)
     t = sc.to_scaled_time(times_ms * 1e-3)
     tt = sc.seconds_to_wrinkle_time(times_ms * 1e-3)
     lim = sc.validity_limits(sim.xi_c if sim.xi_c > 0 else None)
@@ -86,6 +94,10 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
         rows.append({
             "t_ms": float(times_ms[i]), "t": float(t[i]), "t_wrinkle": float(tt[i]),
             "r_m_mm": float(sc.to_mm(sim.xi_m * t[i] ** 0.5)),
+            "r_m_two_term_mm": (float(sc.to_mm(corr["xi_m0"] * t[i] ** 0.5 + corr["xi_m1"] * t[i]))
+                                if corr else None),
+            "speed_lost_fraction": (float(corr["speed_coefficient"] * t[i] ** 1.5
+                                          - corr["gravity"] * t[i]) if corr else None),
             "contact_radius_mm": float(sc.to_mm(sim.xi_c * t[i] ** 0.5)),
             "u_r_wrap_mm": float(sc.to_mm(sim.retraction_wrap * t[i] ** 1.5)),
             "u_r_noslip_mm": float(sc.to_mm(sim.retraction_noslip * t[i] ** 1.5)),
@@ -106,6 +118,9 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
         "validity_ms": {"t_global_ms": float(lim.t_global * sc.time_scale * 1e3),
                         "t_contact_ms": (float(lim.t_contact * sc.time_scale * 1e3)
                                          if lim.t_contact is not None else None)},
+        "correction": ({k: v for k, v in corr.items() if k not in ("convergence", "B_routes")}
+                       if corr else None),
+        "deceleration_ms": float(corr["t_dec"] * sc.time_scale * 1e3) if corr and corr["t_dec"] else None,
         "wrinkle_t0": t0, "radius_mm": float(r * 1e3),
         "rows": rows,
         "wavelength_mm_by_t0": scan,
@@ -114,6 +129,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
 
 def format_prediction(p: dict) -> str:
     sc, sim, v = p["scales"], p["similarity"], p["validity_ms"]
+    c = p["correction"]
     lines = [
         f"scales     l* = {sc['l_star'] * 1e3:.4g} mm, l*/V = {sc['time_scale'] * 1e3:.4g} ms, "
         f"alpha = {sc['alpha']:.4g}, delta = {sc['delta']:.4g}, wrinkle length delta l* = "
@@ -125,14 +141,19 @@ def format_prediction(p: dict) -> str:
         f"{sim['retraction_wrap']:.6g}, R_noslip = {sim['retraction_noslip']:.6g}",
         f"validity   similarity solution needs t << {v['t_global_ms']:.3g} ms"
         + (f" and t << {v['t_contact_ms']:.3g} ms (contact radius << R_s)" if v["t_contact_ms"] else ""),
+        (f"correction xi_c1 = {c['xi_c1']:.6g}, xi_m1 = {c['xi_m1']:.6g} (r_m = xi_m0 t^(1/2) + xi_m1 t); "
+         f"deceleration bracket B = {c['B']:.6g}, constant speed fails near {p['deceleration_ms']:.3g} ms"
+         if c else "correction (point impactor: no contact correction, no deceleration)"),
         f"wrinkles   engine n = 3/2 from t~0 = {p['wrinkle_t0']:g}; count at r = {p['radius_mm']:.3g} mm",
         "",
-        "  t [ms]   r_m [mm]  -u_r wrap  -u_r noslip [mm]   t~      k*     lambda [mm]  wrinkles",
+        "  t [ms]  r_m [mm] 1-term 2-term  -u_r wrap  noslip [mm]  speed lost    t~     k*   lambda [mm]  wrinkles",
     ]
     for r in p["rows"]:
         flag = "" if r["similarity_valid"] else "  (similarity out of range)"
-        lines.append(f"  {r['t_ms']:6.3g}  {r['r_m_mm']:8.4g}  {r['u_r_wrap_mm']:9.4g}  "
-                     f"{r['u_r_noslip_mm']:11.4g}      {r['t_wrinkle']:6.3g}  {r['kstar']:6.4g}  "
+        two = f"{r['r_m_two_term_mm']:6.4g}" if r["r_m_two_term_mm"] is not None else "     -"
+        lost = f"{100 * r['speed_lost_fraction']:8.3g}%" if r["speed_lost_fraction"] is not None else "        -"
+        lines.append(f"  {r['t_ms']:6.3g}   {r['r_m_mm']:13.4g} {two}  {r['u_r_wrap_mm']:9.4g}  "
+                     f"{r['u_r_noslip_mm']:11.4g}  {lost}   {r['t_wrinkle']:6.3g} {r['kstar']:6.4g}  "
                      f"{r['wavelength_mm']:10.4g}  {r['n_wrinkles']:8.4g}{flag}")
     if p["wavelength_mm_by_t0"]:
         lines.append("")
@@ -156,7 +177,10 @@ def plot_prediction(p: dict, out_dir) -> list:
     for key, ylabel, name in (("r_m_mm", "wavefront r_m [mm]", "wavefront.png"),
                               ("wavelength_mm", "wrinkle wavelength [mm]", "wavelength.png")):
         fig, ax = plt.subplots(figsize=(5.5, 4))
-        ax.plot(t, [r[key] for r in p["rows"]], "o-", label="prediction")
+        ax.plot(t, [r[key] for r in p["rows"]], "o-",
+                label="one term" if key == "r_m_mm" else "prediction")
+        if key == "r_m_mm" and p["correction"]:
+            ax.plot(t, [r["r_m_two_term_mm"] for r in p["rows"]], "s--", label="two terms")
         if key == "wavelength_mm":
             for t0, lams in p["wavelength_mm_by_t0"].items():
                 ax.plot(t, lams, "--", lw=0.8, label=f"t~0 = {t0}")

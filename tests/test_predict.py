@@ -48,3 +48,9 @@ def test_predict_json_is_consistent_with_the_scales():
     assert r1["r_m_mm"] / r0["r_m_mm"] == pytest.approx(np.sqrt(5.0), rel=1e-9)
     assert r1["wavelength_mm"] > r0["wavelength_mm"]
     assert set(p["similarity"]) >= {"alpha", "xi_c", "xi_m", "retraction_wrap", "retraction_noslip"}
+    # the two-term wavefront adds xi_m1 t l*, the correction solver's value, to the same xi_m0
+    c = p["correction"]
+    assert c["xi_m0"] == pytest.approx(p["similarity"]["xi_m"], rel=1e-6)
+    for r in p["rows"]:
+        assert r["r_m_two_term_mm"] - r["r_m_mm"] == pytest.approx(
+            c["xi_m1"] * r["t"] * sc.l_star * 1e3, rel=1e-5, abs=1e-9)
