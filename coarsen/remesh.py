@@ -106,8 +106,8 @@ class BandState(ModeState):
     tau: float = 0.0
     K: float = 0.0                 # band top (f(K) = 0)
     t_last: float = 0.0            # time of the last remesh
-    out_k: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    out_wJ: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (1 - f^2) w J per node
+    out_k: np.ndarray = field(default_factory=lambda: np.zeros(0))   # last slab moved out
+    out_wJ: np.ndarray = field(default_factory=lambda: np.zeros(0))  # its (1 - f^2) w J per node
     S_frozen: float = 0.0          # frozen/plain treatments: share held fixed
     emom: np.ndarray = field(default_factory=lambda: np.zeros(1))  # out-band energy series
     t_design: float = 0.0          # the grid keeps the phase step <= phase up to this time
@@ -473,8 +473,7 @@ class Remesher:
             if K < K_old:
                 sel = ~inside
                 J = actions(k_old[sel], a_old[sel], v_old[sel], max(state.Pbar, -0.25 * K * K))
-                out_k = np.concatenate((state.out_k, k_old[sel]))
-                out_wJ = np.concatenate((state.out_wJ, g_old.w[sel] * J))
+                out_k, out_wJ = k_old[sel], g_old.w[sel] * J
             # instantaneous share moved: no rescale, no projection (the kernel's first step absorbs it)
             Cb = base.value(t) - S_new
             sc = math.sqrt(Cb / diagnostics.constraint_value(grid, a_n))
@@ -501,8 +500,7 @@ class Remesher:
         Pref = state.Pbar
         J = actions(k_old[sel], a_old[sel], v_old[sel], Pref)
         wJ = frac[sel] * g_old.w[sel] * J
-        out_k = np.concatenate((state.out_k, k_old[sel]))
-        out_wJ = np.concatenate((state.out_wJ, wJ))
+        out_k, out_wJ = k_old[sel], wJ  # the slab moved now (diagnostics; the series carry the physics)
         moved_inst = float(np.sum(frac * g_old.w * k_old ** 2 * a_old ** 2))
         if p.treatment == "adiabatic":
             smom = state.smom.copy() if state.smom.size == p.n_moments else _pad(state.smom, p.n_moments)
