@@ -11,7 +11,8 @@ Writes DIR/*.png and DIR/figures.json:
   wavelength.png    2 pi / k* against t for the n = 3/2 run, with the t^(2/5) slope
   conservation.png  n = 0 energy error and the constraint residual over the run
   universality.png  k* t^(2/5) of several runs (different initial spectra) on one plot
-figures.json holds k* t^(2/5) and P_mean t^(4/5) at each decade (with the error bar), and the
+P_mean (the time average of P over each output interval) is placed at the interval midpoint.
+figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), and the
 drift test's verdict (coarsen.drift) for both over t >= --t-fit.
 """
 
@@ -31,15 +32,22 @@ from coarsen.drift import GAMMA, drift_test  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
 
 
+def mid_times(s):
+    """P_mean is the time average of P over (t_{i-1}, t_i]: it is P at the interval's midpoint
+    to second order, so compensated P_mean uses t_mid = (t_{i-1} + t_i)/2."""
+    t = s["t"]
+    return np.concatenate(([t[0]], 0.5 * (t[:-1] + t[1:])))
+
+
 def at_decades(s, rel_err):
     t = s["t"]
     out = []
-    for d in range(0, int(np.floor(np.log10(t[-1]))) + 1):
+    for d in range(0, int(np.floor(np.log10(t[-1]) + 1e-3)) + 1):
         if t[-1] < 10.0 ** d * 0.999:
             continue
         i = int(np.argmin(np.abs(np.log10(np.maximum(t, 1e-300)) - d)))
         ks = s["kstar"][i] * t[i] ** 0.4
-        ps = s["P_mean"][i] * t[i] ** 0.8
+        ps = s["P_mean"][i] * mid_times(s)[i] ** 0.8
         out.append({"t": float(t[i]), "kstar_t25": float(ks), "kstar_t25_err": float(abs(ks) * rel_err),
                     "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err)})
     return out
@@ -69,15 +77,17 @@ def fig_multiplier(s, path):
     t = s["t"]
     p = t > 0
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    for y, lab, sty in ((-s["P"], "raw P (at outputs)", "-"), (-s["P_mean"], "P_mean (time average)", "-")):
-        ax[0].semilogx(t[p], y[p], sty, label=lab, lw=1)
-        ax[1].semilogx(t[p], y[p] * t[p] ** 0.8, sty, label=lab, lw=1)
+    tm = mid_times(s)
+    for y, tt, lab in ((-s["P"], t, "raw P (at outputs)"),
+                       (-s["P_mean"], tm, "P_mean (time average over each output interval)")):
+        ax[0].semilogx(tt[p], y[p], label=lab, lw=1)
+        ax[1].semilogx(tt[p], y[p] * tt[p] ** 0.8, label=lab, lw=1)
     ax[0].set_ylabel("-P")
     ax[1].set_ylabel("-P t^(4/5)")
     for a in ax:
         a.set_xlabel("t")
         a.legend()
-    lo, hi = np.percentile(-s["P_mean"][p] * t[p] ** 0.8, [2, 98])
+    lo, hi = np.percentile(-s["P_mean"][p] * tm[p] ** 0.8, [2, 98])
     ax[1].set_ylim(lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo))
     fig.tight_layout()
     fig.savefig(path, dpi=130)
@@ -146,14 +156,15 @@ def fig_universality(files, path):
 def verdicts(s, t_fit, rel_err):
     if t_fit <= 10:
         raise SystemExit(f"--t-fit = {t_fit} must be > 10 (the laws use log10 log10 t > 0)")
-    m = s["t"] >= t_fit
     out = {}
-    for key, y, gamma in (("kstar", s["kstar"] * s["t"] ** 0.4, GAMMA["kstar"]),
-                          ("P", -s["P_mean"] * s["t"] ** 0.8, GAMMA["P"])):
+    tm = mid_times(s)
+    for key, tt, y, gamma in (("kstar", s["t"], s["kstar"] * s["t"] ** 0.4, GAMMA["kstar"]),
+                              ("P", tm, -s["P_mean"] * tm ** 0.8, GAMMA["P"])):
+        m = tt >= t_fit
         if m.sum() < 4:
             out[key] = "not enough late-time points"
             continue
-        v = drift_test(s["t"][m], y[m], rel_err * np.abs(y[m]), gamma=gamma)
+        v = drift_test(tt[m], y[m], rel_err * np.abs(y[m]), gamma=gamma)
         out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
                     "akaike_weights": v.akaike_weights,
                     "fits": {k: {"params": f.params, "errors": f.errors, "chi2": f.chi2,

@@ -290,6 +290,7 @@ class BandStepper:
             state.P = float(out[2])
             state.Pbar = float(out[7])
             state.work += float(out[4])
+            state.P_integral += float(out[8])
         status = int(out[0])
         if status == rattle.NO_REAL_ROOT:
             raise NumericalFailure(f"band: no real position multiplier at t = {out[6]:.10g} "
@@ -399,6 +400,17 @@ class Remesher:
 
     stepper_factory = staticmethod(stepper_factory)
 
+    # diagnostics the runner asks of a remeshing run ----------------------------------------
+    @staticmethod
+    def energy(state: BandState) -> tuple[float, float]:
+        """(total energy now, at t0): band plus the out-band's phase-averaged energy."""
+        return total_energy(state), state.energy_total0
+
+    @staticmethod
+    def kstar(state: BandState) -> float:
+        """k* on the band's non-uniform nodes (spline-refined)."""
+        return kstar_refined(state.grid.k, state.a)
+
     # the rule ------------------------------------------------------------------------------
     def due(self, state: BandState, row=None) -> bool:
         p = self.params
@@ -447,6 +459,7 @@ class Remesher:
         new.energy0 = state.energy0 + (diagnostics.energy(new.grid, new.a, new.v)
                                        - diagnostics.energy(g_old, state.a, state.v))
         new.work = state.work
+        new.P_integral = state.P_integral
         new.energy_total0 = state.energy_total0
         self.log.append(info)
         if self.constraint is not None:

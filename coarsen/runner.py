@@ -33,11 +33,19 @@ class Handler(Protocol):
     def on_finish(self, state: ModeState) -> None: ...
 
 
-def diagnose(state: ModeState, constraint: Constraint, last=None) -> dict:
+def diagnose(state: ModeState, constraint: Constraint, last=None, remesher=None) -> dict:
     """One row of the time series for the current state; ``last`` = (t, int P dt) at the
-    previous output gives P_mean, the time average of P since then."""
+    previous output gives P_mean, the time average of P since then. A remesher may supply
+    its own energy (band plus out-band) and k* estimator."""
     g, a, v, t = state.grid, state.a, state.v, state.t
-    E = diagnostics.energy(g, a, v)
+    if remesher is not None and hasattr(remesher, "energy"):
+        E, E0 = remesher.energy(state)
+    else:
+        E, E0 = diagnostics.energy(g, a, v), state.energy0
+    if remesher is not None and hasattr(remesher, "kstar"):
+        kstar = remesher.kstar(state)
+    else:
+        kstar = diagnostics.dominant_wavenumber(g.k, a)
     C = constraint.value(t)
     rate = constraint.rate(t)
     if last is not None and t > last[0]:
@@ -49,9 +57,9 @@ def diagnose(state: ModeState, constraint: Constraint, last=None) -> dict:
         "P": state.P,
         "P_mean": P_mean,
         "P_integral": state.P_integral,
-        "kstar": diagnostics.dominant_wavenumber(g.k, a),
+        "kstar": kstar,
         "energy": E,
-        "energy_balance_residual": (E - state.energy0 + state.work) / abs(state.energy0),
+        "energy_balance_residual": (E - E0 + state.work) / abs(E0),
         "constraint_residual": diagnostics.constraint_residual(g, a, C),
         "constraint_rate_residual": diagnostics.constraint_rate_residual(g, a, v, rate),
         "n_modes": g.size,
@@ -89,13 +97,13 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
             if n == 0 and i > 0:
                 continue  # two output times on the same step: one row
             stepper.advance(state, n)
-            row = diagnose(state, constraint, last)
+            row = diagnose(state, constraint, last, remesher)
             last = (state.t, state.P_integral)
             if not row["constraint_residual"] <= DRIFT_TOLERANCE:
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "
                     f"{row['constraint_residual']:.3e} > {DRIFT_TOLERANCE:g}")
-            if remesher is None and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
+            if not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
                 raise NumericalFailure(
                     f"energy balance violated at t = {state.t:.10g}: relative residual "
                     f"{row['energy_balance_residual']:.3e} (tolerance {ENERGY_TOLERANCE:g}); "

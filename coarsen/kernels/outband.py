@@ -31,7 +31,7 @@ import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK
 
-N_OUT = 8
+N_OUT = 9
 
 
 @nb.njit(cache=True)
@@ -156,6 +156,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
     Cp_prev = _target(t_start, c0, n, smom, Pbar, P_start, tau)[1]
     Cp_cur = Cp_prev
     work = 0.0
+    P_int = 0.0
     status = OK
     done = 0
     for s in range(nsteps + 1):
@@ -169,6 +170,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
             P_s = 0.5 * (mu + new_lam) if status == OK else mu
             Cp_s = Cp_cur
             work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_int += 0.5 * h * (P_prev + P_s)
             P_prev = P_s
             Cp_prev = Cp_s
             done = s
@@ -189,3 +191,4 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
     out[3] = lam
     out[4] = work
     out[7] = Pbar
+    out[8] = P_int
