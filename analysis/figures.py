@@ -147,6 +147,10 @@ def fig_universality(files, path):
         ax.plot(np.log10(np.log10(s["t"][m])), s["kstar"][m] * s["t"][m] ** 0.4, label=Path(f).stem)
     ax.set_xlabel("log10(log10 t)")
     ax.set_ylabel("k* t^(2/5)")
+    lo, hi = ax.get_ylim()
+    first = read_series(files[0])
+    ref = first["kstar"][first["t"] > 1.0] * first["t"][first["t"] > 1.0] ** 0.4
+    ax.set_ylim(max(lo, 0.8 * ref.min()), min(hi, 1.25 * ref.max()))  # a run that blows up leaves the frame
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=130)

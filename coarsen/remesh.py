@@ -401,6 +401,12 @@ class Remesher:
     stepper_factory = staticmethod(stepper_factory)
 
     # diagnostics the runner asks of a remeshing run ----------------------------------------
+    @property
+    def conserves_energy(self) -> bool:
+        """False for the source's schedule, which drops the modes outside its domain (and
+        with them most of the energy) by design: the runner then does not check energy."""
+        return self.params.treatment != "schedule"
+
     @staticmethod
     def energy(state: BandState) -> tuple[float, float]:
         """(total energy now, at t0): band plus the out-band's phase-averaged energy."""

@@ -103,7 +103,8 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "
                     f"{row['constraint_residual']:.3e} > {DRIFT_TOLERANCE:g}")
-            if not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
+            energy_checked = getattr(remesher, "conserves_energy", True)
+            if energy_checked and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
                 raise NumericalFailure(
                     f"energy balance violated at t = {state.t:.10g}: relative residual "
                     f"{row['energy_balance_residual']:.3e} (tolerance {ENERGY_TOLERANCE:g}); "

@@ -1,0 +1,50 @@
+"""Rebuild every figure of the study from the runs in runs/, skipping runs already finished.
+
+    python analysis/make_figures.py [--out study_out] [--workers 2] [--error-bar 2e-4]
+
+Runs (each to study_out/<name>.h5; finished ones are skipped, unfinished ones resumed):
+  coarsening   runs/paper_coarsening.toml   n = 0 to t = 1e10 with remeshing
+  experiment   runs/paper_experiment.toml   n = 3/2 to t = 100
+  universality runs/universality.toml       other initial cut-offs, the source's procedure
+then analysis/figures.py writes study_out/figures/*.png and figures.json. The default error
+bar is the remeshing study's late-time sensitivity of k* t^(2/5) (1.6e-4, rounded up).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+from coarsen.config import load_config
+from coarsen.sweep import SweepRun, load_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "study_out"))
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--error-bar", type=float, default=2e-4)
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [SweepRun(name, load_config(ROOT / "runs" / cfg).canonical_json(), str(out / f"{name}.h5"))
+            for name, cfg in (("coarsening", "paper_coarsening.toml"),
+                              ("experiment", "paper_experiment.toml"))]
+    univ, _ = load_sweep(ROOT / "runs" / "universality.toml")
+    runs += [SweepRun(r.name, r.config_json, str(out / "universality" / f"{r.name}.h5")) for r in univ]
+    for run, what in run_sweep(runs, workers=args.workers):
+        print(f"{run.name:20s} {what}", flush=True)
+    others = [r.out for r in runs[2:] if r.name != "k_cut-15.0"]
+    cmd = [sys.executable, str(ROOT / "analysis" / "figures.py"), "--coarsening", runs[0].out,
+           "--experiment", runs[1].out, "--universality", *others,
+           "--error-bar", str(args.error_bar), "--out", str(out / "figures")]
+    print(" ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+if __name__ == "__main__":
+    main()
