@@ -34,6 +34,9 @@ def run_variant(cfg, dk_factor: float, h_factor: float, times):
         def on_output(self, s, row, spectrum):
             rows.append(row)
 
+        def after_output(self, s, index, remeshed):
+            pass
+
         def on_failure(self, s, msg):
             pass
 

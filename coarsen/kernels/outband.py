@@ -33,8 +33,13 @@ from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK
 
 N_OUT = 9
 
+CACHE = False
+"""Not cached on disk: measured, these kernels loaded from numba's cache give results that
+differ (~1e-8 in P after a few remeshes) from the same kernels compiled in the process, which
+would break bit-for-bit resume of a run that compiled them itself. Compiling takes ~2 s."""
 
-@nb.njit(cache=True)
+
+@nb.njit(cache=CACHE)
 def share(smom, P):
     """S(P) = sum_m s_m P^m and dS/dP (Horner)."""
     m = smom.size
@@ -49,7 +54,7 @@ def share(smom, P):
 _FM = {"reassoc", "contract", "nsz"}
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM, cache=CACHE)
 def _sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
     """One pass (as rattle._step_sums): finish the pending step, then the nine sums of the next."""
     g = 0.5 * h * h
@@ -103,7 +108,7 @@ def _sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
     sums[8] = r_cc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE)
 def _mult(sums, h, C, Cp):
     A = sums[0]
     B = sums[1]
@@ -123,7 +128,7 @@ def _mult(sums, h, C, Cp):
     return OK, lam, mu, disc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE)
 def _target(t, c0, n, smom, Pbar, Pin, tau):
     """C_band(t) = C(t) - S(Pbar) and its rate C'(t) - S'(Pbar) (Pin - Pbar) / tau."""
     if n == 0.0:
@@ -139,7 +144,7 @@ def _target(t, c0, n, smom, Pbar, Pin, tau):
     return C, Cp
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE)
 def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start, smom,
                  tau, out):
     """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
