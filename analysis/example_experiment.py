@@ -10,7 +10,6 @@ times (global t and wrinkle t~) of the camera times 0.5, 1, 2, 2.5 ms (measured 
 """
 
 import json
-import math
 import sys
 
 from coarsen.physical import Experiment

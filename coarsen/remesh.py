@@ -62,7 +62,7 @@ from coarsen.errors import NumericalFailure
 from coarsen.kernels import outband as ob
 from coarsen.kernels import rattle
 from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeArrays, ModeGrid, cell_weights
+from coarsen.modes.grid import ModeArrays, ModeGrid
 from coarsen.stepper import ModeState
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")

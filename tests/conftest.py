@@ -1,12 +1,19 @@
 """Shared small problems for the engine tests."""
 
-import numpy as np
-import pytest
+import os
 
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.stepper import RattleStepper, initial_state
+# The similarity solvers do many small dense solves: on a 2-core machine a threaded BLAS only
+# adds contention (measured ~30x slower under load). Must be set before numpy is imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from coarsen.modes import initial  # noqa: E402
+from coarsen.modes.constraint import Constraint  # noqa: E402
+from coarsen.modes.grid import ModeGrid  # noqa: E402
+from coarsen.stepper import RattleStepper, initial_state  # noqa: E402
 
 
 def make_state(n=0.0, dk=0.05, k_max=6.0, t0=0.0, h=None, h_omega=0.2, velocity="rest"):

@@ -7,7 +7,7 @@ from coarsen import diagnostics as dg
 from coarsen.errors import NumericalFailure
 from coarsen.kernels import rattle
 from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeArrays, ModeGrid
+from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import RattleStepper, initial_state
 from conftest import integrate, make_state
 

@@ -38,7 +38,6 @@ from dataclasses import dataclass, asdict
 import numpy as np
 
 from .solve import Resolution, SimilarityError
-from .surface import PanelGrid
 
 __all__ = [
     "DecelerationResult",

@@ -273,7 +273,6 @@ class _Problem:
         self.C = C
         # H = hc + b (x - xc) + x*(C s) - C (x s)  ->  H = Hs s + b (x - xc) + hc
         Hs = x[:, None] * C - C * x[None, :]
-        Gs = Hs - 0.5 * x[:, None] * C  # g = H - x H'/2
         Gb = (x - xc) - 0.5 * x
         self.Hs = Hs
         M = potential_matrix(grid, x)
@@ -300,7 +299,7 @@ class _Problem:
             T3d, T5d = tail_potential(y, L, 3.0), tail_potential(y, L, 5.0)
             Dy = disc_potential(y, xc)
             for row, wgt in ((rowF0, wy * y), (rowF2, wy * y ** 3)):
-                row[0] = row[0] + wgt @ (dgrid_Fs := (grid.right_cumint(Md * (0.5 * x)[None, :]) - grid.right_cumint(Md) * x[None, :]))
+                row[0] = row[0] + wgt @ (grid.right_cumint(Md * (0.5 * x)[None, :]) - grid.right_cumint(Md) * x[None, :])
                 row[1] = row[1] + wgt @ (Md @ Gb)
                 row[2] = row[2] + 2.5 * (wgt @ T3d)
                 row[3] = row[3] + 3.5 * (wgt @ T5d)
