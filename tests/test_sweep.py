@@ -40,7 +40,7 @@ def same_content(a, b):
 
 
 def test_dask_local_cluster_equals_serial_and_reruns_do_nothing(tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # a test dependency: missing it must fail, not skip
     serial_runs, _ = load_sweep(sweep_file(tmp_path, "serial"))
     assert len(serial_runs) == 4
     assert [w for _, w in run_sweep(serial_runs, workers=1)] == ["ran"] * 4
