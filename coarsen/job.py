@@ -128,8 +128,7 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
     if not remesh:
         cfg = cfg.without_remesh()
     out = Path(out)
-    if not (checkpoint_every > 0 and math.isfinite(checkpoint_every)):
-        raise ConfigError(f"--checkpoint-every = {checkpoint_every!r} must be a positive number of seconds")
+    _check_interval(checkpoint_every)
     if out.exists() and not overwrite:
         raise ConfigError(f"output file {out} exists (use --overwrite, or 'coarsen resume {out}')")
     if not out.parent.exists():
@@ -142,6 +141,11 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
                 old.unlink()
     record = RunRecord(cfg.canonical_json(), cfg.hash())
     return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every)
+
+
+def _check_interval(seconds: float) -> None:
+    if not (seconds > 0 and math.isfinite(seconds)):
+        raise ConfigError(f"--checkpoint-every = {seconds!r} must be a positive number of seconds")
 
 
 def _flatten(d, prefix=""):
@@ -167,6 +171,7 @@ def resume_file(path, config: RunConfig | None = None, progress=None,
     """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
     or None when the run had already finished."""
     path = Path(path)
+    _check_interval(checkpoint_every)
     if not any(p.exists() for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path))):
         raise ConfigError(f"run file not found: {path}")
     try:
