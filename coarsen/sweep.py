@@ -14,6 +14,13 @@ A sweep file (TOML) names a base config and the changes of each run:
     name = "fine"
     "grid.dk" = 0.005
 
+A sweep of the similarity solver instead lists scaled sphere radii; each alpha writes
+``out_dir/alpha-<A>.json`` (the solver's summary, written atomically):
+
+    out_dir = "alpha_out"
+    [similarity]
+    alpha = [0.0, 0.5, 1.0, 2.0]
+
 Every run's config is validated before any work starts. A run whose file is finished is
 skipped; an unfinished one is resumed from its last checkpoint; a failed one is reported and
 left alone. Runs go to a local process pool, or with ``--scheduler ADDRESS`` to a running
@@ -40,7 +47,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run"}
+SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity"}
 
 
 @dataclass(frozen=True)
@@ -48,6 +55,28 @@ class SweepRun:
     name: str
     config_json: str
     out: str
+
+
+@dataclass(frozen=True)
+class SimilarityRun:
+    name: str
+    alpha: float
+    out: str
+
+
+def _similarity_runs(path: Path, spec: dict, out_dir: Path) -> list[SimilarityRun]:
+    table = spec["similarity"]
+    if not isinstance(table, dict) or set(table) - {"alpha"} or "alpha" not in table:
+        raise ConfigError(f"{path}: [similarity] takes one key, alpha = [list of values >= 0]")
+    alphas = table["alpha"]
+    if not isinstance(alphas, list) or not alphas:
+        raise ConfigError(f"{path}: similarity.alpha = {alphas!r} must be a non-empty list")
+    runs = []
+    for a in alphas:
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not (a >= 0) or a != a or a == float("inf"):
+            raise ConfigError(f"{path}: similarity.alpha = {a!r} must be a finite number >= 0")
+        runs.append(SimilarityRun(f"alpha-{a:g}", float(a), str(out_dir / f"alpha-{a:g}.json")))
+    return runs
 
 
 def _set(data: dict, dotted: str, value, where: str):
@@ -80,6 +109,11 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
     unknown = set(spec) - SWEEP_KEYS
     if unknown:
         raise ConfigError(f"{path}: unknown sweep key {sorted(unknown)[0]!r}")
+    if "similarity" in spec:
+        if set(spec) & {"base", "vary", "run"}:
+            raise ConfigError(f"{path}: a [similarity] sweep takes no base, [vary] or [[run]]")
+        return _similarity_runs(path, spec, path.parent / spec.get("out_dir", path.stem + "_out")), \
+            spec.get("workers")
     if "base" not in spec:
         raise ConfigError(f"{path}: missing required key 'base'")
     base = load_config(path.parent / spec["base"])
@@ -120,8 +154,32 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
     return runs, workers
 
 
-def run_one(run: SweepRun) -> str:
+def run_similarity(run: SimilarityRun) -> str:
+    """Solve one alpha unless its result file exists; the file is written atomically."""
+    out = Path(run.out)
+    if out.exists():
+        try:
+            json.loads(out.read_text())
+            return "skipped (finished)"
+        except ValueError:
+            pass  # damaged: solve again
+    from coarsen.similarity.solve import solve
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        summary = solve(run.alpha).summary()
+    except (ValueError, ArithmeticError) as exc:
+        return f"failed: {exc}"
+    tmp = out.with_name(out.name + ".tmp")
+    tmp.write_text(json.dumps(summary, default=float, indent=1))
+    os.replace(tmp, out)
+    return "ran"
+
+
+def run_one(run) -> str:
     """Bring one run file to 'finished': run, resume or skip. Returns what was done."""
+    if isinstance(run, SimilarityRun):
+        return run_similarity(run)
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
     from coarsen.job import resume_file, run_to_file

@@ -82,3 +82,21 @@ def test_bad_sweep_is_refused_before_any_work(tmp_path):
     p.write_text('base = "base.toml"\nbogus = 1\n')
     with pytest.raises(ConfigError, match="unknown sweep key 'bogus'"):
         load_sweep(p)
+
+
+def test_similarity_alpha_sweep_matches_direct_solves_and_reruns_nothing(tmp_path):
+    import json
+
+    from coarsen.similarity.solve import solve
+
+    p = tmp_path / "alpha.toml"
+    p.write_text('out_dir = "alpha_out"\n[similarity]\nalpha = [0.0, 0.3]\n')
+    runs, _ = load_sweep(p)
+    assert [w for _, w in run_sweep(runs, workers=2)] == ["ran", "ran"]
+    for r in runs:
+        got = json.loads(open(r.out).read())
+        assert got["xi_m"] == solve(r.alpha).xi_m and got["alpha"] == r.alpha
+    assert [w for _, w in run_sweep(runs, workers=1)] == ["skipped (finished)"] * 2
+    p.write_text('[similarity]\nalpha = [-1.0]\n')
+    with pytest.raises(ConfigError, match="similarity.alpha = -1.0"):
+        load_sweep(p)
