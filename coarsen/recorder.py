@@ -45,7 +45,7 @@ class RunRecorder:
     def after_output(self, state, index, remeshed):
         self.outputs += 1
         self.next_output = index + 1
-        ckpt._maybe_crash("output", self.outputs)  # test hook (no-op unless set)
+        ckpt.crash_hook("output", self.outputs)  # test hook (no-op unless set)
         if remeshed is not None:
             self.record.remeshes.append({k: float(v) for k, v in remeshed.items()
                                          if isinstance(v, (int, float, np.floating, np.integer))})

@@ -57,7 +57,7 @@ def digest(f: h5py.File) -> str:
     return h.hexdigest()
 
 
-def _maybe_crash(stage: str, count: int) -> None:
+def crash_hook(stage: str, count: int) -> None:
     hook = os.environ.get(CRASH_HOOK_ENV)
     if hook and hook == f"{stage}:{count}":
         import signal
@@ -74,7 +74,7 @@ def atomic_write(path, fill, sequence: int) -> None:
         fill(f)
         f.attrs["sequence"] = sequence
         f.flush()
-        _maybe_crash("checkpoint", sequence)  # test hook: die with a half-written temp file
+        crash_hook("checkpoint", sequence)  # test hook: die with a half-written temp file
         f.attrs["checksum"] = digest(f)
     with open(tmp, "rb+") as fh:
         os.fsync(fh.fileno())
