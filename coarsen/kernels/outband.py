@@ -29,7 +29,8 @@ import math
 import numba as nb
 import numpy as np
 
-from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK
+from coarsen.kernels.rattle import OK
+from coarsen.kernels.rattle import _multipliers  # the same closed-form multipliers
 from coarsen.kernels.rattle import _step_sums as _sums  # the same fused pass
 
 N_OUT = 9
@@ -52,26 +53,6 @@ def share(smom, P):
     return s, d
 
 
-
-
-@nb.njit(cache=CACHE)
-def _mult(sums, h, C, Cp):
-    A = sums[0]
-    B = sums[1]
-    D = sums[2] - C
-    disc = B * B - A * D
-    if not np.isfinite(disc):
-        return NOT_FINITE, 0.0, 0.0, disc
-    if disc < 0.0:
-        return NO_REAL_ROOT, 0.0, 0.0, disc
-    root = np.sqrt(disc)
-    lam = D / (B + root) if B >= 0.0 else D / (B - root)
-    num = sums[3] - lam * sums[4] + lam * lam * sums[5] - 0.5 * Cp
-    den = 0.5 * h * (sums[6] - 2.0 * lam * sums[7] + lam * lam * sums[8])
-    mu = num / den
-    if not (np.isfinite(lam) and np.isfinite(mu)):
-        return NOT_FINITE, lam, mu, disc
-    return OK, lam, mu, disc
 
 
 @nb.njit(cache=CACHE)
@@ -116,7 +97,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
         _sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
         Pbar_next = Pbar + relax * (mu - Pbar)
         C, Cp = _target(t_next, c0, n, smom, Pbar_next, mu, tau)
-        status, new_lam, new_mu, disc = _mult(sums, h, C, Cp)
+        status, new_lam, new_mu = _multipliers(sums, h, C, Cp, out)
         if s > 0:
             P_s = 0.5 * (mu + new_lam) if status == OK else mu
             Cp_s = Cp_cur
@@ -128,8 +109,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
         if s == nsteps:
             status = OK
             break
-        if status != OK:
-            out[5] = disc
+        if status != OK:  # _multipliers wrote the discriminant to out[5]
             out[6] = t_next
             break
         lam = new_lam
