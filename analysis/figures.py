@@ -32,6 +32,12 @@ from coarsen.drift import GAMMA, drift_test  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
 
 
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def mid_times(s):
     """P_mean is the time average of P over (t_{i-1}, t_i]: it is P at the interval's midpoint
     to second order, so compensated P_mean uses t_mid = (t_{i-1} + t_i)/2."""
@@ -68,9 +74,7 @@ def fig_kstar(s, path):
     ax[1].set_xlabel("t")
     ax[1].set_ylabel("k*")
     ax[1].legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_multiplier(s, path):
@@ -89,9 +93,7 @@ def fig_multiplier(s, path):
         a.legend()
     lo, hi = np.percentile(-s["P_mean"][p] * tm[p] ** 0.8, [2, 98])
     ax[1].set_ylim(lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo))
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_spectra(spectra, path):
@@ -102,14 +104,11 @@ def fig_spectra(spectra, path):
     for i in dict.fromkeys(chosen or [len(spectra) - 1]):  # the last snapshot if none reach 1e2
         s = spectra[i]
         a = np.abs(s["a"])
-        i = int(np.argmax(a))
-        ax.loglog(s["k"] / s["kstar"], a / a[i], label=f"t = {s['t']:.3g}")
+        ax.loglog(s["k"] / s["kstar"], a / a.max(), label=f"t = {s['t']:.3g}")
     ax.set_xlabel("k / k*")
     ax.set_ylabel("|a_k| / |a_k*|")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_wavelength(s, path):
@@ -121,9 +120,7 @@ def fig_wavelength(s, path):
     ax.set_xlabel("t")
     ax.set_ylabel("wavelength")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_conservation(s, path):
@@ -134,9 +131,7 @@ def fig_conservation(s, path):
     ax.loglog(t[p], s["constraint_residual"][p] + 1e-300, label="constraint residual")
     ax.set_xlabel("t")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def fig_universality(files, path):
@@ -152,9 +147,7 @@ def fig_universality(files, path):
     ref = first["kstar"][first["t"] > 1.0] * first["t"][first["t"] > 1.0] ** 0.4
     ax.set_ylim(max(lo, 0.8 * ref.min()), min(hi, 1.25 * ref.max()))  # a run that blows up leaves the frame
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def verdicts(s, t_fit, rel_err):
