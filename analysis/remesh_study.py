@@ -157,6 +157,8 @@ VARIANTS = {
     "band x2": {"beta": 20.0},
     "step/2": {"h_omega": 0.05},
     "remesh x2": {"growth": 2.0 ** 0.5},
+    "follow k*": {"follow": "kstar"},
+    "band x0.7": {"beta": 7.0},
 }
 
 

@@ -3,8 +3,10 @@
 A config has five tables; every key is optional except where noted, and unknown keys are errors.
 
     [grid]        kind = "uniform" (dk, k_max) | "geometric" (k_min, k_max, n_modes)
-    [initial]     kind = "uniform" | "random_phase" | "file";  k_cut, amplitude, seed, file
-                  (text k a [v], .npz, or a run file .h5 with snapshot = index),
+    [initial]     kind = "uniform" | "random_phase" | "file" | "continue";  k_cut, amplitude,
+                  seed, correlation (random_phase), file (text k a [v], .npz, or a run file .h5
+                  with snapshot = index; "continue": the final state of a run file, rescaled
+                  onto this run's constraint at t0 = that state's time),
                   velocity = "rest" | "consistent" | "oscillator"
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
@@ -67,11 +69,12 @@ class GridConfig(BaseModel):
 
 class InitialConfig(BaseModel):
     model_config = _STRICT
-    kind: Literal["uniform", "random_phase", "file"] = "uniform"
+    kind: Literal["uniform", "random_phase", "file", "continue"] = "uniform"
     k_cut: float = Field(default=15.0, gt=0)
     amplitude: float = Field(default=1.0, gt=0)
     velocity: Literal["rest", "consistent", "oscillator"] = "rest"
     seed: Optional[int] = Field(default=None, ge=0)
+    correlation: Optional[float] = Field(default=None, gt=0)  # random_phase: phase correlation length in k
     file: Optional[str] = None
     snapshot: int = -1  # with an .h5 run file as initial.file: which spectrum (-1 = last)
 
@@ -79,8 +82,12 @@ class InitialConfig(BaseModel):
     def _complete(self):
         if self.kind == "random_phase" and self.seed is None:
             raise ValueError("initial.seed is required for kind = \"random_phase\"")
-        if self.kind == "file" and not self.file:
-            raise ValueError("initial.file is required for kind = \"file\"")
+        if self.correlation is not None and self.kind != "random_phase":
+            raise ValueError("initial.correlation belongs to kind = \"random_phase\"")
+        if self.kind in ("file", "continue") and not self.file:
+            raise ValueError(f"initial.file is required for kind = \"{self.kind}\"")
+        if self.kind == "continue" and not str(self.file).endswith((".h5", ".hdf5")):
+            raise ValueError(f"initial.file = {self.file!r}: kind = \"continue\" needs a run file (.h5)")
         if self.velocity == "oscillator" and self.kind != "random_phase":
             raise ValueError("initial.velocity = \"oscillator\" needs kind = \"random_phase\"")
         return self
@@ -114,6 +121,8 @@ class RemeshConfig(BaseModel):
     enabled: bool = True
     treatment: Optional[Literal["adiabatic", "frozen", "plain", "schedule"]] = None
     beta: Optional[float] = Field(default=None, gt=1)
+    follow: Optional[Literal["similarity", "kstar"]] = None
+    beta_min: Optional[float] = Field(default=None, gt=1)
     taper: Optional[float] = Field(default=None, gt=1)
     growth: Optional[float] = Field(default=None, gt=1)
     phase: Optional[float] = Field(default=None, gt=0)
@@ -219,7 +228,7 @@ def load_config(path) -> RunConfig:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     cfg = parse_config(data)
-    if cfg.initial.kind == "file":
+    if cfg.initial.kind in ("file", "continue"):
         spec = Path(cfg.initial.file)
         if not spec.is_absolute():
             spec = (path.parent / spec).resolve()

@@ -30,23 +30,48 @@ def initial_spectrum(cfg: RunConfig, grid: ModeGrid, constraint: Constraint):
         a = initial.uniform(grid, ini.k_cut, ini.amplitude)
         v = np.zeros_like(a)
     elif ini.kind == "random_phase":
-        a, phi = initial.random_phase(grid, ini.k_cut, ini.seed, ini.amplitude)
+        a, phi = initial.random_phase(grid, ini.k_cut, ini.seed, ini.amplitude, ini.correlation)
         v = (-ini.amplitude * grid.k ** 2.5 * np.sin(phi) * (a != 0)
              if ini.velocity == "oscillator" else np.zeros_like(a))
-    else:
+    elif ini.kind == "file":
         k, a_file, v_file = initial.read_spectrum(ini.file, ini.snapshot)
         a = initial.interpolate(grid, k, a_file)
         v = initial.interpolate(grid, k, v_file) if v_file is not None else np.zeros_like(a)
+    else:
+        raise ValueError(f"initial.kind = {ini.kind!r} has no spectrum on a given grid")
     if ini.velocity == "consistent":
         # a' = a C'/(2C): uniform amplitude gives uniform velocity, exactly on the constraint rate
         v = a * constraint.rate(t0) / (2.0 * constraint.value(t0))
     return a, v
 
 
+def final_state(cfg: RunConfig):
+    """initial.kind = "continue": the last checkpointed state of the run file initial.file,
+    which must have stopped at t0 (the constraint law changes there; the state does not)."""
+    from coarsen.io.runfile import checkpoint_time, read_record, restore_state
+
+    rec = read_record(cfg.initial.file)
+    if rec.checkpoint is None:
+        raise ValueError(f"initial.file = {cfg.initial.file!r}: the run file has no checkpoint")
+    t_file = checkpoint_time(rec.checkpoint)
+    t0 = cfg.time.t0
+    if abs(t_file - t0) > 1e-9 * max(abs(t0), 1e-300):
+        raise ValueError(f"time.t0 = {t0!r}: a continued run starts where {cfg.initial.file} "
+                         f"stopped, t = {t_file!r}")
+    return restore_state(rec.checkpoint)
+
+
 def build_state(cfg: RunConfig) -> ModeState:
     """The projected initial state of a run, with the step fixed by time.h_omega."""
-    grid = build_grid(cfg)
     constraint = build_constraint(cfg)
-    a, v = initial_spectrum(cfg, grid, constraint)
+    if cfg.initial.kind == "continue":
+        old = final_state(cfg)
+        if type(old) is not ModeState:
+            raise ValueError(f"initial.file = {cfg.initial.file!r} is a remeshed run: "
+                             "continue it with a [remesh] table")
+        grid, a, v = old.grid, old.a, old.v
+    else:
+        grid = build_grid(cfg)
+        a, v = initial_spectrum(cfg, grid, constraint)
     a, v = initial.project(grid, a, v, constraint, cfg.time.t0)
     return initial_state(grid, a, v, constraint, cfg.time.t0, step_size(grid, cfg.time.h_omega))

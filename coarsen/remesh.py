@@ -7,11 +7,14 @@ hold most of (A2) (95% above 3 k* at t = 100) and enter P; they cannot simply be
 
 The pieces (all documented where they are implemented):
 
-* Band grid (``band_nodes``): k_min (fixed, tiny) to K = beta k*, node density
+* Band grid (``band_nodes``): k_min (fixed, tiny) to K (``band_top``), node density
   max(ppd / (k ln 10), 2.5 k^(3/2) t_d / phase, 1 / dk_max): geometric at low k (the low-k tail
   that matters for the drift), and above it the spacing that keeps the phase step between
   neighbours below ``phase`` radians up to the design time t_d = growth * t (the next remesh).
-  In kappa = k t^(2/5) this band is self-similar: constant cost per decade.
+  The top K = kappa_top t^(-2/5) (``follow = "similarity"``, default), kappa_top = beta k* t^(2/5)
+  at the first remesh: in kappa = k t^(2/5) the band is then self-similar, with constant modes and
+  steps per decade. ``follow = "kstar"`` keeps K = beta k*; as kappa* drifts its cost per decade
+  grows like kappa*^5 (x5.6 from t = 10 to 1e10), for no measurable gain (analysis/remesh_study.py).
 * Rule (``Remesher.due``): remesh when t >= growth * t_last (and t >= t_first). Between remeshes
   the phase step grows from phase / growth to phase.
 * Transfer of (a, a') (``transfer``): demodulated interpolation. Z = (a - i a'/w) exp(-i w t) with
@@ -66,6 +69,7 @@ from coarsen.modes.grid import ModeArrays, ModeGrid
 from coarsen.stepper import ModeState
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")
+FOLLOW = ("similarity", "kstar")
 
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
@@ -74,7 +78,9 @@ VALID_FACTOR = 1.6
 @dataclass(frozen=True)
 class RemeshParams:
     treatment: str = "adiabatic"
-    beta: float = 10.0        # band top K = beta k*
+    beta: float = 10.0        # band top K = beta k* at the first remesh
+    follow: str = "similarity"  # K then falls like t^(-2/5) ("similarity") or stays beta k* ("kstar")
+    beta_min: float = 4.0     # "similarity": K never below beta_min k* (then it follows k*)
     taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
     growth: float = 2.0       # remesh when t >= growth * t_last
     phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
@@ -90,7 +96,9 @@ class RemeshParams:
     def __post_init__(self):
         if self.treatment not in TREATMENTS:
             raise ValueError(f"remesh treatment {self.treatment!r} not one of {TREATMENTS}")
-        for name in ("beta", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
+        if self.follow not in FOLLOW:
+            raise ValueError(f"remesh.follow = {self.follow!r} not one of {FOLLOW}")
+        for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
                      "t_first"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"remesh.{name} = {getattr(self, name)!r} must be > 0")
@@ -113,6 +121,7 @@ class BandState(ModeState):
     t_design: float = 0.0          # the grid keeps the phase step <= phase up to this time
     n_remesh: int = 0
     energy_total0: float = 0.0
+    kappa_top: float = 0.0         # "similarity" band: K t^(2/5), fixed at the first remesh
 
 
 # ------------------------------------------------------------------------------------------
@@ -163,8 +172,9 @@ def demod_interp(k_old, a, v, t, k_new):
     zr = a * c - vw * s
     zi = -(a * s + vw * c)
     u_old, u_new = np.log(k_old), np.log(k_new)
-    zr_n = CubicSpline(u_old, zr)(u_new)
-    zi_n = CubicSpline(u_old, zi)(u_new)
+    outside = (k_new < k_old[0] * (1 - 1e-12)) | (k_new > k_old[-1] * (1 + 1e-12))
+    zr_n = np.where(outside, 0.0, CubicSpline(u_old, zr)(u_new))  # nothing is invented outside
+    zi_n = np.where(outside, 0.0, CubicSpline(u_old, zi)(u_new))
     w_new = k_new ** 2.5
     ph = w_new * t
     c, s = np.cos(ph), np.sin(ph)
@@ -193,6 +203,26 @@ def kstar_refined(k, a, half=4):
 
 def plain_interp(k_old, a, v, k_new):
     return np.interp(k_new, k_old, a, left=0.0, right=0.0), np.interp(k_new, k_old, v, left=0.0, right=0.0)
+
+
+def band_top(params, state, kstar, t):
+    """(K, kappa_top): the band top at a remesh at time t, never above the current top.
+
+    "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2
+    to 2.5 at 1e10), its cost per decade grows like kappa*^5 (modes ~ K^(5/2) t, steps ~ t K^(5/2)).
+    "similarity": K = kappa_top t^(-2/5) with kappa_top = beta k* t^(2/5) at the first remesh: the
+    band is self-similar in kappa = k t^(2/5), so modes and steps per decade are constant; K / k*
+    falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up), and the rule
+    falls back to K = beta_min k* if it would go below that. Either way K >= 2 taper sqrt(-P)."""
+    p = params
+    # the slab moved out (k >= K / taper) must be stable oscillators well clear of k^2 = -P,
+    # where the P-series of their share converges at least like 4^-j
+    K_stable = 2.0 * p.taper * math.sqrt(max(-state.Pbar, 0.0))
+    if p.follow == "kstar":
+        return min(state.K, max(p.beta * kstar, K_stable)), 0.0
+    kappa_top = state.kappa_top if state.kappa_top > 0 else p.beta * kstar * t ** 0.4
+    K = max(kappa_top * t ** -0.4, p.beta_min * kstar, K_stable)
+    return min(state.K, K), kappa_top
 
 
 # ------------------------------------------------------------------------------------------
@@ -354,19 +384,22 @@ def total_energy(state: BandState) -> float:
 
 
 def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float = 0.0,
-                       velocity: str = "rest") -> BandState:
-    """The paper set-up on the first band grid: a uniform on 0 < k <= k_cut, designed to stay
-    phase-resolved to growth * t_first."""
+                       velocity: str = "rest", spectrum=None) -> BandState:
+    """The first band grid (0 < k <= k_cut, phase-resolved to growth * t_first) with the paper
+    set-up's uniform spectrum, or ``spectrum(grid) -> (a, a')`` (unprojected) if given."""
     from coarsen.modes import initial
     p = params
     constraint = _base(constraint)
     if p.treatment == "schedule":
         grid = ModeGrid.uniform(p.dk_max, p.k_cut)
     else:
-        nodes = band_nodes(p.k_min, p.k_cut, p.growth * p.t_first, p.phase, p.ppd, p.dk_max)
+        nodes = band_nodes(p.k_min, p.k_cut, p.growth * max(p.t_first, t0), p.phase, p.ppd, p.dk_max)
         grid = ModeGrid.from_nodes(nodes)
-    a = initial.uniform(grid, p.k_cut)
-    v = np.zeros_like(a) if velocity == "rest" else a * constraint.rate(t0) / (2 * constraint.value(t0))
+    if spectrum is None:
+        a = initial.uniform(grid, p.k_cut)
+        v = np.zeros_like(a) if velocity == "rest" else a * constraint.rate(t0) / (2 * constraint.value(t0))
+    else:
+        a, v = spectrum(grid)
     a, v = initial.project(grid, a, v, constraint, t0)
     K = grid.k_max
     P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)
@@ -376,6 +409,45 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
                    tau=p.tau_omega / K ** 2.5, K=K, t_last=max(t0, 1e-300),
                    t_design=(p.growth * p.t_first if p.treatment != "schedule" else 0.0))
     st.energy_total0 = st.energy0
+    return st
+
+
+def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshParams) -> BandState:
+    """A state on an arbitrary grid (a file's, a fixed-grid run's) for an immediate remesh."""
+    from coarsen.modes import initial
+    a, v = initial.project(grid, a, v, constraint, t0)
+    K = grid.k_max
+    P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)
+    st = BandState(grid, a, v, t_start=t0, h=params.h_omega / K ** 2.5, step=0, P=P, work=0.0,
+                   energy0=diagnostics.energy(grid, a, v), smom=np.zeros(1), Pbar=P, tau=0.0,
+                   K=K, t_last=t0)
+    st.energy_total0 = st.energy0
+    return st
+
+
+def continued(state: BandState, constraint: Constraint, t0: float) -> BandState:
+    """A remeshed run's final state continued under another constraint law from t0: band and
+    out-band scaled together onto C(t0) (the linear symmetry of (A1)), velocities corrected
+    along k^3 a onto the new rate, bookkeeping restarted at t0."""
+    st = replace(state, a=state.a.copy(), v=state.v.copy(), smom=state.smom.copy(),
+                 emom=state.emom.copy(), out_wJ=state.out_wJ.copy())
+    total = diagnostics.constraint_value(st.grid, st.a) + ob.share(st.smom, st.Pbar)[0]
+    s2 = constraint.value(t0) / total
+    s = math.sqrt(s2)
+    st.a *= s
+    st.v *= s
+    st.smom *= s2
+    st.emom *= s2
+    st.out_wJ *= s2
+    st.S_frozen *= s2
+    target = EffectiveConstraint(constraint).bind(st)
+    q2 = st.grid.w * st.grid.k ** 2
+    k3a = st.grid.k ** 3 * st.a
+    beta = (float(np.dot(q2, st.a * st.v)) - 0.5 * target.rate(t0)) / float(np.dot(q2, k3a * st.a))
+    st.v -= beta * k3a
+    st.t_start, st.step, st.work, st.P_integral = t0, 0, 0.0, 0.0
+    st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
+    st.energy_total0 = total_energy(st)
     return st
 
 
@@ -392,9 +464,24 @@ class Remesher:
         """The constraint to hand to ``runner.run``: (A2) of the band, C - S(Pbar), bound to the
         current state (rebound at each remesh), so the runner's residual checks are right."""
 
+    start = None
+    """None (the paper set-up's uniform spectrum), or ``(kind, payload)``: ("spectrum",
+    f(grid) -> (a, a')) on the first band grid; ("grid", (grid, a, a')) put on a band by a
+    remesh at t0; ("continue", BandState) a remeshed run's final state (``continued``)."""
+
     def initial_state(self, t0: float = 0.0, velocity: str = "rest") -> BandState:
         """The first band state of a run (needs the constraint given at construction)."""
-        st = initial_band_state(self.params, self.constraint.base, t0, velocity)
+        base = self.constraint.base
+        kind, payload = self.start or ("spectrum", None)
+        if kind == "spectrum":
+            st = initial_band_state(self.params, base, t0, velocity, payload)
+        elif kind == "grid":
+            grid, a, v = payload
+            st, _ = self.remesh(band_state_on(grid, a, v, base, t0, self.params), base)
+            st.energy_total0 = total_energy(st)
+            st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
+        else:
+            st = continued(payload, base, t0)
         self.constraint.bind(st)
         return st
 
@@ -477,7 +564,7 @@ class Remesher:
         g_old = state.grid
         k_old, a_old, v_old = g_old.k, state.a, state.v
         K_old = state.K
-        K = min(K_old, p.beta * kstar)
+        K, kappa_top = band_top(p, state, kstar, t)
         nodes = band_nodes(p.k_min, K, p.growth * t, p.phase, p.ppd, p.dk_max)
         if p.treatment == "plain":
             # sharp cut at K: new band from interpolation below K, drop everything above
@@ -503,7 +590,7 @@ class Remesher:
             new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                             work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
                             tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
-                            emom=emom)
+                            emom=emom, kappa_top=kappa_top)
             new._transfer_info = dict(scale_minus_1=sc - 1.0, projection=0.0,
                                       moved=float(removed.sum()) / base.value(t))
             return new
@@ -541,7 +628,7 @@ class Remesher:
         new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                         work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
                         tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen,
-                        emom=emom)
+                        emom=emom, kappa_top=kappa_top)
         # exact (A2) and its derivative
         target = EffectiveConstraint(base).bind(new)
         Cb = target.value(t)
@@ -602,23 +689,51 @@ def params_from_config(table: dict | None) -> RemeshParams:
 
 def from_config(cfg, table: dict | None = None) -> Remesher:
     """A Remesher for a run config. ``table`` is the [remesh] table (keys: the RemeshParams
-    fields; defaults are the study's). k_cut comes from [initial]; the band keeps its own
-    h_omega (default 0.1: the config's 0.35 leaves ~1e-3 in k* at the band top).
+    fields; defaults are the study's); the band keeps its own h_omega (default 0.1: the config's
+    0.35 leaves ~1e-3 in k* at the band top). The start, from [initial]:
 
-    Use with the runner::
+    uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
+    file          the file's spectrum on its own nodes, put on a band by a remesh at t0
+    continue      the final state of a run file; a remeshed one keeps its band and out-band
+
+    random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
+    so no interpolation can carry them to a new band. Use with the runner::
 
         rem = remesh.from_config(cfg, table)
         state = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
         runner.run(state, rem.constraint, times, spectra, handlers, remesher=rem,
                    stepper_factory=rem.stepper_factory)
     """
-    if cfg.initial.kind != "uniform":
-        raise ValueError("remeshing is implemented for initial.kind = \"uniform\" (the paper set-ups)")
-    if cfg.initial.velocity not in ("rest", "consistent"):
-        raise ValueError("remeshing needs initial.velocity = \"rest\" or \"consistent\"")
+    from coarsen import problem
+    from coarsen.modes import initial
+
+    ini = cfg.initial
+    if ini.kind == "random_phase" and ini.correlation is None:
+        raise ValueError("initial.correlation is required to remesh a random_phase start: phases "
+                         "drawn node by node are not a function of k and cannot be moved to a new band")
     p = params_from_config(table)
-    p = replace(p, k_cut=cfg.initial.k_cut)
-    return Remesher(p, Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0))
+    p = replace(p, k_cut=ini.k_cut)
+    constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
+    rem = Remesher(p, constraint)
+    if ini.kind in ("uniform", "random_phase"):
+        if ini.kind == "random_phase" or ini.amplitude != 1.0 or ini.velocity == "oscillator":
+            rem.start = ("spectrum", lambda grid: problem.initial_spectrum(cfg, grid, constraint))
+    elif ini.kind == "file":
+        k, a, v = initial.read_spectrum(ini.file, ini.snapshot)
+        if not k[0] > 0:
+            raise ValueError(f"initial.file = {ini.file!r}: remeshing needs k > 0 (first k = {k[0]!r})")
+        grid = ModeGrid.from_nodes(k)
+        v = np.zeros_like(a) if v is None else v
+        if ini.velocity == "consistent":
+            v = a * constraint.rate(cfg.time.t0) / (2.0 * constraint.value(cfg.time.t0))
+        rem.start = ("grid", (grid, a, v))
+    else:
+        old = problem.final_state(cfg)
+        if isinstance(old, BandState):
+            rem.start = ("continue", old)
+        else:
+            rem.start = ("grid", (old.grid, old.a, old.v))
+    return rem
 
 
 def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = None,

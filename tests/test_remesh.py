@@ -165,3 +165,25 @@ def test_outband_energy_series():
     e = R.energy_moments(k, wJ, 24)
     for P in (-1.0, -0.1, 0.0, 0.5):
         assert ob.share(e, P)[0] == pytest.approx(R.out_energy(k, wJ, P), rel=1e-12)
+
+
+def test_similarity_band_has_constant_cost_per_remesh():
+    """follow = "similarity": the band top falls exactly like t^(-2/5) and each band has the same
+    number of modes (to the geometric tail's slow change) and the same step times t; follow =
+    "kstar" keeps K = beta k* instead, whose cost grows with kappa* = k* t^(2/5)."""
+    p = _small_params(t_first=1.5, beta=8.0)
+    out = R.run(p, 200.0, per_decade=20)
+    later = [i for i in out["remesh"] if i["K"] < p.k_cut]  # the top has left the initial k_cut
+    assert len(later) >= 4
+    kappa_top = np.array([i["K"] * i["t"] ** 0.4 for i in later])
+    assert np.allclose(kappa_top, kappa_top[0], rtol=1e-12)
+    assert kappa_top[0] < 8.0 * later[0]["kstar"] * later[0]["t"] ** 0.4
+    n = np.array([i["n_modes"] for i in later], float)
+    assert np.all(np.diff(n) <= 0) and n.max() / n.min() < 1.1  # only the fixed-dk part shrinks
+    steps_per_t = np.array([i["t"] / i["h"] for i in later])
+    assert np.allclose(steps_per_t, steps_per_t[0], rtol=1e-9)
+    ks = R.run(R.RemeshParams(**{**p.__dict__, "follow": "kstar"}), 200.0, per_decade=20)["remesh"]
+    ks = [i for i in ks if i["K"] < p.k_cut]
+    assert all(abs(i["K"] / i["kstar"] - 8.0) < 1e-9 for i in ks)
+    assert np.all(np.diff([i["n_modes"] for i in ks]) > 0)
+    assert np.all(np.diff([i["t"] / i["h"] for i in ks]) > 0)

@@ -20,15 +20,31 @@ def uniform(grid: ModeGrid, k_cut: float, amplitude: float = 1.0) -> np.ndarray:
     return np.where(grid.k <= k_cut * (1 + 1e-12), float(amplitude), 0.0)
 
 
-def random_phase(grid: ModeGrid, k_cut: float, seed: int, amplitude: float = 1.0):
-    """a_k = amplitude cos(phi_k) with phases phi_k uniform on [0, 2 pi) from ``seed``.
+def random_phase(grid: ModeGrid, k_cut: float, seed: int, amplitude: float = 1.0,
+                 correlation: float | None = None):
+    """a_k = amplitude cos(phi_k), phases from ``seed``.
+
+    Without ``correlation`` the phases are independent and uniform on [0, 2 pi) node by node:
+    a different grid gives a different start, and as dk -> 0 there is no continuum limit (nor
+    can such a spectrum be interpolated onto a new grid). With ``correlation`` = l the phase is
+    a field phi(k) of k alone: independent and uniform at the lattice points k = j l, joined by a
+    cubic spline through the values unwrapped the shortest way round; any grid samples the same
+    start, which therefore converges as dk -> 0 and survives remeshing.
 
     Returns (a, phi); a velocity -amplitude omega_k sin(phi_k), omega_k = k^(5/2), makes each
     mode a free oscillator caught at a random phase.
     """
     rng = np.random.default_rng(seed)
-    phi = rng.uniform(0.0, 2.0 * np.pi, grid.size)
     inside = grid.k <= k_cut * (1 + 1e-12)
+    if correlation is None:
+        phi = rng.uniform(0.0, 2.0 * np.pi, grid.size)
+    else:
+        from scipy.interpolate import CubicSpline
+
+        m = int(np.ceil(k_cut / correlation)) + 4
+        step = rng.uniform(-np.pi, np.pi, m)
+        lattice = np.cumsum(step)
+        phi = CubicSpline(correlation * np.arange(m), lattice)(grid.k)
     return np.where(inside, amplitude * np.cos(phi), 0.0), np.where(inside, phi, 0.0)
 
 
