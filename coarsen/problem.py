@@ -47,7 +47,8 @@ def initial_spectrum(cfg: RunConfig, grid: ModeGrid, constraint: Constraint):
 
 def final_state(cfg: RunConfig):
     """initial.kind = "continue": the last checkpointed state of the run file initial.file,
-    which must have stopped at t0 (the constraint law changes there; the state does not)."""
+    which must have stopped at t0 to within its step (the constraint law changes there, the
+    state does not; the continued run starts at the state's own time)."""
     from coarsen.io.runfile import checkpoint_time, read_record, restore_state
 
     rec = read_record(cfg.initial.file)
@@ -55,9 +56,9 @@ def final_state(cfg: RunConfig):
         raise ValueError(f"initial.file = {cfg.initial.file!r}: the run file has no checkpoint")
     t_file = checkpoint_time(rec.checkpoint)
     t0 = cfg.time.t0
-    if abs(t_file - t0) > 1e-9 * max(abs(t0), 1e-300):
+    if abs(t_file - t0) > max(1e-9 * abs(t0), rec.checkpoint["fields"]["h"]):
         raise ValueError(f"time.t0 = {t0!r}: a continued run starts where {cfg.initial.file} "
-                         f"stopped, t = {t_file!r}")
+                         f"stopped, t = {t_file!r} (to within its step)")
     return restore_state(rec.checkpoint)
 
 
@@ -69,7 +70,8 @@ def build_state(cfg: RunConfig) -> ModeState:
         if type(old) is not ModeState:
             raise ValueError(f"initial.file = {cfg.initial.file!r} is a remeshed run: "
                              "continue it with a [remesh] table")
-        grid, a, v = old.grid, old.a, old.v
+        grid, a = old.grid, old.a
+        v = np.zeros_like(old.v) if cfg.initial.velocity == "rest" else old.v
     else:
         grid = build_grid(cfg)
         a, v = initial_spectrum(cfg, grid, constraint)

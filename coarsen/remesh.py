@@ -425,12 +425,13 @@ def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshPar
     return st
 
 
-def continued(state: BandState, constraint: Constraint, t0: float) -> BandState:
+def continued(state: BandState, constraint: Constraint, t0: float, rest: bool = False) -> BandState:
     """A remeshed run's final state continued under another constraint law from t0: band and
-    out-band scaled together onto C(t0) (the linear symmetry of (A1)), velocities corrected
-    along k^3 a onto the new rate, bookkeeping restarted at t0."""
-    st = replace(state, a=state.a.copy(), v=state.v.copy(), smom=state.smom.copy(),
-                 emom=state.emom.copy(), out_wJ=state.out_wJ.copy())
+    out-band scaled together onto C(t0) (the linear symmetry of (A1)), the band's velocities
+    kept (or set to zero: ``rest``) and corrected along k^3 a onto the new rate, bookkeeping
+    restarted at t0. The out-band's oscillators keep their actions either way."""
+    st = replace(state, a=state.a.copy(), v=np.zeros_like(state.v) if rest else state.v.copy(),
+                 smom=state.smom.copy(), emom=state.emom.copy(), out_wJ=state.out_wJ.copy())
     total = diagnostics.constraint_value(st.grid, st.a) + ob.share(st.smom, st.Pbar)[0]
     s2 = constraint.value(t0) / total
     s = math.sqrt(s2)
@@ -446,6 +447,7 @@ def continued(state: BandState, constraint: Constraint, t0: float) -> BandState:
     beta = (float(np.dot(q2, st.a * st.v)) - 0.5 * target.rate(t0)) / float(np.dot(q2, k3a * st.a))
     st.v -= beta * k3a
     st.t_start, st.step, st.work, st.P_integral = t0, 0, 0.0, 0.0
+    st.kappa_top = 0.0  # the band's similarity scale restarts with the new law
     st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
     st.energy_total0 = total_energy(st)
     return st
@@ -481,7 +483,7 @@ class Remesher:
             st.energy_total0 = total_energy(st)
             st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
         else:
-            st = continued(payload, base, t0)
+            st = continued(payload, base, payload.t, rest=velocity == "rest")
         self.constraint.bind(st)
         return st
 
@@ -616,7 +618,7 @@ class Remesher:
             # series check against the direct sum (for the slab moved now)
             s_series = ob.share(dmom, Pref)[0]
             s_direct = share_exact(k_old[sel], wJ, Pref)
-            if abs(s_series - s_direct) > 1e-10 * max(abs(s_direct), 1e-300):
+            if abs(s_series - s_direct) > 1e-10 * base.value(t):  # the share enters C - S
                 raise NumericalFailure(f"out-band P-series not converged at t = {t:.6g}: "
                                        f"{s_series:.16g} vs {s_direct:.16g}")
         else:  # frozen: the phase-averaged share at removal, fixed
@@ -694,7 +696,8 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
 
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
-    continue      the final state of a run file; a remeshed one keeps its band and out-band
+    continue      the final state of a run file; a remeshed one keeps its band and out-band;
+                  velocity = "rest" restarts the band from rest, any other value keeps a'
 
     random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
     so no interpolation can carry them to a new band. Use with the runner::
@@ -732,7 +735,8 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
         if isinstance(old, BandState):
             rem.start = ("continue", old)
         else:
-            rem.start = ("grid", (old.grid, old.a, old.v))
+            v = np.zeros_like(old.v) if ini.velocity == "rest" else old.v
+            rem.start = ("grid", (old.grid, old.a, v))
     return rem
 
 
