@@ -7,7 +7,7 @@ A config has five tables; every key is optional except where noted, and unknown 
                   seed, correlation (random_phase), file (text k a [v], .npz, or a run file .h5
                   with snapshot = index; "continue": the final state of a run file, rescaled
                   onto this run's constraint at t0 = that state's time),
-                  velocity = "rest" | "consistent" | "oscillator"
+                  velocity = "rest" | "consistent" | "oscillator" | "keep" (continue: a' as it was)
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
     [output]      first (first output time after t0), per_decade, spectra_per_decade
@@ -72,7 +72,7 @@ class InitialConfig(BaseModel):
     kind: Literal["uniform", "random_phase", "file", "continue"] = "uniform"
     k_cut: float = Field(default=15.0, gt=0)
     amplitude: float = Field(default=1.0, gt=0)
-    velocity: Literal["rest", "consistent", "oscillator"] = "rest"
+    velocity: Literal["rest", "consistent", "oscillator", "keep"] = "rest"
     seed: Optional[int] = Field(default=None, ge=0)
     correlation: Optional[float] = Field(default=None, gt=0)  # random_phase: phase correlation length in k
     file: Optional[str] = None
@@ -88,6 +88,8 @@ class InitialConfig(BaseModel):
             raise ValueError(f"initial.file is required for kind = \"{self.kind}\"")
         if self.kind == "continue" and not str(self.file).endswith((".h5", ".hdf5")):
             raise ValueError(f"initial.file = {self.file!r}: kind = \"continue\" needs a run file (.h5)")
+        if self.velocity == "keep" and self.kind != "continue":
+            raise ValueError("initial.velocity = \"keep\" needs kind = \"continue\"")
         if self.velocity == "oscillator" and self.kind != "random_phase":
             raise ValueError("initial.velocity = \"oscillator\" needs kind = \"random_phase\"")
         return self

@@ -187,3 +187,98 @@ def test_similarity_band_has_constant_cost_per_remesh():
     assert all(abs(i["K"] / i["kstar"] - 8.0) < 1e-9 for i in ks)
     assert np.all(np.diff([i["n_modes"] for i in ks]) > 0)
     assert np.all(np.diff([i["t"] / i["h"] for i in ks]) > 0)
+
+
+def test_correlated_random_phases_are_a_function_of_k():
+    """initial.random_phase with a correlation length samples one phase field phi(k): two grids
+    agree where their nodes coincide, so the start has a continuum limit and can be remeshed."""
+    g1, g2 = ModeGrid.uniform(1 / 100, 6.0), ModeGrid.uniform(1 / 300, 6.0)
+    a1, p1 = initial.random_phase(g1, 6.0, seed=5, correlation=0.5)
+    a2, p2 = initial.random_phase(g2, 6.0, seed=5, correlation=0.5)
+    assert np.allclose(a2[2::3], a1, atol=1e-12) and np.allclose(p2[2::3], p1, atol=1e-12)
+    # and not white noise: neighbouring phases differ by ~ dk / l, not by O(1)
+    assert np.max(np.abs(np.diff(p2))) < 0.2
+    b1, _ = initial.random_phase(g1, 6.0, seed=5)
+    b2, _ = initial.random_phase(g2, 6.0, seed=5)
+    assert np.max(np.abs(b2[2::3] - b1)) > 0.5  # node-by-node phases depend on the grid
+
+
+def _cfg(**over):
+    from coarsen.config import parse_config
+    data = {"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
+            "initial": {"kind": "uniform", "k_cut": 6.0},
+            "time": {"t0": 0.0, "t_end": 12.0},
+            "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 1},
+            "remesh": {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0}}
+    for key, val in over.items():
+        table, name = key.split(".")
+        data.setdefault(table, {})[name] = val
+    return parse_config(data)
+
+
+def test_remeshed_random_phase_run_matches_brute_force():
+    """Correlated random phases (l = 1) on k <= 6 to t = 12: the remeshed run against a fixed
+    fine grid: k* within 1e-3 and the exact time average of P over the last output within 1e-2."""
+    from coarsen.job import Engine
+    from coarsen import runner
+    from coarsen.schedule import output_times
+    rp = {"initial.kind": "random_phase", "initial.seed": 3, "initial.correlation": 1.0}
+    res = {}
+    for name, cfg in (("remesh", _cfg(**rp)), ("brute", _cfg(**rp, **{"grid.dk": 1 / 2000}).without_remesh())):
+        eng = Engine(cfg)
+        st = eng.initial_state()
+        times, spectra = output_times(0.0, 12.0, 0.01, 40, 0)
+        rows = []
+
+        class H:
+            def on_output(self, s, row, sp):
+                rows.append(row)
+
+            def after_output(self, *a):
+                pass
+
+            def on_remesh(self, *a):
+                pass
+
+            def on_failure(self, s, m):
+                raise AssertionError(m)
+
+            def on_finish(self, s):
+                pass
+
+        runner.run(st, eng.constraint, times, spectra, handlers=[H()], remesher=eng.remesher,
+                   stepper_factory=eng.stepper_factory)
+        res[name] = rows[-1]
+    assert abs(res["remesh"]["kstar"] / res["brute"]["kstar"] - 1) < 1e-3
+    assert abs(res["remesh"]["P_mean"] / res["brute"]["P_mean"] - 1) < 1e-2
+
+
+def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
+    """initial.kind = "continue": continuing a remeshed run from its final state under the same
+    law follows the uninterrupted run (to the remeshing's own sensitivity: the outputs, where
+    remeshes are decided, differ), and under c0 = 4 (C four times larger) gives the same k* and
+    P to rounding, with amplitudes doubled (the mode equations are linear)."""
+    from coarsen.io.runfile import read_series, read_spectra
+    from coarsen.job import run_to_file
+    whole, first = tmp_path / "whole.h5", tmp_path / "first.h5"
+    run_to_file(_cfg(**{"time.t_end": 16.0}), whole, progress=False)
+    run_to_file(_cfg(**{"time.t_end": 8.0}), first, progress=False)
+    t_stop = float(read_series(first)["t"][-1])
+    ref = read_series(whole)
+    runs = {}
+    for c0 in (1.0, 4.0):
+        out = tmp_path / f"cont{c0:g}.h5"
+        cfg = _cfg(**{"initial.kind": "continue", "initial.file": str(first), "initial.velocity": "keep",
+                      "time.t0": t_stop, "time.t_end": 16.0, "output.first": 8.5,
+                      "constraint.c0": c0})
+        run_to_file(cfg, out, progress=False)
+        runs[c0] = (read_series(out), read_spectra(out)[-1])
+        assert runs[c0][0]["constraint_residual"].max() < 1e-12
+    s1, s4 = runs[1.0][0], runs[4.0][0]
+    i = int(np.argmin(np.abs(ref["t"] - s1["t"][-1])))
+    assert abs(s1["t"][-1] - ref["t"][i]) < 1e-2
+    assert abs(s1["kstar"][-1] / ref["kstar"][i] - 1) < 1e-3
+    assert np.allclose(s4["kstar"], s1["kstar"], rtol=1e-9)
+    assert np.allclose(s4["P"], s1["P"], rtol=1e-7, atol=1e-9)
+    a1, a4 = runs[1.0][1]["a"], runs[4.0][1]["a"]
+    assert np.allclose(a4, 2.0 * a1, rtol=1e-8, atol=1e-12 * np.abs(a1).max())
