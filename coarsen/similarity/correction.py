@@ -58,9 +58,8 @@ from .solve import (
     SimilarityError,
     SimilarityResult,
     _Problem,
-    _count_panels,
     _check_alpha,
-    contact_guess,
+    problem_of,
     solve,
 )
 from .surface import PanelGrid, disc_potential, potential_matrix, tail_potential
@@ -159,9 +158,8 @@ def leading_fields(alpha: float, res: Resolution = Resolution(),
     alpha = _check_alpha(alpha)
     r = result if result is not None else solve(alpha, res)
     xc = float(r.xi_c)
-    # rebuild the leading problem on the very grid the solver used (same panel count rule)
-    npan = _count_panels(1.05 * contact_guess(alpha), res) if alpha > 0 else _count_panels(0.0, res)
-    prob = _Problem(xc, npan, res)
+    # rebuild the leading problem on the very grid the solver used
+    prob = problem_of(r, res)
     hc = -1.0 + (xc * xc / (2 * alpha) if alpha > 0 else 0.0)
     X = prob.combine(hc, 1.0 if alpha > 0 else 0.0)
     s, b, A3, A5, H, Hp = prob.fields(X, hc)
@@ -329,7 +327,7 @@ def _linear_solve(lf: LeadingFields, q_out, q_disc, R, m: float = 1.5, hc: float
     A[:n, :n] += np.eye(n)
     rhs[:n] = x * P(f_known) - x * R
     if res.sponge > 0:
-        W = res.layout(xc)[1]
+        W = prob.W
         u = np.clip((x - prob.xs) / W, 0.0, 1.0)
         ramp = u ** 3 * (10 - 15 * u + 6 * u * u)
         A[:n, :n] -= (2.0 * res.sponge * ramp / x ** 3)[:, None] * D

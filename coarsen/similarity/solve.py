@@ -257,70 +257,117 @@ def _make_breaks(xc, npan, res: Resolution):
 # ----------------------------------------------------------------------------------------------
 # linear problem for fixed contact radius
 # ----------------------------------------------------------------------------------------------
-class _Problem:
-    """Discrete linear problem for a fixed contact radius ``xc`` (point impactor: ``xc = 0``)."""
+def _pop(F, grid):
+    """``F - x dF/dx`` (panel-wise spectral derivative); invariant under ``x -> sigma x``."""
+    p = grid.p
+    _, _, Dref, _, _ = _panel_matrices(p)
+    x = grid.nodes
+    F2 = F.reshape(grid.npanel, p, -1) if F.ndim == 2 else F.reshape(grid.npanel, p)
+    dF = np.einsum("ij,kj...->ki...", Dref, F2) / grid.half.reshape((-1, 1) + (1,) * (F.ndim - 1))
+    dF = dF.reshape(F.shape)
+    return F - (x.reshape((-1,) + (1,) * (F.ndim - 1))) * dF
 
-    def __init__(self, xc: float, npan: int, res: Resolution):
-        breaks, self.xs, L = _make_breaks(xc, npan, res)
-        self.xc, self.L, self.res = xc, L, res
-        grid = PanelGrid(breaks, res.p)
+
+class _Unit:
+    """The expensive, contact-radius independent part of :class:`_Problem` on a scaled grid.
+
+    Why: the ring kernel is homogeneous of degree 0, ``k(s xi, s rho) = k(xi, rho)``, so on
+    the grid ``xi = sigma u`` (``sigma = xi_c``; panel breaks fixed in ``u``) every potential
+    matrix is a power of ``sigma`` times its value at ``sigma = 1``: ``N`` scales like
+    ``sigma``, the tails ``int_L^inf k rho^-p`` like ``sigma^(1-p)``, the disc like ``sigma``,
+    and ``F - xi F'`` is scale invariant. The contact root search therefore evaluates the
+    kernels (elliptic integrals, near-panel product rules, cumulative integrals) once and each
+    trial ``xi_c`` only rescales and refactors (``O(n^2)`` + one LU). For the point impactor
+    (``xi_c = 0``) ``sigma = 1``.
+    """
+
+    def __init__(self, ubreaks, cu: float, us: float, uW: float, uL: float, res: Resolution):
+        self.res, self.cu, self.us, self.uW, self.uL = res, cu, us, uW, uL
+        grid = PanelGrid(ubreaks, res.p)
         self.grid = grid
+        u, w = grid.nodes, grid.weights
+        n = grid.n
+        self.C = grid.cumint_matrix()
+        M = potential_matrix(grid, u)
+        Gb = (u - cu) - 0.5 * u
+        Fs = grid.right_cumint(M * (0.5 * u)[None, :]) - grid.right_cumint(M) * u[None, :]
+        self.Fs, self.Fb, self.Fh = Fs, M @ Gb, M @ np.ones(n)
+        self.Fd = -disc_potential(u, cu) if cu > 0 else np.zeros(n)
+        self.F3, self.F5 = 2.5 * tail_potential(u, uL, 3.0), 3.5 * tail_potential(u, uL, 5.0)
+        self.PFs = _pop(Fs, grid)
+        self.PFb, self.PFh, self.PFd = _pop(self.Fb, grid), _pop(self.Fh, grid), _pop(self.Fd, grid)
+        self.PF3, self.PF5 = _pop(self.F3, grid), _pop(self.F5, grid)
+        # disc contributions to the moments int f rho and int f rho^3 (rho < xi_c)
+        self.disc = None
+        if cu > 0:
+            db = cu - cu * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
+            dgrid = PanelGrid(np.concatenate([db, [cu]]), res.p)
+            y, wy = dgrid.nodes, dgrid.weights
+            Md = potential_matrix(grid, y)
+            Fsd = grid.right_cumint(Md * (0.5 * u)[None, :]) - grid.right_cumint(Md) * u[None, :]
+            parts = []
+            for wgt in (wy * y, wy * y ** 3):
+                parts.append((wgt @ Fsd, wgt @ (Md @ Gb), 2.5 * (wgt @ tail_potential(y, uL, 3.0)),
+                              3.5 * (wgt @ tail_potential(y, uL, 5.0)), wgt @ Md.sum(axis=1),
+                              -(wgt @ disc_potential(y, cu))))
+            self.disc = parts
+        # absorbing layer (in u: ramp fixed; coefficient 2 gamma ramp / x^3 times d/dx)
+        self.S = None
+        if res.sponge > 0:
+            r = np.clip((u - us) / uW, 0.0, 1.0)
+            ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
+            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
+
+
+def _unit_for(xc: float, npan: int, res: Resolution) -> _Unit:
+    """Grid for contact radius ``xc`` (:func:`_make_breaks`), stored in ``u = xi / xc``."""
+    breaks, xs, L = _make_breaks(xc, npan, res)
+    W = res.layout(xc)[1]
+    sig = xc if xc > 0 else 1.0
+    return _Unit(breaks / sig, 1.0 if xc > 0 else 0.0, xs / sig, W / sig, L / sig, res)
+
+
+class _Problem:
+    """Discrete linear problem for a fixed contact radius ``xc`` (point impactor: ``xc = 0``).
+
+    ``unit`` (a :class:`_Unit`) fixes the grid in ``u = xi/xc``; without it one is built for
+    ``xc`` itself (breaks from :func:`_make_breaks` with ``npan`` panels).
+    """
+
+    def __init__(self, xc: float, npan: int, res: Resolution, unit: _Unit = None):
+        if unit is None:
+            unit = _unit_for(xc, npan, res)
+        self.unit, self.res, self.xc = unit, res, xc
+        sig = xc if xc > 0 else 1.0
+        self.sigma = sig
+        ug = unit.grid
+        self.grid = grid = PanelGrid(sig * ug.breaks, ug.p)
+        self.xs, self.W, self.L = sig * unit.us, sig * unit.uW, sig * unit.uL
+        L = self.L
         x, w = grid.nodes, grid.weights
         n = grid.n
-        p = grid.p
-        _, _, Dref, Iref, _ = _panel_matrices(p)
-        C = grid.cumint_matrix()
-        self.C = C
-        # H = hc + b (x - xc) + x*(C s) - C (x s)  ->  H = Hs s + b (x - xc) + hc
-        Hs = x[:, None] * C - C * x[None, :]
-        Gb = (x - xc) - 0.5 * x
-        self.Hs = Hs
-        M = potential_matrix(grid, x)
-        T3 = tail_potential(x, L, 3.0)
-        T5 = tail_potential(x, L, 5.0)
-        Dd = disc_potential(x, xc) if xc > 0 else np.zeros(n)
-        # f = Fs s + Fb b + F3 A3 + F5 A5 + hc * Fh + gd * Fd
-        Fs = grid.right_cumint(M * (0.5 * x)[None, :]) - grid.right_cumint(M) * x[None, :]
-        Fb = M @ Gb
-        Fh = M @ np.ones(n)
-        Fd = -Dd
-        F3, F5 = 2.5 * T3, 3.5 * T5
-        # moments F0 = int f rho, F2 = int f rho^3 over (0, inf)
+        # f = Fs s + Fb b + F3 A3 + F5 A5 + hc Fh + gd Fd  (exact rescaling of the unit parts)
+        Fs, Fb, Fh, Fd = sig ** 3 * unit.Fs, sig ** 2 * unit.Fb, sig * unit.Fh, sig * unit.Fd
+        F3, F5 = sig ** -2 * unit.F3, sig ** -4 * unit.F5
         wr, wr3 = w * x, w * x ** 3
         rowF0 = [wr @ Fs, wr @ Fb, wr @ F3 + 6 / 7 * L ** -4, wr @ F5 + 10 / 9 * L ** -6,
                  wr @ Fh, wr @ Fd]
         rowF2 = [wr3 @ Fs, wr3 @ Fb, wr3 @ F3 + 12 / 7 * L ** -2, wr3 @ F5 + 5 / 3 * L ** -4,
                  wr3 @ Fh, wr3 @ Fd]
-        if xc > 0:
-            db = xc - xc * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
-            dgrid = PanelGrid(np.concatenate([db, [xc]]), p)
-            y, wy = dgrid.nodes, dgrid.weights
-            Md = potential_matrix(grid, y)
-            T3d, T5d = tail_potential(y, L, 3.0), tail_potential(y, L, 5.0)
-            Dy = disc_potential(y, xc)
-            for row, wgt in ((rowF0, wy * y), (rowF2, wy * y ** 3)):
-                row[0] = row[0] + wgt @ (grid.right_cumint(Md * (0.5 * x)[None, :]) - grid.right_cumint(Md) * x[None, :])
-                row[1] = row[1] + wgt @ (Md @ Gb)
-                row[2] = row[2] + 2.5 * (wgt @ T3d)
-                row[3] = row[3] + 3.5 * (wgt @ T5d)
-                row[4] = row[4] + wgt @ Md.sum(axis=1)
-                row[5] = row[5] - wgt @ Dy
-        # P = f - x f'  (f' by panel-wise spectral differentiation)
-        def Pop(F):
-            F2 = F.reshape(grid.npanel, p, -1) if F.ndim == 2 else F.reshape(grid.npanel, p)
-            dF = np.einsum("ij,kj...->ki...", Dref, F2) / grid.half.reshape(
-                (-1, 1) + (1,) * (F.ndim - 1))
-            dF = dF.reshape(F.shape)
-            return F - (x.reshape((-1,) + (1,) * (F.ndim - 1))) * dF
-
+        if unit.disc is not None:
+            pw = (3, 2, -2, -4, 1, 1)  # powers of sigma of (Fs, Fb, F3, F5, Fh, Fd)
+            for row, part, wpow in ((rowF0, unit.disc[0], 2), (rowF2, unit.disc[1], 4)):
+                for k in range(6):
+                    row[k] = row[k] + sig ** (wpow + pw[k]) * part[k]
         half_x = 0.5 * x
-        A = np.zeros((n + 3, n + 3))
-        A[:n, :n] = np.eye(n) - half_x[:, None] * Pop(Fs)
-        A[:n, n] = -half_x * Pop(Fb)
-        A[:n, n + 1] = -half_x * Pop(F3)
-        A[:n, n + 2] = -half_x * Pop(F5)
-        rhs_h = half_x * Pop(Fh)
-        rhs_d = half_x * Pop(Fd)
+        A = np.empty((n + 3, n + 3))
+        A[:n, :n] = -(half_x * sig ** 3)[:, None] * unit.PFs
+        A[:n, :n][np.diag_indices(n)] += 1.0
+        A[:n, n] = -half_x * sig ** 2 * unit.PFb
+        A[:n, n + 1] = -half_x * sig ** -2 * unit.PF3
+        A[:n, n + 2] = -half_x * sig ** -4 * unit.PF5
+        rhs_h = half_x * sig * unit.PFh
+        rhs_d = half_x * sig * unit.PFd
         # BC at L: H(L) - A3 L^-3 - A5 L^-5 = 0, H(L) = hc + b (L - xc) + sum w (L - x) s
         A[n, :n] = w * (L - x)
         A[n, n] = L - xc
@@ -334,20 +381,26 @@ class _Problem:
             A[n + 1 + r, n + 2] = c * row[3] + (1.0 if r == 1 else 0.0)
         rh = np.concatenate([rhs_h, [-1.0, -0.4 * rowF0[4], -9 / 14 * rowF2[4]]])
         rd = np.concatenate([rhs_d, [0.0, -0.4 * rowF0[5], -9 / 14 * rowF2[5]]])
-        if res.sponge > 0:
-            # Absorbing layer beyond xi_s = L_wave: a dashpot on the oscillatory part only.
-            # For the WKB waves g_osc = -g''/kappa^2 = (xi/2) s'/kappa^2 (kappa = xi^3/4), so the
-            # damping term sigma xi g_osc, sigma = gamma (xi/4) ramp, becomes
-            # 2 gamma ramp s' / xi^3, negligible on the smooth part (relative (kappa xi)^-2).
-            W = res.layout(xc)[1]
-            u = np.clip((x - self.xs) / W, 0.0, 1.0)
-            ramp = u ** 3 * (10 - 15 * u + 6 * u * u)
-            cdamp = 2.0 * res.sponge * ramp / x ** 3
-            Dp = grid.diff_matrix()
-            A[:n, :n] -= cdamp[:, None] * Dp
-        self.lu = linalg.lu_factor(A, overwrite_a=True)
-        X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]))
+        if unit.S is not None:
+            # Absorbing layer beyond xi_s: a dashpot on the oscillatory part only. For the WKB
+            # waves g_osc = -g''/kappa^2 = (xi/2) s'/kappa^2 (kappa = xi^3/4), so the damping
+            # term sigma xi g_osc, sigma = gamma (xi/4) ramp, becomes 2 gamma ramp s' / xi^3,
+            # negligible on the smooth part (relative (kappa xi)^-2).
+            A[:n, :n] -= sig ** -4 * unit.S
+        self.lu = linalg.lu_factor(A, overwrite_a=True, check_finite=False)
+        X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]), check_finite=False)
         self.Xh, self.Xd = X[:, 0], X[:, 1]  # responses to hc = 1 and to the disc (gd = 1)
+
+    @property
+    def C(self):
+        """Cumulative integration matrix on the physical grid."""
+        return self.sigma * self.unit.C
+
+    @property
+    def Hs(self):
+        """``H = Hs s + b (x - xc) + hc``."""
+        x, C = self.grid.nodes, self.C
+        return x[:, None] * C - C * x[None, :]
 
     def combine(self, hc: float, gd: float):
         return hc * self.Xh + gd * self.Xd
@@ -356,8 +409,10 @@ class _Problem:
         n = self.grid.n
         s, b, A3, A5 = X[:n], X[n], X[n + 1], X[n + 2]
         x = self.grid.nodes
-        H = self.Hs @ s + b * (x - self.xc) + hc
-        Hp = b + self.C @ s
+        C = self.C
+        Cs = C @ s
+        H = x * Cs - C @ (x * s) + b * (x - self.xc) + hc
+        Hp = b + Cs
         return s, b, A3, A5, H, Hp
 
 
@@ -441,7 +496,7 @@ def _retraction(prob, Hp, A3, A5):
     """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored by its WKB envelope."""
     grid, L, xs = prob.grid, prob.L, prob.xs
     x, w = grid.nodes, grid.weights
-    W = prob.res.layout(prob.xc)[1]
+    W = prob.W
     inner = x < xs
     tot = w[inner] @ Hp[inner] ** 2
     if prob.res.sponge > 0:
@@ -475,12 +530,15 @@ def _result(prob: _Problem, X, hc, alpha, xc):
     xm = _first_minimum(grid, Hp, s, xc)
     Hm = float((grid.interp_matrix([xm]) @ H)[0]) if np.isfinite(xm) else float("nan")
     C, beta = _envelope_fit(x, grid.weights, Hp, prob.xs, xc)
-    return SimilarityResult(alpha=float(alpha), xi_c=float(xc), xi_m=xm, H_min=Hm,
+    out = SimilarityResult(alpha=float(alpha), xi_c=float(xc), xi_m=xm, H_min=Hm,
                             H_prime_0=float(b), retraction_wrap=float(wrap),
                             retraction_noslip=float(noslip), tail_A3=float(A3),
                             tail_A5=float(A5), osc_amplitude=C, osc_exponent=beta,
                             L=float(prob.L), n_nodes=grid.n, xi=x.copy(), H=H.copy(),
                             H_prime=Hp.copy())
+    un = prob.unit
+    out._unit_spec = (un.grid.breaks.copy(), un.cu, un.us, un.uW, un.uL)  # see problem_of
+    return out
 
 
 # ----------------------------------------------------------------------------------------------
@@ -564,6 +622,50 @@ def _bracketed_root(residual, a, b, xtol, alpha):
     return optimize.brentq(residual, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps, maxiter=60)
 
 
+def _secant_root(residual, x1, f1, x2, xtol, lo, hi, maxit=12):
+    """Secant iteration on a smooth, nearly linear residual; ``None`` if it leaves [lo, hi]."""
+    f2 = residual(x2)
+    for _ in range(maxit):
+        if not (np.isfinite(f1) and np.isfinite(f2)) or f2 == f1:
+            return None if f2 != 0 else x2
+        x3 = x2 - f2 * (x2 - x1) / (f2 - f1)
+        if not (lo <= x3 <= hi):
+            return None
+        x1, f1, x2 = x2, f2, x3
+        if abs(x2 - x1) < xtol:
+            return x2
+        f2 = residual(x2)
+    return None
+
+
+def _contact_root(alpha, res, lx0, lo, hi, xtol, npan=None):
+    """Root in ``log xi_c`` of the slope residual on one grid (fixed in ``u = xi/xi_c0``).
+
+    The grid and its kernels are built once for ``xi_c0 = exp(lx0)``; each trial only rescales
+    and refactors (see :class:`_Unit`). Secant from ``lx0`` (the residual
+    ``log alpha(xi_c) - log alpha`` is smooth and nearly linear in ``log xi_c``, slope ~ 2),
+    bracketed Brent as fallback. Returns ``(lx, problem at lx)``.
+    """
+    xc0 = math.exp(lx0)
+    unit = _unit_for(xc0, npan or _count_panels(xc0, res), res)
+    last = {}
+
+    def residual(lx):
+        prob = _Problem(math.exp(lx), 0, res, unit=unit)
+        last.clear()  # keep only the latest problem (dense matrices are large)
+        last[lx] = prob
+        a = _alpha_of(prob)
+        return math.log(a / alpha) if np.isfinite(a) else 50.0
+
+    f0 = residual(lx0)
+    lx = _secant_root(residual, lx0, f0, lx0 - f0 / 2.0, xtol, lo, hi)
+    if lx is None:
+        lx = _bracketed_root(residual, max(lo, lx0 - 0.05), min(hi, lx0 + 0.05), xtol, alpha)
+    if lx not in last:
+        residual(lx)
+    return lx, last[lx]
+
+
 def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False,
                  xtol: float = 1e-12) -> SimilarityResult:
     """Sphere of scaled radius ``alpha``: contact radius from the slope condition.
@@ -573,8 +675,10 @@ def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: b
     slope condition ``H'(xi_c) = xi_c/alpha`` with ``H(xi_c) = -1 + xi_c^2/(2 alpha)`` gives, in
     closed form, the ``alpha(xi_c)`` for which a trial ``xi_c`` is the contact radius. The root
     of ``log alpha(xi_c) - log alpha`` (the slope-matching residual in a nearly linear
-    variable) is bracketed from :func:`contact_guess` and found by Brent's method in
-    ``log xi_c``.
+    variable) is found in ``log xi_c`` in two stages, each on a grid fixed in ``u = xi/xi_c``
+    whose kernels are computed once (:class:`_Unit`): (1) on the cheap ``res.search()`` grid
+    built at :func:`contact_guess`, (2) on ``res`` built at the stage-1 root. Each stage is a
+    secant iteration (2-4 refactorisations) with a bracketed Brent fallback.
 
     Parameters
     ----------
@@ -599,54 +703,23 @@ def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: b
     if alpha == 0:
         return solve_point(res, estimate_error)
     g = contact_guess(alpha)
-    # the Wagner estimate is within ~1% for alpha >~ 5: a tighter first bracket saves solves
-    lo, hi = (0.85 * g, 1.12 * g) if alpha < 5 else (0.96 * g, 1.03 * g)
-
-    def make_residual(r):
-        # fixed panel count per alpha -> the discrete residual is continuous in xi_c
-        npan = _count_panels(1.05 * g, r)
-        cache = {}
-
-        def residual(lx):
-            prob = _Problem(math.exp(lx), npan, r)
-            cache.clear()  # keep only the latest problem (dense matrices are large)
-            cache[lx] = prob
-            a = _alpha_of(prob)
-            return math.log(a / alpha) if np.isfinite(a) else 50.0
-
-        return residual, cache
-
-    # 1) bracketed Brent search on a cheap discretisation
-    rc, _ = make_residual(res.search())
-    lx0 = _bracketed_root(rc, math.log(lo), math.log(hi), 1e-9, alpha)
-    # 2) polish on the requested discretisation: secant steps from the coarse root (the
-    #    residual is smooth and nearly linear in log xi_c); Brent in a bracket as fallback
-    rf, cache = make_residual(res)
-    x1, f1 = lx0, rf(lx0)
-    x2 = x1 - f1 / 1.5
-    f2 = rf(x2)
-    lx = x2
-    for _ in range(6):
-        if abs(f2) < 1e-14 or f2 == f1:
-            lx = x2
-            break
-        x3 = x2 - f2 * (x2 - x1) / (f2 - f1)
-        x1, f1, x2 = x2, f2, x3
-        f2 = rf(x2)
-        lx = x2
-        if abs(x2 - x1) < xtol:
-            break
-    else:
-        lx = _bracketed_root(rf, lx0 - 0.01, lx0 + 0.01, xtol, alpha)
-    if abs(lx - lx0) > 0.05 or not np.isfinite(f2):
-        lx = _bracketed_root(rf, math.log(lo), math.log(hi), xtol, alpha)
-    prob = cache.get(lx) or (rf(lx), cache[lx])[1]
+    lo, hi = math.log(0.6 * g), math.log(1.5 * g)
+    lx1, _ = _contact_root(alpha, res.search(), math.log(g), lo, hi, 1e-9)
+    lx, prob = _contact_root(alpha, res, lx1, lo, hi, xtol,
+                             npan=_count_panels(1.05 * g, res))
     xc = prob.xc
     hc = -1.0 + xc * xc / (2 * alpha)
     out = _result(prob, prob.combine(hc, 1.0), hc, alpha, xc)
     if estimate_error:
         _attach_error(out, solve_sphere(alpha, res.coarser(), xtol=xtol))
     return out
+
+
+def problem_of(result: SimilarityResult, res: Resolution) -> _Problem:
+    """Rebuild the discrete problem that produced ``result`` (same grid), for post-processing
+    such as the first correction. ``res`` must be the resolution of that solve."""
+    u = result._unit_spec
+    return _Problem(result.xi_c, 0, res, unit=_Unit(*u, res))
 
 
 def solve(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False):
