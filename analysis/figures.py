@@ -1,7 +1,7 @@
 """The study's figures and their numbers, from run files.
 
     python analysis/figures.py --coarsening RUN.h5 [--experiment RUN.h5]
-        [--universality A.h5 B.h5 ...] [--error-bar 1e-3] [--t-fit 1e3] --out DIR
+        [--universality A.h5 B.h5 ...] [--error-bar 1e-3 | --error-budget FILE] [--t-fit 1e3] --out DIR
 
 Writes DIR/*.png and DIR/figures.json:
   kstar.png         k* t^(2/5) against log10(log10 t), and k* against t with the t^(-2/5) line
@@ -45,6 +45,36 @@ def mid_times(s):
     return np.concatenate(([t[0]], 0.5 * (t[:-1] + t[1:])))
 
 
+class ErrorBars:
+    """Relative numerical error of k* t^(2/5) and P t^(4/5) as functions of t: a constant, or a
+    budget from the remeshing study (analysis/remesh_study.py budget: at each decade the largest
+    change under halved spacing, doubled band, halved step and twice as many remeshes),
+    interpolated linearly in log10 t, held constant beyond its ends, never below ``floor`` (the
+    remeshed run's agreement with brute force at t <= 300, 7e-5)."""
+
+    def __init__(self, constant=None, budget=None, floor=7e-5):
+        self.constant, self.floor = constant, floor
+        self.table = json.loads(Path(budget).read_text()) if budget else None
+
+    def _rel(self, key, t):
+        t = np.asarray(t, float)
+        if self.table is None:
+            return np.full(t.shape, float(self.constant))
+        x = np.log10(np.asarray(self.table["t"], float))
+        return np.maximum(np.interp(np.log10(t), x, np.asarray(self.table[key], float)), self.floor)
+
+    def kstar(self, t):
+        return self._rel("kstar", t)
+
+    def P(self, t):
+        return self._rel("P", t)
+
+    def describe(self):
+        if self.table is None:
+            return {"relative": self.constant}
+        return {"budget": self.table, "floor": self.floor}
+
+
 def at_decades(s, rel_err):
     t = s["t"]
     out = []
@@ -54,8 +84,9 @@ def at_decades(s, rel_err):
         i = int(np.argmin(np.abs(np.log10(np.maximum(t, 1e-300)) - d)))
         ks = s["kstar"][i] * t[i] ** 0.4
         ps = s["P_mean"][i] * mid_times(s)[i] ** 0.8
-        out.append({"t": float(t[i]), "kstar_t25": float(ks), "kstar_t25_err": float(abs(ks) * rel_err),
-                    "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err)})
+        out.append({"t": float(t[i]), "kstar_t25": float(ks),
+                    "kstar_t25_err": float(abs(ks) * rel_err.kstar(t[i])),
+                    "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err.P(t[i]))})
     return out
 
 
@@ -135,18 +166,31 @@ def fig_conservation(s, path):
 
 
 def fig_universality(files, path):
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    """Left: k* t^(2/5) of every run; right: its relative difference from the first run (the
+    paper set-up) at the same t: a spread that shrinks at late times is a drift that forgets
+    the initial spectrum."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    first = read_series(files[0])
+    m0 = first["t"] > 1.0
+    ref_t, ref = first["t"][m0], first["kstar"][m0] * first["t"][m0] ** 0.4
     for f in files:
         s = read_series(f)
         m = s["t"] > 1.0
-        ax.plot(np.log10(np.log10(s["t"][m])), s["kstar"][m] * s["t"][m] ** 0.4, label=Path(f).stem)
+        x, y = s["t"][m], s["kstar"][m] * s["t"][m] ** 0.4
+        ax.plot(np.log10(np.log10(x)), y, label=Path(f).stem)
+        if f != files[0]:
+            r = np.interp(np.log(x), np.log(ref_t), ref)
+            bx.plot(np.log10(np.log10(x)), y / r - 1, label=Path(f).stem)
     ax.set_xlabel("log10(log10 t)")
     ax.set_ylabel("k* t^(2/5)")
     lo, hi = ax.get_ylim()
-    first = read_series(files[0])
-    ref = first["kstar"][first["t"] > 1.0] * first["t"][first["t"] > 1.0] ** 0.4
     ax.set_ylim(max(lo, 0.8 * ref.min()), min(hi, 1.25 * ref.max()))  # a run that blows up leaves the frame
     ax.legend(fontsize=8)
+    bx.axhline(0.0, color="k", lw=0.5)
+    bx.set_ylim(-0.15, 0.15)
+    bx.set_xlabel("log10(log10 t)")
+    bx.set_ylabel(f"k* t^(2/5) / ({Path(files[0]).stem}) - 1")
+    bx.legend(fontsize=8)
     _save(fig, path)
 
 
@@ -161,7 +205,8 @@ def verdicts(s, t_fit, rel_err):
         if m.sum() < 4:
             out[key] = "not enough late-time points"
             continue
-        v = drift_test(tt[m], y[m], rel_err * np.abs(y[m]), gamma=gamma)
+        rel = rel_err.kstar(tt[m]) if key == "kstar" else rel_err.P(tt[m])
+        v = drift_test(tt[m], y[m], rel * np.abs(y[m]), gamma=gamma)
         out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
                     "akaike_weights": v.akaike_weights,
                     "fits": {k: {"params": f.params, "errors": f.errors, "chi2": f.chi2,
@@ -175,7 +220,9 @@ def main():
     ap.add_argument("--experiment")
     ap.add_argument("--universality", nargs="*", default=[])
     ap.add_argument("--error-bar", type=float, default=1e-3,
-                    help="relative numerical error of k* and P_mean (from the convergence study)")
+                    help="constant relative numerical error of k* and P_mean (without --error-budget)")
+    ap.add_argument("--error-budget", default=None,
+                    help="JSON of per-decade relative errors (analysis/remesh_study.py budget)")
     ap.add_argument("--t-fit", type=float, default=1e3, help="fit the drift over t >= this")
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
@@ -186,20 +233,21 @@ def main():
     fig_multiplier(s, out / "multiplier.png")
     fig_spectra(read_spectra(args.coarsening), out / "spectra.png")
     fig_conservation(s, out / "conservation.png")
-    numbers = {"coarsening": args.coarsening, "error_bar": args.error_bar,
-               "decades": at_decades(s, args.error_bar),
-               "drift": verdicts(s, args.t_fit, args.error_bar)}
+    err = ErrorBars(args.error_bar, args.error_budget)
+    numbers = {"coarsening": args.coarsening, "error_bar": err.describe(),
+               "decades": at_decades(s, err),
+               "drift": verdicts(s, args.t_fit, err)}
     if args.experiment:
         e = read_series(args.experiment)
         fig_wavelength(e, out / "wavelength.png")
-        numbers["experiment_decades"] = at_decades(e, args.error_bar)
+        numbers["experiment_decades"] = at_decades(e, err)
     if args.universality:
         fig_universality([args.coarsening, *args.universality], out / "universality.png")
         numbers["universality"] = {}
         for f in args.universality:
             u = read_series(f)
-            numbers["universality"][f] = {"decades": at_decades(u, args.error_bar),
-                                          "drift": verdicts(u, args.t_fit, args.error_bar)}
+            numbers["universality"][f] = {"decades": at_decades(u, err),
+                                          "drift": verdicts(u, args.t_fit, err)}
     (out / "figures.json").write_text(json.dumps(numbers, indent=1))
     for d in numbers["decades"]:
         print(f"t = {d['t']:<10.3g} k* t^(2/5) = {d['kstar_t25']:.5f} +- {d['kstar_t25_err']:.1e}   "

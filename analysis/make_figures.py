@@ -5,9 +5,11 @@
 Runs (each to study_out/<name>.h5; finished ones are skipped, unfinished ones resumed):
   coarsening   runs/paper_coarsening.toml   n = 0 to t = 1e10 with remeshing
   experiment   runs/paper_experiment.toml   n = 3/2 to t = 100
-  universality runs/universality.toml       other initial cut-offs, the source's procedure
-then analysis/figures.py writes study_out/figures/*.png and figures.json. The default error
-bar is the remeshing study's late-time sensitivity of k* t^(2/5) (1.6e-4, rounded up).
+  universality runs/universality.toml       other initial cut-offs, seeded random phases, the
+                                            source's procedure
+  continued    runs/experiment_remeshed.toml then runs/continued.toml (n = 3/2 to 100, then n = 0)
+then analysis/figures.py writes study_out/figures/*.png and figures.json. Error bars: per decade
+from --error-budget (analysis/remesh_study.py budget), else the constant --error-bar (2e-4).
 """
 
 from __future__ import annotations
@@ -28,20 +30,34 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "study_out"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--error-bar", type=float, default=2e-4)
+    ap.add_argument("--error-budget", default=None,
+                    help="per-decade error bars (analysis/remesh_study.py budget), instead of --error-bar")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     runs = [SweepRun(name, load_config(ROOT / "runs" / cfg).canonical_json(), str(out / f"{name}.h5"))
             for name, cfg in (("coarsening", "paper_coarsening.toml"),
                               ("experiment", "paper_experiment.toml"))]
+    runs.append(SweepRun("experiment_remeshed", load_config(ROOT / "runs" / "experiment_remeshed.toml")
+                         .canonical_json(), str(out / "experiment_remeshed.h5")))
     univ, _ = load_sweep(ROOT / "runs" / "universality.toml")
     runs += [SweepRun(r.name, r.config_json, str(out / "universality" / f"{r.name}.h5")) for r in univ]
     for run, what in run_sweep(runs, workers=args.workers):
         print(f"{run.name:20s} {what}", flush=True)
-    others = [r.out for r in runs[2:] if r.name != "k_cut-15.0"]
+    # the second stage needs the first one's file (runs/continued.toml reads ../study_out/...)
+    cont = load_config(ROOT / "runs" / "continued.toml")
+    stage1 = Path(cont.initial.file).resolve()
+    if stage1 != (out / "experiment_remeshed.h5").resolve():
+        raise SystemExit(f"runs/continued.toml continues {stage1}, not {out / 'experiment_remeshed.h5'}")
+    second = [SweepRun("continued", cont.canonical_json(), str(out / "universality" / "continued.h5"))]
+    for run, what in run_sweep(second, workers=1):
+        print(f"{run.name:20s} {what}", flush=True)
+    others = [r.out for r in runs[3:] if r.name != "k_cut-15.0"] + [second[0].out]
     cmd = [sys.executable, str(ROOT / "analysis" / "figures.py"), "--coarsening", runs[0].out,
            "--experiment", runs[1].out, "--universality", *others,
            "--error-bar", str(args.error_bar), "--out", str(out / "figures")]
+    if args.error_budget:
+        cmd += ["--error-budget", args.error_budget]
     print(" ".join(cmd), flush=True)
     subprocess.run(cmd, check=True)
 

@@ -9,6 +9,8 @@ Subcommands (outputs under /work/remesh_out by default):
         k* and running-mean P of every remeshed run against the references at t = 10, 100, 300, 1000
     python analysis/remesh_study.py late
         the late-time sensitivity table k* t^(2/5), P t^(4/5) at t = 1e4 .. 1e10 and wall time per decade
+    python analysis/remesh_study.py budget [--out FILE]
+        from it, per-decade error bars (largest change under the four refinements) for the figures
 """
 
 from __future__ import annotations
@@ -162,10 +164,14 @@ VARIANTS = {
 }
 
 
+DECADES = tuple(10.0 ** m for m in range(0, 11))
+REFINEMENTS = ("spacing/2", "band x2", "step/2", "remesh x2")
+
+
 def late_row(out):
     t, ks, P = out["t"], out["kstar"], out["P"]
     row = {}
-    for tl in LATE_TIMES:
+    for tl in sorted(set(LATE_TIMES) | set(DECADES)):
         if t[-1] < tl * 0.999:
             continue
         row[f"kt_{tl:g}"] = at(t, ks, tl) * tl ** 0.4
@@ -237,6 +243,28 @@ def print_late(res):
         print(line)
 
 
+def error_budget(res, path):
+    """Per-time relative error bars of k* t^(2/5) and P t^(4/5): at each decade the largest change
+    from the baseline under the refinements (spacing/2, band x2, step/2, remesh x2). Written as
+    JSON {t, kstar, P} for analysis/figures.py --error-budget."""
+    base = res["baseline"]
+    ts, ek, eP = [], [], []
+    for tl in DECADES:
+        key = f"{tl:g}"
+        if f"kt_{key}" not in base or not all(f"kt_{key}" in res.get(v, {}) for v in REFINEMENTS):
+            continue
+        ts.append(tl)
+        ek.append(max(abs(res[v][f"kt_{key}"] / base[f"kt_{key}"] - 1) for v in REFINEMENTS))
+        eP.append(max(abs(res[v][f"Pt_{key}"] / base[f"Pt_{key}"] - 1) for v in REFINEMENTS))
+    Path(path).write_text(json.dumps({"t": ts, "kstar": ek, "P": eP, "from": list(REFINEMENTS)}, indent=1))
+    for t_, a, b in zip(ts, ek, eP):
+        print(f"t = {t_:<8g} rel. error k* t^(2/5) {a:.1e}   P t^(4/5) {b:.1e}")
+
+
+def cmd_budget(args):
+    error_budget(json.loads((OUT / "late.json").read_text()), args.out)
+
+
 def cmd_show(args):
     path = OUT / "late.json"
     print_late(json.loads(path.read_text()))
@@ -262,6 +290,9 @@ def main(argv=None):
     lt.add_argument("--treatment", default="adiabatic")
     lt.add_argument("--variants", default=None, help="comma list from " + ",".join(VARIANTS) + ",schedule")
     lt.set_defaults(func=cmd_late)
+    eb = sub.add_parser("budget", help="per-decade error bars from the late study -> JSON")
+    eb.add_argument("--out", default=str(OUT / "error_budget.json"))
+    eb.set_defaults(func=cmd_budget)
     sh = sub.add_parser("show")
     sh.set_defaults(func=cmd_show)
     args = p.parse_args(argv)
