@@ -412,6 +412,16 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
     return st
 
 
+def onto_rate(grid: ModeGrid, a, v, rate: float) -> float:
+    """Correct v in place along the constraint force k^3 a so that sum w k^2 a a' = rate / 2
+    (the derivative of (A2)); returns the coefficient removed."""
+    q2 = grid.w * grid.k ** 2
+    k3a = grid.k ** 3 * a
+    beta = (float(np.dot(q2, a * v)) - 0.5 * rate) / float(np.dot(q2, k3a * a))
+    v -= beta * k3a
+    return beta
+
+
 def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshParams) -> BandState:
     """A state on an arbitrary grid (a file's, a fixed-grid run's) for an immediate remesh."""
     from coarsen.modes import initial
@@ -441,11 +451,7 @@ def continued(state: BandState, constraint: Constraint, t0: float, rest: bool = 
     st.emom *= s2
     st.out_wJ *= s2
     st.S_frozen *= s2
-    target = EffectiveConstraint(constraint).bind(st)
-    q2 = st.grid.w * st.grid.k ** 2
-    k3a = st.grid.k ** 3 * st.a
-    beta = (float(np.dot(q2, st.a * st.v)) - 0.5 * target.rate(t0)) / float(np.dot(q2, k3a * st.a))
-    st.v -= beta * k3a
+    onto_rate(st.grid, st.a, st.v, EffectiveConstraint(constraint).bind(st).rate(t0))
     st.t_start, st.step, st.work, st.P_integral = t0, 0, 0.0, 0.0
     st.kappa_top = 0.0  # the band's similarity scale restarts with the new law
     st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
@@ -637,10 +643,8 @@ class Remesher:
         sc = math.sqrt(Cb / diagnostics.constraint_value(grid, new.a))
         new.a *= sc
         new.v *= sc
-        q2 = grid.w * grid.k ** 2
-        k3a = grid.k ** 3 * new.a
-        beta = (float(np.dot(q2, new.a * new.v)) - 0.5 * target.rate(t)) / float(np.dot(q2, k3a * new.a))
-        new.v -= beta * k3a
+        beta = onto_rate(grid, new.a, new.v, target.rate(t))
+        q2, k3a = grid.w * grid.k ** 2, grid.k ** 3 * new.a
         S_mean_moved = share_exact(k_old[sel], wJ, Pref)
         new._transfer_info = dict(scale_minus_1=sc - 1.0,
                                   projection=beta * math.sqrt(float(np.dot(q2, k3a * k3a)) / max(float(np.dot(q2, new.v * new.v)), 1e-300)),
@@ -658,10 +662,7 @@ class Remesher:
         sc = math.sqrt(C / diagnostics.constraint_value(grid, a_n))
         a_n *= sc
         v_n *= sc
-        q2 = grid.w * grid.k ** 2
-        k3a = grid.k ** 3 * a_n
-        beta = (float(np.dot(q2, a_n * v_n)) - 0.5 * base.rate(t)) / float(np.dot(q2, k3a * a_n))
-        v_n -= beta * k3a
+        beta = onto_rate(grid, a_n, v_n, base.rate(t))
         P = diagnostics.multiplier_index_reduced(grid, a_n, v_n, base, t)
         new = BandState(grid, a_n, v_n, t_start=t, h=self.params.h_omega / K ** 2.5, step=0, P=P,
                         work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=P, tau=0.0,
