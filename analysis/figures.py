@@ -173,14 +173,15 @@ def fig_universality(files, path):
     first = read_series(files[0])
     m0 = first["t"] > 1.0
     ref_t, ref = first["t"][m0], first["kstar"][m0] * first["t"][m0] ** 0.4
-    for f in files:
+    for i, f in enumerate(files):
         s = read_series(f)
         m = s["t"] > 1.0
         x, y = s["t"][m], s["kstar"][m] * s["t"][m] ** 0.4
-        ax.plot(np.log10(np.log10(x)), y, label=Path(f).stem)
-        if f != files[0]:
+        color = f"C{i % 10}"
+        ax.plot(np.log10(np.log10(x)), y, color=color, label=Path(f).stem)
+        if i > 0:
             r = np.interp(np.log(x), np.log(ref_t), ref)
-            bx.plot(np.log10(np.log10(x)), y / r - 1, label=Path(f).stem)
+            bx.plot(np.log10(np.log10(x)), y / r - 1, color=color, label=Path(f).stem)
     ax.set_xlabel("log10(log10 t)")
     ax.set_ylabel("k* t^(2/5)")
     lo, hi = ax.get_ylim()
@@ -192,6 +193,27 @@ def fig_universality(files, path):
     bx.set_ylabel(f"k* t^(2/5) / ({Path(files[0]).stem}) - 1")
     bx.legend(fontsize=8)
     _save(fig, path)
+
+
+def spread(numbers):
+    """At each decade reached by every model run (the source's schedule, a numerical artefact,
+    left out), the relative spread (max - min) / median of k* t^(2/5) over the initial spectra:
+    a spread that falls towards the error bar is a drift that forgets its start."""
+    runs = {numbers["coarsening"]: numbers["decades"]}
+    runs.update({f: u["decades"] for f, u in numbers["universality"].items() if "schedule" not in Path(f).stem})
+    by_t = {}
+    for f, decs in runs.items():
+        for d in decs:
+            by_t.setdefault(round(np.log10(d["t"])), {})[Path(f).stem] = d["kstar_t25"]
+    out = []
+    for m, vals in sorted(by_t.items()):
+        if len(vals) < len(runs):
+            continue
+        v = np.array(list(vals.values()))
+        out.append({"t": 10.0 ** m, "min": float(v.min()), "max": float(v.max()),
+                    "relative_spread": float((v.max() - v.min()) / np.median(v)),
+                    "runs": vals})
+    return out
 
 
 def verdicts(s, t_fit, rel_err):
@@ -208,6 +230,7 @@ def verdicts(s, t_fit, rel_err):
         rel = rel_err.kstar(tt[m]) if key == "kstar" else rel_err.P(tt[m])
         v = drift_test(tt[m], y[m], rel * np.abs(y[m]), gamma=gamma)
         out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
+                    "best_fits_error_bars": v.best_fits_error_bars,
                     "akaike_weights": v.akaike_weights,
                     "fits": {k: {"params": f.params, "errors": f.errors, "chi2": f.chi2,
                                  "aic": f.aic, "bic": f.bic} for k, f in v.fits.items()}}
@@ -248,7 +271,11 @@ def main():
             u = read_series(f)
             numbers["universality"][f] = {"decades": at_decades(u, err),
                                           "drift": verdicts(u, args.t_fit, err)}
+        numbers["universality_spread"] = spread(numbers)
     (out / "figures.json").write_text(json.dumps(numbers, indent=1))
+    for d in numbers.get("universality_spread", []):
+        print(f"t = {d['t']:<8.0e} k* t^(2/5) over {len(d['runs'])} initial spectra: "
+              f"{d['min']:.4f} .. {d['max']:.4f}, spread {d['relative_spread']:.2%}")
     for d in numbers["decades"]:
         print(f"t = {d['t']:<10.3g} k* t^(2/5) = {d['kstar_t25']:.5f} +- {d['kstar_t25_err']:.1e}   "
               f"P_mean t^(4/5) = {d['P_mean_t45']:.5f}")

@@ -90,6 +90,7 @@ class Verdict:
     constant_p_value: float
     fits: dict
     summary: str
+    best_fits_error_bars: bool = True  # the best law's chi2 p-value >= alpha
 
 
 def drift_test(t, y, sigma, gamma: float = 0.4, alpha: float = 0.01) -> Verdict:
@@ -109,4 +110,11 @@ def drift_test(t, y, sigma, gamma: float = 0.4, alpha: float = 0.01) -> Verdict:
         ps = ", ".join(f"{k} = {v:.4g} +- {fb.errors[k]:.2g}" for k, v in fb.params.items())
         summary = (f"drift: constant law rejected (chi2 p = {pc:.2g}); best {best} ({ps}), "
                    f"Akaike weight {weights[best]:.2f}")
-    return Verdict(self_similar, best, weights, pc, fits, summary)
+    adequate = bool(fits[best].p_value >= alpha)
+    if not adequate:
+        # the ranking then says which law misses least, not that it is the law; its parameter
+        # errors (from the error bars alone) understate the uncertainty
+        dof = fits[best].n - fits[best].p
+        summary += (f"; but no candidate fits within the error bars (best chi2/dof = "
+                    f"{fits[best].chi2 / max(dof, 1):.3g})")
+    return Verdict(self_similar, best, weights, pc, fits, summary, adequate)

@@ -60,3 +60,16 @@ def test_bad_input():
         fit_laws([1, 2, 3, 4], [1, 1, 1, 1], 0.1)
     with pytest.raises(ValueError):
         fit_laws(T, np.ones_like(T), 0.0)
+
+
+def test_flags_a_law_outside_the_candidates():
+    """A drift of a form none of the laws has (A + B / log10 t) is still detected, but the
+    verdict says no candidate fits within the error bars; a candidate law's own series passes."""
+    sig = 1e-4
+    rng = np.random.default_rng(7)
+    y = 2.6 - 3.0 / np.log10(T) + rng.normal(0, sig, T.size)
+    v = drift_test(T, y, sig)
+    assert not v.self_similar and not v.best_fits_error_bars
+    assert "no candidate fits" in v.summary
+    y = 1.2 * np.log(T) ** 0.25 + rng.normal(0, sig, T.size)
+    assert drift_test(T, y, sig).best_fits_error_bars
