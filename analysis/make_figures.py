@@ -30,8 +30,9 @@ def main():
     ap.add_argument("--out", default=str(ROOT / "study_out"))
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--error-bar", type=float, default=2e-4)
-    ap.add_argument("--error-budget", default=None,
-                    help="per-decade error bars (analysis/remesh_study.py budget), instead of --error-bar")
+    ap.add_argument("--error-budget", default=str(ROOT / "study_out" / "remesh" / "error_budget.json"),
+                    help="per-decade error bars (analysis/remesh_study.py late, then budget); "
+                         "--error-bar is used when this file does not exist")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -56,7 +57,7 @@ def main():
     cmd = [sys.executable, str(ROOT / "analysis" / "figures.py"), "--coarsening", runs[0].out,
            "--experiment", runs[1].out, "--universality", *others,
            "--error-bar", str(args.error_bar), "--out", str(out / "figures")]
-    if args.error_budget:
+    if args.error_budget and Path(args.error_budget).exists():
         cmd += ["--error-budget", args.error_budget]
     print(" ".join(cmd), flush=True)
     subprocess.run(cmd, check=True)

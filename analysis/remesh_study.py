@@ -1,6 +1,6 @@
 """Issue 3 study: remeshed runs of the paper set-up against brute force, and late-time sensitivity.
 
-Subcommands (outputs under /work/remesh_out by default):
+Subcommands (outputs under study_out/remesh/ of the repository):
 
     python analysis/remesh_study.py brute --dk 3200 --t-end 1000 [--n 0]
         brute-force reference on the uniform engine grid dk = 1/DK (k <= 15), densely sampled P, k*
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-OUT = Path("/work/remesh_out")
+OUT = Path(__file__).resolve().parent.parent / "study_out" / "remesh"
 CHECK_TIMES = (10.0, 100.0, 300.0, 1000.0)
 
 
