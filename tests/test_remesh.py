@@ -21,6 +21,25 @@ def _small_params(**kw):
     return R.RemeshParams(**base)
 
 
+class Rows(list):
+    """A runner handler that keeps the output rows and fails the test on a numerical failure."""
+
+    def on_output(self, s, row, sp):
+        self.append(row)
+
+    def after_output(self, *a):
+        pass
+
+    def on_remesh(self, *a):
+        pass
+
+    def on_failure(self, s, m):
+        raise AssertionError(m)
+
+    def on_finish(self, s):
+        pass
+
+
 def _state_at(params, t):
     c = Constraint()
     st = R.initial_band_state(params, c)
@@ -134,25 +153,8 @@ def test_runner_integration_from_config():
     rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200})
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
-    rows = []
-
-    class H:
-        def on_output(self, s, row, sp):
-            rows.append(row)
-
-        def after_output(self, *a):
-            pass
-
-        def on_remesh(self, *a):
-            pass
-
-        def on_failure(self, s, m):
-            raise AssertionError(m)
-
-        def on_finish(self, s):
-            pass
-
-    st = runner.run(st, rem.constraint, times, spectra, handlers=[H()], remesher=rem,
+    rows = Rows()
+    st = runner.run(st, rem.constraint, times, spectra, handlers=[rows], remesher=rem,
                     stepper_factory=rem.stepper_factory)
     assert len(rem.log) >= 3 and st.t == pytest.approx(30.0, rel=1e-3)
     assert max(r["constraint_residual"] for r in rows) < 1e-12
@@ -228,25 +230,8 @@ def test_remeshed_random_phase_run_matches_brute_force():
         eng = Engine(cfg)
         st = eng.initial_state()
         times, spectra = output_times(0.0, 12.0, 0.01, 40, 0)
-        rows = []
-
-        class H:
-            def on_output(self, s, row, sp):
-                rows.append(row)
-
-            def after_output(self, *a):
-                pass
-
-            def on_remesh(self, *a):
-                pass
-
-            def on_failure(self, s, m):
-                raise AssertionError(m)
-
-            def on_finish(self, s):
-                pass
-
-        runner.run(st, eng.constraint, times, spectra, handlers=[H()], remesher=eng.remesher,
+        rows = Rows()
+        runner.run(st, eng.constraint, times, spectra, handlers=[rows], remesher=eng.remesher,
                    stepper_factory=eng.stepper_factory)
         res[name] = rows[-1]
     assert abs(res["remesh"]["kstar"] / res["brute"]["kstar"] - 1) < 1e-3
