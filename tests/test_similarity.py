@@ -8,6 +8,7 @@ problem, the finite-difference cross-check).
 
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -35,27 +36,69 @@ def _rel(a, b):
 
 
 # ---------------------------------------------------------------------------------------------
-# refinement study (point impactor): two resolutions x two truncations
+# refinement studies: two resolutions x two truncations (point impactor and alpha = 100)
 # ---------------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def refinement():
+FINE = dict(p=20, ppw=0.9)  # 25% more nodes per panel, 12% more panels per wavelength
+LONG = dict(waves=55, sponge_waves=40, far=6.5)  # longer wave zone, layer and far zone
+
+
+def _four(alpha):
     out = {}
-    for res_name, kw in (("base", {}), ("fine", dict(p=20, ppw=0.8))):
-        for trunc_name, xs in (("short", 6.0), ("long", 7.0)):
-            out[res_name, trunc_name] = solve_point(Resolution(xs_point=xs, **kw))
+    for res_name, kw in (("base", {}), ("fine", FINE)):
+        for trunc_name, kt in (("short", {}), ("long", LONG)):
+            out[res_name, trunc_name] = solve(alpha, Resolution(**kw, **kt))
     return out
 
 
+@pytest.fixture(scope="module")
+def refinement():
+    return _four(0.0)
+
+
+@pytest.fixture(scope="module")
+def refinement_large():
+    return _four(100.0)
+
+
+def _spread(runs, key):
+    vals = np.array([getattr(r, key) for r in runs.values()])
+    return (vals.max() - vals.min()) / abs(vals.mean())
+
+
 @pytest.mark.parametrize("key", ["xi_m", "retraction_noslip", "H_prime_0"])
-def test_point_refinement_five_digits(refinement, key):
-    vals = np.array([getattr(r, key) for r in refinement.values()])
-    spread = (vals.max() - vals.min()) / abs(vals.mean())
-    assert spread < 5e-6, (key, vals)
+def test_point_refinement_six_digits(refinement, key):
+    assert _spread(refinement, key) < 1e-6, [getattr(r, key) for r in refinement.values()]
 
 
-def test_point_truncation_actually_changes_the_grid(refinement):
-    # the four set-ups differ (different node counts / truncation radius)
-    assert len({(r.n_nodes, round(r.L, 6)) for r in refinement.values()}) == 4
+@pytest.mark.parametrize("key", ["xi_c", "xi_m", "retraction_wrap", "retraction_noslip"])
+def test_large_alpha_refinement_five_digits(refinement_large, key):
+    # alpha = 100 (xi_c ~ 17): the old relative layout (two-term tail at L ~ 1.1 xi_c) was off
+    # by 3% in xi_c here and moved by 1% with the truncation
+    assert _spread(refinement_large, key) < 1e-5, [getattr(r, key)
+                                                    for r in refinement_large.values()]
+
+
+@pytest.mark.parametrize("runs", ["refinement", "refinement_large"])
+def test_refinement_actually_changes_the_grid(runs, request):
+    # the four set-ups differ (node counts and truncation radius)
+    rs = request.getfixturevalue(runs).values()
+    assert len({(r.n_nodes, round(r.L, 6)) for r in rs}) == 4
+    assert max(r.L for r in rs) > 1.3 * min(r.L for r in rs)
+
+
+def test_error_estimate_is_small_and_nonzero():
+    r = solve(50.0, estimate_error=True)
+    for k in ("xi_c", "xi_m", "retraction_wrap"):
+        rel = r.error_estimate[k] / abs(getattr(r, k))
+        assert 0 < rel < 1e-5, (k, rel)
+
+
+def test_one_large_alpha_is_fast():
+    # the target is < 2 s per alpha; the limit here leaves room for a loaded machine
+    # (process time; the old layout took ~65 s at alpha = 100)
+    t = time.process_time()
+    solve(100.0)
+    assert time.process_time() - t < 6.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -64,13 +107,16 @@ def test_point_truncation_actually_changes_the_grid(refinement):
 def test_tail_multipole_relation(point):
     # integrating (B4) gives int f xi dxi = -(2/3) H'(0); the dipole far field then gives
     # H ~ A3 xi^-3 with A3 = -(2/5) int f xi dxi = (4/15) H'(0)
-    assert _rel(point.tail_A3, 4.0 / 15.0 * point.H_prime_0) < 3e-4
+    assert _rel(point.tail_A3, 4.0 / 15.0 * point.H_prime_0) < 1e-5
 
 
-def test_oscillation_envelope_wkb(point):
-    # WKB (energy flux along rays xi ~ t^(1/4)): |H_osc| ~ C xi^(-13/2)
+def test_oscillation_envelope_wkb(point, refinement_large):
+    # WKB (energy flux along rays xi ~ t^(1/4)): |H_osc| ~ C xi^(-13/2); the corrections are
+    # O(1/(kappa xi)) = O(4 xi^-4): visible at the point impactor (xi ~ 6), tiny at xi ~ 17
     assert abs(point.osc_exponent - 6.5) < 0.3
     assert point.osc_amplitude > 0
+    big = refinement_large["base", "short"]
+    assert abs(big.osc_exponent - 6.5) < 0.01
 
 
 def test_point_shape(point):
@@ -106,13 +152,15 @@ def test_wagner_constant_derivation():
 
 
 def test_alpha_to_infinity_trend_to_wagner():
+    # xi_c / sqrt(3 alpha) -> 1 monotonically; the deviation (tension acts in a contact
+    # boundary layer of width ~ 4/xi_c^3, the wave zone) falls like alpha^-(1.5..2)
     k = wagner_contact_constant()
-    dev = []
-    for a in (5.0, 10.0):
-        r = solve_sphere(a)
-        dev.append(abs(r.xi_c / (k * math.sqrt(a)) - 1))
-    assert dev[1] < dev[0]
-    assert dev[1] < 6e-3
+    alphas = (10.0, 50.0, 100.0)
+    dev = [solve_sphere(a).xi_c / (k * math.sqrt(a)) - 1 for a in alphas]
+    assert all(d > 0 for d in dev) and dev[0] > dev[1] > dev[2]
+    assert dev[2] < 2e-4
+    slope = math.log(dev[2] / dev[1]) / math.log(alphas[2] / alphas[1])
+    assert -2.2 < slope < -1.3, slope
 
 
 # ---------------------------------------------------------------------------------------------
@@ -153,7 +201,7 @@ def test_cli_json_point():
     for k in ("alpha", "xi_c", "xi_m", "retraction_wrap", "retraction_noslip"):
         assert k in d
     assert d["xi_c"] == 0.0 and d["retraction_wrap"] == d["retraction_noslip"]
-    assert d["error_estimate"]["xi_m"] < 1e-4  # coarser set-up agrees
+    assert 0 < d["error_estimate"]["xi_m"] < 1e-6 * d["xi_m"]  # coarser set-up agrees
 
 
 def test_cli_text_point():
@@ -165,11 +213,12 @@ def test_cli_text_point():
 def test_sweep_writes_table_and_figure(tmp_path, point):
     from coarsen.similarity.command import _write_sweep, sweep_table
 
-    rows, results = sweep_table((0.02, -1.0), res=Resolution().search())
+    rows, results = sweep_table((0.02, -1.0))
     assert rows[0]["status"] == "ok" and rows[1]["status"].startswith("failed")
     csv, png = _write_sweep(rows, results + [point], str(tmp_path))
     lines = open(csv).read().splitlines()
     assert lines[0].startswith("alpha,xi_c,xi_m") and len(lines) == 3
+    assert 0 < rows[0]["rel_error_estimate"] < 1e-5
     assert (tmp_path / "similarity_sweep.png").stat().st_size > 1000
 
 

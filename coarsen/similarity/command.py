@@ -3,7 +3,8 @@
 What: a click command object ``similarity`` (wired into the main CLI elsewhere) that prints, for
 one scaled sphere radius ``--alpha`` (0 = point impactor), the contact radius, wavefront,
 retraction prefactors, tail fit and error estimate (``--json`` for one JSON object), or with
-``--sweep`` tabulates alpha over 0.01..100 and writes a CSV table and PNG figures to ``--out``.
+``--sweep`` tabulates alpha over 0.01..100 (each row with its error estimate against a coarser,
+shorter set-up) and writes a CSV table and PNG figures to ``--out``.
 
 Why separate: keeps the solver importable without click/matplotlib and gives the CLI one job.
 Bad input (alpha < 0, NaN, a failed root search) ends with a one-line message and exit code 2.
@@ -23,7 +24,8 @@ from .solve import Resolution, SimilarityError, solve
 
 SWEEP_ALPHAS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 CSV_KEYS = ("alpha", "xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap",
-            "retraction_noslip", "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent", "status")
+            "retraction_noslip", "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent",
+            "rel_error_estimate", "status")
 
 
 def _jsonable(d):
@@ -50,11 +52,24 @@ def _parse_alpha(text: str) -> float:
         _fail(f"alpha must be a number, got {text!r}")
 
 
-def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: float = 100.0):
-    """Solve for each alpha; returns (rows, results). Failures are recorded, not raised.
+#: a sweep row is "ok" when the coarser set-up agrees to this relative difference in xi_c,
+#: xi_m and R_wrap (the error estimate; the default set-up itself is ~10x closer to converged)
+SWEEP_TOL = 1e-5
+EST_KEYS = ("xi_c", "xi_m", "retraction_wrap")
 
-    Rows whose contact radius exceeds ``res.xs_ref`` are flagged: their wave zone is narrowed
-    relative to ``xi_c`` to keep the cost bounded, which biases ``xi_c`` at the percent level.
+
+def _relative_estimate(r) -> float:
+    """Largest relative difference against the coarser set-up over :data:`EST_KEYS`."""
+    est = r.error_estimate
+    return max(est[k] / abs(getattr(r, k)) for k in EST_KEYS if getattr(r, k) != 0)
+
+
+def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: float = 100.0):
+    """Solve for each alpha with an error estimate; returns (rows, results).
+
+    Failures are recorded, not raised. Each row carries ``rel_error_estimate`` (the largest
+    relative difference of xi_c, xi_m, R_wrap against ``res.coarser()``) and is flagged when it
+    exceeds :data:`SWEEP_TOL`.
     """
     rows, results = [], []
     for a in alphas:
@@ -62,11 +77,11 @@ def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: 
             rows.append({"alpha": a, "status": "skipped"})
             continue
         try:
-            r = solve(a, res)
+            r = solve(a, res, estimate_error=True)
             d = r.summary()
-            # large contact radii get a relatively narrower wave zone (cost ~ xi_c^4): flag them
-            narrowed = r.xi_c > res.xs_ref
-            d["status"] = "ok (narrowed wave zone; low accuracy)" if narrowed else "ok"
+            est = _relative_estimate(r)
+            d["rel_error_estimate"] = est
+            d["status"] = "ok" if est < SWEEP_TOL else f"ok (error estimate {est:.1e} > {SWEEP_TOL:g})"
             rows.append(d)
             results.append(r)
         except SimilarityError as exc:
@@ -127,16 +142,18 @@ def similarity(alpha_text, as_json, sweep, out):
         if as_json:
             click.echo(json.dumps([_jsonable(r) for r in rows]))
         else:
-            click.echo(f"{'alpha':>8} {'xi_c':>12} {'xi_m':>12} {'R_wrap':>12} {'R_noslip':>12}")
+            click.echo(f"{'alpha':>8} {'xi_c':>12} {'xi_m':>12} {'R_wrap':>12} {'R_noslip':>12}"
+                       f" {'rel.err.est':>11}")
             for r in rows:
                 if r["status"].startswith("ok"):
                     click.echo(f"{r['alpha']:8.3g} {r['xi_c']:12.7g} {r['xi_m']:12.7g} "
-                               f"{r['retraction_wrap']:12.7g} {r['retraction_noslip']:12.7g}"
+                               f"{r['retraction_wrap']:12.7g} {r['retraction_noslip']:12.7g} "
+                               f"{r['rel_error_estimate']:11.1e}"
                                + ("" if r["status"] == "ok" else "  *"))
                 else:
                     click.echo(f"{r['alpha']:8.3g}  {r['status']}")
             if any(r["status"].startswith("ok (") for r in rows):
-                click.echo("* narrowed wave zone (xi_c > xs_ref): see the solver notes")
+                click.echo(f"* error estimate above {SWEEP_TOL:g} (coarser set-up differs more)")
             click.echo(f"wrote {csv} and {png}")
         return
     alpha = _parse_alpha(alpha_text)

@@ -28,7 +28,8 @@ input) and ``xi_c1 = H1'(xi_c0) / (1/alpha - H0''(xi_c0+))`` (an output); at the
 ``r_m = xi_m0 t^(1/2) + xi_m1 t``. Point impactor (``alpha = 0``): no contact disc; the body
 position is exactly ``w(0) = -t``, so ``H1(0) = 0`` and only ``xi_m1`` is defined.
 
-How: the same surface reduction as the leading order (:mod:`.solve`): the ring kernel of
+How: the same surface reduction as the leading order (:mod:`.solve`, on its
+:data:`~.solve.LEGACY` set-up: contact-anchored, no far zone): the ring kernel of
 :mod:`.surface` on the leading order's own panel grid (geometric toward ``xi_c0``, wavelength
 resolved, absorbing layer, multipole tail), unknowns ``s1 = H1''``, ``b1 = H1'(xi_c0)`` and the
 tail ``H1 ~ B3 xi^-3 + B5 xi^-5`` beyond ``L``. The correction operator is the leading one with
@@ -48,12 +49,13 @@ convergence estimate includes a change of ``L``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field, asdict, replace
 
 import numpy as np
 from scipy import linalg
 
 from .solve import (
+    LEGACY,
     Resolution,
     SimilarityError,
     SimilarityResult,
@@ -141,7 +143,7 @@ def _neumann_to_dirichlet(lf_grid, g_out, targets, xc, disc_g, dgrid, tails, L):
     return f
 
 
-def leading_fields(alpha: float, res: Resolution = Resolution(),
+def leading_fields(alpha: float, res: Resolution = LEGACY,
                    result: SimilarityResult = None, disc_grade: int = None) -> LeadingFields:
     """Leading-order solution plus ``f0`` and its derivatives on the surface.
 
@@ -351,7 +353,7 @@ def _linear_solve(lf: LeadingFields, q_out, q_disc, R, m: float = 1.5, hc: float
     return s1, float(b1), float(B3), float(B5), H1, H1p
 
 
-def solve_correction(alpha: float, res: Resolution = Resolution(),
+def solve_correction(alpha: float, res: Resolution = LEGACY,
                      estimate_error: bool = False, lf: LeadingFields = None) -> CorrectionResult:
     """First correction for a sphere (``alpha > 0``) or the point impactor (``alpha = 0``).
 
@@ -411,7 +413,7 @@ def wavefront(corr: CorrectionResult, t, terms: int = 2):
 #: so for alpha >~ 2.5 the grading, not the wave zone, limits the digits). Much deeper grading
 #: (>~ 18 levels) is counter-productive: the twice-differentiated f0 on panels of 1e-6 and
 #: below is round-off dominated.
-CHECK_RESOLUTION = Resolution(p=20, ppw=0.8, xs_point=7.0, grade=13)
+CHECK_RESOLUTION = replace(LEGACY, p=20, ppw=0.8, xs_point=7.0, grade=13)
 
 
 def _digits(a, b):
@@ -420,7 +422,7 @@ def _digits(a, b):
 
 
 def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
-                       res: Resolution = Resolution(), estimate_error: bool = True) -> dict:
+                       res: Resolution = LEGACY, estimate_error: bool = True) -> dict:
     """First correction and impactor deceleration as a JSON-ready dict (scaled units).
 
     Parameters

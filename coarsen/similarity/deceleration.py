@@ -37,7 +37,7 @@ from dataclasses import dataclass, asdict
 
 import numpy as np
 
-from .solve import Resolution, SimilarityError
+from .solve import LEGACY, Resolution, SimilarityError
 
 __all__ = [
     "DecelerationResult",
@@ -125,7 +125,7 @@ class DecelerationResult:
 
 
 def deceleration(alpha: float, rho_over_rho_s: float, gravity: float = 0.0,
-                 res: Resolution = Resolution(), lf=None) -> DecelerationResult:
+                 res: Resolution = LEGACY, lf=None) -> DecelerationResult:
     """Bracket ``B``, ``t_dec`` and the trajectory for a sphere (see the module docstring)."""
     from .correction import leading_fields
 

@@ -11,35 +11,47 @@ Method (why it is accurate and fast):
   (``f = N g``, the inverse of the Dirichlet-to-Neumann map ``|k|``), so only the line
   ``zeta = 0`` is discretised, on composite Gauss-Legendre panels graded geometrically toward
   the contact point and sized to the local wavelength ``2 pi / kappa``, ``kappa = xi^3 / 4``
-  (WKB: the tail oscillates like ``cos(xi^4/16 + ...)``).
-* Unknowns are ``s = H''`` on ``(xi_c, L)``, the contact slope ``b = H'(xi_c)`` and two far-field
-  coefficients; ``H`` and ``H'`` follow from spectrally accurate cumulative integration, so the
-  height condition ``H(xi_c)`` is exact and the collocated equation is
-  ``s = (xi/2) (f - xi f')`` (B4) with ``f = N[H - xi H'/2]`` (B2) plus the disc (B3).
-* Far field, smooth part: beyond ``L``, ``H = A3 xi^-3 + A5 xi^-5`` (the surface potential
-  decays like ``xi^-6``, so ``df/dzeta`` there is the field of the multipoles of ``f``). The
-  multipole relations ``A3 = -(2/5) int f rho d rho`` and ``A5 = -(9/14) int f rho^3 d rho``
-  close the system; the tail enters ``N`` through closed-form integrals. For the point
-  impactor, integrating (B4) gives ``int f rho d rho = -(2/3) H'(0)``, so ``A3 = (4/15) H'(0)``
-  (a test).
+  (WKB: the waves behave like ``cos(xi^4/16 + ...)``).
+* Three scales, three zones (:class:`Resolution`): the waves (wavelength ``8 pi / xi^3``, the
+  contact boundary layer ``~ 4 / xi_c^3``) are resolved over a fixed number of wavelengths
+  beyond contact, then damped in an absorbing layer; the smooth part of ``H`` varies on the
+  scale ``xi_c`` (near the Wagner limit its tail is a series in ``(xi_c/xi)^2``), so a far
+  zone of geometrically growing panels carries it to ``L = 5 xi_s`` before the multipole
+  tail ``A3 xi^-3 + A5 xi^-5`` takes over. The number of unknowns (~1000-1300) is then nearly
+  independent of alpha. (The earlier layout ended at ``L ~ 1.1 xi_c`` for large alpha and its
+  two-term tail biased ``xi_c`` by 1-3% at alpha = 50-100.)
+* Unknowns are ``s = H''`` and ``A3, A5``; ``H`` and ``H'`` are integrated inward from ``L``
+  where they equal the tail (spectrally accurate cumulative integration), so decay is built in.
+  Rows: ``s = (xi/2) (f - xi f')`` (B4) with ``f = N[H - xi H'/2]`` (B2) plus the disc (B3);
+  ``H(xi_c) = hc``; the multipole closure ``A3 = -(2/5) int f rho d rho``. At the first far
+  node (B4) is replaced by its integral from infinity, ``f/xi = int 2 H'' rho^-3``: it fixes the
+  null space ``f = c xi`` of ``f - xi f'`` that a long smooth zone otherwise excites. (Integrating
+  outward from contact, the earlier formulation, kept as :data:`LEGACY` for the first
+  correction, goes singular for ``L >~ 1.6 xi_s``.) For the point impactor the multipole
+  relations give ``A3 = (4/15) H'(0)`` (a test, ~1e-6).
 * Far field, oscillatory part: WKB gives ``H_osc ~ C xi^-13/2 cos(xi^4/16 + ...)`` (energy
-  conservation along rays ``xi ~ t^(1/4)``). It is small in ``H`` but not in ``g`` or ``H''``,
-  and any local condition at ``L`` reflects it: a bare truncation leaves errors of 1e-5..1e-4
-  that wander with ``L``. An absorbing layer (a dashpot acting only on the oscillatory part,
-  ``sigma xi g_osc = 2 gamma ramp s' / xi^3`` with ``s = H''``, negligible on the smooth part)
-  removes it before ``L``; the radiated part of ``int H'^2`` beyond the layer start is
-  restored from the measured WKB envelope. ``analysis/similarity_convergence.py`` prints both.
+  conservation along rays ``xi ~ t^(1/4)``). The absorbing layer (a dashpot acting only on the
+  oscillatory part, ``sigma xi g_osc = 2 gamma ramp s' / xi^3``, negligible on the smooth part)
+  removes it. The radiated part of ``int H'^2`` beyond the layer start is restored from
+  ``E = <H'_osc^2> xi^7`` measured by a phase fit (smooth polynomial plus
+  ``a cos(xi^4/16) + b sin(xi^4/16)``; constant across the wave zone to ~1e-5) plus the
+  end-point terms of the cut integral. At large alpha the waves carry ~85% of ``R``.
 * Sphere: for fixed ``xi_c`` the problem is linear in the contact height, so two right-hand
   sides give, in closed form, the ``alpha`` whose slope condition ``H'(xi_c) = xi_c/alpha`` this
-  ``xi_c`` satisfies; the root of the residual is found by a bracketed Brent search.
-* Cost: the wave zone needs ``O(xi_c^4)`` panels (wavelength ``8 pi / xi^3``), so large alpha
-  (``xi_c ~ sqrt(3 alpha)``) is expensive and uses a relatively narrower wave zone.
+  ``xi_c`` satisfies. The ring kernel is homogeneous of degree 0, so on a grid fixed in
+  ``u = xi/xi_c`` all kernel matrices are computed once per root search and each trial
+  ``xi_c`` costs one rescaling and one LU (:class:`_Unit`); the root is found by secant
+  iteration from the asymptotic guess (bracketed Brent fallback), first on a cheap grid, then
+  on the requested one.
+* Cost and accuracy (2-core machine, single thread): 0.3-0.8 s of CPU per alpha over
+  0.01..100; ``xi_c``, ``xi_m`` to ~1e-7 and ``R`` to ~3e-6 against finer and longer set-ups
+  (``analysis/similarity_convergence.py``).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, asdict
+from dataclasses import dataclass, field, asdict, replace
 
 import numpy as np
 from scipy import linalg, optimize
@@ -54,6 +66,7 @@ from .surface import (
 )
 
 __all__ = [
+    "LEGACY",
     "SimilarityError",
     "SimilarityResult",
     "Resolution",
@@ -89,9 +102,17 @@ class Resolution:
     """Discretisation parameters.
 
     The line is split into a wave zone ``(xi_c, xi_s)`` resolved at ``ppw`` panels per local
-    wavelength ``8 pi / xi^3`` and an absorbing layer ``(xi_s, xi_s + W)`` (same resolution) in
-    which the oscillatory part is damped; beyond ``L = xi_s + W`` the multipole tail
-    ``A3 xi^-3 + A5 xi^-5`` is used.
+    wavelength ``8 pi / xi^3``, an absorbing layer ``(xi_s, xi_s + W)`` (same resolution) in
+    which the oscillatory part is damped, and (``anchor = "tail"``) a smooth far zone
+    ``(xi_s + W, L)`` of geometrically growing panels; beyond ``L`` the multipole tail
+    ``A3 xi^-3 + A5 xi^-5``.
+
+    Why these scales: the waves have the local wavelength ``8 pi / xi^3`` everywhere, the
+    contact boundary layer has width ``~ 4 / xi_c^3``, but the smooth part of ``H`` varies on
+    the scale ``xi_c`` (near the Wagner limit its tail is a series in ``(xi_c/xi)^2``). So the
+    wave zone is counted in wavelengths (``waves``: cost independent of alpha) while the
+    truncation ``L = far * xi_s`` scales with the contact radius (a two-term tail at
+    ``L ~ 1.1 xi_c``, the old layout, biased xi_c by ~1% at alpha = 50-100).
 
     Parameters
     ----------
@@ -104,52 +125,75 @@ class Resolution:
     grade : int
         Geometric panels toward the contact point.
     xs_point : float
-        Start of the absorbing layer for the point impactor.
+        Smallest start of the absorbing layer.
+    waves : float
+        ``xi_s = max(xs_point, (xi_c^4 + 32 pi waves)^(1/4))``: ``waves`` local wavelengths
+        between contact and layer (the phase is ``xi^4/16``). ``0``: the relative layout below.
     xs_margin, xs_ref : float
-        Sphere: the layer starts at ``max(xs_point, xi_c (1 + m))`` with
-        ``m = xs_margin min(1, (xs_ref/xi_c)^2)``: the wave zone shrinks relative to ``xi_c`` for
-        large contact radii, where the wavelength ``8 pi / xi^3`` is tiny and a zone of fixed
-        relative width would cost ``O(xi_c^4)`` panels.
+        Only with ``waves = 0`` (the layout of :data:`LEGACY`): ``xi_s = max(xs_point,
+        xi_c (1 + m))``, ``m = xs_margin min(1, (xs_ref/xi_c)^2)``.
     sponge : float
         Damping strength gamma (0 switches the layer off).
     sponge_waves : float
-        Layer width in local wavelengths.
-    Notes
-    -----
-    The truncation is ``L = xi_s + W``: beyond it the multipole tail is exact for the smooth
-    part, and the oscillatory part has been absorbed. (A longer, coarsely resolved smooth zone
-    beyond the layer was tried and excites a spurious smooth mode; not supported.)
+        Layer width in local wavelengths (16 leaves a reflection that moves the wave energy
+        by ~3e-4 at alpha = 50; 32 by < 1e-5).
+    far : float
+        ``L = max(xi_s + W, far * xi_s)``.
+    growth, hfar : float
+        Far-zone panels grow by ``growth`` per unit length up to ``hfar * xi``.
+    anchor : {"tail", "contact"}
+        ``"tail"``: ``H`` integrated inward from the tail at ``L`` (decay built in; needed for
+        a long far zone). ``"contact"``: the earlier formulation, ``H`` integrated outward from
+        the contact point with ``H(L)`` matched (unstable beyond ``L ~ 1.6 xi_s``; kept for
+        :data:`LEGACY`).
     """
 
     p: int = 16
-    ppw: float = 0.6
+    ppw: float = 0.8
     hmax: float = 0.4
     grade: int = 10
     xs_point: float = 6.0
+    waves: float = 40.0
     xs_margin: float = 0.35
     xs_ref: float = 8.0
     sponge: float = 0.25
-    sponge_waves: float = 16.0
+    sponge_waves: float = 32.0
+    far: float = 5.0
+    growth: float = 0.4
+    hfar: float = 0.15
+    anchor: str = "tail"
 
     def layout(self, xc: float):
         """(xi_s, W, L) for contact radius ``xc``."""
-        m = self.xs_margin * (min(1.0, (self.xs_ref / xc) ** 2) if xc > 0 else 1.0)
-        xs = max(self.xs_point, xc * (1.0 + m))
+        if self.waves > 0:
+            xs = max(self.xs_point, (xc ** 4 + 32 * np.pi * self.waves) ** 0.25)
+        else:
+            m = self.xs_margin * (min(1.0, (self.xs_ref / xc) ** 2) if xc > 0 else 1.0)
+            xs = max(self.xs_point, xc * (1.0 + m))
         W = self.sponge_waves * 8 * np.pi / xs ** 3
-        return xs, W, xs + W
+        return xs, W, max(xs + W, self.far * xs)
 
     def search(self) -> "Resolution":
         """A cheap set-up used to bracket and locate the contact root before polishing."""
-        return Resolution(p=12, ppw=0.45, hmax=self.hmax, grade=self.grade,
-                          xs_point=self.xs_point, xs_margin=self.xs_margin, xs_ref=self.xs_ref,
-                          sponge=self.sponge, sponge_waves=self.sponge_waves)
+        return replace(self, p=12, ppw=0.45)
 
     def coarser(self) -> "Resolution":
-        """A visibly coarser set-up (fewer nodes, shorter wave zone), for the error estimate."""
-        return Resolution(p=self.p - 4, ppw=self.ppw * 0.75, hmax=self.hmax, grade=self.grade,
-                          xs_point=self.xs_point - 1.0, xs_margin=self.xs_margin,
-                          xs_ref=self.xs_ref,
-                          sponge=self.sponge, sponge_waves=self.sponge_waves)
+        """A coarser and shorter set-up for the error estimate: 20% fewer panels per
+        wavelength, 30% fewer waves before the layer, a 20% thinner layer, 20% shorter ``L``.
+
+        (Fewer nodes per panel, ``p - 4``, is in the pre-asymptotic range for ``R`` at large
+        alpha and overstates the error of the default by ~30x; the legacy set-up keeps its old
+        coarsening ``p - 4, 0.75 ppw, xs_point - 1``.)"""
+        if self.anchor == "contact":
+            return replace(self, p=self.p - 4, ppw=self.ppw * 0.75, xs_point=self.xs_point - 1.0)
+        return replace(self, ppw=0.8 * self.ppw, xs_point=self.xs_point - 1.0,
+                       waves=0.7 * self.waves, sponge_waves=0.8 * self.sponge_waves,
+                       far=0.8 * self.far)
+
+
+#: the set-up of the earlier releases (relative wave zone, no far zone, contact-anchored); the
+#: first correction (:mod:`.correction`) is assembled on this grid
+LEGACY = Resolution(ppw=0.6, waves=0.0, sponge_waves=16.0, far=0.0, anchor="contact")
 
 
 @dataclass
@@ -222,14 +266,22 @@ def _density(x, xw, res: Resolution):
     """Panels per unit length: wavelength-resolved up to ``xw``, coarse beyond."""
     x = np.asarray(x, dtype=float)
     h = np.minimum(res.hmax, 8 * np.pi / (res.ppw * np.maximum(x, 1e-12) ** 3))
-    hf = np.clip(0.12 * x, res.hmax, 2.0)
+    hw = min(res.hmax, 8 * np.pi / (res.ppw * xw ** 3))
+    hf = np.minimum(res.hfar * x, hw + res.growth * np.maximum(x - xw, 0.0))
     return np.where(x <= xw, 1.0 / h, 1.0 / hf)
+
+
+def _samples(x0, xw, L):
+    """Points for integrating the panel density: dense in the wave zone, geometric beyond."""
+    if L <= xw * (1 + 1e-12):
+        return np.linspace(x0, L, 40001)
+    return np.concatenate([np.linspace(x0, xw, 30001), np.geomspace(xw, L, 10001)[1:]])
 
 
 def _count_panels(xc, res: Resolution):
     xs, W, L = res.layout(xc)
     x0 = xc + _first_length(xc, res)
-    xx = np.linspace(x0, L, 20001)
+    xx = _samples(x0, xs + W, L)
     d = _density(xx, xs + W, res)
     return int(math.ceil(np.sum(0.5 * (d[1:] + d[:-1]) * np.diff(xx)))) + 2
 
@@ -244,7 +296,7 @@ def _make_breaks(xc, npan, res: Resolution):
     l0 = _first_length(xc, res)
     geo = xc + l0 * 2.0 ** (-np.arange(res.grade, 0, -1, dtype=float))
     x0 = xc + l0
-    xx = np.linspace(x0, L, 40001)
+    xx = _samples(x0, xs + W, L)
     d = _density(xx, xs + W, res)
     Phi = np.concatenate([[0], np.cumsum(0.5 * (d[1:] + d[:-1]) * np.diff(xx))])
     reg = np.interp(np.linspace(0, Phi[-1], npan + 1), Phi, xx)
@@ -289,6 +341,10 @@ class _Unit:
         n = grid.n
         self.C = grid.cumint_matrix()
         M = potential_matrix(grid, u)
+        self.anchor = res.anchor
+        if res.anchor == "tail":
+            self._init_tail(grid, M, res)
+            return
         Gb = (u - cu) - 0.5 * u
         Fs = grid.right_cumint(M * (0.5 * u)[None, :]) - grid.right_cumint(M) * u[None, :]
         self.Fs, self.Fb, self.Fh = Fs, M @ Gb, M @ np.ones(n)
@@ -315,6 +371,46 @@ class _Unit:
         self.S = None
         if res.sponge > 0:
             r = np.clip((u - us) / uW, 0.0, 1.0)
+            ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
+            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
+
+
+    def _init_tail(self, grid, M, res):
+        """Pieces of the tail-anchored formulation (``H`` integrated inward from ``L``)."""
+        u, w = grid.nodes, grid.weights
+        cu, uL = self.cu, self.uL
+        n = grid.n
+        ones = np.ones(n)
+
+        def right_CL(Mx):  # Mx @ CL, CL = int_u^L
+            return np.outer(Mx @ ones, w) - grid.right_cumint(Mx)
+
+        def g_from_s(Mx):  # Mx @ Gs, g = H - u H'/2 from s (tail part excluded)
+            return right_CL(Mx) * u[None, :] - 0.5 * right_CL(Mx * u[None, :])
+
+        g3 = uL ** -3 + 3 * uL ** -4 * (uL - u) + 1.5 * u * uL ** -4
+        g5 = uL ** -5 + 5 * uL ** -6 * (uL - u) + 2.5 * u * uL ** -6
+        self.Fs = g_from_s(M)
+        self.F3 = M @ g3 + 2.5 * tail_potential(u, uL, 3.0)
+        self.F5 = M @ g5 + 3.5 * tail_potential(u, uL, 5.0)
+        self.Fd = -disc_potential(u, cu) if cu > 0 else np.zeros(n)
+        self.PFs = _pop(self.Fs, grid)
+        self.PF3, self.PF5, self.PFd = _pop(self.F3, grid), _pop(self.F5, grid), _pop(self.Fd, grid)
+        self.disc = None
+        if cu > 0:
+            db = cu - cu * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
+            dgrid = PanelGrid(np.concatenate([db, [cu]]), res.p)
+            y, wy = dgrid.nodes, dgrid.weights
+            Md = potential_matrix(grid, y)
+            Fsd = g_from_s(Md)
+            F3d = Md @ g3 + 2.5 * tail_potential(y, uL, 3.0)
+            F5d = Md @ g5 + 3.5 * tail_potential(y, uL, 5.0)
+            Fdd = -disc_potential(y, cu)
+            self.disc = [(wgt @ Fsd, wgt @ F3d, wgt @ F5d, wgt @ Fdd)
+                         for wgt in (wy * y, wy * y ** 3)]
+        self.S = None
+        if res.sponge > 0:
+            r = np.clip((u - self.us) / self.uW, 0.0, 1.0)
             ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
             self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
 
@@ -346,6 +442,9 @@ class _Problem:
         L = self.L
         x, w = grid.nodes, grid.weights
         n = grid.n
+        if unit.anchor == "tail":
+            self._init_tail()
+            return
         # f = Fs s + Fb b + F3 A3 + F5 A5 + hc Fh + gd Fd  (exact rescaling of the unit parts)
         Fs, Fb, Fh, Fd = sig ** 3 * unit.Fs, sig ** 2 * unit.Fb, sig * unit.Fh, sig * unit.Fd
         F3, F5 = sig ** -2 * unit.F3, sig ** -4 * unit.F5
@@ -391,6 +490,67 @@ class _Problem:
         X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]), check_finite=False)
         self.Xh, self.Xd = X[:, 0], X[:, 1]  # responses to hc = 1 and to the disc (gd = 1)
 
+    def _init_tail(self):
+        """Tail-anchored system: unknowns ``(s, A3, A5)``; ``H`` and ``H'`` integrated inward
+        from ``L`` where they equal the tail ``A3 xi^-3 + A5 xi^-5`` (so the far field decays by
+        construction); rows: (B4) at the nodes, ``H(xi_c) = hc``, the ``A3`` multipole closure.
+        """
+        unit, sig, grid, L, xc = self.unit, self.sigma, self.grid, self.L, self.xc
+        x, w = grid.nodes, grid.weights
+        n = grid.n
+        Fs, F3, F5, Fd = sig ** 3 * unit.Fs, sig ** -2 * unit.F3, sig ** -4 * unit.F5, sig * unit.Fd
+        wr = w * x
+        row = [wr @ Fs, wr @ F3 + 6 / 7 * L ** -4, wr @ F5 + 10 / 9 * L ** -6, wr @ Fd]
+        if unit.disc is not None:
+            pw = (3, -2, -4, 1)
+            for k in range(4):
+                row[k] = row[k] + sig ** (2 + pw[k]) * unit.disc[0][k]
+        half_x = 0.5 * x
+        A = np.empty((n + 2, n + 2))
+        A[:n, :n] = -(half_x * sig ** 3)[:, None] * unit.PFs
+        A[:n, :n][np.diag_indices(n)] += 1.0
+        A[:n, n] = -half_x * sig ** -2 * unit.PF3
+        A[:n, n + 1] = -half_x * sig ** -4 * unit.PF5
+        if unit.S is not None:
+            A[:n, :n] -= sig ** -4 * unit.S
+        rd_far = None
+        far = np.nonzero(x > self.xs + self.W * (1 + 1e-9))[0][:1]
+        if len(far):
+            # at the first node beyond the layer, (B4) integrated from infinity,
+            # f / x = int_x^inf 2 H'' rho^-3, replaces (B4): it fixes the constant c of the
+            # null space f = c x of f - x f', which the long smooth far zone otherwise excites
+            # (integrating (B4) at every far node instead leaves grid-scale modes unconstrained)
+            CLw = w[None, :] - self.C[far]  # rows of int_x^L
+            A[far, :] = 0.0
+            A[far, :n] = Fs[far] / x[far, None] - CLw * (2.0 / x ** 3)[None, :]
+            A[far, n] = F3[far] / x[far] - 24.0 / 7.0 * L ** -7
+            A[far, n + 1] = F5[far] / x[far] - 60.0 / 9.0 * L ** -9
+            rd_far = -Fd[far] / x[far]
+        # H(xc) = int_xc^L (rho - xc) s + A3 h3(xc) + A5 h5(xc)
+        A[n, :n] = w * (x - xc)
+        A[n, n] = L ** -3 + 3 * L ** -4 * (L - xc)
+        A[n, n + 1] = L ** -5 + 5 * L ** -6 * (L - xc)
+        # A3 + (2/5) int f rho = 0
+        A[n + 1, :n] = 0.4 * row[0]
+        A[n + 1, n] = 1.0 + 0.4 * row[1]
+        A[n + 1, n + 1] = 0.4 * row[2]
+        rh = np.zeros(n + 2)
+        rh[n] = 1.0
+        rd = np.concatenate([half_x * sig * unit.PFd, [0.0, -0.4 * row[3]]])
+        if rd_far is not None:
+            rd[far] = rd_far
+        self.lu = linalg.lu_factor(A, overwrite_a=True, check_finite=False)
+        X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]), check_finite=False)
+        self.Xh, self.Xd = X[:, 0], X[:, 1]
+
+    def slope(self, X) -> float:
+        """``H'(xi_c)`` of a solution vector."""
+        n = self.grid.n
+        if self.unit.anchor == "tail":
+            L = self.L
+            return float(-3 * X[n] * L ** -4 - 5 * X[n + 1] * L ** -6 - self.grid.weights @ X[:n])
+        return float(X[n])
+
     @property
     def C(self):
         """Cumulative integration matrix on the physical grid."""
@@ -407,6 +567,16 @@ class _Problem:
 
     def fields(self, X, hc):
         n = self.grid.n
+        if self.unit.anchor == "tail":
+            s, A3, A5 = X[:n], X[n], X[n + 1]
+            x, w, L = self.grid.nodes, self.grid.weights, self.L
+            C = self.C
+            CL = lambda v: w @ v - C @ v  # noqa: E731  (int_x^L)
+            Ss = CL(s)
+            H = (A3 * (L ** -3 + 3 * L ** -4 * (L - x)) + A5 * (L ** -5 + 5 * L ** -6 * (L - x))
+                 + CL(x * s) - x * Ss)
+            Hp = -3 * A3 * L ** -4 - 5 * A5 * L ** -6 - Ss
+            return s, self.slope(X), A3, A5, H, Hp
         s, b, A3, A5 = X[:n], X[n], X[n + 1], X[n + 2]
         x = self.grid.nodes
         C = self.C
@@ -442,50 +612,71 @@ def _first_minimum(grid: PanelGrid, Hp, s, xc):
     return float("nan")
 
 
-def _window_ms(x, w, Hp, a, b, deg=4):
-    """Tapered mean square of ``H'`` minus a least-squares polynomial on ``(a, b)``."""
+def _wave_window(xs, xc):
+    """Width of the fitting window just inside ``xs``: 12 local wavelengths, at most half the
+    wave zone ``(xc, xs)``."""
+    return min(12 * 8 * np.pi / xs ** 3, 0.5 * (xs - xc))
+
+
+def _oscillation_energy(x, w, Hp, xs, xc=0.0, deg_s=4, deg_w=2, smooth=False):
+    """``E = <H'_osc^2> xi^7`` just inside ``xs`` (WKB: constant), from a phase fit.
+
+    On a window of :func:`_wave_window` width, ``H'`` is fitted (weighted least squares) by a
+    polynomial (smooth part) plus ``a(xi) cos(xi^4/16) + b(xi) sin(xi^4/16)`` with slowly varying
+    polynomial amplitudes ``a, b`` (the WKB phase is ``int kappa = xi^4/16``; its slow
+    corrections go into ``a, b``). ``E = (a^2 + b^2) xi^7 / 2`` at the window centre. Measured
+    this way ``E`` is constant across the wave zone to ~1e-5 (alpha = 50); a windowed mean
+    square of ``H'`` minus a polynomial fluctuates by ~1%. With ``smooth`` also returns the
+    window nodes, the fitted smooth part of ``H'`` there and the end-point terms of
+    ``int_xs^inf H'^2`` that the average ``E xs^-6 / 6`` misses (the direct integral stops at an
+    arbitrary phase: ``O(E xs^-7 / kappa)``, ~1e-4 of ``R`` at alpha = 50).
+    """
+    ext = _wave_window(xs, xc)
+    a, b = xs - ext, xs
     sel = (x > a) & (x < b)
     xw, hw, ww = x[sel], Hp[sel], w[sel]
-    if len(xw) < 3 * deg:
+    if len(xw) < 3 * (deg_s + 2 * deg_w + 3):
         return float("nan")
-    t = (xw - 0.5 * (a + b)) / (0.5 * (b - a))
-    V = np.polynomial.legendre.legvander(t, deg)
-    cf, *_ = np.linalg.lstsq(V * np.sqrt(ww)[:, None], hw * np.sqrt(ww), rcond=None)
-    r = hw - V @ cf
-    taper = ww * np.sin(np.pi * (xw - a) / (b - a)) ** 2
-    return float(np.sum(taper * r * r) / np.sum(taper))
-
-
-def _oscillation_energy(x, w, Hp, xs, deg=4):
-    """``<H'_osc^2 xi^7>`` just inside ``xs`` (WKB: constant), over a window of many waves."""
-    lam = 8 * np.pi / xs ** 3
-    a = xs - max(1.0, 12 * lam)
-    sel = (x > a) & (x < xs)
-    xw, hw, ww = x[sel], Hp[sel], w[sel]
-    if len(xw) < 3 * deg:
-        return float("nan")
-    t = (xw - 0.5 * (a + xs)) / (0.5 * (xs - a))
-    V = np.polynomial.legendre.legvander(t, deg)
-    cf, *_ = np.linalg.lstsq(V * np.sqrt(ww)[:, None], hw * np.sqrt(ww), rcond=None)
-    r = hw - V @ cf
-    taper = ww * np.sin(np.pi * (xw - a) / (xs - a)) ** 2
-    return float(np.sum(taper * r * r * xw ** 7) / np.sum(taper))
+    c = 0.5 * (a + b)
+    t = (xw - c) / (0.5 * (b - a))
+    P = npleg.legvander(t, deg_s)
+    Q = npleg.legvander(t, deg_w)
+    ph = xw ** 4 / 16.0
+    V = np.hstack([P, Q * np.cos(ph)[:, None], Q * np.sin(ph)[:, None]])
+    sw = np.sqrt(ww)
+    cf, *_ = np.linalg.lstsq(V * sw[:, None], hw * sw, rcond=None)
+    k, m = deg_s + 1, deg_w + 1
+    ac, bc = npleg.legval(0.0, cf[k:k + m]), npleg.legval(0.0, cf[k + m:k + 2 * m])
+    E = float(0.5 * (ac * ac + bc * bc) * c ** 7)
+    if not smooth:
+        return E
+    # end-point terms of int_xs^inf H'^2 (one integration by parts, phase phi' = kappa):
+    # oscillatory self term and smooth x oscillatory cross term, from the fit at t = 1 (xi = xs)
+    ae, be = npleg.legval(1.0, cf[k:k + m]), npleg.legval(1.0, cf[k + m:k + 2 * m])
+    se = npleg.legval(1.0, cf[:k])
+    phe, kap = xs ** 4 / 16.0, xs ** 3 / 4.0
+    endpoint = ((-(ae * ae - be * be) / 2 * math.sin(2 * phe) + ae * be * math.cos(2 * phe))
+                / (2 * kap) + 2 * se * (-ae * math.sin(phe) + be * math.cos(phe)) / kap)
+    return E, xw, P @ cf[:k], float(endpoint)
 
 
 def _envelope_fit(x, w, Hp, xs, xc):
-    """Fit ``H_osc ~ C xi^-beta cos(...)`` from windowed mean squares of ``H'_osc``.
+    """Fit ``H_osc ~ C xi^-beta cos(...)`` from phase-fitted wave energies across the outer
+    half of the wave zone (:func:`_oscillation_energy` on four windows).
 
-    WKB: ``H'_osc ~ (xi^3/4) C xi^-beta cos``, so ``<H'_osc^2> = (C^2/32) xi^(6 - 2 beta)``.
+    WKB: ``H'_osc ~ (xi^3/4) C xi^-beta cos``, so ``<H'_osc^2> = (C^2/32) xi^(6 - 2 beta)``
+    (``beta = 13/2``: ``E = <H'_osc^2> xi^7`` constant).
     """
-    half = min(0.5, max(0.25, 8 * 8 * np.pi / xs ** 3))
-    x0 = max(0.6 * xs, xc + 0.3 * (xs - xc)) + half
+    ext = _wave_window(xs, xc)
+    ends = np.linspace(max(xc + 0.5 * (xs - xc), xc + 2 * ext), xs, 4)
     xm, ms = [], []
-    for c in np.linspace(x0, xs - half, 6):
-        m = _window_ms(x, w, Hp, c - half, c + half)
-        if np.isfinite(m) and m > 0:
+    for e in ends:
+        E = _oscillation_energy(x, w, Hp, e, xc)
+        c = e - 0.5 * _wave_window(e, xc)
+        if np.isfinite(E) and E > 0:
             xm.append(c)
-            ms.append(m)
-    if len(xm) < 3:
+            ms.append(E * c ** -7)
+    if len(xm) < 3 or max(xm) / min(xm) < 1 + 1e-9:
         return float("nan"), float("nan")
     slope, icpt = np.polyfit(np.log(xm), np.log(ms), 1)
     beta = 3.0 - 0.5 * slope
@@ -500,21 +691,23 @@ def _retraction(prob, Hp, A3, A5):
     inner = x < xs
     tot = w[inner] @ Hp[inner] ** 2
     if prob.res.sponge > 0:
-        E = _oscillation_energy(x, w, Hp, xs)
-        # smooth part of H' on (xs, xs + W): polynomial fit across the layer
-        lam = 8 * np.pi / xs ** 3
-        a, bnd = xs - max(1.0, 12 * lam), min(xs + W + max(1.0, 12 * lam), L)
-        fit = (x > a) & (x < bnd)
-        t = (x[fit] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        V = np.polynomial.legendre.legvander(t, 8)
-        cf, *_ = np.linalg.lstsq(V, Hp[fit], rcond=None)
+        E, xin, smin, endpoint = _oscillation_energy(x, w, Hp, xs, prob.xc, smooth=True)
+        # smooth part of H' across the layer (xs, xs + W): a polynomial through the smooth part
+        # fitted inside (phase fit) and H' beyond the layer (waves absorbed there)
+        ext = _wave_window(xs, prob.xc)
+        a, bnd = xs - ext, min(xs + W + ext, L)
+        out = (x > xs + W) & (x < bnd)
+        xf = np.concatenate([xin, x[out]])
+        yf = np.concatenate([smin, Hp[out]])
+        t = (xf - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+        cf, *_ = np.linalg.lstsq(npleg.legvander(t, 6), yf, rcond=None)
         lay = (x >= xs) & (x < xs + W)
         tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        sm = np.polynomial.legendre.legvander(tl, 8) @ cf
+        sm = npleg.legvander(tl, 6) @ cf
         tot += w[lay] @ sm ** 2
         rest = x >= xs + W
         tot += w[rest] @ Hp[rest] ** 2
-        tot += E * xs ** -6 / 6.0
+        tot += E * xs ** -6 / 6.0 + endpoint
     else:
         tot = w @ Hp ** 2
     tot += 9 * A3 ** 2 / 7 * L ** -7 + 30 * A3 * A5 / 9 * L ** -9 + 25 * A5 ** 2 / 11 * L ** -11
@@ -594,8 +787,8 @@ def contact_guess(alpha: float) -> float:
 
 def _alpha_of(prob: "_Problem") -> float:
     """The alpha for which ``prob.xc`` is the contact radius (slope condition, exact)."""
-    n, xc = prob.grid.n, prob.xc
-    bh, bd = prob.Xh[n], prob.Xd[n]
+    xc = prob.xc
+    bh, bd = prob.slope(prob.Xh), prob.slope(prob.Xd)
     # b = bd + hc bh with hc = -1 + xc^2/(2 alpha); slope condition b = xc / alpha
     beta = (bd - bh) / (xc - 0.5 * xc * xc * bh)
     return 1.0 / beta if beta > 0 else float("inf")
