@@ -182,6 +182,9 @@ def late_row(out):
         if t[-1] >= 10.0 ** (m + 1) * 0.999:
             dec.append(at(t, wall, 10.0 ** (m + 1)) - at(t, wall, 10.0 ** m))
     row["wall_per_decade"] = dec
+    cpu = out["cpu"]
+    row["cpu_per_decade"] = [at(t, cpu, 10.0 ** (m + 1)) - at(t, cpu, 10.0 ** m)
+                             for m in range(0, 10) if t[-1] >= 10.0 ** (m + 1) * 0.999]
     row["mode_steps_per_decade"] = mode_steps_per_decade(out)
     return row
 
@@ -237,6 +240,8 @@ def print_late(res):
             line += f"| {k:9.6f} ({rk:+.1e}) {P:9.5f} ({rP:+.1e}) "
         wpd = row.get("wall_per_decade", [])
         line += f"| wall {row.get('wall', 0):.0f}s, per decade " + " ".join(f"{x:.1f}" for x in wpd)
+        if row.get("cpu_per_decade"):
+            line += " | CPU s per decade " + " ".join(f"{x:.2f}" for x in row["cpu_per_decade"])
         msd = row.get("mode_steps_per_decade")
         if msd:
             line += " | 1e9 mode-steps per decade " + " ".join(f"{x / 1e9:.2f}" for x in msd)

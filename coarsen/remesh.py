@@ -745,7 +745,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
         per_decade: int = 200, t_first_out: float = 1e-2, extra_times=(), callback=None,
         spectra_at=()):
     """Integrate the paper set-up with remeshing from t0 to t_end. Returns a dict of arrays:
-    t, P, Pbar, kstar, n_modes, wall, energy (total, n = 0), residual, and ``remesh`` (infos),
+    t, P, Pbar, kstar, n_modes, wall, cpu (process seconds), energy (total, n = 0), residual, and ``remesh`` (infos),
     ``spectra`` {t: (k, a, v)} at the requested times."""
     from coarsen.schedule import log_times
     constraint = Constraint(n=n)
@@ -760,7 +760,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
     eff = EffectiveConstraint(constraint)
     rows = []
     spectra = {}
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     for tt in ts:
         nst = max(0, int(round((tt - state.t_start) / state.h)) - state.step)
         stepper.advance(state, nst)
@@ -769,7 +769,8 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
             eff.value(state.t) / constraint.value(state.t)
         E = total_energy(state)
         rows.append((state.t, state.P, state.Pbar, kstar_refined(state.grid.k, state.a),
-                     state.grid.size, time.perf_counter() - wall0, E, res, state.K, state.h))
+                     state.grid.size, time.perf_counter() - wall0, E, res, state.K, state.h,
+                     time.process_time() - cpu0))
         for ts_ in spectra_at:
             if abs(state.t - ts_) <= 0.5 * state.h and ts_ not in spectra:
                 spectra[ts_] = (state.grid.k.copy(), state.a.copy(), state.v.copy())
@@ -779,7 +780,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
             state, info = rem.remesh(state, constraint)
             stepper = BandStepper(state.grid, constraint)
     r = np.array(rows)
-    keys = ("t", "P", "Pbar", "kstar", "n_modes", "wall", "energy", "residual", "K", "h")
+    keys = ("t", "P", "Pbar", "kstar", "n_modes", "wall", "energy", "residual", "K", "h", "cpu")
     out = {kk: r[:, i] for i, kk in enumerate(keys)}
     out["remesh"] = rem.log
     out["spectra"] = spectra
