@@ -614,8 +614,8 @@ def _first_minimum(grid: PanelGrid, Hp, s, xc):
 
 def _wave_window(xs, xc):
     """Width of the fitting window just inside ``xs``: 12 local wavelengths, at most half the
-    wave zone ``(xc, xs)``."""
-    return min(12 * 8 * np.pi / xs ** 3, 0.5 * (xs - xc))
+    wave zone ``(xc, xs)`` and ``xs / 10`` (so the WKB form holds across it)."""
+    return min(12 * 8 * np.pi / xs ** 3, 0.5 * (xs - xc), 0.1 * xs)
 
 
 def _oscillation_energy(x, w, Hp, xs, xc=0.0, deg_s=4, deg_w=2, smooth=False):
@@ -635,8 +635,8 @@ def _oscillation_energy(x, w, Hp, xs, xc=0.0, deg_s=4, deg_w=2, smooth=False):
     a, b = xs - ext, xs
     sel = (x > a) & (x < b)
     xw, hw, ww = x[sel], Hp[sel], w[sel]
-    if len(xw) < 3 * (deg_s + 2 * deg_w + 3):
-        return float("nan")
+    if len(xw) < 2 * (deg_s + 2 * deg_w + 3):
+        return (float("nan"), xw, np.zeros(0), 0.0) if smooth else float("nan")
     c = 0.5 * (a + b)
     t = (xw - c) / (0.5 * (b - a))
     P = npleg.legvander(t, deg_s)
@@ -683,8 +683,59 @@ def _envelope_fit(x, w, Hp, xs, xc):
     return float(math.sqrt(32 * math.exp(icpt))), float(beta)
 
 
+def _windowed_energy(x, w, Hp, xs, deg=4):
+    """:data:`LEGACY` estimate of ``<H'_osc^2 xi^7>`` inside ``xs``: tapered mean square of
+    ``H'`` minus a polynomial (~1% scatter; kept so the legacy set-up reproduces its numbers)."""
+    lam = 8 * np.pi / xs ** 3
+    a = xs - max(1.0, 12 * lam)
+    sel = (x > a) & (x < xs)
+    xw, hw, ww = x[sel], Hp[sel], w[sel]
+    if len(xw) < 3 * deg:
+        return float("nan")
+    t = (xw - 0.5 * (a + xs)) / (0.5 * (xs - a))
+    V = npleg.legvander(t, deg)
+    cf, *_ = np.linalg.lstsq(V * np.sqrt(ww)[:, None], hw * np.sqrt(ww), rcond=None)
+    r = hw - V @ cf
+    taper = ww * np.sin(np.pi * (xw - a) / (xs - a)) ** 2
+    return float(np.sum(taper * r * r * xw ** 7) / np.sum(taper))
+
+
+def _retraction_legacy(prob, Hp, A3, A5):
+    """``R_noslip`` on the :data:`LEGACY` set-up (no far zone): windowed energy, smooth part
+    across the layer by a polynomial fit of ``H'`` itself."""
+    grid, L, xs = prob.grid, prob.L, prob.xs
+    x, w = grid.nodes, grid.weights
+    W = prob.W
+    inner = x < xs
+    tot = w[inner] @ Hp[inner] ** 2
+    if prob.res.sponge > 0:
+        E = _windowed_energy(x, w, Hp, xs)
+        lam = 8 * np.pi / xs ** 3
+        a, bnd = xs - max(1.0, 12 * lam), min(xs + W + max(1.0, 12 * lam), L)
+        fit = (x > a) & (x < bnd)
+        t = (x[fit] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+        cf, *_ = np.linalg.lstsq(npleg.legvander(t, 8), Hp[fit], rcond=None)
+        lay = (x >= xs) & (x < xs + W)
+        tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+        tot += w[lay] @ (npleg.legvander(tl, 8) @ cf) ** 2
+        rest = x >= xs + W
+        tot += w[rest] @ Hp[rest] ** 2
+        tot += E * xs ** -6 / 6.0
+    else:
+        tot = w @ Hp ** 2
+    tot += 9 * A3 ** 2 / 7 * L ** -7 + 30 * A3 * A5 / 9 * L ** -9 + 25 * A5 ** 2 / 11 * L ** -11
+    return 0.5 * tot
+
+
 def _retraction(prob, Hp, A3, A5):
-    """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored by its WKB envelope."""
+    """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored by its WKB envelope.
+
+    Direct quadrature up to the layer start ``xs`` and over the far zone; in the layer the
+    smooth part only; beyond ``xs`` the undamped waves' energy ``E xs^-6 / 6`` plus the
+    end-point terms (:func:`_oscillation_energy`); the multipole tail beyond ``L``.
+    """
+    if prob.unit.anchor == "contact":
+        return _retraction_legacy(prob, Hp, A3, A5)
     grid, L, xs = prob.grid, prob.L, prob.xs
     x, w = grid.nodes, grid.weights
     W = prob.W
