@@ -12,8 +12,9 @@ Writes DIR/*.png and DIR/figures.json:
   conservation.png  n = 0 energy error and the constraint residual over the run
   universality.png  k* t^(2/5) of several runs (different initial spectra) on one plot
 P_mean (the time average of P over each output interval) is placed at the interval midpoint.
-figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), and the
-drift test's verdict (coarsen.drift) for both over t >= --t-fit.
+figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), the
+drift test's verdict (coarsen.drift) for both over t >= --t-fit, the local exponents
+d ln y / d ln ln t per decade, and the universality spread of k* t^(2/5) per decade.
 """
 
 from __future__ import annotations
@@ -195,6 +196,22 @@ def fig_universality(files, path):
     _save(fig, path)
 
 
+def local_exponents(s):
+    """beta_eff = d ln y / d ln ln t of y = k* t^(2/5) and -P_mean t^(4/5), by a straight-line fit
+    over each decade (+-0.5): constant if y ~ (ln t)^beta; the viscous analogue would approach
+    0.4 and 0.8. A trend in beta_eff is what a two-parameter law cannot follow."""
+    out = []
+    tm = mid_times(s)
+    for key, tt, y in (("kstar", s["t"], s["kstar"] * s["t"] ** 0.4), ("P", tm, -s["P_mean"] * tm ** 0.8)):
+        m = (tt > 10) & (y > 0)
+        x, ly = np.log(np.log(tt[m])), np.log(y[m])
+        for d in range(3, int(np.floor(np.log10(tt[-1]) + 1e-3)) + 1):
+            sel = np.abs(np.log10(tt[m]) - d) <= 0.5
+            if sel.sum() >= 4:
+                out.append({"y": key, "t": 10.0 ** d, "beta_eff": float(np.polyfit(x[sel], ly[sel], 1)[0])})
+    return out
+
+
 def spread(numbers):
     """At each decade reached by every model run (the source's schedule, a numerical artefact,
     left out), the relative spread (max - min) / median of k* t^(2/5) over the initial spectra:
@@ -259,7 +276,7 @@ def main():
     err = ErrorBars(args.error_bar, args.error_budget)
     numbers = {"coarsening": args.coarsening, "error_bar": err.describe(),
                "decades": at_decades(s, err),
-               "drift": verdicts(s, args.t_fit, err)}
+               "drift": verdicts(s, args.t_fit, err), "local_exponents": local_exponents(s)}
     if args.experiment:
         e = read_series(args.experiment)
         fig_wavelength(e, out / "wavelength.png")
@@ -270,9 +287,13 @@ def main():
         for f in args.universality:
             u = read_series(f)
             numbers["universality"][f] = {"decades": at_decades(u, err),
-                                          "drift": verdicts(u, args.t_fit, err)}
+                                          "drift": verdicts(u, args.t_fit, err),
+                                          "local_exponents": local_exponents(u)}
         numbers["universality_spread"] = spread(numbers)
     (out / "figures.json").write_text(json.dumps(numbers, indent=1))
+    for key in ("kstar", "P"):
+        print(f"local exponent d ln y / d ln ln t of {key}: " + ", ".join(
+            f"{d['beta_eff']:.3f} (1e{np.log10(d['t']):.0f})" for d in numbers["local_exponents"] if d["y"] == key))
     for d in numbers.get("universality_spread", []):
         print(f"t = {d['t']:<8.0e} k* t^(2/5) over {len(d['runs'])} initial spectra: "
               f"{d['min']:.4f} .. {d['max']:.4f}, spread {d['relative_spread']:.2%}")
