@@ -86,8 +86,13 @@ def test_refinement_actually_changes_the_grid(runs, request):
     assert max(r.L for r in rs) > 1.3 * min(r.L for r in rs)
 
 
-def test_error_estimate_is_small_and_nonzero():
-    r = solve(50.0, estimate_error=True)
+@pytest.fixture(scope="module")
+def alpha50():
+    return solve(50.0, estimate_error=True)
+
+
+def test_error_estimate_is_small_and_nonzero(alpha50):
+    r = alpha50
     for k in ("xi_c", "xi_m", "retraction_wrap"):
         rel = r.error_estimate[k] / abs(getattr(r, k))
         assert 0 < rel < 1e-5, (k, rel)
@@ -151,12 +156,13 @@ def test_wagner_constant_derivation():
     assert wagner_contact_constant() == pytest.approx(math.sqrt(2 * (1 + val)), abs=1e-12)
 
 
-def test_alpha_to_infinity_trend_to_wagner():
+def test_alpha_to_infinity_trend_to_wagner(alpha50, refinement_large):
     # xi_c / sqrt(3 alpha) -> 1 monotonically; the deviation (tension acts in a contact
     # boundary layer of width ~ 4/xi_c^3, the wave zone) falls like alpha^-(1.5..2)
     k = wagner_contact_constant()
     alphas = (10.0, 50.0, 100.0)
-    dev = [solve_sphere(a).xi_c / (k * math.sqrt(a)) - 1 for a in alphas]
+    runs = (solve_sphere(10.0), alpha50, refinement_large["base", "short"])
+    dev = [r.xi_c / (k * math.sqrt(a)) - 1 for a, r in zip(alphas, runs)]
     assert all(d > 0 for d in dev) and dev[0] > dev[1] > dev[2]
     assert dev[2] < 2e-4
     slope = math.log(dev[2] / dev[1]) / math.log(alphas[2] / alphas[1])
@@ -235,3 +241,12 @@ def test_fd_crosscheck_second_order(point):
         assert 3.0 < e2 / e1 < 5.0, (key, e2, e1)  # second-order convergence toward the BIE value
         rich = getattr(fine, key) + (getattr(fine, key) - getattr(coarse, key)) / 3.0
         assert abs(rich - ref) < 0.2 * abs(e1), (key, rich, ref)
+
+
+def test_root_search_skips_a_resonance_of_the_discrete_problem():
+    # on this grid alpha(xi_c) has an isolated pole ~4e-5 from the root (a sharp resonance of the
+    # discrete problem); a bare bracketed search returned the pole (R off by 1e9)
+    coarse = solve_sphere(150.0, Resolution().coarser())
+    assert coarse.H_prime_0 == pytest.approx(coarse.xi_c / 150.0, rel=1e-6)  # slope condition
+    assert 0.9 * 506 < coarse.retraction_wrap < 1.1 * 506
+    assert abs(coarse.xi_c / (wagner_contact_constant() * math.sqrt(150.0)) - 1) < 1e-4

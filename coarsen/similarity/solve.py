@@ -539,6 +539,29 @@ class _Problem:
         rd = np.concatenate([half_x * sig * unit.PFd, [0.0, -0.4 * row[3]]])
         if rd_far is not None:
             rd[far] = rd_far
+        self.mu = None
+        if xc > 0:
+            # sphere: both contact conditions as rows, with mu = 1/alpha an unknown:
+            # H(xc) - (xc^2/2) mu = -1,  H'(xc) - xc mu = 0  (disc velocity gd = 1). Solving for
+            # mu directly avoids the ratio of the two large responses to hc and gd (near the
+            # Wagner limit a contact mismatch excites a nearly free mode, ~1e5 at alpha = 150,
+            # whose discrete eigenvalue can cross zero near the root: a pole of alpha(xi_c))
+            Aa = np.zeros((n + 3, n + 3))
+            Aa[: n + 2, : n + 2] = A
+            Aa[n, n + 2] = -0.5 * xc * xc
+            Aa[n + 2, :n] = -w
+            Aa[n + 2, n] = -3 * L ** -4
+            Aa[n + 2, n + 1] = -5 * L ** -6
+            Aa[n + 2, n + 2] = -xc
+            ra = np.concatenate([rd, [0.0]])
+            ra[n] = -1.0
+            # (LU without the condition warning of linalg.solve: the columns of A3, A5 and mu
+            # carry powers of L and xi_c, so rcond is tiny although the solve is accurate)
+            Xa = linalg.lu_solve(linalg.lu_factor(Aa, overwrite_a=True, check_finite=False), ra,
+                                 check_finite=False)
+            self.mu = float(Xa[n + 2])
+            self.Xs = Xa[: n + 2]
+            return
         self.lu = linalg.lu_factor(A, overwrite_a=True, check_finite=False)
         X = linalg.lu_solve(self.lu, np.column_stack([rh, rd]), check_finite=False)
         self.Xh, self.Xd = X[:, 0], X[:, 1]
@@ -563,6 +586,11 @@ class _Problem:
         return x[:, None] * C - C * x[None, :]
 
     def combine(self, hc: float, gd: float):
+        """Solution for contact height ``hc`` and disc velocity ``gd``. (Tail-anchored sphere:
+        the solution with both contact conditions at ``alpha = 1/mu``; ``hc, gd`` are then
+        those of that solution.)"""
+        if getattr(self, "mu", None) is not None:
+            return self.Xs
         return hc * self.Xh + gd * self.Xd
 
     def fields(self, X, hc):
@@ -838,6 +866,8 @@ def contact_guess(alpha: float) -> float:
 
 def _alpha_of(prob: "_Problem") -> float:
     """The alpha for which ``prob.xc`` is the contact radius (slope condition, exact)."""
+    if getattr(prob, "mu", None) is not None:
+        return 1.0 / prob.mu if prob.mu > 0 else float("inf")
     xc = prob.xc
     bh, bd = prob.slope(prob.Xh), prob.slope(prob.Xd)
     # b = bd + hc bh with hc = -1 + xc^2/(2 alpha); slope condition b = xc / alpha
@@ -888,26 +918,44 @@ def _contact_root(alpha, res, lx0, lo, hi, xtol, npan=None):
     The grid and its kernels are built once for ``xi_c0 = exp(lx0)``; each trial only rescales
     and refactors (see :class:`_Unit`). Secant from ``lx0`` (the residual
     ``log alpha(xi_c) - log alpha`` is smooth and nearly linear in ``log xi_c``, slope ~ 2),
-    bracketed Brent as fallback. Returns ``(lx, problem at lx)``.
+    bracketed Brent as fallback. A discrete grid can have an isolated, very sharp resonance
+    (a pole of ``alpha(xi_c)``; seen at alpha = 150 on the coarser check grid) that Brent would
+    return as a "root": the residual at the result is checked and, if it is not small, the
+    search is repeated on a grid with one more panel (which moves the resonance).
+    Returns ``(lx, problem at lx)``.
     """
-    xc0 = math.exp(lx0)
-    unit = _unit_for(xc0, npan or _count_panels(xc0, res), res)
-    last = {}
+    npan = npan or _count_panels(math.exp(lx0), res)
+    for attempt in range(3):
+        unit = _unit_for(math.exp(lx0), npan + attempt, res)
+        last = {}
 
-    def residual(lx):
-        prob = _Problem(math.exp(lx), 0, res, unit=unit)
-        last.clear()  # keep only the latest problem (dense matrices are large)
-        last[lx] = prob
-        a = _alpha_of(prob)
-        return math.log(a / alpha) if np.isfinite(a) else 50.0
+        def residual(lx):
+            prob = _Problem(math.exp(lx), 0, res, unit=unit)
+            last.clear()  # keep only the latest problem (dense matrices are large)
+            last[lx] = (prob, None)
+            a = _alpha_of(prob)
+            f = math.log(a / alpha) if np.isfinite(a) and a > 0 else 50.0
+            last[lx] = (prob, f)
+            return f
 
-    f0 = residual(lx0)
-    lx = _secant_root(residual, lx0, f0, lx0 - f0 / 2.0, xtol, lo, hi)
-    if lx is None:
-        lx = _bracketed_root(residual, max(lo, lx0 - 0.05), min(hi, lx0 + 0.05), xtol, alpha)
-    if lx not in last:
-        residual(lx)
-    return lx, last[lx]
+        f0 = residual(lx0)
+        lx = _secant_root(residual, lx0, f0, lx0 - f0 / 2.0, xtol, lo, hi)
+        if lx is None:
+            try:
+                lx = _bracketed_root(residual, max(lo, lx0 - 0.05), min(hi, lx0 + 0.05), xtol,
+                                     alpha)
+            except SimilarityError:
+                if attempt == 2:
+                    raise
+                continue
+        if lx not in last:
+            residual(lx)
+        prob, f = last[lx]
+        if abs(f) < 1e-7:
+            return lx, prob
+    raise SimilarityError(f"contact root search failed for alpha={alpha!r}: the slope residual "
+                          f"does not vanish at xi_c = {math.exp(lx):.6g} (a resonance of the "
+                          f"discrete problem); try another resolution")
 
 
 def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: bool = False,
