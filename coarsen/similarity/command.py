@@ -104,7 +104,7 @@ def _write_sweep(rows, results, out):
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for r in results[:: max(1, len(results) // 5)]:
-        xi = np.linspace(0, min(r.L, 8.0), 3000)
+        xi = np.linspace(0, min(r.L, max(8.0, 1.25 * r.xi_c)), 20000)
         ax[0].plot(xi, r.H_at(xi), lw=0.8, label=f"alpha={r.alpha:g}")
     ax[0].set_xlabel("xi = r / t^1/2")
     ax[0].set_ylabel("H = w / t")

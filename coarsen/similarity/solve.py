@@ -36,13 +36,16 @@ Method (why it is accurate and fast):
   ``E = <H'_osc^2> xi^7`` measured by a phase fit (smooth polynomial plus
   ``a cos(xi^4/16) + b sin(xi^4/16)``; constant across the wave zone to ~1e-5) plus the
   end-point terms of the cut integral. At large alpha the waves carry ~85% of ``R``.
-* Sphere: for fixed ``xi_c`` the problem is linear in the contact height, so two right-hand
-  sides give, in closed form, the ``alpha`` whose slope condition ``H'(xi_c) = xi_c/alpha`` this
-  ``xi_c`` satisfies. The ring kernel is homogeneous of degree 0, so on a grid fixed in
+* Sphere: for fixed ``xi_c`` both contact conditions, ``H(xi_c) = -1 + xi_c^2 mu/2`` and
+  ``H'(xi_c) = xi_c mu``, are rows of one linear system with ``mu = 1/alpha`` an unknown, so
+  each trial ``xi_c`` gives the ``alpha`` for which it is the contact radius. (Near the Wagner
+  limit a contact mismatch excites a nearly free mode; forming ``alpha`` from the separate
+  responses to the contact height and the disc velocity, as :data:`LEGACY` does, divides two
+  numbers of size ~1e5.) The ring kernel is homogeneous of degree 0, so on a grid fixed in
   ``u = xi/xi_c`` all kernel matrices are computed once per root search and each trial
   ``xi_c`` costs one rescaling and one LU (:class:`_Unit`); the root is found by secant
-  iteration from the asymptotic guess (bracketed Brent fallback), first on a cheap grid, then
-  on the requested one.
+  iteration from the asymptotic guess (bracketed Brent fallback, residual checked at the
+  result), first on a cheap grid, then on the requested one.
 * Cost and accuracy (2-core machine, single thread): 0.3-0.8 s of CPU per alpha over
   0.01..100; ``xi_c``, ``xi_m`` to ~1e-7 and ``R`` to ~3e-6 against finer and longer set-ups
   (``analysis/similarity_convergence.py``).
@@ -493,7 +496,10 @@ class _Problem:
     def _init_tail(self):
         """Tail-anchored system: unknowns ``(s, A3, A5)``; ``H`` and ``H'`` integrated inward
         from ``L`` where they equal the tail ``A3 xi^-3 + A5 xi^-5`` (so the far field decays by
-        construction); rows: (B4) at the nodes, ``H(xi_c) = hc``, the ``A3`` multipole closure.
+        construction); rows: (B4) at the nodes (integrated form at the first far node),
+        ``H(xi_c) = hc``, the ``A3`` multipole closure. Point impactor: ``hc = -1`` (``Xh``).
+        Sphere: ``mu = 1/alpha`` is a further unknown with ``hc = -1 + xi_c^2 mu / 2`` and the
+        slope row ``H'(xi_c) = xi_c mu`` (``Xs``, ``mu``).
         """
         unit, sig, grid, L, xc = self.unit, self.sigma, self.grid, self.L, self.xc
         x, w = grid.nodes, grid.weights
@@ -962,10 +968,10 @@ def solve_sphere(alpha: float, res: Resolution = Resolution(), estimate_error: b
                  xtol: float = 1e-12) -> SimilarityResult:
     """Sphere of scaled radius ``alpha``: contact radius from the slope condition.
 
-    For fixed ``xi_c`` the discrete problem is solved for two right-hand sides (unit contact
-    height; unit disc velocity). The contact slope is affine in the contact height, so the
-    slope condition ``H'(xi_c) = xi_c/alpha`` with ``H(xi_c) = -1 + xi_c^2/(2 alpha)`` gives, in
-    closed form, the ``alpha(xi_c)`` for which a trial ``xi_c`` is the contact radius. The root
+    For fixed ``xi_c`` the discrete problem gives, in closed form, the ``alpha(xi_c)`` for which
+    a trial ``xi_c`` is the contact radius (height and slope continuity at ``xi_c``; see
+    :meth:`_Problem._init_tail`; :data:`LEGACY`: two right-hand sides, unit contact height and
+    unit disc velocity, the slope being affine in the height). The root
     of ``log alpha(xi_c) - log alpha`` (the slope-matching residual in a nearly linear
     variable) is found in ``log xi_c`` in two stages, each on a grid fixed in ``u = xi/xi_c``
     whose kernels are computed once (:class:`_Unit`): (1) on the cheap ``res.search()`` grid
