@@ -106,7 +106,7 @@ def cmd_compare(args):
     """Remeshed treatments against the brute-force references (and the references' convergence)."""
     res = {}
     n = args.n
-    t_end = 100.0 if n > 0 else args.t_end
+    t_end = args.t_end
     times = [t for t in CHECK_TIMES if t <= t_end]
     refs = {dk: load_brute(n, dk) for dk in (1600, 3200, 6400, 12800, 25600)}
     refs = {dk: r for dk, r in refs.items() if r is not None}
