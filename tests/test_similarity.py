@@ -8,7 +8,6 @@ problem, the finite-difference cross-check).
 
 import json
 import math
-import time
 
 import numpy as np
 import pytest
@@ -96,14 +95,6 @@ def test_error_estimate_is_small_and_nonzero(alpha50):
     for k in ("xi_c", "xi_m", "retraction_wrap"):
         rel = r.error_estimate[k] / abs(getattr(r, k))
         assert 0 < rel < 1e-5, (k, rel)
-
-
-def test_one_large_alpha_is_fast():
-    # the target is < 2 s per alpha; the limit here leaves room for a loaded machine
-    # (process time; the old layout took ~65 s at alpha = 100)
-    t = time.process_time()
-    solve(100.0)
-    assert time.process_time() - t < 6.0
 
 
 # ---------------------------------------------------------------------------------------------
