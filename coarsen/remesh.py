@@ -518,7 +518,8 @@ class Remesher:
         t = state.t
         if p.treatment == "schedule":
             return self._schedule_scale(t) != self._schedule_scale(state.t_last) and t > 10.0 * (1 - 1e-12)
-        return t >= p.t_first and t >= p.growth * state.t_last * (1 - 1e-9)
+        # one step of slack: an output rounded to the step grid may land just short of the mark
+        return t >= p.t_first and t >= p.growth * state.t_last - state.h
 
     @staticmethod
     def _schedule_scale(t):

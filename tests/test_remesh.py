@@ -267,3 +267,15 @@ def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
     assert np.allclose(s4["P"], s1["P"], rtol=1e-7, atol=1e-9)
     a1, a4 = runs[1.0][1]["a"], runs[4.0][1]["a"]
     assert np.allclose(a4, 2.0 * a1, rtol=1e-8, atol=1e-12 * np.abs(a1).max())
+
+
+def test_remesh_is_due_within_one_step_of_the_mark():
+    """An output that the step grid puts just short of growth * t_last still remeshes (else the
+    band would be asked past the time its spacing was designed for)."""
+    p = _small_params()
+    st, _ = _state_at(p, 1.5)
+    rem = R.Remesher(p)
+    st.t_last = st.t / p.growth + 0.4 * st.h / p.growth  # the mark is 0.4 steps after now
+    assert rem.due(st)
+    st.t_last = st.t / p.growth + 1.5 * st.h / p.growth  # 1.5 steps after now: not yet
+    assert not rem.due(st)
