@@ -87,6 +87,14 @@ BAD = [
     ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nkind='file'\nfile='nope.txt'\n[time]\nt_end=1.0\n", "nope.txt"),
     ("[grid]\ndk=0.05\nk_max=6.0\n[constraint]\nn=1.5\n[time]\nt_end=1.0\n", "t0 = 0.0"),
     ("[grid\n", "not valid TOML"),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nkind='random_phase'\nseed=1\n[time]\nt_end=1.0\n[remesh]\n",
+     "initial.correlation is required"),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\ncorrelation=0.5\n[time]\nt_end=1.0\n",
+     "initial.correlation belongs"),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nvelocity='keep'\n[time]\nt_end=1.0\n", "velocity = \"keep\""),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nkind='continue'\nfile='gone.h5'\n[time]\nt0=1.0\nt_end=2.0\n",
+     "gone.h5"),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[time]\nt_end=1.0\n[remesh]\nfollow='k*'\n", "remesh.follow"),
 ]
 
 
