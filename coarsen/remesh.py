@@ -246,17 +246,20 @@ def actions(k, a, v, P):
     return (v * v + om2 * a * a) / (2.0 * om)
 
 
+def _power_sums(coef, base, k):
+    """coef_j sum base k^(-2j), j = 0 .. len(coef) - 1: the P-series of a sum over modes."""
+    inv = k ** -2.0
+    out = np.empty(coef.size)
+    term = base.copy()
+    for j in range(coef.size):
+        out[j] = coef[j] * term.sum()
+        term *= inv
+    return out
+
+
 def moments(k, wJ, m):
     """s_j = binom(-1/2, j) sum wJ k^2 k^(-2.5 - 2j): S(P) = sum_j s_j P^j = sum wJ k^2 / Omega(P)."""
-    c = _binom_half(m)
-    base = wJ * k ** -0.5
-    inv = k ** -2.0
-    s = np.empty(m)
-    term = base.copy()
-    for j in range(m):
-        s[j] = c[j] * term.sum()
-        term *= inv
-    return s
+    return _power_sums(_binom_half(m), wJ * k ** -0.5, k)
 
 
 def energy_moments(k, wJ, m):
@@ -264,14 +267,7 @@ def energy_moments(k, wJ, m):
     c = _binom_half(m)
     e = c.copy()
     e[1:] += 0.5 * c[:-1]
-    base = wJ * k ** 1.5
-    inv = k ** -2.0
-    out = np.empty(m)
-    term = base.copy()
-    for j in range(m):
-        out[j] = e[j] * term.sum()
-        term *= inv
-    return out
+    return _power_sums(e, wJ * k ** 1.5, k)
 
 
 def share_exact(k, wJ, P):
