@@ -25,6 +25,24 @@ from scipy.sparse.linalg import spsolve
 __all__ = ["FDResult", "solve_point_fd"]
 
 
+def dipole_robin_row(add, fid, r, i, j, X, Z):
+    """The far-boundary row r at node (i, j): xi f_xi + zeta f_zeta + 2 f = 0, the decay of a
+    dipole (f ~ 1/rho^2), with one-sided differences at the grid's edges."""
+    nx, nz = len(X), len(Z)
+    xi, ze = X[i], Z[j]
+    ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
+    if i == 0:
+        ii = np.array([0, 1, 2])
+    wx = _fd_weights(xi, X[ii], 1)
+    jj = np.arange(j - 2, j + 1) if j == nz - 1 else np.arange(j - 1, j + 2)
+    wzz = _fd_weights(ze, Z[jj], 1)
+    for k, ik in enumerate(ii):
+        add(r, fid(ik, j), xi * wx[k])
+    for k, jk in enumerate(jj):
+        add(r, fid(i, jk), ze * wzz[k])
+    add(r, r, 2.0)
+
+
 def _fd_weights(z, x, m):
     """Fornberg weights: derivative ``m`` at ``z`` from values at points ``x``."""
     n = len(x)
@@ -141,18 +159,7 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
                         add(r, hid(i - 1 + k), 0.5 * xi * wx[k])
                 continue
             if i == nx - 1 or j == nz - 1:
-                # dipole Robin: xi f_xi + zeta f_zeta + 2 f = 0
-                ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
-                if i == 0:
-                    ii = np.array([0, 1, 2])
-                wx = _fd_weights(xi, X[ii], 1)
-                jj = np.arange(j - 2, j + 1) if j == nz - 1 else np.arange(j - 1, j + 2)
-                wzz = _fd_weights(ze, Z[jj], 1)
-                for k, ik in enumerate(ii):
-                    add(r, fid(ik, j), xi * wx[k])
-                for k, jk in enumerate(jj):
-                    add(r, fid(i, jk), ze * wzz[k])
-                add(r, r, 2.0)
+                dipole_robin_row(add, fid, r, i, j, X, Z)
                 continue
             wzz = _fd_weights(ze, Z[j - 1:j + 2], 2)
             for k in range(3):

@@ -32,7 +32,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-from .fd2d import _fd_weights, _xi_nodes
+from .fd2d import _fd_weights, _xi_nodes, dipole_robin_row
 
 __all__ = ["FDCorrection", "FDSphereCorrection", "solve_point_correction_fd",
            "solve_sphere_correction_fd"]
@@ -102,17 +102,7 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
                             add(r, hid(i - 1 + k), 0.5 * xi * wx1[i][k])
                 continue
             if i == nx - 1 or j == nz - 1:
-                ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
-                if i == 0:
-                    ii = np.array([0, 1, 2])
-                w1 = _fd_weights(xi, X[ii], 1)
-                jj = np.arange(j - 2, j + 1) if j == nz - 1 else np.arange(j - 1, j + 2)
-                wz1 = _fd_weights(ze, Z[jj], 1)
-                for k, ik in enumerate(ii):
-                    add(r, fid(ik, j), xi * w1[k])
-                for k, jk in enumerate(jj):
-                    add(r, fid(i, jk), ze * wz1[k])
-                add(r, r, 2.0)
+                dipole_robin_row(add, fid, r, i, j, X, Z)
                 continue
             for k in range(3):
                 add(r, fid(i, j - 1 + k), wzz[k])
