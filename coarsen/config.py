@@ -5,8 +5,9 @@ A config has five tables; every key is optional except where noted, and unknown 
     [grid]        kind = "uniform" (dk, k_max) | "geometric" (k_min, k_max, n_modes)
     [initial]     kind = "uniform" | "random_phase" | "file" | "continue";  k_cut, amplitude,
                   seed, correlation (random_phase), file (text k a [v], .npz, or a run file .h5
-                  with snapshot = index; "continue": the final state of a run file, rescaled
-                  onto this run's constraint at t0 = that state's time),
+                  with snapshot = index; "continue": the final state of a run file, on its
+                  own grid ([grid] unused), rescaled onto this run's constraint at t0 = that
+                  state's time),
                   velocity = "rest" | "consistent" | "oscillator" | "keep" (continue: a' as it was)
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
@@ -90,6 +91,9 @@ class InitialConfig(BaseModel):
             raise ValueError(f"initial.file = {self.file!r}: kind = \"continue\" needs a run file (.h5)")
         if self.velocity == "keep" and self.kind != "continue":
             raise ValueError("initial.velocity = \"keep\" needs kind = \"continue\"")
+        if self.kind == "continue" and self.velocity not in ("rest", "keep"):
+            raise ValueError(f"initial.velocity = {self.velocity!r}: a continued run starts from "
+                             "\"rest\" or keeps its velocities (\"keep\")")
         if self.velocity == "oscillator" and self.kind != "random_phase":
             raise ValueError("initial.velocity = \"oscillator\" needs kind = \"random_phase\"")
         return self

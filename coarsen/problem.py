@@ -70,10 +70,10 @@ def build_state(cfg: RunConfig) -> ModeState:
         if type(old) is not ModeState:
             raise ValueError(f"initial.file = {cfg.initial.file!r} is a remeshed run: "
                              "continue it with a [remesh] table")
-        grid, a = old.grid, old.a
+        grid, a, t0 = old.grid, old.a, old.t
         v = np.zeros_like(old.v) if cfg.initial.velocity == "rest" else old.v
     else:
-        grid = build_grid(cfg)
+        grid, t0 = build_grid(cfg), cfg.time.t0
         a, v = initial_spectrum(cfg, grid, constraint)
-    a, v = initial.project(grid, a, v, constraint, cfg.time.t0)
-    return initial_state(grid, a, v, constraint, cfg.time.t0, step_size(grid, cfg.time.h_omega))
+    a, v = initial.project(grid, a, v, constraint, t0)
+    return initial_state(grid, a, v, constraint, t0, step_size(grid, cfg.time.h_omega))

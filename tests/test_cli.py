@@ -95,6 +95,8 @@ BAD = [
     ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nkind='continue'\nfile='gone.h5'\n[time]\nt0=1.0\nt_end=2.0\n",
      "gone.h5"),
     ("[grid]\ndk=0.05\nk_max=6.0\n[time]\nt_end=1.0\n[remesh]\nfollow='k*'\n", "remesh.follow"),
+    ("[grid]\ndk=0.05\nk_max=6.0\n[initial]\nkind='continue'\nfile='x.h5'\nvelocity='consistent'\n"
+     "[time]\nt0=1.0\nt_end=2.0\n", "velocity = 'consistent'"),
 ]
 
 
