@@ -181,3 +181,50 @@ def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
         for key in fb["remesh"]:
             if key != "wall":
                 assert np.array_equal(fa["remesh"][key][()], fb["remesh"][key][()]), key
+
+
+CONTINUED = """
+[grid]
+kind = "uniform"
+dk = 0.01
+k_max = 15.0
+[initial]
+kind = "continue"
+file = "{file}"
+velocity = "rest"
+[constraint]
+n = 0.0
+[time]
+t0 = {t0}
+t_end = 12.0
+[output]
+first = {first}
+per_decade = 20
+spectra_per_decade = 4
+[remesh]
+t_first = 0.3
+growth = 1.5
+"""
+
+
+def test_continued_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
+    """A run that continues another run file (band and out-band under a new law) resumes from
+    its own checkpoints exactly like any other run."""
+    cfg1 = tmp_path / "stage1.toml"
+    cfg1.write_text(REMESH.format(dk=0.01, t_end=3.0))
+    stage1 = tmp_path / "stage1.h5"
+    assert coarsen_cmd("run", str(cfg1), "--out", str(stage1)).returncode == 0
+    t0 = float(read_series(stage1)["t"][-1])
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(CONTINUED.format(file=stage1, t0=repr(t0), first=3.2))
+    ref = tmp_path / "ref.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(ref))
+    assert proc.returncode == 0, proc.stderr
+    with h5py.File(ref, "r") as f:
+        assert f["remesh/t"].shape[0] >= 3
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
+                       env={ckpt.CRASH_HOOK_ENV: "output:6"})
+    assert proc.returncode == -signal.SIGKILL
+    assert coarsen_cmd("resume", str(out)).returncode == 0
+    assert_same_run(out, ref)
