@@ -31,6 +31,7 @@ import numba as nb
 import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT, _multipliers  # noqa: F401
+from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -72,15 +73,7 @@ def _pass(a, v, k3, k5, q2, q5, hp, lam, mu, pending, h, sums):
     hhp = 0.5 * hp
     g = 0.5 * h * h
     hh = 0.5 * h
-    s_cc = 0.0
-    s_bc = 0.0
-    s_bb = 0.0
-    s_be = 0.0
-    s_x = 0.0
-    s_cf = 0.0
-    r_bb = 0.0
-    r_bc = 0.0
-    r_cc = 0.0
+    acc = ZERO_SUMS
     for j in range(a.size):
         aj = a[j]
         vj = v[j]
@@ -99,27 +92,8 @@ def _pass(a, v, k3, k5, q2, q5, hp, lam, mu, pending, h, sums):
         c = g * k3[j] * aj
         e = vj - hh * k5[j] * (aj + b)
         f = hh * k3[j] * aj * s
-        qb = q2[j] * b
-        qc = q2[j] * c
-        s_cc += qc * c
-        s_bc += qb * c
-        s_bb += qb * b
-        s_be += qb * e
-        s_x += qb * f + qc * e
-        s_cf += qc * f
-        rb = q5[j] * b
-        r_bb += rb * b
-        r_bc += rb * c
-        r_cc += q5[j] * c * c
-    sums[0] = s_cc
-    sums[1] = s_bc
-    sums[2] = s_bb
-    sums[3] = s_be
-    sums[4] = s_x
-    sums[5] = s_cf
-    sums[6] = r_bb
-    sums[7] = r_bc
-    sums[8] = r_cc
+        acc = accumulate(acc, q2[j], q5[j], b, c, e, f)
+    store(acc, sums)
 
 
 @nb.njit(fastmath=_FM, cache=True)

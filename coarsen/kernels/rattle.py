@@ -62,20 +62,35 @@ def _targets(t, c0, n):
     return c0 * t ** n, n * c0 * t ** (n - 1.0)
 
 
+ZERO_SUMS = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+"""The nine sums that fix a step's multipliers, before the pass: with (b, c, e, f) the
+unconstrained position and velocity of a mode and their constraint-force coefficients,
+sum q2 (c c, b c, b b, b e, b f + c e, c f) and sum q5 (b b, b c, c c)."""
+
+
+@nb.njit(fastmath=_FM, inline="always")
+def accumulate(acc, q2j, q5j, b, c, e, f):
+    """One mode's terms added to the nine sums (shared by every fused RATTLE-type pass)."""
+    s_cc, s_bc, s_bb, s_be, s_x, s_cf, r_bb, r_bc, r_cc = acc
+    qb = q2j * b
+    qc = q2j * c
+    rb = q5j * b
+    return (s_cc + qc * c, s_bc + qb * c, s_bb + qb * b, s_be + qb * e, s_x + (qb * f + qc * e),
+            s_cf + qc * f, r_bb + rb * b, r_bc + rb * c, r_cc + q5j * c * c)
+
+
+@nb.njit(inline="always")
+def store(acc, sums):
+    for i in range(9):
+        sums[i] = acc[i]
+
+
 @nb.njit(fastmath=_FM, cache=True)
 def _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
     """One pass: optionally finish the pending step, then the nine sums of the next one."""
     g = 0.5 * h * h
     hh = 0.5 * h
-    s_cc = 0.0
-    s_bc = 0.0
-    s_bb = 0.0
-    s_be = 0.0
-    s_x = 0.0
-    s_cf = 0.0
-    r_bb = 0.0
-    r_bc = 0.0
-    r_cc = 0.0
+    acc = ZERO_SUMS
     for j in range(a.size):
         aj = a[j]
         vj = v[j]
@@ -93,27 +108,8 @@ def _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
         c = g * k3[j] * aj
         e = vj - hh * k5[j] * (aj + b)
         f = hh * k3[j] * aj * s
-        qb = q2[j] * b
-        qc = q2[j] * c
-        s_cc += qc * c
-        s_bc += qb * c
-        s_bb += qb * b
-        s_be += qb * e
-        s_x += qb * f + qc * e
-        s_cf += qc * f
-        rb = q5[j] * b
-        r_bb += rb * b
-        r_bc += rb * c
-        r_cc += q5[j] * c * c
-    sums[0] = s_cc
-    sums[1] = s_bc
-    sums[2] = s_bb
-    sums[3] = s_be
-    sums[4] = s_x
-    sums[5] = s_cf
-    sums[6] = r_bb
-    sums[7] = r_bc
-    sums[8] = r_cc
+        acc = accumulate(acc, q2[j], q5[j], b, c, e, f)
+    store(acc, sums)
 
 
 @nb.njit(cache=True)

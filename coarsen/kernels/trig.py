@@ -50,6 +50,7 @@ import numba as nb
 import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT  # noqa: F401
+from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -117,15 +118,7 @@ def _update(a, v, cs, sn, ws, c1, f1, kk, lam, mu):
 @nb.njit(fastmath=_FM, cache=True)
 def _step_sums(a, v, cs, sn, ws, c1, f1, kk, q2, r5, lam, mu, pending, sums):
     """One pass: finish the pending step (multipliers lam, mu) and take the nine sums."""
-    s_cc = 0.0
-    s_bc = 0.0
-    s_bb = 0.0
-    s_be = 0.0
-    s_x = 0.0
-    s_cf = 0.0
-    r_bb = 0.0
-    r_bc = 0.0
-    r_cc = 0.0
+    acc = ZERO_SUMS
     for j in range(a.size):
         aj = a[j]
         vj = v[j]
@@ -139,27 +132,8 @@ def _step_sums(a, v, cs, sn, ws, c1, f1, kk, q2, r5, lam, mu, pending, sums):
         c = c1[j] * aj
         e = cs[j] * vj - ws[j] * aj
         f = f1[j] * aj
-        qb = q2[j] * b
-        qc = q2[j] * c
-        s_cc += qc * c
-        s_bc += qb * c
-        s_bb += qb * b
-        s_be += qb * e
-        s_x += qb * f + qc * e
-        s_cf += qc * f
-        rb = r5[j] * b
-        r_bb += rb * b
-        r_bc += rb * c
-        r_cc += r5[j] * c * c
-    sums[0] = s_cc
-    sums[1] = s_bc
-    sums[2] = s_bb
-    sums[3] = s_be
-    sums[4] = s_x
-    sums[5] = s_cf
-    sums[6] = r_bb
-    sums[7] = r_bc
-    sums[8] = r_cc
+        acc = accumulate(acc, q2[j], r5[j], b, c, e, f)
+    store(acc, sums)
 
 
 @nb.njit(cache=True)
@@ -268,15 +242,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
 def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
     """As ``_step_sums`` with the pending substep's coefficients ``cp`` and the next one's ``cn``
     (rows cs, sn, ws, c1, f1, kk, r5)."""
-    s_cc = 0.0
-    s_bc = 0.0
-    s_bb = 0.0
-    s_be = 0.0
-    s_x = 0.0
-    s_cf = 0.0
-    r_bb = 0.0
-    r_bc = 0.0
-    r_cc = 0.0
+    acc = ZERO_SUMS
     for j in range(a.size):
         aj = a[j]
         vj = v[j]
@@ -290,27 +256,8 @@ def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
         c = cn[3, j] * aj
         e = cn[0, j] * vj - cn[2, j] * aj
         f = cn[4, j] * aj
-        qb = q2[j] * b
-        qc = q2[j] * c
-        s_cc += qc * c
-        s_bc += qb * c
-        s_bb += qb * b
-        s_be += qb * e
-        s_x += qb * f + qc * e
-        s_cf += qc * f
-        rb = cn[6, j] * b
-        r_bb += rb * b
-        r_bc += rb * c
-        r_cc += cn[6, j] * c * c
-    sums[0] = s_cc
-    sums[1] = s_bc
-    sums[2] = s_bb
-    sums[3] = s_be
-    sums[4] = s_x
-    sums[5] = s_cf
-    sums[6] = r_bb
-    sums[7] = r_bc
-    sums[8] = r_cc
+        acc = accumulate(acc, q2[j], cn[6, j], b, c, e, f)
+    store(acc, sums)
 
 
 @nb.njit(cache=True)
