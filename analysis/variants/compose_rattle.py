@@ -32,6 +32,7 @@ import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT, _multipliers  # noqa: F401
 from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
+from coarsen.kernels.trig import _p_index_reduced  # the final state's P (same formula)
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -94,23 +95,6 @@ def _pass(a, v, k3, k5, q2, q5, hp, lam, mu, pending, h, sums):
         f = hh * k3[j] * aj * s
         acc = accumulate(acc, q2[j], q5[j], b, c, e, f)
     store(acc, sums)
-
-
-@nb.njit(fastmath=_FM, cache=True)
-def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
-    """P = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2 (diagnostics.multiplier_index_reduced)."""
-    s_vv = 0.0
-    s_7 = 0.0
-    s_5 = 0.0
-    for j in range(a.size):
-        a2 = a[j] * a[j]
-        s_vv += q2[j] * v[j] * v[j]
-        s_7 += q5[j] * (k5[j] / k3[j]) * a2
-        s_5 += q5[j] * a2
-    cpp = 0.0
-    if n != 0.0 and n != 1.0:
-        cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
-    return (s_vv - s_7 - 0.5 * cpp) / s_5
 
 
 @nb.njit(cache=True)
