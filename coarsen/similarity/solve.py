@@ -359,10 +359,7 @@ class _Unit:
         # disc contributions to the moments int f rho and int f rho^3 (rho < xi_c)
         self.disc = None
         if cu > 0:
-            db = cu - cu * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
-            dgrid = PanelGrid(np.concatenate([db, [cu]]), res.p)
-            y, wy = dgrid.nodes, dgrid.weights
-            Md = potential_matrix(grid, y)
+            y, wy, Md = self._disc_nodes(grid, res)
             Fsd = grid.right_cumint(Md * (0.5 * u)[None, :]) - grid.right_cumint(Md) * u[None, :]
             parts = []
             for wgt in (wy * y, wy * y ** 3):
@@ -370,13 +367,25 @@ class _Unit:
                               3.5 * (wgt @ tail_potential(y, uL, 5.0)), wgt @ Md.sum(axis=1),
                               -(wgt @ disc_potential(y, cu))))
             self.disc = parts
-        # absorbing layer (in u: ramp fixed; coefficient 2 gamma ramp / x^3 times d/dx)
-        self.S = None
-        if res.sponge > 0:
-            r = np.clip((u - us) / uW, 0.0, 1.0)
-            ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
-            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
+        self.S = self._sponge(grid, res)
 
+    def _disc_nodes(self, grid, res):
+        """Quadrature nodes and weights on the contact disc (graded towards xi_c) and the
+        potential matrix from the grid's densities to them."""
+        cu = self.cu
+        db = cu - cu * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
+        dgrid = PanelGrid(np.concatenate([db, [cu]]), res.p)
+        return dgrid.nodes, dgrid.weights, potential_matrix(grid, dgrid.nodes)
+
+    def _sponge(self, grid, res):
+        """The absorbing layer (in u: ramp fixed; coefficient 2 gamma ramp / x^3 times d/dx),
+        or None."""
+        if res.sponge <= 0:
+            return None
+        u = grid.nodes
+        r = np.clip((u - self.us) / self.uW, 0.0, 1.0)
+        ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
+        return (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
 
     def _init_tail(self, grid, M, res):
         """Pieces of the tail-anchored formulation (``H`` integrated inward from ``L``)."""
@@ -401,21 +410,14 @@ class _Unit:
         self.PF3, self.PF5, self.PFd = _pop(self.F3, grid), _pop(self.F5, grid), _pop(self.Fd, grid)
         self.disc = None
         if cu > 0:
-            db = cu - cu * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
-            dgrid = PanelGrid(np.concatenate([db, [cu]]), res.p)
-            y, wy = dgrid.nodes, dgrid.weights
-            Md = potential_matrix(grid, y)
+            y, wy, Md = self._disc_nodes(grid, res)
             Fsd = g_from_s(Md)
             F3d = Md @ g3 + 2.5 * tail_potential(y, uL, 3.0)
             F5d = Md @ g5 + 3.5 * tail_potential(y, uL, 5.0)
             Fdd = -disc_potential(y, cu)
             self.disc = [(wgt @ Fsd, wgt @ F3d, wgt @ F5d, wgt @ Fdd)
                          for wgt in (wy * y, wy * y ** 3)]
-        self.S = None
-        if res.sponge > 0:
-            r = np.clip((u - self.us) / self.uW, 0.0, 1.0)
-            ramp = r ** 3 * (10 - 15 * r + 6 * r * r)
-            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
+        self.S = self._sponge(grid, res)
 
 
 def _unit_for(xc: float, npan: int, res: Resolution) -> _Unit:
