@@ -158,6 +158,17 @@ def test_inspect_reports_progress_and_checkpoints(tmp_path, reference):
     assert "run.h5.prev: checkpoint #" in text and "k* t^(2/5)" in text
 
 
+def kill_at_output_then_resume(cfg, out, output, ref):
+    """Run cfg to out with no checkpoint but those at remeshes, SIGKILL it at output number
+    ``output``, resume, and require the same run as ref; returns out."""
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
+                       env={ckpt.CRASH_HOOK_ENV: f"output:{output}"})
+    assert proc.returncode == -signal.SIGKILL
+    assert coarsen_cmd("resume", str(out)).returncode == 0
+    assert_same_run(out, ref)
+    return out
+
+
 REMESH = CONFIG.replace("[output]", "[remesh]\nt_first = 0.3\ngrowth = 1.5\n[output]")
 
 
@@ -171,12 +182,7 @@ def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
         n_remesh = f["remesh/t"].shape[0]
         assert n_remesh >= 5
         assert f["checkpoint"].attrs["state_class"].endswith(":BandState")
-    out = tmp_path / "run.h5"
-    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
-                       env={ckpt.CRASH_HOOK_ENV: "output:30"})
-    assert proc.returncode == -signal.SIGKILL
-    assert coarsen_cmd("resume", str(out)).returncode == 0
-    assert_same_run(out, ref)
+    out = kill_at_output_then_resume(cfg, tmp_path / "run.h5", 30, ref)
     with h5py.File(out, "r") as fa, h5py.File(ref, "r") as fb:
         for key in fb["remesh"]:
             if key != "wall":
@@ -222,9 +228,4 @@ def test_continued_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     assert proc.returncode == 0, proc.stderr
     with h5py.File(ref, "r") as f:
         assert f["remesh/t"].shape[0] >= 3
-    out = tmp_path / "run.h5"
-    proc = coarsen_cmd("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
-                       env={ckpt.CRASH_HOOK_ENV: "output:6"})
-    assert proc.returncode == -signal.SIGKILL
-    assert coarsen_cmd("resume", str(out)).returncode == 0
-    assert_same_run(out, ref)
+    kill_at_output_then_resume(cfg, tmp_path / "run.h5", 6, ref)
