@@ -396,15 +396,9 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
         v = np.zeros_like(a) if velocity == "rest" else a * constraint.rate(t0) / (2 * constraint.value(t0))
     else:
         a, v = spectrum(grid)
-    a, v = initial.project(grid, a, v, constraint, t0)
-    K = grid.k_max
-    P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)
-    h = p.h_omega / K ** 2.5
-    st = BandState(grid, a, v, t_start=t0, h=h, step=0, P=P, work=0.0,
-                   energy0=diagnostics.energy(grid, a, v), smom=np.zeros(1), Pbar=P,
-                   tau=p.tau_omega / K ** 2.5, K=K, t_last=max(t0, 1e-300),
-                   t_design=(p.growth * p.t_first if p.treatment != "schedule" else 0.0))
-    st.energy_total0 = st.energy0
+    st = band_state_on(grid, a, v, constraint, t0, p)
+    st.tau = p.tau_omega / st.K ** 2.5
+    st.t_design = p.growth * max(p.t_first, t0) if p.treatment != "schedule" else 0.0
     return st
 
 
@@ -419,14 +413,15 @@ def onto_rate(grid: ModeGrid, a, v, rate: float) -> float:
 
 
 def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshParams) -> BandState:
-    """A state on an arbitrary grid (a file's, a fixed-grid run's) for an immediate remesh."""
+    """(a, a') projected onto (A2) at t0 on any grid (the first band's, a file's, a fixed-grid
+    run's) as a BandState with no out-band and no P filter yet."""
     from coarsen.modes import initial
     a, v = initial.project(grid, a, v, constraint, t0)
     K = grid.k_max
     P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)
     st = BandState(grid, a, v, t_start=t0, h=params.h_omega / K ** 2.5, step=0, P=P, work=0.0,
                    energy0=diagnostics.energy(grid, a, v), smom=np.zeros(1), Pbar=P, tau=0.0,
-                   K=K, t_last=t0)
+                   K=K, t_last=max(t0, 1e-300))
     st.energy_total0 = st.energy0
     return st
 
@@ -717,8 +712,7 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
     constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
     rem = Remesher(p, constraint)
     if ini.kind in ("uniform", "random_phase"):
-        if ini.kind == "random_phase" or ini.amplitude != 1.0 or ini.velocity == "oscillator":
-            rem.start = ("spectrum", lambda grid: problem.initial_spectrum(cfg, grid, constraint))
+        rem.start = ("spectrum", lambda grid: problem.initial_spectrum(cfg, grid, constraint))
     elif ini.kind == "file":
         k, a, v = initial.read_spectrum(ini.file, ini.snapshot)
         if not k[0] > 0:
