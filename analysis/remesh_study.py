@@ -171,20 +171,14 @@ REFINEMENTS = ("spacing/2", "band x2", "step/2", "remesh x2")
 def late_row(out):
     t, ks, P = out["t"], out["kstar"], out["P"]
     row = {}
-    for tl in sorted(set(LATE_TIMES) | set(DECADES)):
+    for tl in DECADES:  # (LATE_TIMES are among them)
         if t[-1] < tl * 0.999:
             continue
         row[f"kt_{tl:g}"] = at(t, ks, tl) * tl ** 0.4
         row[f"Pt_{tl:g}"] = running_mean(t, P * t ** 0.8, tl)
-    dec = []
-    wall = out["wall"]
-    for m in range(0, 10):
-        if t[-1] >= 10.0 ** (m + 1) * 0.999:
-            dec.append(at(t, wall, 10.0 ** (m + 1)) - at(t, wall, 10.0 ** m))
-    row["wall_per_decade"] = dec
-    cpu = out["cpu"]
-    row["cpu_per_decade"] = [at(t, cpu, 10.0 ** (m + 1)) - at(t, cpu, 10.0 ** m)
-                             for m in range(0, 10) if t[-1] >= 10.0 ** (m + 1) * 0.999]
+    for clock in ("wall", "cpu"):
+        row[f"{clock}_per_decade"] = [at(t, out[clock], 10.0 ** (m + 1)) - at(t, out[clock], 10.0 ** m)
+                                      for m in range(0, 10) if t[-1] >= 10.0 ** (m + 1) * 0.999]
     row["mode_steps_per_decade"] = mode_steps_per_decade(out)
     return row
 
