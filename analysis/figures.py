@@ -57,18 +57,13 @@ class ErrorBars:
         self.constant, self.floor = constant, floor
         self.table = json.loads(Path(budget).read_text()) if budget else None
 
-    def _rel(self, key, t):
+    def __call__(self, key, t):
+        """Relative error of "kstar" (k* t^(2/5)) or "P" (P t^(4/5)) at the times t."""
         t = np.asarray(t, float)
         if self.table is None:
             return np.full(t.shape, float(self.constant))
         x = np.log10(np.asarray(self.table["t"], float))
         return np.maximum(np.interp(np.log10(t), x, np.asarray(self.table[key], float)), self.floor)
-
-    def kstar(self, t):
-        return self._rel("kstar", t)
-
-    def P(self, t):
-        return self._rel("P", t)
 
     def describe(self):
         if self.table is None:
@@ -86,8 +81,8 @@ def at_decades(s, rel_err):
         ks = s["kstar"][i] * t[i] ** 0.4
         ps = s["P_mean"][i] * mid_times(s)[i] ** 0.8
         out.append({"t": float(t[i]), "kstar_t25": float(ks),
-                    "kstar_t25_err": float(abs(ks) * rel_err.kstar(t[i])),
-                    "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err.P(t[i]))})
+                    "kstar_t25_err": float(abs(ks) * rel_err("kstar", t[i])),
+                    "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err("P", t[i]))})
     return out
 
 
@@ -196,13 +191,19 @@ def fig_universality(files, path):
     _save(fig, path)
 
 
+def compensated(s):
+    """The two series the drift is judged on, as (key, t, y): k* t^(2/5) at the output times and
+    -P_mean t^(4/5) at the interval midpoints."""
+    tm = mid_times(s)
+    return (("kstar", s["t"], s["kstar"] * s["t"] ** 0.4), ("P", tm, -s["P_mean"] * tm ** 0.8))
+
+
 def local_exponents(s):
     """beta_eff = d ln y / d ln ln t of y = k* t^(2/5) and -P_mean t^(4/5), by a straight-line fit
     over each decade (+-0.5): constant if y ~ (ln t)^beta; the viscous analogue would approach
     0.4 and 0.8. A trend in beta_eff is what a two-parameter law cannot follow."""
     out = []
-    tm = mid_times(s)
-    for key, tt, y in (("kstar", s["t"], s["kstar"] * s["t"] ** 0.4), ("P", tm, -s["P_mean"] * tm ** 0.8)):
+    for key, tt, y in compensated(s):
         m = (tt > 10) & (y > 0)
         x, ly = np.log(np.log(tt[m])), np.log(y[m])
         for d in range(3, int(np.floor(np.log10(tt[-1]) + 1e-3)) + 1):
@@ -237,15 +238,12 @@ def verdicts(s, t_fit, rel_err):
     if t_fit <= 10:
         raise SystemExit(f"--t-fit = {t_fit} must be > 10 (the laws use log10 log10 t > 0)")
     out = {}
-    tm = mid_times(s)
-    for key, tt, y, gamma in (("kstar", s["t"], s["kstar"] * s["t"] ** 0.4, GAMMA["kstar"]),
-                              ("P", tm, -s["P_mean"] * tm ** 0.8, GAMMA["P"])):
+    for key, tt, y in compensated(s):
         m = tt >= t_fit
         if m.sum() < 4:
             out[key] = "not enough late-time points"
             continue
-        rel = rel_err.kstar(tt[m]) if key == "kstar" else rel_err.P(tt[m])
-        v = drift_test(tt[m], y[m], rel * np.abs(y[m]), gamma=gamma)
+        v = drift_test(tt[m], y[m], rel_err(key, tt[m]) * np.abs(y[m]), gamma=GAMMA[key])
         out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
                     "best_fits_error_bars": v.best_fits_error_bars,
                     "akaike_weights": v.akaike_weights,
