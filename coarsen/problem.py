@@ -48,7 +48,8 @@ def initial_spectrum(cfg: RunConfig, grid: ModeGrid, constraint: Constraint):
 def final_state(cfg: RunConfig):
     """initial.kind = "continue": the last checkpointed state of the run file initial.file,
     which must have stopped at t0 to within its step (the constraint law changes there, the
-    state does not; the continued run starts at the state's own time)."""
+    state does not; the continued run starts at the state's own time). With initial.velocity
+    = "rest" its velocities are set to zero."""
     from coarsen.io.runfile import checkpoint_time, read_record, restore_state
 
     rec = read_record(cfg.initial.file)
@@ -59,7 +60,10 @@ def final_state(cfg: RunConfig):
     if abs(t_file - t0) > max(1e-9 * abs(t0), rec.checkpoint["fields"]["h"]):
         raise ValueError(f"time.t0 = {t0!r}: a continued run starts where {cfg.initial.file} "
                          f"stopped, t = {t_file!r} (to within its step)")
-    return restore_state(rec.checkpoint)
+    state = restore_state(rec.checkpoint)
+    if cfg.initial.velocity == "rest":
+        state.v[:] = 0.0
+    return state
 
 
 def build_state(cfg: RunConfig) -> ModeState:
@@ -70,8 +74,7 @@ def build_state(cfg: RunConfig) -> ModeState:
         if type(old) is not ModeState:
             raise ValueError(f"initial.file = {cfg.initial.file!r} is a remeshed run: "
                              "continue it with a [remesh] table")
-        grid, a, t0 = old.grid, old.a, old.t
-        v = np.zeros_like(old.v) if cfg.initial.velocity == "rest" else old.v
+        grid, a, v, t0 = old.grid, old.a, old.v, old.t
     else:
         grid, t0 = build_grid(cfg), cfg.time.t0
         a, v = initial_spectrum(cfg, grid, constraint)

@@ -426,13 +426,14 @@ def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshPar
     return st
 
 
-def continued(state: BandState, constraint: Constraint, t0: float, rest: bool = False) -> BandState:
+def continued(state: BandState, constraint: Constraint, t0: float) -> BandState:
     """A remeshed run's final state continued under another constraint law from t0: band and
     out-band scaled together onto C(t0) (the linear symmetry of (A1)), the band's velocities
-    kept (or set to zero: ``rest``) and corrected along k^3 a onto the new rate, bookkeeping
-    restarted at t0. The out-band's oscillators keep their actions either way."""
-    st = replace(state, a=state.a.copy(), v=np.zeros_like(state.v) if rest else state.v.copy(),
-                 smom=state.smom.copy(), emom=state.emom.copy(), out_wJ=state.out_wJ.copy())
+    corrected along k^3 a onto the new rate, bookkeeping restarted at t0. (A start from rest
+    zeroes the band's velocities before, ``problem.final_state``; the out-band's oscillators
+    keep their actions.)"""
+    st = replace(state, a=state.a.copy(), v=state.v.copy(), smom=state.smom.copy(),
+                 emom=state.emom.copy(), out_wJ=state.out_wJ.copy())
     total = diagnostics.constraint_value(st.grid, st.a) + ob.share(st.smom, st.Pbar)[0]
     s2 = constraint.value(t0) / total
     s = math.sqrt(s2)
@@ -480,7 +481,7 @@ class Remesher:
             st.energy_total0 = total_energy(st)
             st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
         else:
-            st = continued(payload, base, payload.t, rest=velocity == "rest")
+            st = continued(payload, base, payload.t)
         self.constraint.bind(st)
         return st
 
@@ -689,8 +690,8 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
 
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
-    continue      the final state of a run file; a remeshed one keeps its band and out-band;
-                  velocity = "rest" restarts the band from rest, any other value keeps a'
+    continue      the final state of a run file (``problem.final_state``, from rest or with
+                  its velocities); a remeshed one keeps its band and out-band
 
     random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
     so no interpolation can carry them to a new band. Use with the runner::
@@ -727,8 +728,7 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
         if isinstance(old, BandState):
             rem.start = ("continue", old)
         else:
-            v = np.zeros_like(old.v) if ini.velocity == "rest" else old.v
-            rem.start = ("grid", (old.grid, old.a, v))
+            rem.start = ("grid", (old.grid, old.a, old.v))
     return rem
 
 
