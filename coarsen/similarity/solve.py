@@ -736,65 +736,57 @@ def _windowed_energy(x, w, Hp, xs, deg=4):
     return float(np.sum(taper * r * r * xw ** 7) / np.sum(taper))
 
 
-def _retraction_legacy(prob, Hp, A3, A5):
-    """``R_noslip`` on the :data:`LEGACY` set-up (no far zone): windowed energy, smooth part
-    across the layer by a polynomial fit of ``H'`` itself."""
-    grid, L, xs = prob.grid, prob.L, prob.xs
-    x, w = grid.nodes, grid.weights
-    W = prob.W
-    inner = x < xs
-    tot = w[inner] @ Hp[inner] ** 2
-    if prob.res.sponge > 0:
-        E = _windowed_energy(x, w, Hp, xs)
-        lam = 8 * np.pi / xs ** 3
-        a, bnd = xs - max(1.0, 12 * lam), min(xs + W + max(1.0, 12 * lam), L)
-        fit = (x > a) & (x < bnd)
-        t = (x[fit] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        cf, *_ = np.linalg.lstsq(npleg.legvander(t, 8), Hp[fit], rcond=None)
-        lay = (x >= xs) & (x < xs + W)
-        tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        tot += w[lay] @ (npleg.legvander(tl, 8) @ cf) ** 2
-        rest = x >= xs + W
-        tot += w[rest] @ Hp[rest] ** 2
-        tot += E * xs ** -6 / 6.0
-    else:
-        tot = w @ Hp ** 2
-    tot += 9 * A3 ** 2 / 7 * L ** -7 + 30 * A3 * A5 / 9 * L ** -9 + 25 * A5 ** 2 / 11 * L ** -11
-    return 0.5 * tot
+def _layer_legacy(prob, x, w, Hp, lay):
+    """:data:`LEGACY` set-up (no far zone): the smooth part of ``H'`` on the layer nodes by a
+    polynomial fit of ``H'`` itself across the layer, and the waves' windowed energy."""
+    xs, W, L = prob.xs, prob.W, prob.L
+    E = _windowed_energy(x, w, Hp, xs)
+    lam = 8 * np.pi / xs ** 3
+    a, bnd = xs - max(1.0, 12 * lam), min(xs + W + max(1.0, 12 * lam), L)
+    fit = (x > a) & (x < bnd)
+    t = (x[fit] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+    cf, *_ = np.linalg.lstsq(npleg.legvander(t, 8), Hp[fit], rcond=None)
+    tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+    return npleg.legvander(tl, 8) @ cf, E * xs ** -6 / 6.0
+
+
+def _layer_phase_fit(prob, x, w, Hp, lay):
+    """The smooth part of ``H'`` on the layer nodes: a polynomial through the smooth part fitted
+    inside (phase fit) and ``H'`` beyond the layer (waves absorbed there); the undamped waves'
+    energy ``E xs^-6 / 6`` plus the end-point terms (:func:`_oscillation_energy`)."""
+    xs, W, L = prob.xs, prob.W, prob.L
+    E, xin, smin, endpoint = _oscillation_energy(x, w, Hp, xs, prob.xc, smooth=True)
+    ext = _wave_window(xs, prob.xc)
+    a, bnd = xs - ext, min(xs + W + ext, L)
+    out = (x > xs + W) & (x < bnd)
+    xf = np.concatenate([xin, x[out]])
+    yf = np.concatenate([smin, Hp[out]])
+    t = (xf - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+    cf, *_ = np.linalg.lstsq(npleg.legvander(t, 6), yf, rcond=None)
+    tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
+    return npleg.legvander(tl, 6) @ cf, E * xs ** -6 / 6.0 + endpoint
 
 
 def _retraction(prob, Hp, A3, A5):
-    """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored by its WKB envelope.
+    """``(1/2) int_{xi_c}^inf H'^2`` with the damped oscillation restored.
 
-    Direct quadrature up to the layer start ``xs`` and over the far zone; in the layer the
-    smooth part only; beyond ``xs`` the undamped waves' energy ``E xs^-6 / 6`` plus the
-    end-point terms (:func:`_oscillation_energy`); the multipole tail beyond ``L``.
+    Direct quadrature up to the layer start ``xs`` and beyond the layer; in the layer the smooth
+    part only, plus the energy of the waves it absorbs (by a phase fit, or on the LEGACY set-up a
+    windowed estimate); the multipole tail beyond ``L``.
     """
-    if prob.unit.anchor == "contact":
-        return _retraction_legacy(prob, Hp, A3, A5)
+    layer = _layer_legacy if prob.unit.anchor == "contact" else _layer_phase_fit
     grid, L, xs = prob.grid, prob.L, prob.xs
     x, w = grid.nodes, grid.weights
     W = prob.W
     inner = x < xs
     tot = w[inner] @ Hp[inner] ** 2
     if prob.res.sponge > 0:
-        E, xin, smin, endpoint = _oscillation_energy(x, w, Hp, xs, prob.xc, smooth=True)
-        # smooth part of H' across the layer (xs, xs + W): a polynomial through the smooth part
-        # fitted inside (phase fit) and H' beyond the layer (waves absorbed there)
-        ext = _wave_window(xs, prob.xc)
-        a, bnd = xs - ext, min(xs + W + ext, L)
-        out = (x > xs + W) & (x < bnd)
-        xf = np.concatenate([xin, x[out]])
-        yf = np.concatenate([smin, Hp[out]])
-        t = (xf - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        cf, *_ = np.linalg.lstsq(npleg.legvander(t, 6), yf, rcond=None)
         lay = (x >= xs) & (x < xs + W)
-        tl = (x[lay] - 0.5 * (a + bnd)) / (0.5 * (bnd - a))
-        sm = npleg.legvander(tl, 6) @ cf
+        sm, waves = layer(prob, x, w, Hp, lay)
         tot += w[lay] @ sm ** 2
         rest = x >= xs + W
         tot += w[rest] @ Hp[rest] ** 2
-        tot += E * xs ** -6 / 6.0 + endpoint
+        tot += waves
     else:
         tot = w @ Hp ** 2
     tot += 9 * A3 ** 2 / 7 * L ** -7 + 30 * A3 * A5 / 9 * L ** -9 + 25 * A5 ** 2 / 11 * L ** -11
