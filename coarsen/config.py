@@ -136,6 +136,7 @@ class RemeshConfig(BaseModel):
     k_min: Optional[float] = Field(default=None, gt=0)
     dk_max: Optional[float] = Field(default=None, gt=0)
     h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
+    kernel: Optional[Literal["rattle", "trig"]] = None
     tau_omega: Optional[float] = Field(default=None, gt=0)
     t_first: Optional[float] = Field(default=None, gt=0)
     n_moments: Optional[int] = Field(default=None, ge=1, le=200)

@@ -70,6 +70,12 @@ from coarsen.stepper import ModeState
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")
 FOLLOW = ("similarity", "kstar")
+BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
+"""How the band is stepped (``RemeshParams.kernel``), both 2nd order and symmetric, the same
+band, out-band and target: RATTLE (``outband.advance_band``; its phase error (h omega)^2 / 24 in
+the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the trigonometric
+step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
+-8e-4 h_omega^2, so 3.5 times the step for the same k* error: analysis/work_precision.py)."""
 
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
@@ -88,6 +94,7 @@ class RemeshParams:
     k_min: float = 1e-7       # lowest node (fixed for the whole run)
     dk_max: float = 1.0 / 400.0
     h_omega: float = 0.1      # h = h_omega / K^2.5 (0.35 leaves a 1e-3 error in k*; see study)
+    kernel: str = "rattle"    # how the band is stepped: BAND_KERNELS
     tau_omega: float = 20.0   # out-band filter time tau = tau_omega / K^2.5
     t_first: float = 2.0      # no remesh before this time
     n_moments: int = 24       # terms of the P-series of the out-band share
@@ -96,6 +103,8 @@ class RemeshParams:
     def __post_init__(self):
         if self.treatment not in TREATMENTS:
             raise ValueError(f"remesh treatment {self.treatment!r} not one of {TREATMENTS}")
+        if self.kernel not in BAND_KERNELS:
+            raise ValueError(f"remesh.kernel = {self.kernel!r} not one of {tuple(BAND_KERNELS)}")
         if self.follow not in FOLLOW:
             raise ValueError(f"remesh.follow = {self.follow!r} not one of {FOLLOW}")
         for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
@@ -287,12 +296,16 @@ def out_energy(k, wJ, P):
 # stepper
 
 class BandStepper:
-    """``advance(state, nsteps)`` for a BandState: RATTLE on the band with the out-band target."""
+    """``advance(state, nsteps)`` for a BandState: one of BAND_KERNELS on the band with the
+    out-band target."""
 
-    def __init__(self, grid: ModeGrid, constraint: Constraint):
+    def __init__(self, grid: ModeGrid, constraint: Constraint, kernel: str = "rattle"):
+        if kernel not in BAND_KERNELS:
+            raise ValueError(f"remesh.kernel = {kernel!r} not one of {tuple(BAND_KERNELS)}")
         self.grid = grid
         self.constraint = _base(constraint)
         self.coef = ModeArrays.of(grid)
+        self.stages = BAND_KERNELS[kernel]
         self._out = np.zeros(ob.N_OUT)
 
     def advance(self, state: BandState, nsteps: int) -> None:
@@ -307,9 +320,12 @@ class BandStepper:
         c = self.coef
         out = self._out
         out[:] = 0.0
-        ob.advance_band(state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
-                        self.constraint.c0, self.constraint.n, state.P, state.Pbar, state.smom,
-                        state.tau, out)
+        args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
+                self.constraint.c0, self.constraint.n, state.P, state.Pbar, state.smom, state.tau)
+        if self.stages is None:
+            ob.advance_band(*args, out)
+        else:
+            ob.advance_band_trig(*args, self.stages, out)
         done = int(out[1])
         state.step += done
         if done > 0:
@@ -323,10 +339,6 @@ class BandStepper:
                                    f"(discriminant {out[5]:.3e})")
         if status == rattle.NOT_FINITE:
             raise NumericalFailure(f"band: non-finite multiplier or amplitudes at t = {out[6]:.10g}")
-
-
-def stepper_factory(grid, constraint):
-    return BandStepper(grid, constraint)
 
 
 class EffectiveConstraint:
@@ -485,7 +497,9 @@ class Remesher:
         self.constraint.bind(st)
         return st
 
-    stepper_factory = staticmethod(stepper_factory)
+    def stepper_factory(self, grid, constraint) -> BandStepper:
+        """The band's stepper (``runner.run`` makes one per grid)."""
+        return BandStepper(grid, constraint, self.params.kernel)
 
     # diagnostics the runner asks of a remeshing run ----------------------------------------
     @property
@@ -747,7 +761,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
     ts = log_times(max(t_first_out, t0 * 1.0001), t_end, per_decade)
     ts = np.unique(np.concatenate((ts, [x for x in extra_times if t0 < x <= t_end],
                                    [x for x in spectra_at if t0 < x <= t_end])))
-    stepper = BandStepper(state.grid, constraint)
+    stepper = BandStepper(state.grid, constraint, params.kernel)
     eff = EffectiveConstraint(constraint)
     rows = []
     spectra = {}
@@ -769,7 +783,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
             callback(state, rows[-1])
         if rem.due(state):
             state, info = rem.remesh(state, constraint)
-            stepper = BandStepper(state.grid, constraint)
+            stepper = BandStepper(state.grid, constraint, params.kernel)
     r = np.array(rows)
     keys = ("t", "P", "Pbar", "kstar", "n_modes", "wall", "energy", "residual", "K", "h", "cpu")
     out = {kk: r[:, i] for i, kk in enumerate(keys)}

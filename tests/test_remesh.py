@@ -1,6 +1,7 @@
 """Remeshing (issue 3): the transfer keeps (A2) and its rate, a smooth spectrum survives a round
 trip, the out-band share series is right, and a remeshed run matches brute force."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -114,6 +115,90 @@ def test_band_kernel_without_outband_is_rattle():
     assert s2.P == pytest.approx(s1.P, rel=1e-10)
 
 
+def test_trig_band_kernel_without_outband_is_trig():
+    """kernel = "trig" with no out-band takes the fixed-grid trigonometric steps (an independent
+    implementation: trig.advance's own pass, not the band's)."""
+    from coarsen.kernels import trig
+    g = ModeGrid.uniform(1 / 100, 5.0)
+    c = Constraint(n=1.5)
+    a = initial.uniform(g, 5.0)
+    a, v = initial.project(g, a, a * c.rate(0.1) / (2 * c.value(0.1)), c, 0.1)
+    h = step_size(g, 0.7)
+    s1 = initial_state(g, a, v, c, 0.1, h)
+    s2 = R.BandState(g, a.copy(), v.copy(), 0.1, h, 0, s1.P, 0.0, s1.energy0, Pbar=s1.P)
+    RattleStepper(g, c, kernel=trig.advance).advance(s1, 500)
+    R.BandStepper(g, c, "trig").advance(s2, 500)
+    assert np.allclose(s1.a, s2.a, rtol=0, atol=1e-13 * np.abs(s1.a).max())
+    assert np.allclose(s1.v, s2.v, rtol=0, atol=1e-12 * np.abs(s1.v).max())
+
+
+def _band_with_outband(kernel):
+    """A band state after a remesh that moved ~half of (A2) out (t = 1.5, band top 4 k*)."""
+    p = _small_params()
+    st, c = _state_at(p, 1.5)
+    new, info = R.Remesher(R.RemeshParams(**{**p.__dict__, "beta": 4.0, "kernel": kernel})).remesh(st, c)
+    assert info["share_out"] > 0.3
+    return new, c
+
+
+@pytest.mark.parametrize("kernel", ["rattle", "trig"])
+def test_band_kernels_keep_band_target_and_resume_exactly(kernel):
+    """Both band kernels keep (A2) of the band, C - S(Pbar), to rounding with an out-band. Two
+    calls give the uninterrupted run: bit for bit for "trig" (its P at a call's end is the M
+    that drives the next step), to 1e-7 for "rattle" (its reported P, (M + L) / 2, an O(h^2)
+    estimate, seeds the next call's look-ahead and filter; measured 3e-8). A resumed run is bit-identical for both (the runner cuts it into
+    the same calls: tests/test_checkpoint.py)."""
+    st, c = _band_with_outband(kernel)
+    st2 = dataclasses.replace(st, a=st.a.copy(), v=st.v.copy())
+    R.BandStepper(st.grid, c, kernel).advance(st, 700)
+    stp = R.BandStepper(st2.grid, c, kernel)
+    stp.advance(st2, 300)
+    stp.advance(st2, 400)
+    if kernel == "trig":
+        assert np.array_equal(st.a, st2.a) and np.array_equal(st.v, st2.v)
+        assert (st.P, st.Pbar) == (st2.P, st2.Pbar)
+        assert st2.P_integral == pytest.approx(st.P_integral, rel=1e-14)  # a sum cut in two
+    else:
+        assert np.allclose(st.a, st2.a, rtol=0, atol=1e-7 * np.abs(st.a).max())
+        assert st2.Pbar == pytest.approx(st.Pbar, rel=1e-5)
+    eff = R.EffectiveConstraint(c).bind(st)
+    assert abs(diagnostics.constraint_value(st.grid, st.a) - eff.value(st.t)) <= 1e-13 * c.value(st.t)
+
+
+def test_trig_band_is_second_order_with_outband():
+    """Refinement study of the trigonometric band step with an out-band (target C - S(Pbar)):
+    with the P-filter frozen (tau -> inf) halving h divides the error in a at a fixed time by 4;
+    the filter's own update (exponential Euler, driven by the last step's M) adds a first-order
+    term, measured below the second-order one down to h_omega = 0.05 (errors within 2.5x of the
+    frozen-filter ones, observed order still > 1.5)."""
+    st0, c = _band_with_outband("trig")
+    t_end = st0.t + 0.05
+
+    def errors(tau):
+        def final(h_omega):
+            st = dataclasses.replace(st0, a=st0.a.copy(), v=st0.v.copy(), tau=tau)
+            n = int(round((t_end - st.t) * st.K ** 2.5 / h_omega))
+            st.h = (t_end - st.t) / n
+            R.BandStepper(st.grid, c, "trig").advance(st, n)
+            return st.a
+        ref = final(0.00625)
+        return np.array([np.linalg.norm(final(h) - ref) for h in (0.4, 0.2, 0.1, 0.05)])
+
+    frozen, filtered = errors(1e6 * st0.tau), errors(st0.tau)
+    orders = np.log2(frozen[:-1] / frozen[1:])
+    assert np.all((orders > 1.75) & (orders < 2.3)), orders
+    assert np.all(filtered < 2.5 * frozen) and np.all(np.log2(filtered[:-1] / filtered[1:]) > 1.5)
+
+
+def test_band_kernel_is_checked():
+    with pytest.raises(ValueError, match="'rk4'"):
+        R.RemeshParams(kernel="rk4")
+    from coarsen.config import parse_config
+    with pytest.raises(ValueError, match="rk4"):
+        parse_config({"grid": {"kind": "uniform", "dk": 0.01, "k_max": 6.0},
+                      "time": {"t0": 0.0, "t_end": 30.0}, "remesh": {"kernel": "rk4"}})
+
+
 def test_remeshed_run_matches_brute_force():
     """Uniform on k <= 6 to t = 12: remeshed (three remeshes, ~40% of (A2) out-band) vs a fixed
     fine grid: k* within 0.1%, running-mean P within 1%."""
@@ -142,7 +227,8 @@ def test_remeshed_run_matches_brute_force():
     assert abs(P_rm / P_bf - 1) < 1e-2
 
 
-def test_runner_integration_from_config():
+@pytest.mark.parametrize("kernel", ["rattle", "trig"])
+def test_runner_integration_from_config(kernel):
     """from_config + runner.run: the runner's residual checks pass across remeshes."""
     from coarsen import runner
     from coarsen.config import parse_config
@@ -150,7 +236,7 @@ def test_runner_integration_from_config():
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 30.0}})
-    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200})
+    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "kernel": kernel})
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
     rows = Rows()

@@ -32,6 +32,10 @@ import numpy as np
 from coarsen.kernels.rattle import OK
 from coarsen.kernels.rattle import _multipliers  # the same closed-form multipliers
 from coarsen.kernels.rattle import _step_sums as _sums  # the same fused pass
+from coarsen.kernels.trig import _coefficients as _trig_coefficients
+from coarsen.kernels.trig import _multipliers as _trig_multipliers
+from coarsen.kernels.trig import _pass2 as _trig_pass2
+from coarsen.kernels.trig import _update as _trig_update
 
 N_OUT = 9
 
@@ -119,6 +123,123 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
     out[0] = status
     out[1] = done
     out[2] = P_prev
+    out[3] = lam
+    out[4] = work
+    out[7] = Pbar
+    out[8] = P_int
+
+
+TRIG_ONE = np.array([1.0])
+"""A single stage: the 2nd-order impulse-type trigonometric step itself."""
+
+
+@nb.njit(cache=CACHE)
+def _stage_sets(k3, k5, q5, h, gam):
+    """Trigonometric coefficients (rows cs, sn, ws, c1, f1, kk, r5 of ``trig._coefficients``) of
+    each distinct stage length gam_i h, and the set each stage uses."""
+    ns = gam.size
+    which = np.empty(ns, dtype=np.int64)
+    uniq = np.empty(ns)
+    nu = 0
+    for i in range(ns):
+        found = -1
+        for j in range(nu):
+            if uniq[j] == gam[i]:
+                found = j
+        if found < 0:
+            uniq[nu] = gam[i]
+            found = nu
+            nu += 1
+        which[i] = found
+    cset = np.empty((nu, 7, k3.size))
+    for j in range(nu):
+        c = cset[j]
+        _trig_coefficients(k3, k5, q5, uniq[j] * h, 0.0, 0, c[0], c[1], c[2], c[3], c[4], c[5],
+                           c[6])
+    return cset, which
+
+
+@nb.njit(cache=CACHE)
+def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start,
+                      smom, tau, gam, out):
+    """``nsteps`` steps of the band, each a symmetric composition (stage fractions ``gam``) of
+    the trigonometric RATTLE step of ``coarsen.kernels.trig``, with target C - S(Pbar), in place.
+
+    The free flow a'' = -k^5 a is exact, so only the coupling P k^3 a is split: with
+    ``gam = TRIG_ONE`` (the engine's ``kernel = "trig"``) its k* error is ~14 times smaller
+    than RATTLE's at the same step. A composition (e.g. Suzuki's, analysis/variants) is of 4th
+    order only for h k^(5/2) -> 0; at the band's steps it did not pay. Pbar is filtered over
+    each stage (the exact relaxation over the stage's signed length, driven by the last M, as
+    in ``advance_band``: a first-order term, below the second-order one down to h K^(5/2) =
+    0.05, tests/test_remesh.py). The contract and ``out``
+    are those of ``advance_band``: on failure the state is left at the last whole step. P in
+    out[2] is the last step's mean kick sum_i gam_i M_i (for one stage: M of the last step; as
+    it drives the filter, a run cut into calls is the uninterrupted run for one stage)."""
+    ns = gam.size
+    cset, which = _stage_sets(k3, k5, q5, h, gam)
+    relax = np.empty(ns)
+    for i in range(ns):
+        relax[i] = 1.0 - math.exp(-gam[i] * h / tau) if tau > 0.0 else 1.0
+    a_keep = np.empty_like(a) if ns > 1 else a[:0]
+    v_keep = np.empty_like(v) if ns > 1 else v[:0]
+    sums = np.empty(9)
+    lam = 0.0
+    mu = P_start  # the kick strength (P_ref = 0) drives the filter like RATTLE's M
+    prev = 0
+    pending = False
+    P_prev = P_start
+    P_step = P_start
+    Pbar = Pbar_start
+    Cp_prev = _target(t_start, c0, n, smom, Pbar, P_start, tau)[1]
+    work = 0.0
+    P_int = 0.0
+    status = OK
+    done = 0
+    for s in range(nsteps):
+        # what the last whole step left (its last stage pending), kept for a failure in a
+        # later stage; with one stage the failing pass has only finished the last whole step
+        if ns > 1:
+            a_keep[:] = a
+            v_keep[:] = v
+        keep = (lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int)
+        t = t_start + s * h
+        mean = 0.0
+        for i in range(ns):
+            hs = gam[i] * h
+            t = t + hs if i < ns - 1 else t_start + (s + 1) * h
+            Pbar_next = Pbar + relax[i] * (mu - Pbar)
+            C, Cp = _target(t, c0, n, smom, Pbar_next, mu, tau)
+            _trig_pass2(a, v, cset[prev], cset[which[i]], q2, lam, mu, pending, sums)
+            status, new_lam, new_mu = _trig_multipliers(sums, hs, C, Cp, out)
+            if status != OK:
+                out[6] = t
+                break
+            lam = new_lam
+            mu = new_mu
+            prev = which[i]
+            pending = True
+            Pbar = Pbar_next
+            work += 0.25 * hs * (P_prev * Cp_prev + mu * Cp)
+            P_int += 0.5 * hs * (P_prev + mu)
+            P_prev = mu
+            Cp_prev = Cp
+            mean += gam[i] * mu
+        if status != OK:
+            if ns > 1:
+                a[:] = a_keep
+                v[:] = v_keep
+                lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int = keep
+            else:
+                pending = False  # the failing pass applied the last step's update
+            break
+        P_step = mean
+        done = s + 1
+    if pending:
+        c = cset[prev]
+        _trig_update(a, v, c[0], c[1], c[2], c[3], c[4], c[5], lam, mu)
+    out[0] = status
+    out[1] = done
+    out[2] = P_step
     out[3] = lam
     out[4] = work
     out[7] = Pbar
