@@ -27,6 +27,12 @@ The pieces (all documented where they are implemented):
   (A2), its derivative and P.
 * Out-band (``kernels/outband.py``): adiabatic oscillators, share S(P) = sum w k^2 J / Omega(P),
   kept as a power series in P; the band obeys (A2) with target C - S(Pbar).
+* Band step (``kernel``, ``BAND_KERNELS``): RATTLE (default; the study's numbers) or the
+  trigonometric RATTLE step (``"trig"``), whose k* error is ~14x smaller at the same h_omega:
+  at h_omega = 0.35 it reaches t = 1e10 for 0.17-0.23 CPU-s per decade (RATTLE at 0.1:
+  0.3-0.58) with k* t^(2/5) and P t^(4/5) within 2.2e-4 and 2.5e-4 of the RATTLE baseline at
+  every decade 1 ... 1e10 (within the baseline's own refinement spread, 2.1e-4 and 7.8e-4;
+  analysis/remesh_study.py late, variants "trig band ...").
 * Exactness: after the transfer the band's amplitudes are scaled onto C - S(Pbar) and the
   velocities corrected along k^3 a onto its derivative (both corrections are recorded in the
   info and are at interpolation accuracy for the tapered treatments).

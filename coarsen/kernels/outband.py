@@ -1,4 +1,4 @@
-"""RATTLE for the resolved band coupled to an averaged (adiabatic) out-band.
+"""RATTLE and trigonometric RATTLE for the resolved band coupled to an averaged (adiabatic) out-band.
 
 The modes above the resolved band are stable, nearly free oscillators a_k'' = -Omega_k^2 a_k with
 Omega_k^2 = k^5 + P k^3 and P slowly varying on their time scale. Their action
@@ -17,9 +17,11 @@ spurious fast dynamics of its own. dC_band/dt = C'(t) - S'(Pbar) (P - Pbar) / ta
 ``advance_band`` is ``coarsen.kernels.rattle.advance`` (same fused single pass, same closed-form
 multipliers, same status codes) with that per-step target. With all s_m = 0 beyond s_0 it is a
 band with a frozen out-band share; with s = 0 it is the engine's RATTLE step for step.
+``advance_band_trig`` is the same with ``coarsen.kernels.trig``'s step (the free flow exact);
+with s = 0 it is ``trig.advance`` step for step.
 
 out = [status, steps done, P at the end, L of the last step, work int (P/2) C_band' dt,
-       discriminant (on failure), t of failure, Pbar at the end]
+       discriminant (on failure), t of failure, Pbar at the end, int P dt]
 """
 
 from __future__ import annotations
@@ -75,6 +77,19 @@ def _target(t, c0, n, smom, Pbar, Pin, tau):
     return C, Cp
 
 
+@nb.njit(cache=CACHE, inline="always")
+def _report(out, status, done, P, lam, work, Pbar, P_int):
+    """The band kernels' ``out`` (the layout in the module docstring; out[5], out[6] are
+    written where a step fails)."""
+    out[0] = status
+    out[1] = done
+    out[2] = P
+    out[3] = lam
+    out[4] = work
+    out[7] = Pbar
+    out[8] = P_int
+
+
 @nb.njit(cache=CACHE)
 def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start, smom,
                  tau, out):
@@ -120,13 +135,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
         mu = new_mu
         Pbar = Pbar_next
         Cp_cur = Cp
-    out[0] = status
-    out[1] = done
-    out[2] = P_prev
-    out[3] = lam
-    out[4] = work
-    out[7] = Pbar
-    out[8] = P_int
+    _report(out, status, done, P_prev, lam, work, Pbar, P_int)
 
 
 TRIG_ONE = np.array([1.0])
@@ -237,10 +246,4 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
     if pending:
         c = cset[prev]
         _trig_update(a, v, c[0], c[1], c[2], c[3], c[4], c[5], lam, mu)
-    out[0] = status
-    out[1] = done
-    out[2] = P_step
-    out[3] = lam
-    out[4] = work
-    out[7] = Pbar
-    out[8] = P_int
+    _report(out, status, done, P_step, lam, work, Pbar, P_int)
