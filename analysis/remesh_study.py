@@ -161,6 +161,8 @@ VARIANTS = {
     "remesh x2": {"growth": 2.0 ** 0.5},
     "follow k*": {"follow": "kstar"},
     "band x0.7": {"beta": 7.0},
+    "trig band": {"kernel": "trig"},
+    "trig band step x3.5": {"kernel": "trig", "h_omega": 0.35},
 }
 
 
