@@ -40,6 +40,7 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
                                            nodes below 1e-3; k*(10) = 0.66)
                              narrow        lean + beta 7, taper 1.5 (K = 7 k*, resolved to 4.7 k*)
                              narrower      lean + beta 6, taper 1.5
+                             mid           lean + beta 8, taper 1.5
                              narrow_kstar  narrow with follow = "kstar" (if coarsen.remesh has it)
                            It integrates another discretisation (its own band nodes, finer than
                            1/400 where the phase step asks for it), so only its k* is compared
@@ -52,6 +53,10 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
                            CSV its "nfev" column is the number of mode-steps. Under --quick its
                            rows are not meaningful: the dk = 1/100 reference has a grid error of
                            ~1e-3 in k*, which the band (finer) does not share.
+  trig_remesh              the same remeshing with the band stepped by the trigonometric RATTLE
+                           step ([remesh] kernel = "trig", coarsen.kernels.outband.advance_band_trig)
+  trig_comp_remesh         ... by Suzuki's 4th-order composition of it (analysis/variants/
+                           band_trig_comp.py; did not pay: 4th order only for h K^2.5 -> 0)
 The right-hand sides and residuals of the peers are numba-compiled single passes (the fastest a
 competent user would write); atol is rtol x 1e-2 x the scale of each component (measured: atol =
 rtol x scale is faster per run but needs a smaller rtol for the same k* error, no net gain; the
@@ -79,7 +84,7 @@ status),
 work_precision.png and summary.txt (the fastest run of each method reaching relative error 1e-4
 in k* and 1e-3 in the spectrum, and the speed-up of the best engine method over the best peer).
 The summary also gives the fastest *robust* run: one that meets the target and whose every finer
-run of the same family (method, and preset for rattle_remesh) that finished also does. Errors of
+run of the same family (method, and preset for the remeshed methods) that finished also does. Errors of
 the remeshed runs are not monotone in h: a model error of the out-band (h -> 0 limit, set by
 beta and taper) and the step error have opposite signs and cancel near some h, so a setting can
 sit below the target only by that cancellation; the robust rule does not count it.
@@ -120,6 +125,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 import os
 
@@ -140,7 +146,7 @@ from coarsen import remesh
 from coarsen.config import parse_config
 from coarsen.errors import NumericalFailure
 from coarsen.kernels import rattle, trig
-from variants import compose_rattle as compose, trig_extra  # analysis/variants (did not pay)
+from variants import band_trig_comp, compose_rattle as compose, trig_extra  # analysis/variants (did not pay)
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeArrays
 from coarsen.problem import build_constraint, build_grid, build_state
@@ -150,8 +156,11 @@ CONFIGS = {"coarsening": ROOT / "runs" / "paper_coarsening.toml",
            "experiment": ROOT / "runs" / "paper_experiment.toml"}
 ALPHA = 10.0
 BETA = 10.0
+REMESHED = {"rattle_remesh": "rattle", "trig_remesh": "trig", "trig_comp_remesh": "suzuki"}
+"""The remeshing methods and how their band is stepped (RemeshParams.kernel, or Suzuki's
+composition of the trigonometric step, analysis/variants/band_trig_comp.py)."""
 ENGINE = {"rattle", "rattle_plain", "trig", "trig_ref", "trig_filt", "trig_comp", "suzuki",
-          "yoshida", "rattle_remesh"}
+          "yoshida"} | set(REMESHED)
 
 REMESH_PRESETS = {
     # coarsen.remesh.RemeshParams overrides (the rest are its defaults)
@@ -160,6 +169,7 @@ REMESH_PRESETS = {
     "lean": dict(t_first=0.5, dk_max=0.01, k_min=1e-3),
     "narrow": dict(t_first=0.5, beta=7.0, taper=1.5, dk_max=0.01, k_min=1e-3),
     "narrower": dict(t_first=0.5, beta=6.0, taper=1.5, dk_max=0.01, k_min=1e-3),
+    "mid": dict(t_first=0.5, beta=8.0, taper=1.5, dk_max=0.01, k_min=1e-3),
 }
 if "follow" in remesh.RemeshParams.__dataclass_fields__:  # band top K = beta k* at every remesh
     REMESH_PRESETS["narrow_kstar"] = dict(REMESH_PRESETS["narrow"], follow="kstar")
@@ -192,6 +202,12 @@ FULL = {
                       ("narrow", 0.12), ("narrow", 0.14), ("narrow", 0.2), ("narrow", 0.3),
                       ("narrower", 0.05), ("narrower", 0.1), ("narrower", 0.2)]
     + ([("narrow_kstar", h) for h in (0.05, 0.1, 0.14)] if "narrow_kstar" in REMESH_PRESETS else []),
+    "trig_remesh": [("default", 0.1), ("default", 0.35), ("default", 0.7)]
+    + [("narrow", h) for h in (0.05, 0.1, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 1.0)]
+    + [("narrower", h) for h in (0.05, 0.1, 0.2, 0.35, 0.5)]
+    + [("mid", h) for h in (0.05, 0.1, 0.2, 0.3, 0.35, 0.5, 0.7)],
+    "trig_comp_remesh": [("narrow", h) for h in (0.1, 0.35, 0.7, 1.0, 1.4, 2.0)]
+    + [("mid", h) for h in (0.1, 0.35, 0.7, 1.0, 1.4, 2.0)],
 }
 QUICK = {
     "rattle": [1.0, 0.35, 0.125, 0.044],
@@ -210,6 +226,8 @@ QUICK = {
     "bdf_bg": [1e-4],
     "ida_bg": [1e-5],
     "rattle_remesh": [("early", 0.1), ("narrow", 0.05), ("narrow", 0.1), ("narrow", 0.2)],
+    "trig_remesh": [("narrow", 0.1), ("narrow", 0.35)],
+    "trig_comp_remesh": [("narrow", 1.0)],
 }
 REF_H_OMEGA = 0.05
 
@@ -291,15 +309,19 @@ def remesh_label(params):
     return " ".join(diff)
 
 
-def run_remesh(prob, setting, cap, dk_floor=None):
+def run_remesh(prob, setting, cap, dk_floor=None, method="rattle_remesh"):
     """The engine's remeshing (coarsen.remesh): a band that follows k*, the modes above it kept
     as adiabatic oscillators (the out-band). Stops at the remesh times t_first growth^j and at
     t1; on each band the step h_omega / K^2.5 is shortened to a whole number of steps to the
     next stop (so the run ends exactly at t1, like the fixed-step runs). The band grid and the
     first state are set-up (not timed); stepping and every remesh are timed."""
     p = remesh_params(prob, setting, dk_floor)
+    kernel = REMESHED[method]
+    if kernel != "suzuki":
+        p = dataclasses.replace(p, kernel=kernel)
     con = Constraint(n=prob.con.n, c0=prob.con.c0)
     rem = remesh.Remesher(p, con)
+    band_stepper = band_trig_comp.stepper if kernel == "suzuki" else rem.stepper_factory
     st = rem.initial_state(prob.t0, prob.velocity)
     stops = []
     t = p.t_first
@@ -313,7 +335,7 @@ def run_remesh(prob, setting, cap, dk_floor=None):
     mode_steps = 0
     steps = 0
     try:
-        stepper = remesh.BandStepper(st.grid, rem.constraint)
+        stepper = band_stepper(st.grid, rem.constraint)
         for ts in stops:
             nst = int(math.ceil((ts - st.t_start) / st.h * (1 - 1e-12)))
             st.h = (ts - st.t_start) / nst
@@ -324,7 +346,7 @@ def run_remesh(prob, setting, cap, dk_floor=None):
                 raise Failure(f"cap {cap:.0f} CPU-s reached at t={st.t:.4g}")
             if ts < prob.t1 and rem.due(st):
                 st, _ = rem.remesh(st, rem.constraint)
-                stepper = remesh.BandStepper(st.grid, rem.constraint)
+                stepper = band_stepper(st.grid, rem.constraint)
         kstar = rem.kstar(st)
     except NumericalFailure as exc:
         raise Failure(str(exc).split(":")[0]) from None
@@ -594,8 +616,8 @@ def run_ida(method, prob, rtol, cap):
 # ---------------------------------------------------------------- driver
 
 def run_method(method, prob, setting, cap, dk_floor=None):
-    if method == "rattle_remesh":
-        return run_remesh(prob, setting, cap, dk_floor)
+    if method in REMESHED:
+        return run_remesh(prob, setting, cap, dk_floor, method)
     if method in KERNELS:
         return run_kernel(method, prob, setting)
     if method.startswith("ida"):
@@ -607,18 +629,19 @@ def warm_up(methods):
     """Compile every numba function on a tiny problem (numba caches to disk as well)."""
     prob = load_problem("experiment", 0.11, dk=0.5)
     for m in methods:
-        if m == "rattle_remesh":
+        if m in REMESHED:
             continue
         try:
             run_method(m, prob, 0.35 if m in KERNELS else 1e-3, 30.0)
         except Failure:
             pass
-    if "rattle_remesh" in methods:  # the out-band kernels are compiled in-process (not cached)
-        REMESH_PRESETS["_warm"] = dict(t_first=0.25, dk_max=0.05, k_min=1e-2)
-        try:
-            run_remesh(load_problem("coarsening", 1.0, dk=0.05), ("_warm", 0.35), 30.0)
-        finally:
-            del REMESH_PRESETS["_warm"]
+    # the out-band kernels are compiled in-process (not cached)
+    REMESH_PRESETS["_warm"] = dict(t_first=0.25, dk_max=0.05, k_min=1e-2)
+    try:
+        for m in set(methods) & set(REMESHED):
+            run_remesh(load_problem("coarsening", 1.0, dk=0.05), ("_warm", 0.35), 30.0, method=m)
+    finally:
+        del REMESH_PRESETS["_warm"]
 
 
 def errors(prob, a, ref_a, ref_kstar, info=None):
@@ -723,7 +746,7 @@ def main(argv=None):
               f"spectrum {es / 15:.2e}, {t_ref:.1f} s", flush=True)
         for m in methods:
             for s in table[m]:
-                if m == "rattle_remesh":
+                if m in REMESHED:
                     label = (f"{s[0]} h_omega={s[1]:g} "
                              f"({remesh_label(remesh_params(prob, s, dk)) or 'RemeshParams defaults'})")
                 else:
@@ -743,7 +766,7 @@ def main(argv=None):
                         if cpus[-1] > slow:
                             break
                     ek, es = errors(prob, a, ref_a, ref_k, info)
-                    if not np.isfinite(ek) or np.isinf(es) or (np.isnan(es) and m != "rattle_remesh"):
+                    if not np.isfinite(ek) or np.isinf(es) or (np.isnan(es) and m not in REMESHED):
                         raise Failure("non-finite result")
                     cres = info["constraint"] if "constraint" in info else \
                         dg.constraint_residual(prob.grid, a, prob.con.value(prob.t1))
@@ -835,7 +858,7 @@ def _family(r):
     ordered by their accuracy knob (h_omega or rtol; smaller = more accurate)."""
     import re
     m = re.search(r"(h_omega|rtol)=([0-9.eE+-]+)", r["setting"])
-    fam = r["method"] + (":" + r["setting"].split()[0] if r["method"] == "rattle_remesh" else "")
+    fam = r["method"] + (":" + r["setting"].split()[0] if r["method"] in REMESHED else "")
     return fam, (float(m.group(2)) if m else math.nan)
 
 
@@ -926,7 +949,7 @@ def chart(out, rows, problems):
             bottom = min(finite + [1e-12]) / 3
             for m in methods:
                 fams = dict.fromkeys(_family(r)[0] for r in ok if r["method"] == m)
-                for fam in fams:  # one line per family (per preset for rattle_remesh)
+                for fam in fams:  # one line per family (per preset for the remeshed methods)
                     pts = sorted((_clock(r), max(r[col], bottom)) for r in ok
                                  if _family(r)[0] == fam and not math.isnan(r[col]))
                     if pts:
