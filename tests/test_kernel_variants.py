@@ -99,3 +99,20 @@ def test_agrees_with_rattle_at_small_h(name):
     assert np.linalg.norm(a - a_r) / np.linalg.norm(a_r) < 1e-4
     assert abs(dg.dominant_wavenumber(grid.k, a) / dg.dominant_wavenumber(grid.k, a_r) - 1) < 1e-5
     assert abs(out[2] / out_r[2] - 1) < 1e-3
+
+
+def test_band_composition_without_outband_is_trig_composed():
+    """The band's Suzuki composition (analysis/variants/band_trig_comp.py, an entry of the
+    work-precision) with no out-band takes the steps of trig.advance_composed, an independent
+    implementation."""
+    from variants import band_trig_comp
+    from coarsen import remesh as R
+    from coarsen.stepper import initial_state
+    grid, con, t0, a0, v0 = _problem(1.5)
+    h = 0.7 / grid.k_max ** 2.5
+    a, v, _ = _run(trig.advance_composed, grid, con, t0, a0, v0, t0 + 300 * h, 300)
+    s1 = initial_state(grid, a0, v0, con, t0, h)
+    st = R.BandState(grid, a0.copy(), v0.copy(), t0, h, 0, s1.P, 0.0, s1.energy0, Pbar=s1.P)
+    band_trig_comp.stepper(grid, con).advance(st, 300)
+    assert np.allclose(st.a, a, rtol=0, atol=1e-13 * np.abs(a).max())
+    assert np.allclose(st.v, v, rtol=0, atol=1e-12 * np.abs(v).max())
