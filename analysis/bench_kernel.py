@@ -1,4 +1,4 @@
-"""Nanoseconds per mode-step of the RATTLE kernels (and their variants) against the machine's bounds.
+"""Nanoseconds per mode-step of the RATTLE kernels, their variants and the band kernels, against the machine's bounds.
 
     NUMBA_NUM_THREADS=1 python analysis/bench_kernel.py [--sizes 1e3,3e3,...] [--csv FILE]
 
@@ -19,6 +19,11 @@ Bounds measured on the same core in the same run:
 * ``fma``: peak double-precision FMA throughput of a vectorised, L1-resident loop of chained
   FMAs (GFlop/s); the fused pass's flop count divided by it is the compute bound.
 
+The band kernels (``outband.advance_band``, ``advance_band_trig``: the remeshed band with an
+out-band share of 5% of (A2) and the P-filter) cost what the fixed-grid kernels do: measured
+1.26 and 1.10-1.15 ns against rattle.advance 1.19-1.21 at N = 1e3-1e4 (the band's work is its
+nine sums; the target C - S(Pbar) is per step, not per mode).
+
 Flop count of one fused mode-step (``rattle._step_sums`` with the pending update): the update
 (s, b, c, e, f, a', v') is 21 flops, the next step's b, c, e, f 12 and the nine sums 26, so
 59 flops (an FMA counts 2), as about 35 vector instructions.
@@ -37,7 +42,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen.kernels import rattle, trig  # noqa: E402
+from coarsen.kernels import outband, rattle, trig  # noqa: E402
 from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
 from coarsen.modes import initial  # noqa: E402
 from coarsen.modes.constraint import Constraint  # noqa: E402
@@ -46,6 +51,19 @@ from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
 FLOPS_PER_MODE_STEP = 59
 BYTES_PER_MODE_STEP = 64
 
+def _band(kern, *stages):
+    """A band kernel (coarsen.kernels.outband) called like ``rattle.advance``: an out-band share
+    of 5% of (A2) and a P-filter, so the per-step target C - S(Pbar) is evaluated as in a run."""
+    smom = np.array([0.05])
+    out9 = np.zeros(outband.N_OUT)
+
+    def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
+        kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, P_start, smom, 20 * h,
+             *stages, out9)
+        out[0] = out9[0]
+    return advance
+
+
 KERNELS = {
     "rattle.advance": (rattle.advance, 1),
     "rattle.advance_plain": (rattle.advance_plain, 1),
@@ -53,6 +71,8 @@ KERNELS = {
     "trig_extra.advance_ref": (trig_extra.advance_ref, 1),
     "trig.advance_composed (per sub)": (trig.advance_composed, 5),
     "compose_rattle (per substep)": (compose.advance, 5),
+    "outband.advance_band": (_band(outband.advance_band), 1),
+    "outband.advance_band_trig": (_band(outband.advance_band_trig, outband.TRIG_ONE), 1),
 }
 
 
