@@ -8,6 +8,7 @@ the recorder's schedule.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -166,6 +167,19 @@ def config_differences(stored: RunConfig, given: RunConfig) -> list[str]:
             if a.get(k) != b.get(k)]
 
 
+def stored_config(record: RunRecord, source="run file") -> RunConfig:
+    """The config a run file was made with. The stored hash is checked against the stored text
+    (what was written), not against the text re-made by this version: a file written before an
+    optional config field existed re-serialises with that field at its default, and must still
+    resume. Compare configs by ``stored_config(record).hash()``, never by the stored hash."""
+    if hashlib.sha256(record.config_json.encode()).hexdigest() != record.config_hash:
+        raise CoarsenError(f"{source}: stored config does not match its hash")
+    try:
+        return parse_config(json.loads(record.config_json))
+    except (ValueError, ConfigError) as exc:
+        raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
+
+
 def resume_file(path, config: RunConfig | None = None, progress=None,
                 checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print):
     """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
@@ -180,12 +194,7 @@ def resume_file(path, config: RunConfig | None = None, progress=None,
         raise CoarsenError(str(exc)) from None
     for w in warnings:
         warn(f"coarsen: warning: {w}")
-    try:
-        cfg = parse_config(json.loads(record.config_json))
-    except (ValueError, ConfigError) as exc:
-        raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
-    if cfg.hash() != record.config_hash:
-        raise CoarsenError(f"{source}: stored config does not match its hash")
+    cfg = stored_config(record, source)
     if config is not None and config.hash() != cfg.hash():
         diff = "; ".join(config_differences(cfg, config))
         raise ConfigError(f"refusing to resume {path} with a changed config: {diff}")

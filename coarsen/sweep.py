@@ -182,7 +182,7 @@ def run_one(run) -> str:
         return run_similarity(run)
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
-    from coarsen.job import resume_file, run_to_file
+    from coarsen.job import resume_file, run_to_file, stored_config
 
     cfg = parse_config(json.loads(run.config_json))
     out = Path(run.out)
@@ -193,7 +193,7 @@ def run_one(run) -> str:
             run_to_file(cfg, out, progress=False)
             return "ran"
         record, _, _ = load_latest(out)
-        if record.config_hash != cfg.hash():
+        if stored_config(record, out).hash() != cfg.hash():
             return "refused: the existing file was made with another config"
         if record.status == "finished":
             return "skipped (finished)"

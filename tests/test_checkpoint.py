@@ -172,6 +172,34 @@ def kill_at_output_then_resume(cfg, out, output, ref):
 REMESH = CONFIG.replace("[output]", "[remesh]\nt_first = 0.3\ngrowth = 1.5\n[output]")
 
 
+def test_file_from_before_a_new_config_field_still_resumes(tmp_path, reference):
+    """A run file written before an optional config field existed (here: its stored config has
+    no [remesh] kernel and no initial.correlation) resumes and finishes like the uninterrupted
+    run: the stored hash is checked against the stored text, not against this version's
+    re-serialisation (which has the new fields at their defaults)."""
+    import hashlib
+    import json
+    cfg, ref = reference
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), env={ckpt.CRASH_HOOK_ENV: "output:7"})
+    assert proc.returncode != 0
+    with h5py.File(out, "r+") as f:
+        old = json.loads(f.attrs["config"])
+        del old["initial"]["correlation"]  # as an earlier version wrote it
+        text = json.dumps(old, sort_keys=True, separators=(",", ":"))
+        f.attrs["config"] = text
+        f.attrs["config_hash"] = hashlib.sha256(text.encode()).hexdigest()
+        f.attrs["checksum"] = ckpt.digest(f)
+    proc = coarsen_cmd("resume", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert_same_run(out, ref)
+    # a changed config is still refused against such a file
+    changed = tmp_path / "c2.toml"
+    changed.write_text(CONFIG.format(dk=0.01, t_end=20.0))
+    proc = coarsen_cmd("resume", str(out), "--config", str(changed))
+    assert proc.returncode != 0
+
+
 def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole."""
     cfg = tmp_path / "c.toml"
