@@ -81,7 +81,7 @@ BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
 band, out-band and target: RATTLE (``outband.advance_band``; its phase error (h omega)^2 / 24 in
 the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the trigonometric
 step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
--8e-4 h_omega^2, so 3.5 times the step for the same k* error: analysis/work_precision.py)."""
+-8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""
 
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""

@@ -179,11 +179,13 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
     than RATTLE's at the same step. A composition (e.g. Suzuki's, analysis/variants) is of 4th
     order only for h k^(5/2) -> 0; at the band's steps it did not pay. Pbar is filtered over
     each stage (the exact relaxation over the stage's signed length, driven by the last M, as
-    in ``advance_band``: a first-order term, below the second-order one down to h K^(5/2) =
-    0.05, tests/test_remesh.py). The contract and ``out``
-    are those of ``advance_band``: on failure the state is left at the last whole step. P in
-    out[2] is the last step's mean kick sum_i gam_i M_i (for one stage: M of the last step; as
-    it drives the filter, a run cut into calls is the uninterrupted run for one stage)."""
+    in ``advance_band``: a first-order term, below the second-order one down to
+    h K^(5/2) = 0.05, tests/test_remesh.py).
+
+    The contract and ``out`` are those of ``advance_band``: on failure the state is left at the
+    last whole step. P in out[2] is the last step's mean kick sum_i gam_i M_i (for one stage:
+    M of the last step; as it drives the filter, a run cut into calls is the uninterrupted run
+    for one stage)."""
     ns = gam.size
     cset, which = _stage_sets(k3, k5, q5, h, gam)
     relax = np.empty(ns)
