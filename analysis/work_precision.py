@@ -85,9 +85,9 @@ work_precision.png and summary.txt (the fastest run of each method reaching rela
 in k* and 1e-3 in the spectrum, and the speed-up of the best engine method over the best peer).
 The summary also gives the fastest *robust* run: one that meets the target and whose every finer
 run of the same family (method, and preset for the remeshed methods) that finished also does. Errors of
-the remeshed runs are not monotone in h: a model error of the out-band (h -> 0 limit, set by
-beta and taper) and the step error have opposite signs and cancel near some h, so a setting can
-sit below the target only by that cancellation; the robust rule does not count it.
+the remeshed runs need not be monotone in h: a model error of the out-band (h -> 0 limit, set by
+beta and taper) and the step error can have opposite signs and cancel near some h, so a setting
+can sit below the target only by that cancellation; the robust rule does not count it.
 --replot DIR... redraws the chart and summary from detail CSVs. --interleave R times a few
 deciding runs (--methods/--settings) round-robin R times, so that all see the same load.
 
@@ -110,23 +110,24 @@ mid:0.35;dop853_bg=1e-6,1.5e-6", medians below; the full run's times agree withi
     trig_remesh   mid h_omega 0.35             9.9e-5   0.033 s  145x  (on the edge)
     So the 100x target on k*(10) is met by the trigonometric band, robustly and also without any
     cancellation of errors. Errors of the remeshed runs, e(h) = e0 + c h_omega^2 with e0 the
-    h -> 0 limit (the out-band's model error: +5.5e-5 narrow, +1.6e-4 narrower, +2e-6 mid,
-    -3e-5 beta 10) and c = -1.1e-2 (RATTLE band), -8e-4 (trigonometric band), +1e-4 (Suzuki
+    h -> 0 limit (the out-band's model error: +5.5e-5 narrow, +1.6e-4 narrower, +2-7e-6 mid,
+    -3e-5 beta 10 with taper 1.5; the same for both band kernels) and c = -1.1e-2 (RATTLE band), -8e-4 (trigonometric band), +1e-4 (Suzuki
     composition of it: 4th order only for h K^2.5 -> 0, five passes a step; 0.053 s at best,
     did not pay). RATTLE's error is its phase error in the stiff band-top modes; the trigonometric
     step has none (free flow exact). Where it fails: the trigonometric band fails (no real
     multiplier) at h_omega 2 on the narrow band and at 3 (near the band top's first resonance,
-    h omega = pi) it finishes with k* wrong by a factor 16 (wp_out extra run: --methods
-    trig_remesh --settings "trig_remesh=narrow:1.4,narrow:1.7,narrow:2.0,narrow:3.0"); the
-    [remesh] table refuses h_omega >= 2. Of the 200x, ~27x is the kernel on a fixed grid and
+    h omega = pi) it finishes with k* wrong by a factor 16 (these steps are in FULL now; they were
+    measured in a separate run, --methods trig_remesh,rattle_remesh --settings
+    "trig_remesh=narrow:1.4,narrow:1.7,narrow:2.0,narrow:3.0;rattle_remesh=narrow:1.4,narrow:2.0",
+    merged with --replot); the [remesh] table refuses h_omega >= 2. Of the 200x, ~27x is the kernel on a fixed grid and
     ~7x the band (fewer modes, a step that grows as k* falls), which a peer on the full grid
     does not have. Under --quick these rows are not meaningful (dk = 1/100 reference).
   coarsening, spectrum a(10) to 1e-3: trig_comp h_omega 1.4 (8.2e-4) 0.209 s against dop853_bg
     rtol 1e-6 (6.6e-4) 4.82 s: 23x (target 10x: met).
   experiment (n = 3/2, t0 = 0.1): k*(10) to 1e-4: trig_remesh narrow h_omega 1 (1.8e-5) 0.024 s
     and trig h_omega 2 (1.6e-5) 0.027 s against dop853_bg rtol 3e-2 (2.6e-5) 1.02 s: 43x / 38x
-    (the band pays little here: t = 10 is only two remeshes after t0 = 0.1); spectrum to 1e-3: trig h_omega 1.5 (4.0e-4) 0.036 s
-    against dop853_bg rtol 1e-2 (9.9e-4) 1.11 s: 31x. (The earlier 137x / 104x compared against
+    (the band pays little here); spectrum to 1e-3: trig h_omega 1.5 (4.0e-4) 0.036 s against
+    dop853_bg rtol 1e-2 (9.9e-4) 1.11 s: 31x. (The earlier 137x / 104x compared against
     dop853_bg at rtol >= 1e-4 / 1e-5 only; this problem's peer is stability-limited and accurate
     at loose tolerance: rtol 1e-2 already gives 4e-6 in k*; rtol 0.1 gives up.)
   Not reached by any peer within the 40 CPU-s cap: radau_bg, bdf_bg (rtol 1e-3..1e-5), ida_bg
@@ -213,10 +214,11 @@ FULL = {
                       ("early", 0.2), ("lean", 0.05), ("lean", 0.1), ("lean", 0.2),
                       ("narrow", 0.025), ("narrow", 0.05), ("narrow", 0.07), ("narrow", 0.1),
                       ("narrow", 0.12), ("narrow", 0.14), ("narrow", 0.2), ("narrow", 0.3),
-                      ("narrower", 0.05), ("narrower", 0.1), ("narrower", 0.2)]
+                      ("narrower", 0.05), ("narrower", 0.1), ("narrower", 0.2),
+                      ("narrow", 1.4), ("narrow", 2.0)]
     + ([("narrow_kstar", h) for h in (0.05, 0.1, 0.14)] if "narrow_kstar" in REMESH_PRESETS else []),
     "trig_remesh": [("default", 0.1), ("default", 0.35), ("default", 0.7)]
-    + [("narrow", h) for h in (0.05, 0.1, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 1.0)]
+    + [("narrow", h) for h in (0.05, 0.1, 0.2, 0.3, 0.35, 0.4, 0.5, 0.7, 1.0, 1.4, 1.7, 2.0, 3.0)]
     + [("narrower", h) for h in (0.05, 0.1, 0.2, 0.35, 0.5)]
     + [("mid", h) for h in (0.05, 0.1, 0.2, 0.3, 0.35, 0.5, 0.7)],
     "trig_comp_remesh": [("narrow", h) for h in (0.1, 0.35, 0.7, 1.0, 1.4, 2.0)]
