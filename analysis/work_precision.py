@@ -106,7 +106,7 @@ mid:0.35;dop853_bg=1e-6,1.5e-6", medians below; the full run's times agree withi
     trig_remesh   narrow h_omega 0.4           7.4e-5   0.024 s  200x  robust (finer: 1.7-5.4e-5)
     trig_remesh   narrow h_omega 0.35          4.3e-5   0.026 s  187x  robust
     trig_remesh   mid h_omega 0.3              7.1e-5   0.037 s  130x  no cancellation: the mid
-               band's h -> 0 error is 2-4e-6, so this is the step's own error
+               band's h -> 0 error is 2-7e-6, so this is the step's own error
     trig_remesh   mid h_omega 0.35             9.9e-5   0.033 s  145x  (on the edge)
     So the 100x target on k*(10) is met by the trigonometric band, robustly and also without any
     cancellation of errors. Errors of the remeshed runs, e(h) = e0 + c h_omega^2 with e0 the
