@@ -146,8 +146,8 @@ def test_band_kernels_keep_band_target_and_resume_exactly(kernel):
     """Both band kernels keep (A2) of the band, C - S(Pbar), to rounding with an out-band. Two
     calls give the uninterrupted run: bit for bit for "trig" (its P at a call's end is the M
     that drives the next step), to 1e-7 for "rattle" (its reported P, (M + L) / 2, an O(h^2)
-    estimate, seeds the next call's look-ahead and filter; measured 3e-8). A resumed run is bit-identical for both (the runner cuts it into
-    the same calls: tests/test_checkpoint.py)."""
+    estimate, seeds the next call's look-ahead and filter; measured 3e-8). A resumed run is
+    still bit-identical: the runner cuts it into the same calls (tests/test_checkpoint.py)."""
     st, c = _band_with_outband(kernel)
     st2 = dataclasses.replace(st, a=st.a.copy(), v=st.v.copy())
     R.BandStepper(st.grid, c, kernel).advance(st, 700)
