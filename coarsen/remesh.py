@@ -83,6 +83,15 @@ the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the
 step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
 -8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""
 
+
+def band_stages(kernel: str):
+    """The stage fractions of a band kernel (None for RATTLE); a bad name is a ValueError that
+    names it (RemeshParams and BandStepper both check through here)."""
+    if kernel not in BAND_KERNELS:
+        raise ValueError(f"remesh.kernel = {kernel!r} not one of {tuple(BAND_KERNELS)}")
+    return BAND_KERNELS[kernel]
+
+
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
 
@@ -109,8 +118,7 @@ class RemeshParams:
     def __post_init__(self):
         if self.treatment not in TREATMENTS:
             raise ValueError(f"remesh treatment {self.treatment!r} not one of {TREATMENTS}")
-        if self.kernel not in BAND_KERNELS:
-            raise ValueError(f"remesh.kernel = {self.kernel!r} not one of {tuple(BAND_KERNELS)}")
+        band_stages(self.kernel)
         if self.follow not in FOLLOW:
             raise ValueError(f"remesh.follow = {self.follow!r} not one of {FOLLOW}")
         for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
@@ -306,12 +314,10 @@ class BandStepper:
     out-band target."""
 
     def __init__(self, grid: ModeGrid, constraint: Constraint, kernel: str = "rattle"):
-        if kernel not in BAND_KERNELS:
-            raise ValueError(f"remesh.kernel = {kernel!r} not one of {tuple(BAND_KERNELS)}")
+        self.stages = band_stages(kernel)
         self.grid = grid
         self.constraint = _base(constraint)
         self.coef = ModeArrays.of(grid)
-        self.stages = BAND_KERNELS[kernel]
         self._out = np.zeros(ob.N_OUT)
 
     def advance(self, state: BandState, nsteps: int) -> None:
