@@ -35,8 +35,12 @@ spectra_per_decade = 4
 """
 
 
+NUMBA_ENV = {}  # the numba cache of this module's reference run (set by ``reference``)
+
+
 def coarsen_cmd(*args, env=None):
     full_env = {k: v for k, v in os.environ.items() if k != ckpt.CRASH_HOOK_ENV}
+    full_env.update(NUMBA_ENV)
     full_env.update(env or {})
     return subprocess.run([sys.executable, "-m", "coarsen", *args], capture_output=True,
                           text=True, env=full_env)
@@ -59,12 +63,18 @@ def assert_same_run(a, b):
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
+    """The uninterrupted run, made by a process that compiles every kernel itself (an empty
+    numba cache, as on the first run after an install); the runs it is compared with load the
+    cache it left. Numba's cached code can differ from the code it ran (rattle.CACHE_ENTRY)."""
     d = tmp_path_factory.mktemp("ref")
     cfg = d / "c.toml"
     cfg.write_text(CONFIG.format(dk=0.01, t_end=10.0))
     out = d / "ref.h5"
-    proc = coarsen_cmd("run", str(cfg), "--out", str(out))
+    cache = d / "numba_cache"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), env={"NUMBA_CACHE_DIR": str(cache)})
     assert proc.returncode == 0, proc.stderr
+    assert any(cache.rglob("*.nbi"))  # the callees were cached by the reference run
+    NUMBA_ENV["NUMBA_CACHE_DIR"] = str(cache)  # every later run of this module loads them
     return cfg, out
 
 

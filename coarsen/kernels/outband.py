@@ -31,7 +31,7 @@ import math
 import numba as nb
 import numpy as np
 
-from coarsen.kernels.rattle import OK
+from coarsen.kernels.rattle import CACHE_ENTRY, OK
 from coarsen.kernels.rattle import _multipliers  # the same closed-form multipliers
 from coarsen.kernels.rattle import _step_sums as _sums  # the same fused pass
 from coarsen.kernels.trig import _coefficients as _trig_coefficients
@@ -41,10 +41,11 @@ from coarsen.kernels.trig import _update as _trig_update
 
 N_OUT = 9
 
-CACHE = False
-"""Not cached on disk: measured, these kernels loaded from numba's cache give results that
-differ (~1e-8 in P after a few remeshes) from the same kernels compiled in the process, which
-would break bit-for-bit resume of a run that compiled them itself. Compiling takes ~2 s."""
+CACHE = CACHE_ENTRY
+"""Not cached on disk (see ``rattle.CACHE_ENTRY``): loaded from numba's cache these kernels give
+results that differ (~1e-8 in P after a few remeshes) from the same kernels compiled in the
+process, which would break bit-for-bit resume of a run that compiled them itself. Compiling
+takes ~2 s."""
 
 
 @nb.njit(cache=CACHE)

@@ -54,6 +54,17 @@ N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, int P 
 
 _FM = {"reassoc", "contract", "nsz"}  # vectorise the sums; keep NaN/Inf semantics for checks
 
+CACHE_ENTRY = False
+"""Whether kernels called from Python (``advance``, the band kernels) are cached on disk by
+numba. They are not: with ``reassoc`` the compiler may vectorise the sums of a kernel's inlined
+callees differently in the machine code it runs and in the object code it caches, so a process
+that compiled ``advance`` itself and one that loaded it from numba's cache differ in the last bits
+of P after a few steps (measured: fresh vs cached ``advance``, 1e-9 in P by t = 10 on the
+n = 3/2 set-up). That breaks bit-for-bit resume of a run killed before the cache existed.
+Compiled in every process, the code is the same in every process. Callees (the fused pass, the
+multipliers) stay cached: only the entry point's own compile decides the code it runs.
+Compiling the entry points costs ~0.5-1 s per process."""
+
 
 @nb.njit(fastmath=_FM, cache=True, inline="always")
 def _targets(t, c0, n):
@@ -134,7 +145,7 @@ def _multipliers(sums, h, C, Cp, out):
     return OK, lam, mu
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE_ENTRY)
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Take ``nsteps`` RATTLE steps of size h from t_start, in place (fused single-pass form).
 
@@ -184,7 +195,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     out[7] = P_int
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM, cache=CACHE_ENTRY)
 def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Same contract as ``advance``; three passes per step, as one would first write it.
     (Reference only: on a non-finite velocity multiplier the arrays are left mid-step.)"""

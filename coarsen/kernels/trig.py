@@ -50,7 +50,7 @@ import numba as nb
 import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT  # noqa: F401
-from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
+from coarsen.kernels.rattle import CACHE_ENTRY, ZERO_SUMS, accumulate, store
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -232,7 +232,7 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
     out[4] = work
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE_ENTRY)
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Impulse-type trigonometric RATTLE (P_ref = 0, no filter); contract of ``rattle.advance``."""
     _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, 0)
@@ -269,7 +269,7 @@ def _coef_set(k3, k5, q5, h):
     return cset
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=CACHE_ENTRY)
 def advance_composed(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Suzuki's 5-stage 4th-order composition of the impulse-type step (``advance``): g = (p, p,
     1 - 4p, p, p), p = 1 / (4 - 4^(1/3)); contract of ``rattle.advance``. The free oscillators
