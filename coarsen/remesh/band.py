@@ -1,0 +1,85 @@
+"""Where the band is: its nodes, its top K, and the taper that closes it.
+
+Why. The stiffest mode sets the step (omega ~ k_max^(5/2)) while k* falls like t^(-2/5), and a
+fixed grid recurs once neighbouring modes dephase (phase step 2.5 k^(3/2) dk t ~ 2 pi). Both are
+cured by a band whose ends and spacing follow k* and t.
+
+* Nodes (``band_nodes``): k_min (fixed, tiny) to K, node density
+  max(ppd / (k ln 10), 2.5 k^(3/2) t_d / phase, 1 / dk_max): geometric at low k (the low-k tail
+  that matters for the drift), and above it the spacing that keeps the phase step between
+  neighbours below ``phase`` radians up to the design time t_d = growth * t (the next remesh).
+  A grid stays usable up to ``VALID_FACTOR`` times its design time.
+* Top (``band_top``): K = kappa_top t^(-2/5) (``follow = "similarity"``, default), kappa_top =
+  beta k* t^(2/5) at the first remesh: in kappa = k t^(2/5) the band is then self-similar, with
+  constant modes and steps per decade. ``follow = "kstar"`` keeps K = beta k*; as kappa* drifts
+  its cost per decade grows like kappa*^5 (x5.6 from t = 10 to 1e10), for no measurable gain
+  (analysis/remesh_study.py).
+* Taper (``taper``, ``smooth_step``): the band's amplitudes are multiplied by a C-infinity window
+  f(k), 1 below K/taper and 0 at K, so band and out-band split each mode's share of (A2) with
+  weights f^2 and 1 - f^2 that are smooth in k: no truncation edge, whose oscillatory endpoint
+  term would otherwise leak into (A2), its derivative and P.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+VALID_FACTOR = 1.6
+"""A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
+
+
+def band_nodes(k_min, K, t_design, phase, ppd, dk_max, k_floor_uniform=None):
+    """Nodes from k_min to K (both included) with density max(geometric, phase-resolved, 1/dk_max)."""
+    u = np.linspace(math.log(k_min), math.log(K), 20000)
+    k = np.exp(u)
+    dens = np.maximum(ppd / (k * math.log(10.0)), 2.5 * k ** 1.5 * t_design / phase)
+    dens = np.maximum(dens, 1.0 / dk_max)
+    # nodes per unit ln k = dens * k; cumulative count by the trapezoidal rule in u
+    g = dens * k
+    N = np.concatenate(([0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(u))))
+    n = max(int(math.ceil(N[-1])), 8)
+    targets = np.linspace(0.0, N[-1], n + 1)
+    nodes = np.exp(np.interp(targets, N, u))
+    nodes[0], nodes[-1] = k_min, K
+    return nodes
+
+
+def band_top(params, state, kstar, t):
+    """(K, kappa_top): the band top at a remesh at time t, never above the current top.
+
+    "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2
+    to 2.5 at 1e10), its cost per decade grows like kappa*^5 (modes ~ K^(5/2) t, steps ~ t K^(5/2)).
+    "similarity": K = kappa_top t^(-2/5) with kappa_top = beta k* t^(2/5) at the first remesh: the
+    band is self-similar in kappa = k t^(2/5), so modes and steps per decade are constant; K / k*
+    falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up), and the rule
+    falls back to K = beta_min k* if it would go below that. Either way K >= 2 taper sqrt(-P)."""
+    p = params
+    # the slab moved out (k >= K / taper) must be stable oscillators well clear of k^2 = -P,
+    # where the P-series of their share converges at least like 4^-j
+    K_stable = 2.0 * p.taper * math.sqrt(max(-state.Pbar, 0.0))
+    if p.follow == "kstar":
+        return min(state.K, max(p.beta * kstar, K_stable)), 0.0
+    kappa_top = state.kappa_top if state.kappa_top > 0 else p.beta * kstar * t ** 0.4
+    K = max(kappa_top * t ** -0.4, p.beta_min * kstar, K_stable)
+    return min(state.K, K), kappa_top
+
+
+def smooth_step(x):
+    """C-infinity step: 0 for x <= 0, 1 for x >= 1."""
+    x = np.clip(np.asarray(x, float), 0.0, 1.0)
+    out = np.zeros_like(x)
+    inner = (x > 0) & (x < 1)
+    xi = x[inner]
+    a = np.exp(-1.0 / xi)
+    b = np.exp(-1.0 / (1.0 - xi))
+    out[inner] = a / (a + b)
+    out[x >= 1] = 1.0
+    return out
+
+
+def taper(k, K, ratio):
+    """Window f: 1 for k <= K/ratio, 0 for k >= K, f = cos(pi S / 2) between (S smooth step in ln k)."""
+    x = np.log(np.asarray(k) / (K / ratio)) / math.log(ratio)
+    return np.cos(0.5 * math.pi * smooth_step(x))

@@ -1,0 +1,67 @@
+"""A Remesher for a run config: its parameters from the [remesh] table, its start from [initial].
+
+The band keeps its own step (``[remesh] h_omega``, default 0.1: the config's ``[time] h_omega``
+of 0.35 leaves ~1e-3 in k* at the band top), and its initial spectrum's cut-off is the
+config's ``initial.k_cut``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+from coarsen.remesh.params import params_from_config
+from coarsen.remesh.remesher import Remesher
+from coarsen.remesh.state import BandState
+
+
+def from_config(cfg, table: dict | None = None) -> Remesher:
+    """A Remesher for a run config. ``table`` is the [remesh] table (keys: the RemeshParams
+    fields; defaults are the study's); the band keeps its own h_omega (default 0.1: the config's
+    0.35 leaves ~1e-3 in k* at the band top). The start, from [initial]:
+
+    uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
+    file          the file's spectrum on its own nodes, put on a band by a remesh at t0
+    continue      the final state of a run file (``problem.final_state``, from rest or with
+                  its velocities); a remeshed one keeps its band and out-band
+
+    random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
+    so no interpolation can carry them to a new band. Use with the runner::
+
+        rem = remesh.from_config(cfg, table)
+        state = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
+        runner.run(state, rem.constraint, times, spectra, handlers, remesher=rem,
+                   stepper_factory=rem.stepper_factory)
+    """
+    from coarsen import problem
+    from coarsen.modes import initial
+
+    ini = cfg.initial
+    if ini.kind == "random_phase" and ini.correlation is None:
+        raise ValueError("initial.correlation is required to remesh a random_phase start: phases "
+                         "drawn node by node are not a function of k and cannot be moved to a new band")
+    p = params_from_config(table)
+    p = replace(p, k_cut=ini.k_cut)
+    constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
+    rem = Remesher(p, constraint)
+    if ini.kind in ("uniform", "random_phase"):
+        rem.start = ("spectrum", lambda grid: problem.initial_spectrum(cfg, grid, constraint))
+    elif ini.kind == "file":
+        k, a, v = initial.read_spectrum(ini.file, ini.snapshot)
+        if not k[0] > 0:
+            raise ValueError(f"initial.file = {ini.file!r}: remeshing needs k > 0 (first k = {k[0]!r})")
+        grid = ModeGrid.from_nodes(k)
+        v = np.zeros_like(a) if v is None else v
+        if ini.velocity == "consistent":
+            v = a * constraint.rate(cfg.time.t0) / (2.0 * constraint.value(cfg.time.t0))
+        rem.start = ("grid", (grid, a, v))
+    else:
+        old = problem.final_state(cfg)
+        if isinstance(old, BandState):
+            rem.start = ("continue", old)
+        else:
+            rem.start = ("grid", (old.grid, old.a, old.v))
+    return rem

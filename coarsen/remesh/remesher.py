@@ -1,0 +1,273 @@
+"""The remesher: when to move to a new band (the rule), and how (the treatments).
+
+* Rule (``Remesher.due``): remesh when t >= growth * t_last (and t >= t_first). Between remeshes
+  the phase step grows from phase / growth to phase. The source's schedule has its own rule
+  (once per decade, ``coarsen.remesh.schedule``).
+* A move (``Remesher.remesh``) lays out the new band (``coarsen.remesh.band``), moves the modes
+  onto it (``coarsen.remesh.transfer``), hands what leaves to the out-band
+  (``coarsen.remesh.outband``) and makes the result satisfy the band's target of (A2) and its
+  derivative exactly. The treatments (``RemeshParams.treatment``) differ in what leaves:
+
+      "adiabatic"  taper + out-band share S(P) with its P-dependence (default; kept, see the study)
+      "frozen"     taper + out-band share frozen at its value at removal
+      "plain"      no taper: drop the modes above K, keep their instantaneous share of (A2)
+                   frozen, no velocity re-projection (the issue's best simple treatment)
+      "schedule"   the source's procedure (``coarsen.remesh.schedule``)
+
+  With the taper the part (1 - f^2) of every old mode's action goes to the out-band on the *old*
+  grid, where it was resolved; the band keeps f times each mode's (a, a') on the new nodes.
+* Each move returns an info dict (the run file's /remesh columns): k*, K, modes, step, the
+  out-band's share of (A2), the total energy before and after and its relative change
+  ``energy_change``, the residuals of (A2) and its rate, the scale and projection corrections,
+  the share moved, the wall time.
+* What the run loop asks of it: ``due``, ``remesh``, ``energy`` (band plus out-band), ``kstar``
+  (spline-refined on the non-uniform nodes), ``conserves_energy`` and ``stepper_factory``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from coarsen import diagnostics
+from coarsen.errors import NumericalFailure
+from coarsen.kernels import outband as ob
+from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
+from coarsen.remesh import schedule
+from coarsen.remesh.band import band_nodes, band_top, taper
+from coarsen.remesh.outband import actions, energy_moments, moments, pad, share_exact
+from coarsen.remesh.params import RemeshParams
+from coarsen.remesh.state import (BandState, band_state_on, continued, initial_band_state,
+                                  kstar_refined, total_energy)
+from coarsen.remesh.stepper import BandStepper, EffectiveConstraint, base_constraint
+from coarsen.remesh.transfer import demod_interp, onto_rate
+
+
+class Remesher:
+    """A band that follows k*: ``due(state, row)`` and ``remesh(state, constraint) ->
+    (new_state, info)``, with the band's energy, k* and stepper.
+
+    Parameters
+    ----------
+    params
+        The band's parameters (the [remesh] table).
+    constraint
+        The law C(t); given, ``self.constraint`` is the band's target C - S(Pbar) to hand to the
+        run loop, and ``initial_state`` can be called.
+    """
+
+    def __init__(self, params: RemeshParams, constraint: Constraint | None = None):
+        self.params = params
+        self.log: list[dict] = []
+        self.constraint = EffectiveConstraint(constraint) if constraint is not None else None
+        """The constraint to hand to ``runner.run``: (A2) of the band, C - S(Pbar), bound to the
+        current state (rebound at each remesh), so the runner's residual checks are right."""
+
+    start = None
+    """None (the paper set-up's uniform spectrum), or ``(kind, payload)``: ("spectrum",
+    f(grid) -> (a, a')) on the first band grid; ("grid", (grid, a, a')) put on a band by a
+    remesh at t0; ("continue", BandState) a remeshed run's final state (``continued``)."""
+
+    def initial_state(self, t0: float = 0.0, velocity: str = "rest") -> BandState:
+        """The first band state of a run (needs the constraint given at construction)."""
+        base = self.constraint.base
+        kind, payload = self.start or ("spectrum", None)
+        if kind == "spectrum":
+            st = initial_band_state(self.params, base, t0, velocity, payload)
+        elif kind == "grid":
+            grid, a, v = payload
+            st, _ = self.remesh(band_state_on(grid, a, v, base, t0, self.params), base)
+            st.energy_total0 = total_energy(st)
+            st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
+        else:
+            st = continued(payload, base, payload.t)
+        self.constraint.bind(st)
+        return st
+
+    def stepper_factory(self, grid, constraint) -> BandStepper:
+        """The band's stepper (``runner.run`` makes one per grid)."""
+        return BandStepper(grid, constraint, self.params.kernel)
+
+    # what the run loop measures ------------------------------------------------------------
+    @property
+    def conserves_energy(self) -> bool:
+        """False for the source's schedule, which drops the modes outside its domain (and
+        with them most of the energy) by design: the runner then does not check energy."""
+        return self.params.treatment != "schedule"
+
+    @staticmethod
+    def energy(state: BandState) -> tuple[float, float]:
+        """(total energy now, at t0): band plus the out-band's phase-averaged energy."""
+        return total_energy(state), state.energy_total0
+
+    @staticmethod
+    def kstar(state: BandState) -> float:
+        """k* on the band's non-uniform nodes (spline-refined)."""
+        return kstar_refined(state.grid.k, state.a)
+
+    # the rule ------------------------------------------------------------------------------
+    def due(self, state: BandState, row=None) -> bool:
+        """Whether to remesh now: t has grown by ``growth`` since the last remesh (and is past
+        ``t_first``), or, for the source's schedule, entered a new decade."""
+        p = self.params
+        t = state.t
+        if p.treatment == "schedule":
+            return schedule.due(t, state.t_last)
+        # one step of slack: an output rounded to the step grid may land just short of the mark
+        return t >= p.t_first and t >= p.growth * state.t_last - state.h
+
+    # the move ------------------------------------------------------------------------------
+    def remesh(self, state: BandState, constraint) -> tuple[BandState, dict]:
+        """The state on a new band at the same t (t_start = t, step = 0, its own h) and the
+        info of the move; the band's target (``self.constraint``) is rebound to it."""
+        wall = time.perf_counter()
+        p = self.params
+        base = base_constraint(constraint)
+        t = state.t
+        g_old = state.grid
+        E_before = total_energy(state)
+        kstar = diagnostics.dominant_wavenumber(g_old.k, state.a)
+        if p.treatment == "schedule":
+            new, transfer_info = _source_schedule(p, state, base, t)
+        elif p.treatment == "plain":
+            new, transfer_info = _plain(p, state, base, t, kstar)
+        else:
+            new, transfer_info = _tapered(p, state, base, t, kstar)
+        new.t_last = t
+        new.n_remesh = state.n_remesh + 1
+        new.t_design = p.growth * t if p.treatment != "schedule" else 0.0
+        E_after = total_energy(new)
+        Cb = base.value(t) - ob.share(new.smom, new.Pbar)[0]
+        info = dict(
+            t=t, kstar=kstar, K=new.K, n_modes=new.grid.size, h=new.h,
+            share_out=float(ob.share(new.smom, new.Pbar)[0]) / base.value(t),
+            energy_before=E_before, energy_after=E_after,
+            energy_change=(E_after - E_before) / abs(state.energy_total0),
+            constraint_residual=abs(diagnostics.constraint_value(new.grid, new.a) - Cb) / base.value(t),
+            rate_residual=diagnostics.constraint_rate_residual(
+                new.grid, new.a, new.v, EffectiveConstraint(base).bind(new).rate(t)),
+            wall=time.perf_counter() - wall,
+        )
+        info.update(transfer_info)
+        # keep the runner's band-level energy balance continuous across the remesh
+        new.energy0 = state.energy0 + (diagnostics.energy(new.grid, new.a, new.v)
+                                       - diagnostics.energy(g_old, state.a, state.v))
+        new.work = state.work
+        new.P_integral = state.P_integral
+        new.energy_total0 = state.energy_total0
+        self.log.append(info)
+        if self.constraint is not None:
+            self.constraint.bind(new)
+        return new, info
+
+
+# ------------------------------------------------------------------------------------------
+# the treatments: each gives the new state and its part of the info
+
+def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
+           kstar: float) -> tuple[BandState, dict]:
+    """Sharp cut at K: the new band from interpolation below K, everything above dropped with
+    its instantaneous share of (A2) frozen; no rescale of the velocities, no projection (the
+    kernel's first step absorbs it)."""
+    g_old = state.grid
+    k_old, a_old, v_old = g_old.k, state.a, state.v
+    K_old = state.K
+    K, kappa_top = band_top(p, state, kstar, t)
+    nodes = band_nodes(p.k_min, K, p.growth * t, p.phase, p.ppd, p.dk_max)
+    inside = k_old <= K
+    a_n, v_n = demod_interp(k_old, a_old, v_old, t, nodes)
+    f_old = np.where(inside, 0.0, 1.0)  # fraction moved out, per old node
+    removed = g_old.w * k_old ** 2 * a_old ** 2 * f_old
+    S_new = state.S_frozen + float(removed.sum())
+    grid = ModeGrid.from_nodes(nodes)
+    smom = np.array([S_new])
+    out_k, out_wJ = state.out_k, state.out_wJ
+    if K < K_old:
+        sel = ~inside
+        J = actions(k_old[sel], a_old[sel], v_old[sel], max(state.Pbar, -0.25 * K * K))
+        out_k, out_wJ = k_old[sel], g_old.w[sel] * J
+    Cb = base.value(t) - S_new
+    sc = math.sqrt(Cb / diagnostics.constraint_value(grid, a_n))
+    a_n = a_n * sc
+    emom = pad(state.emom, p.n_moments)
+    if K < K_old:
+        emom += energy_moments(k_old[sel], g_old.w[sel] * J, p.n_moments)
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
+                    work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
+                    tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
+                    emom=emom, kappa_top=kappa_top)
+    return new, dict(scale_minus_1=sc - 1.0, projection=0.0, moved=float(removed.sum()) / base.value(t))
+
+
+def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
+             kstar: float) -> tuple[BandState, dict]:
+    """"adiabatic" and "frozen": the band keeps f (a, a') on the new nodes, (1 - f^2) of every
+    old mode's action leaves on the old grid, as moments of S(P) ("adiabatic") or as the share
+    at removal ("frozen"); then (a, a') are scaled onto C - S and projected onto its rate."""
+    g_old = state.grid
+    k_old, a_old, v_old = g_old.k, state.a, state.v
+    K, kappa_top = band_top(p, state, kstar, t)
+    nodes = band_nodes(p.k_min, K, p.growth * t, p.phase, p.ppd, p.dk_max)
+    f_n = taper(nodes, K, p.taper)
+    a_n, v_n = demod_interp(k_old, a_old, v_old, t, nodes)
+    a_n *= f_n
+    v_n *= f_n
+    # what leaves: (1 - f^2) of every old mode's action, on the old grid
+    f_o = taper(k_old, K, p.taper)
+    frac = 1.0 - f_o ** 2
+    sel = frac > 0
+    Pref = state.Pbar
+    J = actions(k_old[sel], a_old[sel], v_old[sel], Pref)
+    wJ = frac[sel] * g_old.w[sel] * J
+    out_k, out_wJ = k_old[sel], wJ  # the slab moved now (diagnostics; the series carry the physics)
+    moved_inst = float(np.sum(frac * g_old.w * k_old ** 2 * a_old ** 2))
+    if p.treatment == "adiabatic":
+        smom = state.smom.copy() if state.smom.size == p.n_moments else pad(state.smom, p.n_moments)
+        dmom = moments(k_old[sel], wJ, p.n_moments)
+        smom += dmom
+        S_frozen = 0.0
+        # series check against the direct sum (for the slab moved now)
+        s_series = ob.share(dmom, Pref)[0]
+        s_direct = share_exact(k_old[sel], wJ, Pref)
+        if abs(s_series - s_direct) > 1e-10 * base.value(t):  # the share enters C - S
+            raise NumericalFailure(f"out-band P-series not converged at t = {t:.6g}: "
+                                   f"{s_series:.16g} vs {s_direct:.16g}")
+    else:  # frozen: the phase-averaged share at removal, fixed
+        S_frozen = state.S_frozen + share_exact(k_old[sel], wJ, Pref)
+        smom = np.array([S_frozen])
+    emom = pad(state.emom, p.n_moments) + energy_moments(k_old[sel], wJ, p.n_moments)
+    grid = ModeGrid.from_nodes(nodes)
+    tau = p.tau_omega / K ** 2.5 if p.treatment == "adiabatic" else 0.0
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
+                    work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
+                    tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen,
+                    emom=emom, kappa_top=kappa_top)
+    # exact (A2) and its derivative
+    target = EffectiveConstraint(base).bind(new)
+    Cb = target.value(t)
+    sc = math.sqrt(Cb / diagnostics.constraint_value(grid, new.a))
+    new.a *= sc
+    new.v *= sc
+    beta = onto_rate(grid, new.a, new.v, target.rate(t))
+    q2, k3a = grid.w * grid.k ** 2, grid.k ** 3 * new.a
+    S_mean_moved = share_exact(k_old[sel], wJ, Pref)
+    info = dict(scale_minus_1=sc - 1.0,
+                projection=beta * math.sqrt(float(np.dot(q2, k3a * k3a))
+                                            / max(float(np.dot(q2, new.v * new.v)), 1e-300)),
+                moved=moved_inst / base.value(t),
+                moved_mean_minus_inst=(S_mean_moved - moved_inst) / base.value(t))
+    return new, info
+
+
+def _source_schedule(p: RemeshParams, state: BandState, base: Constraint,
+                     t: float) -> tuple[BandState, dict]:
+    """The source's procedure (``coarsen.remesh.schedule.move``) as a band state with an empty
+    out-band."""
+    grid, a_n, v_n, P, K, info = schedule.move(state.grid, state.a, state.v, base, t)
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=P,
+                    work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=P, tau=0.0,
+                    K=K, t_last=t)
+    return new, info
