@@ -267,3 +267,40 @@ def test_continued_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     with h5py.File(ref, "r") as f:
         assert f["remesh/t"].shape[0] >= 3
     kill_at_output_then_resume(cfg, tmp_path / "run.h5", 6, ref)
+
+
+PRE_PACKAGE_BAND_STATE = "coarsen.remesh:BandState"
+"""The state_class run files stored when coarsen.remesh was one module (before it became a
+package); they must resume."""
+
+
+def test_band_state_checkpoint_keeps_its_public_name_and_restores():
+    """A remeshed state is stored as coarsen.remesh:BandState (whatever file of the package
+    defines the class) and a checkpoint naming it so, or naming the defining module, restores
+    to an equal state; a name that is not a coarsen state is refused with a message naming it."""
+    import dataclasses
+    import re
+
+    from coarsen import remesh
+    from coarsen.errors import CoarsenError
+    from coarsen.io.runfile import restore_state, state_snapshot
+
+    params = remesh.RemeshParams(k_cut=6.0, t_first=1.5, beta=8.0, ppd=60.0, dk_max=1 / 200)
+    state = remesh.run(params, 8.0, per_decade=20)["state"]
+    assert state.n_remesh >= 3 and state.out_k.size > 0 and state.smom.size > 1
+    c = state_snapshot(state, next_output=7, wall_seconds=1.0)
+    assert c["state_class"] == PRE_PACKAGE_BAND_STATE
+    for name in (PRE_PACKAGE_BAND_STATE, f"{remesh.state.__name__}:BandState"):
+        back = restore_state({**c, "state_class": name})
+        assert type(back) is remesh.BandState
+        assert np.array_equal(back.grid.k, state.grid.k) and np.array_equal(back.grid.w, state.grid.w)
+        for f in dataclasses.fields(state):
+            if f.name != "grid":
+                x, y = getattr(back, f.name), getattr(state, f.name)
+                assert (x.keys() == y.keys()) if f.name == "extra" else np.array_equal(x, y), f.name
+    for bad in ("coarsen.remesh:NoSuchState", "coarsen.remesh:Remesher", "os.path:join", "BandState",
+                "coarsen.nosuchmodule:BandState"):
+        with pytest.raises(CoarsenError, match=re.escape(repr(bad))):
+            restore_state({**c, "state_class": bad})
+    with pytest.raises(CoarsenError, match="from_the_future"):
+        restore_state({**c, "fields": {**c["fields"], "from_the_future": 1.0}})

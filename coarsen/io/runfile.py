@@ -74,15 +74,48 @@ def state_snapshot(state, next_output: int, wall_seconds: float) -> dict:
             "next_output": int(next_output), "wall_seconds": float(wall_seconds)}
 
 
-def restore_state(c: dict):
-    """The state a checkpoint dict describes, of the class it was saved from."""
+def state_class(name: str) -> type:
+    """The state class a checkpoint names as ``"module:qualname"``.
+
+    Run files store a class under its public name (``coarsen.stepper:ModeState``,
+    ``coarsen.remesh:BandState``), which stays importable when the code behind it moves, so a
+    file from an earlier version resumes. Only dataclass ``ModeState`` classes of this package
+    are accepted: anything else (a name that does not resolve, or one outside ``coarsen``) is a
+    ``CoarsenError`` that names it.
+    """
     import importlib
 
+    from coarsen.errors import CoarsenError
+    from coarsen.stepper import ModeState
+
+    module, sep, qualname = name.partition(":")
+    if not sep or not qualname or module.split(".")[0] != "coarsen":
+        raise CoarsenError(f"checkpoint state_class = {name!r} is not a coarsen state class "
+                           "(module:Class)")
+    try:
+        cls = importlib.import_module(module)
+        for part in qualname.split("."):
+            cls = getattr(cls, part)
+    except (ImportError, AttributeError):
+        raise CoarsenError(f"checkpoint state_class = {name!r} is not known to coarsen "
+                           f"{__version__}") from None
+    if not (isinstance(cls, type) and issubclass(cls, ModeState) and dataclasses.is_dataclass(cls)):
+        raise CoarsenError(f"checkpoint state_class = {name!r} is not a state (a ModeState)")
+    return cls
+
+
+def restore_state(c: dict):
+    """The state a checkpoint dict describes, of the class it was saved from (``state_class``);
+    a field this version's class does not have is a ``CoarsenError`` that names it."""
+    from coarsen.errors import CoarsenError
     from coarsen.modes.grid import ModeGrid
 
-    module, name = c["state_class"].split(":")
-    cls = getattr(importlib.import_module(module), name)
+    cls = state_class(c["state_class"])
     kwargs = dict(c["fields"])
+    unknown = sorted(set(kwargs) - ({f.name for f in dataclasses.fields(cls)} - {"grid"}))
+    if unknown:
+        raise CoarsenError(f"checkpoint of {c['state_class']}: fields {unknown} unknown to coarsen "
+                           f"{__version__}")
     for key in ("step",):
         kwargs[key] = int(kwargs[key])
     return cls(grid=ModeGrid(np.array(c["k"]), np.array(c["w"])), **kwargs)
