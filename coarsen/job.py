@@ -23,7 +23,6 @@ from coarsen.errors import ConfigError, CoarsenError
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
-from coarsen.stepper import RattleStepper
 from coarsen.schedule import output_times
 
 
@@ -70,12 +69,14 @@ def schedule(cfg: RunConfig):
 
 
 class Engine:
-    """What integrates a config: the constraint the runner checks, the remesher (or None) and
-    the stepper factory. With remeshing these come from coarsen.remesh."""
+    """What integrates a config: the constraint the runner checks and the remesher
+    (``runner.Remesher``): the band of coarsen.remesh with a [remesh] table, else a
+    ``runner.FixedGrid``. The runner calls either the same way."""
 
     def __init__(self, cfg: RunConfig):
         self.cfg = cfg
-        if cfg.remeshing:
+        self.remeshing = cfg.remeshing
+        if self.remeshing:
             from coarsen import remesh
 
             try:
@@ -83,23 +84,26 @@ class Engine:
             except ValueError as exc:
                 raise ConfigError(f"config: {exc}") from None
             self.constraint = self.remesher.constraint
-            self.stepper_factory = self.remesher.stepper_factory
         else:
-            self.remesher = None
+            self.remesher = runner.FixedGrid()
             self.constraint = problem.build_constraint(cfg)
-            self.stepper_factory = RattleStepper
+
+    @property
+    def stepper_factory(self):
+        """The remesher's stepper factory (what ``runner.run`` uses)."""
+        return self.remesher.stepper_factory
 
     def initial_state(self):
         try:
-            if self.remesher is not None:
+            if self.remeshing:
                 return self.remesher.initial_state(self.cfg.time.t0, self.cfg.initial.velocity)
             return problem.build_state(self.cfg)
         except ValueError as exc:
             raise ConfigError(f"config: {exc}") from None
 
     def adopt(self, state):
-        """Continue from a restored state (binds the remesher's constraint view to it)."""
-        if self.remesher is not None:
+        """Continue from a restored state (binds the band's constraint view to it)."""
+        if self.remeshing:
             self.remesher.constraint.bind(state)
         return state
 
@@ -107,13 +111,12 @@ class Engine:
 def _integrate(cfg, engine, state, path, record, start, progress, every, wall_offset=0.0):
     times, spectra = schedule(cfg)
     recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset)
-    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=engine.remesher is not None,
+    bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=engine.remeshing,
                       enabled=progress, t_first=cfg.output.first,
                       t_now=state.t if start > 0 else None)
     try:
         state = runner.run(state, engine.constraint, times, spectra, handlers=[recorder],
-                           progress=bar, start=start, remesher=engine.remesher,
-                           stepper_factory=engine.stepper_factory)
+                           progress=bar, start=start, remesher=engine.remesher)
     finally:
         bar.close()
     return state

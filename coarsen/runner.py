@@ -1,17 +1,27 @@
 """The run loop: step the kernel between output times, compute diagnostics, hand them to the
 output handlers. The loop knows nothing of files; handlers (``coarsen.io``) do the writing.
 
+Two contracts, one per seam, are all the loop relies on:
+
+* ``Remesher``: what the grid a run is on offers the loop, at every output: its energy and k*
+  estimators, whether energy is to be checked, whether to move to a new grid and the move, and
+  the stepper for each grid. ``FixedGrid`` implements it trivially (never due; the engine's
+  RATTLE step); ``coarsen.remesh.Remesher`` is the remeshing band. The loop calls the same
+  methods on either, in the same order, and never asks what a remesher has.
+* ``Handler``: where the rows go (``coarsen.recorder.RunRecorder`` writes the run file).
+
 A numerical failure stops the loop: handlers get ``on_failure`` with the message, so what was
 written stays on disk, and the ``NumericalFailure`` propagates to the caller.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from coarsen import diagnostics
 from coarsen.errors import NumericalFailure
 from coarsen.modes.constraint import Constraint
+from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import ModeState, RattleStepper
 
 ENERGY_TOLERANCE = 0.1
@@ -33,19 +43,93 @@ class Handler(Protocol):
     def on_finish(self, state: ModeState) -> None: ...
 
 
-def diagnose(state: ModeState, constraint: Constraint, last=None, remesher=None) -> dict:
+class Stepper(Protocol):
+    """Advances a state on one grid (``coarsen.stepper.RattleStepper`` is the model)."""
+
+    def advance(self, state: ModeState, nsteps: int) -> None:
+        """Exactly ``nsteps`` steps, or ``NumericalFailure`` with the state at the last good step."""
+        ...
+
+
+@runtime_checkable
+class Remesher(Protocol):
+    """What the grid of a run gives the run loop (a fixed grid or a remeshing band).
+
+    At each output the loop calls, in this order: ``energy`` and ``kstar`` (for the row),
+    ``conserves_energy`` (whether the energy balance is checked), then, unless it is the last
+    output, ``due``, and if due ``remesh`` followed by ``stepper_factory`` for the new grid.
+    ``stepper_factory`` is also called once at the start.
+    """
+
+    conserves_energy: bool
+    """Whether the loop stops the run when the energy balance fails (``ENERGY_TOLERANCE``);
+    False for a procedure that drops energy by design."""
+
+    def due(self, state: ModeState, row: dict) -> bool:
+        """Whether to move to a new grid after this output (``row`` is its diagnostics)."""
+        ...
+
+    def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
+        """A new state on a new grid at the same t (t_start = t, step = 0, its own h) and a dict
+        of numbers describing the move (one row of the run file's /remesh)."""
+        ...
+
+    def energy(self, state: ModeState) -> tuple[float, float]:
+        """(E now, E at the start) for the energy balance (E - E0 + work) / |E0|."""
+        ...
+
+    def kstar(self, state: ModeState) -> float:
+        """The dominant wavenumber of the state."""
+        ...
+
+    def stepper_factory(self, grid: ModeGrid, constraint: Constraint) -> Stepper:
+        """The stepper for a grid (called at the start and after every remesh)."""
+        ...
+
+
+class FixedGrid:
+    """The grid a run starts on, kept for the whole run: never due, the energy and k* of
+    ``coarsen.diagnostics`` (energy against ``state.energy0``, k* by the three-point parabola)
+    and ``stepper`` (the engine's RATTLE step) on it.
+
+    Parameters
+    ----------
+    stepper
+        ``stepper(grid, constraint) -> Stepper``; default ``RattleStepper``.
+    """
+
+    conserves_energy = True
+
+    def __init__(self, stepper=RattleStepper):
+        self.stepper = stepper
+
+    def due(self, state: ModeState, row: dict) -> bool:
+        return False
+
+    def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
+        raise RuntimeError("a fixed grid is never remeshed (FixedGrid.due is always False)")
+
+    @staticmethod
+    def energy(state: ModeState) -> tuple[float, float]:
+        return diagnostics.energy(state.grid, state.a, state.v), state.energy0
+
+    @staticmethod
+    def kstar(state: ModeState) -> float:
+        return diagnostics.dominant_wavenumber(state.grid.k, state.a)
+
+    def stepper_factory(self, grid: ModeGrid, constraint: Constraint) -> Stepper:
+        return self.stepper(grid, constraint)
+
+
+def diagnose(state: ModeState, constraint: Constraint, last=None,
+             remesher: Remesher | None = None) -> dict:
     """One row of the time series for the current state; ``last`` = (t, int P dt) at the
-    previous output gives P_mean, the time average of P since then. A remesher may supply
-    its own energy (band plus out-band) and k* estimator."""
+    previous output gives P_mean, the time average of P since then. k* and the energy are the
+    remesher's (default: a ``FixedGrid``)."""
+    remesher = FixedGrid() if remesher is None else remesher
     g, a, v, t = state.grid, state.a, state.v, state.t
-    if remesher is not None and hasattr(remesher, "energy"):
-        E, E0 = remesher.energy(state)
-    else:
-        E, E0 = diagnostics.energy(g, a, v), state.energy0
-    if remesher is not None and hasattr(remesher, "kstar"):
-        kstar = remesher.kstar(state)
-    else:
-        kstar = diagnostics.dominant_wavenumber(g.k, a)
+    E, E0 = remesher.energy(state)
+    kstar = remesher.kstar(state)
     C = constraint.value(t)
     rate = constraint.rate(t)
     if last is not None and t > last[0]:
@@ -67,28 +151,23 @@ def diagnose(state: ModeState, constraint: Constraint, last=None, remesher=None)
     }
 
 
-class Remesher(Protocol):
-    """Decides at each output whether to move to a new grid, and makes the move."""
-
-    def due(self, state: ModeState, row: dict) -> bool: ...
-
-    def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
-        """A new state on a new grid at the same t (t_start = t, step = 0, its own h)."""
-        ...
-
-
 def steps_to(state: ModeState, t_target: float) -> int:
     """Whole steps from the current state to the step time nearest t_target (never negative)."""
     return max(0, int(round((t_target - state.t_start) / state.h)) - state.step)
 
 
 def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
-        remesher: Remesher | None = None, stepper_factory=RattleStepper, start: int = 0) -> ModeState:
+        remesher: Remesher | None = None, stepper_factory=None, start: int = 0) -> ModeState:
     """Advance ``state`` through the output times ``times[start:]`` (each rounded to the step
     grid of the current segment), writing a row at each and a spectrum where flagged. After each
     output the remesher may move the state to a new grid; then handlers may checkpoint, so a
-    checkpoint taken after output i resumes exactly with ``start = i + 1``."""
-    stepper = stepper_factory(state.grid, constraint)
+    checkpoint taken after output i resumes exactly with ``start = i + 1``.
+
+    ``remesher`` is the grid's side of the loop (``Remesher``; default a ``FixedGrid``);
+    ``stepper_factory``, if given, replaces its stepper (an instrumented or variant step)."""
+    remesher = FixedGrid() if remesher is None else remesher
+    make_stepper = remesher.stepper_factory if stepper_factory is None else stepper_factory
+    stepper = make_stepper(state.grid, constraint)
     last = (state.t, state.P_integral)
     try:
         for i in range(start, len(times)):
@@ -103,8 +182,7 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "
                     f"{row['constraint_residual']:.3e} > {DRIFT_TOLERANCE:g}")
-            energy_checked = getattr(remesher, "conserves_energy", True)
-            if energy_checked and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
+            if remesher.conserves_energy and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
                 raise NumericalFailure(
                     f"energy balance violated at t = {state.t:.10g}: relative residual "
                     f"{row['energy_balance_residual']:.3e} (tolerance {ENERGY_TOLERANCE:g}); "
@@ -114,9 +192,9 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
             if progress is not None:
                 progress(state, row)
             info = None
-            if remesher is not None and i < len(times) - 1 and remesher.due(state, row):
+            if i < len(times) - 1 and remesher.due(state, row):
                 state, info = remesher.remesh(state, constraint)
-                stepper = stepper_factory(state.grid, constraint)
+                stepper = make_stepper(state.grid, constraint)
             for hnd in handlers:
                 hnd.after_output(state, i, info)
     except NumericalFailure as exc:

@@ -26,8 +26,10 @@ Interface. ``from_config(cfg, table) -> Remesher`` (``table`` = the [remesh] tab
 ``RemeshParams`` fields); ``Remesher.initial_state(t0, velocity)`` gives the first band state (a
 geometric low-k tail down to k_min is needed from t = 0: k*(1e10) ~ 2.5e-4 lies below the
 paper's first node 1/400); pass ``Remesher.constraint`` (the band's target C - S(Pbar), rebound
-at every remesh), the Remesher and ``Remesher.stepper_factory`` to ``runner.run``.
-``run(params, t_end, ...)`` is the driver of the study. Energy: the runner's
+at every remesh) and the Remesher itself to ``runner.run``: it is what the run loop asks of
+the grid (``coarsen.runner.Remesher``: due, remesh, energy, kstar, conserves_energy,
+stepper_factory), as a fixed grid's ``runner.FixedGrid`` is. ``run(params, t_end, ...)`` is the
+driver of the study. Energy: the runner's
 band-level balance is kept continuous across remeshes; the physical check is
 ``total_energy(state)`` (band plus the out-band's phase-averaged energy) against
 ``state.energy_total0``; each remesh's change of it is ``info["energy_change"]`` (relative).

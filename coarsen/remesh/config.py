@@ -33,8 +33,7 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
 
         rem = remesh.from_config(cfg, table)
         state = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
-        runner.run(state, rem.constraint, times, spectra, handlers, remesher=rem,
-                   stepper_factory=rem.stepper_factory)
+        runner.run(state, rem.constraint, times, spectra, handlers, remesher=rem)
     """
     from coarsen import problem
     from coarsen.modes import initial

@@ -20,8 +20,10 @@
   out-band's share of (A2), the total energy before and after and its relative change
   ``energy_change``, the residuals of (A2) and its rate, the scale and projection corrections,
   the share moved, the wall time.
-* What the run loop asks of it: ``due``, ``remesh``, ``energy`` (band plus out-band), ``kstar``
-  (spline-refined on the non-uniform nodes), ``conserves_energy`` and ``stepper_factory``.
+* What the run loop asks of it (the protocol ``coarsen.runner.Remesher``, which a fixed grid's
+  ``runner.FixedGrid`` implements too): ``due``, ``remesh``, ``energy`` (band plus out-band),
+  ``kstar`` (spline-refined on the non-uniform nodes), ``conserves_energy`` (False for the
+  source's schedule) and ``stepper_factory`` (the band's kernel).
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ from coarsen.remesh.transfer import demod_interp, onto_rate
 
 class Remesher:
     """A band that follows k*: ``due(state, row)`` and ``remesh(state, constraint) ->
-    (new_state, info)``, with the band's energy, k* and stepper.
+    (new_state, info)``, with the band's energy, k* and stepper: a ``coarsen.runner.Remesher``.
 
     Parameters
     ----------
