@@ -1,7 +1,16 @@
-"""The ``coarsen`` command line: run (and later resume, inspect, sweep, similarity, predict).
+"""The ``coarsen`` command line: run, resume, inspect, sweep, similarity, predict.
 
-Errors the user can act on (``CoarsenError``) print as one line on stderr with exit status 2
-(bad input) or 3 (numerical failure); nothing else is printed.
+Errors the user can act on (``CoarsenError``) print as one line on stderr, without a traceback,
+and set the exit status:
+
+    0  done
+    2  refused before any work: bad input (config key or value, option, missing file), or the
+       run file is being written by another process (``RunFileLocked``: the line names it)
+    3  the run failed: a numerical failure (the file keeps every output before it, status
+       "failed"), an unreadable run file, or sweep runs that did not finish
+    4  a write was refused by the operating system (``WriteFailure``: disk full, file too
+       large, I/O error, output folder removed): the line names the file and the error; the
+       file keeps its last good checkpoint, and ``coarsen resume FILE`` continues it
 """
 
 from __future__ import annotations
@@ -10,7 +19,9 @@ import sys
 
 import click
 
-from coarsen.errors import CoarsenError, ConfigError
+from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, WriteFailure
+
+EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE = 2, 3, 4
 
 
 LAZY_COMMANDS = {"similarity": "coarsen.similarity.command:similarity"}
@@ -30,14 +41,21 @@ class _Group(click.Group):
         return super().get_command(ctx, name)
 
     def invoke(self, ctx):
+        import signal
+
+        if hasattr(signal, "SIGXFSZ"):  # past RLIMIT_FSIZE a write fails with EFBIG, not a kill
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         try:
             return super().invoke(ctx)
-        except ConfigError as exc:
+        except (ConfigError, RunFileLocked) as exc:
             click.echo(f"coarsen: error: {exc}", err=True)
-            sys.exit(2)
+            sys.exit(EXIT_REFUSED)
+        except WriteFailure as exc:
+            click.echo(f"coarsen: write failed: {exc}", err=True)
+            sys.exit(EXIT_WRITE)
         except CoarsenError as exc:
             click.echo(f"coarsen: failed: {exc}", err=True)
-            sys.exit(3)
+            sys.exit(EXIT_FAILED)
 
 
 @click.group(cls=_Group)
@@ -102,19 +120,37 @@ def resume(runfile, config, progress, checkpoint_every):
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Local processes (default: from the sweep file, else the CPU count).")
 @click.option("--dry-run", is_flag=True, help="List the runs and their files, do nothing.")
-def sweep(sweepfile, scheduler, workers, dry_run):
+@click.option("--checkpoint-every", type=float, default=None,
+              help="Wall-clock seconds between each run's checkpoints (default: from the sweep "
+                   "file, else 60).")
+def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
     """Run every run of SWEEPFILE (skip finished, resume unfinished)."""
-    from coarsen.sweep import load_sweep, run_sweep
+    import dataclasses
+    import json
+    import math
 
+    from coarsen.config import parse_config
+    from coarsen.job import schedule_warnings
+    from coarsen.sweep import SweepRun, load_sweep, run_sweep
+
+    if checkpoint_every is not None and not (checkpoint_every > 0 and math.isfinite(checkpoint_every)):
+        raise ConfigError(f"--checkpoint-every = {checkpoint_every!r} must be a positive number of seconds")
     runs, file_workers = load_sweep(sweepfile)
+    if checkpoint_every is not None:
+        runs = [dataclasses.replace(r, checkpoint_every=checkpoint_every)
+                if isinstance(r, SweepRun) else r for r in runs]
     if dry_run:
         for r in runs:
             click.echo(f"{r.name:30s} {r.out}")
         return
+    for r in runs:
+        if isinstance(r, SweepRun):
+            for w in schedule_warnings(parse_config(json.loads(r.config_json))):
+                click.echo(f"coarsen: warning: run {r.name}: {w}", err=True)
     failed = 0
     for run_, what in run_sweep(runs, workers=workers or file_workers, scheduler=scheduler):
         click.echo(f"{run_.name:30s} {what}")
-        failed += what.startswith(("failed", "refused"))
+        failed += what.startswith(("failed", "refused", "locked"))
     if failed:
         raise CoarsenError(f"{failed} of {len(runs)} runs did not finish")
 

@@ -14,3 +14,20 @@ class NumericalFailure(CoarsenError, RuntimeError):
 
     The run stops, keeps what it has written so far, and the message says when and why.
     """
+
+
+class RunFileLocked(CoarsenError):
+    """Another process is writing this run file (it holds its lock, ``coarsen.io.lock``).
+
+    Raised before any work and before the file is touched; the message names the holder.
+    The CLI exits with status 2, like any input it refuses.
+    """
+
+
+class WriteFailure(CoarsenError):
+    """The operating system refused a write of the run file (disk full, file too large, I/O
+    error, folder removed).
+
+    The run stops at once; the file on disk is the last good checkpoint, untouched and
+    resumable. The message names the file and the OS error. The CLI exits with status 4.
+    """

@@ -3,7 +3,9 @@
 
 Everything that can be checked is checked before the output file is created, so a bad input
 writes nothing. The run file is written at the start (so a checkpoint always exists), then on
-the recorder's schedule.
+the recorder's schedule. A process writes a run file only while it holds the file's writer
+lock (``coarsen.io.lock``), taken before anything else is done to it: a second writer is refused
+(``RunFileLocked``) with the file untouched.
 """
 
 from __future__ import annotations
@@ -19,8 +21,9 @@ from tqdm import tqdm
 
 from coarsen import problem, runner
 from coarsen.config import RunConfig, parse_config
-from coarsen.errors import ConfigError, CoarsenError
+from coarsen.errors import ConfigError, CoarsenError, WriteFailure
 from coarsen.io import checkpoint as ckpt
+from coarsen.io.lock import writer_lock
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.schedule import output_times
@@ -108,9 +111,22 @@ class Engine:
         return state
 
 
+def schedule_warnings(cfg: RunConfig) -> list[str]:
+    """What in a valid config's output schedule is almost certainly not what was meant."""
+    t, o = cfg.time, cfg.output
+    if t.t0 == 0 and o.first >= t.t_end:
+        return [f"output.first = {o.first!r} is not before time.t_end = {t.t_end!r}: the run "
+                f"writes t = 0 and t = {t.t_end!r} only, no output in between"]
+    return []
+
+
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
 def _integrate(cfg, engine, state, path, record, start, progress, every, wall_offset=0.0):
     times, spectra = schedule(cfg)
-    recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset)
+    recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset, start=start)
     bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=engine.remeshing,
                       enabled=progress, t_first=cfg.output.first,
                       t_now=state.t if start > 0 else None)
@@ -124,27 +140,34 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
 
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,
                 progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY,
-                remesh: bool = True):
+                remesh: bool = True, warn=_stderr, writer: str = "coarsen run"):
     """Integrate ``cfg`` (optionally to another t_end, or without its remeshing) and write the
-    run file ``out``; the config stored in the file is the one that ran."""
+    run file ``out``; the config stored in the file is the one that ran.
+
+    ``RunFileLocked`` if another process is writing ``out`` (before any work; ``writer`` is
+    what this process calls itself in the lock file); ``WriteFailure`` if the operating system
+    refuses a write (the file keeps its last good checkpoint)."""
     if t_end is not None:
         cfg = cfg.with_t_end(t_end)
     if not remesh:
         cfg = cfg.without_remesh()
     out = Path(out)
     _check_interval(checkpoint_every)
-    if out.exists() and not overwrite:
-        raise ConfigError(f"output file {out} exists (use --overwrite, or 'coarsen resume {out}')")
-    if not out.parent.exists():
+    if not out.parent.is_dir():
         raise ConfigError(f"output folder {out.parent} does not exist")
-    engine = Engine(cfg)
-    state = engine.initial_state()
-    if overwrite:
-        for old in (out, ckpt.prev_path(out), ckpt.tmp_path(out)):
-            if old.exists():
-                old.unlink()
-    record = RunRecord(cfg.canonical_json(), cfg.hash())
-    return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every)
+    with writer_lock(out, writer, warn=warn):
+        if out.exists() and not overwrite:
+            raise ConfigError(f"output file {out} exists (use --overwrite, or 'coarsen resume {out}')")
+        for w in schedule_warnings(cfg):
+            warn(f"coarsen: warning: {w}")
+        engine = Engine(cfg)
+        state = engine.initial_state()
+        if overwrite:
+            for old in (out, ckpt.prev_path(out), ckpt.tmp_path(out)):
+                if old.exists():
+                    old.unlink()
+        record = RunRecord(cfg.canonical_json(), cfg.hash())
+        return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every)
 
 
 def _check_interval(seconds: float) -> None:
@@ -184,13 +207,20 @@ def stored_config(record: RunRecord, source="run file") -> RunConfig:
 
 
 def resume_file(path, config: RunConfig | None = None, progress=None,
-                checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print):
+                checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print,
+                writer: str = "coarsen resume"):
     """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
-    or None when the run had already finished."""
+    or None when the run had already finished. ``RunFileLocked`` if another process is writing
+    it (before anything is read or touched)."""
     path = Path(path)
     _check_interval(checkpoint_every)
     if not any(p.exists() for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path))):
         raise ConfigError(f"run file not found: {path}")
+    with writer_lock(path, writer, warn=warn):
+        return _resume_locked(path, config, progress, checkpoint_every, warn)
+
+
+def _resume_locked(path, config, progress, checkpoint_every, warn):
     try:
         record, source, warnings = load_latest(path)
     except ckpt.CorruptFile as exc:
@@ -206,11 +236,14 @@ def resume_file(path, config: RunConfig | None = None, progress=None,
     if record.checkpoint is None:
         raise CoarsenError(f"{source}: no checkpoint to resume from")
     if source != path:
-        if path.exists():
-            damaged = path.with_name(path.name + ".damaged")
-            os.replace(path, damaged)
-            warn(f"coarsen: warning: kept the damaged {path} as {damaged}")
-        os.replace(source, path)
+        try:
+            if path.exists():
+                damaged = path.with_name(path.name + ".damaged")
+                os.replace(path, damaged)
+                warn(f"coarsen: warning: kept the damaged {path} as {damaged}")
+            os.replace(source, path)
+        except OSError as exc:
+            raise WriteFailure(ckpt.write_error(path, exc)) from None
         warn(f"coarsen: warning: resuming from the earlier checkpoint {source.name}")
     c = record.checkpoint
     record.series = {name: vals[: c["n_rows"]] for name, vals in record.series.items()}

@@ -3,7 +3,13 @@ file (with a checkpoint of the state) on a wall-clock interval, at every remesh,
 at the end. It decides *when* to write; ``coarsen.io`` decides *how*.
 
 On a numerical failure the file is rewritten with the rows up to the failure and status
-"failed", but the checkpoint inside stays the last good one taken before.
+"failed", but the checkpoint inside stays the last good one taken before. A write the operating
+system refuses (``WriteFailure``: disk full, I/O error, ...) stops the run at once and writes
+nothing more: the file on disk stays the last good checkpoint, with status "running", so
+``coarsen resume`` continues it.
+
+Each checkpoint records ``sessions``: the output index each writing process started from (0 for
+the fresh run, one more entry per resume), so a file shows whether and where it was resumed.
 """
 
 from __future__ import annotations
@@ -12,8 +18,9 @@ import time
 
 import numpy as np
 
+from coarsen.errors import WriteFailure
 from coarsen.io import checkpoint as ckpt
-from coarsen.io.runfile import SERIES, RunRecord, state_snapshot, write_record
+from coarsen.io.runfile import SERIES, RunRecord, checkpoint_time, state_snapshot, write_record
 
 DEFAULT_CHECKPOINT_EVERY = 60.0
 """Seconds of wall time between checkpoints (a run never loses more than this)."""
@@ -21,9 +28,13 @@ DEFAULT_CHECKPOINT_EVERY = 60.0
 
 class RunRecorder:
     def __init__(self, path, record: RunRecord, every: float = DEFAULT_CHECKPOINT_EVERY,
-                 wall_offset: float = 0.0):
+                 wall_offset: float = 0.0, start: int = 0):
         self.path = path
         self.record = record
+        c = record.checkpoint
+        self.saved_t = checkpoint_time(c) if c is not None else None  # on disk, good
+        self.sessions = ([int(x) for x in c.get("sessions", [0])] + [int(start)]
+                         if c is not None else [int(start)])
         self.every = float(every)
         self.wall_offset = wall_offset  # compute seconds of earlier sessions of this run
         self.started = time.monotonic()
@@ -57,14 +68,28 @@ class RunRecorder:
         rec = self.record
         rec.checkpoint = state_snapshot(state, next_output, self.wall_seconds())
         rec.checkpoint.update(n_rows=rec.n_rows, n_spectra=len(rec.spectra),
-                              n_remeshes=len(rec.remeshes))
-        write_record(self.path, rec)
+                              n_remeshes=len(rec.remeshes), sessions=list(self.sessions))
+        self._write()
+        self.saved_t = checkpoint_time(rec.checkpoint)
         self.last_write = time.monotonic()
+
+    def _write(self):
+        try:
+            write_record(self.path, self.record)
+        except WriteFailure as exc:
+            from pathlib import Path
+
+            if self.saved_t is not None and Path(self.path).exists():
+                left = (f"{self.path} keeps its last good checkpoint (t = {self.saved_t:.6g}): "
+                        f"'coarsen resume {self.path}' continues from it")
+            else:
+                left = "no checkpoint of this run is left on disk"
+            raise WriteFailure(f"{exc}; {left}") from None
 
     def on_failure(self, state, message):
         self.record.status = "failed"
         self.record.message = message
-        write_record(self.path, self.record)
+        self._write()
 
     def on_finish(self, state):
         self.record.status = "finished"

@@ -5,6 +5,7 @@ A sweep file (TOML) names a base config and the changes of each run:
     base = "quick.toml"          # relative to the sweep file
     out_dir = "sweep_out"        # relative to the sweep file; one FILE.h5 per run
     workers = 2                  # local processes (default: number of CPUs)
+    checkpoint_every = 60.0      # wall-clock seconds between each run's checkpoints
 
     [vary]                       # the cartesian product of these lists ...
     "initial.seed" = [1, 2]
@@ -23,8 +24,14 @@ A sweep of the similarity solver instead lists scaled sphere radii; each alpha w
 
 Every run's config is validated before any work starts. A run whose file is finished is
 skipped; an unfinished one is resumed from its last checkpoint; a failed one is reported and
-left alone. Runs go to a local process pool, or with ``--scheduler ADDRESS`` to a running
-dask.distributed scheduler.
+left alone; one whose file another process is writing (it holds the file's lock) is reported as
+"locked" and not touched. Runs go to a local process pool, or with ``--scheduler ADDRESS`` to a
+running dask.distributed scheduler.
+
+A dying worker loses at most one checkpoint interval of a run: the run is started again (dask
+reschedules a task whose worker died, up to its ``distributed.scheduler.allowed-failures``
+times; the local pool is rebuilt up to ``POOL_RESTARTS`` times) and resumes from the last
+checkpoint in its file. The dead process's lock went with it (the kernel releases it).
 """
 
 from __future__ import annotations
@@ -47,7 +54,10 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity"}
+SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every"}
+
+POOL_RESTARTS = 3
+"""Times a local process pool whose worker died is rebuilt to finish the runs left."""
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,7 @@ class SweepRun:
     name: str
     config_json: str
     out: str
+    checkpoint_every: float = 60.0  # recorder.DEFAULT_CHECKPOINT_EVERY
 
 
 @dataclass(frozen=True)
@@ -121,6 +132,9 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
     workers = spec.get("workers")
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise ConfigError(f"{path}: workers = {workers!r} must be a positive integer")
+    every = spec.get("checkpoint_every", 60.0)
+    if isinstance(every, bool) or not isinstance(every, (int, float)) or not (0 < every < float("inf")):
+        raise ConfigError(f"{path}: checkpoint_every = {every!r} must be a positive number of seconds")
     variations = []
     vary = spec.get("vary", {})
     if not isinstance(vary, dict):
@@ -150,7 +164,8 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
             cfg = parse_config(data)
         except ConfigError as exc:
             raise ConfigError(f"{path}: run {name!r}: {exc}") from None
-        runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5")))
+        runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5"),
+                             float(every)))
     return runs, workers
 
 
@@ -165,14 +180,21 @@ def run_similarity(run: SimilarityRun) -> str:
             pass  # damaged: solve again
     from coarsen.similarity.solve import solve
 
-    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"failed: cannot create {out.parent}: {exc.strerror}"
     try:
         summary = solve(run.alpha).summary()
     except (ValueError, ArithmeticError) as exc:
         return f"failed: {exc}"
     tmp = out.with_name(out.name + ".tmp")
-    tmp.write_text(json.dumps(summary, default=float, indent=1))
-    os.replace(tmp, out)
+    try:
+        tmp.write_text(json.dumps(summary, default=float, indent=1))
+        os.replace(tmp, out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        return f"failed: cannot write {out}: {exc.strerror}"
     return "ran"
 
 
@@ -180,27 +202,36 @@ def run_one(run) -> str:
     """Bring one run file to 'finished': run, resume or skip. Returns what was done."""
     if isinstance(run, SimilarityRun):
         return run_similarity(run)
+    from coarsen.errors import RunFileLocked
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
     from coarsen.job import resume_file, run_to_file, stored_config
 
     cfg = parse_config(json.loads(run.config_json))
     out = Path(run.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    writer = f"coarsen sweep, run {run.name}"
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"failed: cannot create {out.parent}: {exc.strerror}"
     exists = any(p.exists() for p in (out, ckpt.prev_path(out), ckpt.tmp_path(out)))
     try:
         if not exists:
-            run_to_file(cfg, out, progress=False)
+            run_to_file(cfg, out, progress=False, checkpoint_every=run.checkpoint_every,
+                        warn=lambda m: None, writer=writer)
             return "ran"
-        record, _, _ = load_latest(out)
+        record, _, _ = load_latest(out)  # reading needs no lock
         if stored_config(record, out).hash() != cfg.hash():
             return "refused: the existing file was made with another config"
         if record.status == "finished":
             return "skipped (finished)"
         if record.status == "failed":
             return f"failed earlier: {record.message}"
-        resume_file(out, cfg, progress=False, warn=lambda m: None)
+        resume_file(out, cfg, progress=False, checkpoint_every=run.checkpoint_every,
+                    warn=lambda m: None, writer=writer)
         return "resumed"
+    except RunFileLocked as exc:
+        return f"locked: {exc}"
     except CoarsenError as exc:
         return f"failed: {exc}"
     except ckpt.CorruptFile as exc:
@@ -210,16 +241,50 @@ def run_one(run) -> str:
 def run_sweep(runs: list[SweepRun], workers: int | None = None, scheduler: str | None = None):
     """Run all runs; returns [(run, what was done)] in the order given."""
     if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise ConfigError("--scheduler needs dask.distributed: pip install 'coarsen[dask]'") from None
-        with Client(scheduler) as client:
-            futures = client.map(run_one, runs, pure=False)
-            results = client.gather(futures)
+        results = _run_on_dask(runs, scheduler)
     elif (workers or os.cpu_count() or 1) == 1 or len(runs) == 1:
         results = [run_one(r) for r in runs]
     else:
-        with ProcessPoolExecutor(max_workers=workers or os.cpu_count()) as pool:
-            results = list(pool.map(run_one, runs))
+        results = _run_on_pool(runs, workers or os.cpu_count())
     return list(zip(runs, results))
+
+
+def _run_on_dask(runs, scheduler: str) -> list[str]:
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ConfigError("--scheduler needs dask.distributed: pip install 'coarsen[dask]'") from None
+    try:
+        client = Client(scheduler, timeout="30s")
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError(f"--scheduler {scheduler}: cannot reach it ({exc})") from None
+    with client:
+        # a task whose worker dies is rescheduled by dask itself (allowed-failures); the run
+        # resumes from its file. retries covers an exception raised by a worker's own fault.
+        futures = client.map(run_one, runs, pure=False, retries=1)
+        results = []
+        for fut in futures:
+            try:
+                results.append(fut.result())
+            except Exception as exc:  # KilledWorker, a lost scheduler, ...: report, go on
+                results.append(f"failed: {type(exc).__name__}: {exc}".splitlines()[0])
+    return results
+
+
+def _run_on_pool(runs, workers: int) -> list[str]:
+    from concurrent.futures.process import BrokenProcessPool
+
+    results: list[str | None] = [None] * len(runs)
+    for _ in range(1 + POOL_RESTARTS):
+        left = [i for i, r in enumerate(results) if r is None]
+        if not left:
+            break
+        with ProcessPoolExecutor(max_workers=min(workers, len(left))) as pool:
+            futures = {i: pool.submit(run_one, runs[i]) for i in left}
+            for i, fut in futures.items():
+                try:
+                    results[i] = fut.result()
+                except BrokenProcessPool:
+                    pass  # a worker died: this run is started again in a new pool
+    return [r if r is not None else "failed: its worker process died "
+            f"{1 + POOL_RESTARTS} times" for r in results]

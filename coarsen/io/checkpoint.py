@@ -6,10 +6,19 @@ and checked on reading, so a file cut short or with a flipped byte is detected, 
 
 Why not append in place: an HDF5 file that is open for writing when the process is killed can be
 left unreadable; a file that is only ever replaced whole never is.
+
+Why the file is built in memory (HDF5's core driver) and written with plain ``os.write``: the
+HDF5 library does no disk I/O at all, so a write that the operating system refuses (disk full,
+file too large, I/O error, folder removed) is an ``OSError`` with its errno in Python, never an
+HDF5 file object left half-written (which makes h5py raise from its close and then crash the
+interpreter at exit: measured, a segfault with ``ulimit -f``). Such an error removes the partial
+``FILE.h5.tmp`` and raises ``WriteFailure`` naming the file and the error; ``FILE.h5`` and
+``FILE.h5.prev`` are left as they were.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import os
 from pathlib import Path
@@ -17,10 +26,14 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-CRASH_HOOK_ENV = "COARSEN_TEST_CRASH"
-"""Test hook: ``checkpoint:N`` kills the process (SIGKILL) half-way through writing the Nth
-checkpoint; ``output:N`` kills it right after the Nth output row. Never set in normal use."""
+from coarsen.errors import WriteFailure
 
+CRASH_HOOK_ENV = "COARSEN_TEST_CRASH"
+"""Test hook, a comma-separated list of ``STAGE:N[:ACTION]``: at ``checkpoint:N`` half-way
+through writing the Nth checkpoint's temporary file, at ``output:N`` right after the Nth output
+row. ACTION is ``kill`` (default: SIGKILL), ``stop`` (SIGSTOP: the process waits, holding its
+lock, until SIGCONT) or ``eio`` (the write fails with EIO, as on a failing disk). Never set in
+normal use."""
 
 class CorruptFile(Exception):
     """A run file that cannot be read or whose digest does not match."""
@@ -59,44 +72,102 @@ def digest(f: h5py.File) -> str:
 
 def crash_hook(stage: str, count: int) -> None:
     hook = os.environ.get(CRASH_HOOK_ENV)
-    if hook and hook == f"{stage}:{count}":
-        import signal
+    if not hook:
+        return
+    import signal
 
-        os.kill(os.getpid(), signal.SIGKILL)
+    for item in hook.split(","):
+        parts = item.split(":")
+        if parts[:2] != [stage, str(count)]:
+            continue
+        action = parts[2] if len(parts) > 2 else "kill"
+        if action == "eio":
+            raise OSError(errno.EIO, os.strerror(errno.EIO))
+        os.kill(os.getpid(), signal.SIGSTOP if action == "stop" else signal.SIGKILL)
+
+
+def image(path, fill, sequence: int) -> bytes:
+    """The bytes of the run file that ``fill(h5py.File)`` makes, built in memory, with its
+    ``sequence`` number and digest."""
+    name = f"{path}.{os.getpid()}.image"  # a name only: the core driver touches no disk
+    with h5py.File(name, "w", driver="core", backing_store=False) as f:
+        fill(f)
+        f.attrs["sequence"] = sequence
+        f.attrs["checksum"] = digest(f)
+        f.flush()
+        return f.id.get_file_image()
+
+
+def _write_all(fd: int, data: memoryview) -> None:
+    while data:
+        data = data[os.write(fd, data):]
+
+
+def _write_file(tmp: Path, data: bytes, sequence: int) -> None:
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_CLOEXEC", 0), 0o644)
+    try:
+        view = memoryview(data)
+        _write_all(fd, view[: len(data) // 2])
+        crash_hook("checkpoint", sequence)  # test hook: die with a half-written temp file
+        _write_all(fd, view[len(data) // 2:])
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _keep_previous(path: Path) -> None:
+    """Make the current ``path`` also ``FILE.h5.prev``, with ``path`` in place throughout."""
+    if not path.exists():
+        return
+    prev = prev_path(path)
+    link = prev.with_name(prev.name + ".link")
+    if link.exists():
+        link.unlink()
+    try:
+        os.link(path, link)
+    except OSError:  # no hard links here (some network and FAT file systems): copy
+        import shutil
+
+        shutil.copy2(path, link)
+    os.replace(link, prev)
+
+
+def _discard(*paths: Path) -> None:
+    for p in paths:
+        try:
+            p.unlink()
+        except OSError:
+            pass
+
+
+def write_error(path: Path, exc: OSError) -> str:
+    """One line naming the run file and what the operating system said."""
+    if not path.parent.is_dir():
+        return f"cannot write {path}: its folder {path.parent} was removed"
+    code = errno.errorcode.get(exc.errno, "") if exc.errno else ""
+    return f"cannot write {path}: {exc.strerror or exc}" + (f" ({code})" if code else "")
 
 
 def atomic_write(path, fill, sequence: int) -> None:
-    """Write a new version of ``path``: ``fill(h5py.File)`` writes the content; then the digest,
-    fsync, keep the old version as ``.prev`` and move the new one into place."""
+    """Write a new version of ``path``: ``fill(h5py.File)`` writes the content (in memory);
+    then the bytes go to ``FILE.h5.tmp``, are fsynced, the old version is kept as ``.prev``
+    and the new one moved into place. ``WriteFailure`` if the operating system refuses any
+    of it; the old versions are then untouched and the partial temp file removed."""
     path = Path(path)
     tmp = tmp_path(path)
-    with h5py.File(tmp, "w") as f:
-        fill(f)
-        f.attrs["sequence"] = sequence
-        f.flush()
-        crash_hook("checkpoint", sequence)  # test hook: die with a half-written temp file
-        f.attrs["checksum"] = digest(f)
-    with open(tmp, "rb+") as fh:
-        os.fsync(fh.fileno())
-    if path.exists():
-        prev = prev_path(path)
-        link = prev.with_name(prev.name + ".link")
-        try:
-            if link.exists():
-                link.unlink()
-            os.link(path, link)  # keep FILE.h5 in place while the old version becomes .prev
-            os.replace(link, prev)
-        except OSError:
-            import shutil
-
-            shutil.copy2(path, link)
-            os.replace(link, prev)
-    os.replace(tmp, path)
-    dir_fd = os.open(path.parent, os.O_RDONLY)
+    data = image(path, fill, sequence)
     try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
+        _write_file(tmp, data, sequence)
+        _keep_previous(path)
+        os.replace(tmp, path)
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    except OSError as exc:
+        _discard(tmp, prev_path(path).with_name(prev_path(path).name + ".link"))
+        raise WriteFailure(write_error(path, exc)) from None
 
 
 def verify(path) -> int:

@@ -34,6 +34,9 @@ SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_r
           "constraint_residual", "constraint_rate_residual", "n_modes", "step")
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
                     "wall_seconds")
+OPTIONAL_CHECKPOINT_ATTRS = ("sessions",)
+"""Checkpoint attributes that files of earlier versions lack: ``sessions`` (the output index
+each writing process started from: [0] for an uninterrupted run, one more per resume)."""
 
 
 @dataclass
@@ -154,6 +157,9 @@ def _fill(record: RunRecord):
             g = f.create_group("checkpoint")
             for key in CHECKPOINT_ATTRS:
                 g.attrs[key] = c[key]
+            for key in OPTIONAL_CHECKPOINT_ATTRS:
+                if key in c:
+                    g.attrs[key] = np.asarray(c[key], dtype="i8")
             g.create_dataset("k", data=c["k"])
             g.create_dataset("w", data=c["w"])
             st = g.create_group("state")
@@ -198,6 +204,9 @@ def read_record(path) -> RunRecord:
             for key in ("next_output", "n_rows", "n_spectra", "n_remeshes"):
                 c[key] = int(c[key])
             c["wall_seconds"] = float(c["wall_seconds"])
+            for key in OPTIONAL_CHECKPOINT_ATTRS:
+                if key in g.attrs:
+                    c[key] = [int(x) for x in g.attrs[key]]
             c["k"], c["w"] = g["k"][()], g["w"][()]
             st = g["state"]
             fields = {key: st.attrs[key].item() for key in st.attrs}
