@@ -100,3 +100,44 @@ def test_similarity_alpha_sweep_matches_direct_solves_and_reruns_nothing(tmp_pat
     p.write_text('[similarity]\nalpha = [-1.0]\n')
     with pytest.raises(ConfigError, match="similarity.alpha = -1.0"):
         load_sweep(p)
+
+
+def test_a_run_another_process_is_writing_is_reported_locked_and_not_touched(tmp_path):
+    import os
+
+    from coarsen.errors import RunFileLocked
+    from coarsen.io.lock import writer_lock
+
+    runs, _ = load_sweep(sweep_file(tmp_path, "s"))
+    os.mkdir(tmp_path / "s")
+    with writer_lock(runs[0].out, "a test"):
+        with pytest.raises(RunFileLocked, match=f"pid {os.getpid()} on host .* \\(a test\\)"):
+            with writer_lock(runs[0].out, "a second writer in the same process"):
+                pass
+        done = [w for _, w in run_sweep(runs[:2], workers=1)]
+        assert done[0].startswith(f"locked: {runs[0].out} is being written by pid {os.getpid()}")
+        assert done[1] == "ran"
+        assert not os.path.exists(runs[0].out)  # not run twice, nothing written
+    assert [w for _, w in run_sweep(runs[:2], workers=1)] == ["ran", "skipped (finished)"]
+
+
+def test_local_pool_whose_workers_die_is_rebuilt_and_the_runs_resume(tmp_path, monkeypatch):
+    """Pool workers are SIGKILLed at the 4th output (of 6) of their session (test hook,
+    inherited); the pool breaks (the executor also ends the other worker, wherever it is), is
+    rebuilt, and each run resumes from its last checkpoint, never from the start."""
+    import h5py
+
+    from coarsen.io import checkpoint as ckpt
+
+    serial, _ = load_sweep(sweep_file(tmp_path, "serial"))
+    run_sweep(serial[:2], workers=1)
+    p = sweep_file(tmp_path, "pool")
+    p.write_text("checkpoint_every = 1e-9\n" + p.read_text())
+    runs, _ = load_sweep(p)
+    monkeypatch.setenv(ckpt.CRASH_HOOK_ENV, "output:4")
+    assert [w for _, w in run_sweep(runs[:2], workers=2)] == ["resumed", "resumed"]
+    for a, b in zip(serial[:2], runs[:2]):
+        same_content(a.out, b.out)
+        with h5py.File(b.out, "r") as f:
+            starts = list(f["checkpoint"].attrs["sessions"])
+        assert len(starts) >= 2 and starts[0] == 0 and all(np.diff(starts) > 0), starts
