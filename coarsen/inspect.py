@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from coarsen.io import checkpoint as ckpt
+from coarsen.io.lock import describe_holder, holder
 from coarsen.io.runfile import checkpoint_time, load_latest
 
 
@@ -63,8 +64,33 @@ def describe(path) -> str:
             rate = ck["wall_seconds"] / (tck - t["t0"])
             lines.append(f"estimate   {rate * (t['t_end'] - tck):.0f} s of compute left "
                          "(fixed-grid cost per unit time)")
+        starts = ck.get("sessions") or []
+        if len(starts) > 1:
+            lines.append(f"sessions   {len(starts)} processes wrote this run; resumed at output "
+                         + ", ".join(str(x) for x in starts[1:]))
+    writer = _writer(path)
+    if writer:
+        lines.append(f"writer     {writer}")
     lines.append("versions   " + "; ".join(versions))
     finished = rec.status == "finished"
     lines.append("finished   " + ("yes" if finished else f"no (coarsen resume {path})"
                                   if rec.status == "running" else "no (failed)"))
     return "\n".join(lines)
+
+
+def _writer(path) -> str | None:
+    """Who the lock file names as writing the run now, if that can be true (reading the lock
+    file takes no lock, so this never disturbs the writer)."""
+    import os
+    import socket
+
+    info = holder(path)
+    if not info:
+        return None
+    if info.get("host") == socket.gethostname():
+        try:
+            os.kill(int(info["pid"]), 0)
+        except (OSError, ValueError, KeyError):
+            return None  # a stale lock file left by a killed writer
+        return describe_holder(info)
+    return describe_holder(info) + " (on another host: if it still runs)"

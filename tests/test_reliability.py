@@ -60,8 +60,9 @@ def test_second_writer_is_refused_while_a_run_is_in_progress(tmp_path, reference
             assert proc.returncode == EXIT_REFUSED, proc.stderr
             line = one_line(proc.stderr)
             assert str(out) in line and f"pid {first.pid} on host" in line and "coarsen run" in line
-        # readers are never blocked
-        assert coarsen_cmd("inspect", str(out)).returncode == 0
+        # readers are never blocked; inspect names the writer
+        proc = coarsen_cmd("inspect", str(out))
+        assert proc.returncode == 0 and f"writer     pid {first.pid} on host" in proc.stdout
         assert read_series(out)["t"].size == 11
         assert out.read_bytes() == before and sorted(os.listdir(tmp_path)) == files
     finally:
@@ -84,6 +85,9 @@ def test_killed_run_leaves_no_lock_that_blocks_its_resume(tmp_path, reference):
     assert_same_run(out, ref)
     assert sessions(out) == [0, 11]  # resumed at output 11, the last checkpoint: not started over
     assert sessions(ref) == [0]
+    text = coarsen_cmd("inspect", str(out)).stdout
+    assert "sessions   2 processes wrote this run; resumed at output 11" in text
+    assert "writer" not in text  # the lock file is gone, the run is finished
 
 
 @pytest.mark.parametrize("fault", ["fsize", "eio"])
