@@ -133,8 +133,9 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
     from coarsen.job import schedule_warnings
     from coarsen.sweep import SweepRun, load_sweep, run_sweep
 
-    if checkpoint_every is not None and not (checkpoint_every > 0 and math.isfinite(checkpoint_every)):
-        raise ConfigError(f"--checkpoint-every = {checkpoint_every!r} must be a positive number of seconds")
+    every = checkpoint_every
+    if every is not None and not (every > 0 and math.isfinite(every)):
+        raise ConfigError(f"--checkpoint-every = {every!r} must be a positive number of seconds")
     runs, file_workers = load_sweep(sweepfile)
     if checkpoint_every is not None:
         runs = [dataclasses.replace(r, checkpoint_every=checkpoint_every)

@@ -133,8 +133,10 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
     if workers is not None and not (isinstance(workers, int) and workers >= 1):
         raise ConfigError(f"{path}: workers = {workers!r} must be a positive integer")
     every = spec.get("checkpoint_every", 60.0)
-    if isinstance(every, bool) or not isinstance(every, (int, float)) or not (0 < every < float("inf")):
-        raise ConfigError(f"{path}: checkpoint_every = {every!r} must be a positive number of seconds")
+    if isinstance(every, bool) or not isinstance(every, (int, float)) \
+            or not (0 < every < float("inf")):
+        raise ConfigError(f"{path}: checkpoint_every = {every!r} must be a positive number "
+                          "of seconds")
     variations = []
     vary = spec.get("vary", {})
     if not isinstance(vary, dict):
