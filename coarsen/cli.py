@@ -11,6 +11,7 @@ and set the exit status:
     4  a write was refused by the operating system (``WriteFailure``: disk full, file too
        large, I/O error, output folder removed): the line names the file and the error; the
        file keeps its last good checkpoint, and ``coarsen resume FILE`` continues it
+  130  interrupted (Ctrl-C); the run file keeps its last checkpoint
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import click
 
 from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, WriteFailure
 
-EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE = 2, 3, 4
+EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE, EXIT_INTERRUPTED = 2, 3, 4, 130
 
 
 LAZY_COMMANDS = {"similarity": "coarsen.similarity.command:similarity"}
@@ -56,6 +57,10 @@ class _Group(click.Group):
         except CoarsenError as exc:
             click.echo(f"coarsen: failed: {exc}", err=True)
             sys.exit(EXIT_FAILED)
+        except KeyboardInterrupt:
+            click.echo("coarsen: interrupted (a run file keeps its last checkpoint: "
+                       "coarsen resume FILE continues it)", err=True)
+            sys.exit(EXIT_INTERRUPTED)
 
 
 @click.group(cls=_Group)

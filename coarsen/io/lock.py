@@ -47,7 +47,9 @@ _NO_LOCKS = {errno.ENOLCK, errno.EOPNOTSUPP, getattr(errno, "ENOTSUP", errno.EOP
 
 
 def lock_path(path) -> Path:
-    path = Path(path)
+    """``FILE.h5.lock`` beside the file, after symbolic links are followed (two names of one
+    file share one lock)."""
+    path = Path(os.path.realpath(path))
     return path.with_name(path.name + ".lock")
 
 
