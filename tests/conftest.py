@@ -41,3 +41,12 @@ def integrate(state, constraint, t_end):
 @pytest.fixture
 def small_problem():
     return make_state
+
+
+@pytest.fixture(scope="session")
+def reference(tmp_path_factory):
+    """(config, run file) of the uninterrupted run that the kill/fault-then-resume tests of
+    test_checkpoint.py and test_reliability.py compare with (made once per session)."""
+    from test_checkpoint import make_reference
+
+    return make_reference(tmp_path_factory)

@@ -61,11 +61,11 @@ def assert_same_run(a, b):
         assert fa.attrs["status"] == fb.attrs["status"] == "finished"
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+def make_reference(tmp_path_factory):
     """The uninterrupted run, made by a process that compiles every kernel itself (an empty
     numba cache, as on the first run after an install); the runs it is compared with load the
-    cache it left. Numba's cached code can differ from the code it ran (rattle.CACHE_ENTRY)."""
+    cache it left. Numba's cached code can differ from the code it ran (rattle.CACHE_ENTRY).
+    The ``reference`` fixture (conftest.py, one per test session) returns (config, file)."""
     d = tmp_path_factory.mktemp("ref")
     cfg = d / "c.toml"
     cfg.write_text(CONFIG.format(dk=0.01, t_end=10.0))

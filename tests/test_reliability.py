@@ -18,7 +18,7 @@ from coarsen.cli import EXIT_REFUSED, EXIT_WRITE, main
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import holder, lock_path
 from coarsen.io.runfile import read_series
-from test_checkpoint import NUMBA_ENV, assert_same_run, coarsen_cmd, reference  # noqa: F401
+from test_checkpoint import NUMBA_ENV, assert_same_run, coarsen_cmd
 
 
 def start_run(cfg, out, hook, preexec_fn=None):
@@ -53,13 +53,18 @@ def test_second_writer_is_refused_while_a_run_is_in_progress(tmp_path, reference
     first = start_run(cfg, out, "output:12:stop")
     try:
         wait_until_stopped(first)
-        files = sorted(os.listdir(tmp_path))
         before = out.read_bytes()
-        for args in (["resume", str(out)], ["run", str(cfg), "--out", str(out), "--overwrite"]):
+        link = tmp_path / "link.h5"  # another name of the same file: the same lock
+        link.symlink_to(out)
+        files = sorted(os.listdir(tmp_path))
+        for args in (["resume", str(out)], ["run", str(cfg), "--out", str(out), "--overwrite"],
+                     ["resume", str(link)]):
             proc = coarsen_cmd(*args)
             assert proc.returncode == EXIT_REFUSED, proc.stderr
             line = one_line(proc.stderr)
-            assert str(out) in line and f"pid {first.pid} on host" in line and "coarsen run" in line
+            assert f"pid {first.pid} on host" in line and "coarsen run" in line
+            name = args[1] if args[0] == "resume" else str(out)
+            assert line.startswith(f"coarsen: error: {name} is being written by pid")
         # readers are never blocked; inspect names the writer
         proc = coarsen_cmd("inspect", str(out))
         assert proc.returncode == 0 and f"writer     pid {first.pid} on host" in proc.stdout
@@ -166,3 +171,22 @@ def test_output_first_not_before_t_end_is_warned(tmp_path, first, warned):
         assert t.size == 2  # what the warning says
     else:
         assert res.stderr == "" and t.size > 5
+
+
+def test_interrupted_run_is_one_line_and_resumes_bit_for_bit(tmp_path, reference):
+    """Ctrl-C (SIGINT, delivered while the run is stopped at its 9th output): exit 130, one
+    line, the file keeps its last checkpoint and resumes to the uninterrupted run."""
+    cfg, ref = reference
+    out = tmp_path / "run.h5"
+    proc = start_run(cfg, out, "output:9:stop")
+    try:
+        wait_until_stopped(proc)
+        proc.send_signal(signal.SIGINT)
+    finally:
+        proc.send_signal(signal.SIGCONT)
+    _, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 130, stderr
+    assert one_line(stderr).startswith("coarsen: interrupted")
+    assert not lock_path(out).exists()
+    assert coarsen_cmd("resume", str(out)).returncode == 0
+    assert_same_run(out, ref)
