@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from coarsen.errors import RunFileLocked
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import describe_holder, holder
 from coarsen.io.runfile import checkpoint_time, load_latest
@@ -20,6 +21,8 @@ def describe(path) -> str:
                 versions.append(f"{p.name}: checkpoint #{ckpt.verify(p)}, valid")
             except ckpt.CorruptFile as exc:
                 versions.append(f"{p.name}: DAMAGED ({exc})")
+            except RunFileLocked as exc:
+                return str(exc)
     if not versions:
         return f"{path}: no such run file"
     try:

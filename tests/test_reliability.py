@@ -85,6 +85,13 @@ def test_killed_run_leaves_no_lock_that_blocks_its_resume(tmp_path, reference):
     killed.wait(timeout=300)
     assert killed.returncode == -signal.SIGKILL
     assert holder(out)["pid"] == killed.pid  # the lock file is left, but nobody holds the lock
+    with h5py.File(out, "r+"):  # a notebook has it open for writing: refused, not "damaged"
+        proc = coarsen_cmd("resume", str(out))
+        assert proc.returncode == EXIT_REFUSED
+        assert one_line(proc.stderr) == (f"coarsen: error: {out} is open for writing in another "
+                                         "program (HDF5's file lock refuses readers); close it "
+                                         "there first")
+    assert not out.with_name(out.name + ".damaged").exists()
     proc = coarsen_cmd("resume", str(out))
     assert proc.returncode == 0, proc.stderr
     assert_same_run(out, ref)

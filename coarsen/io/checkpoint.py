@@ -26,7 +26,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from coarsen.errors import WriteFailure
+from coarsen.errors import RunFileLocked, WriteFailure
 
 CRASH_HOOK_ENV = "COARSEN_TEST_CRASH"
 """Test hook, a comma-separated list of ``STAGE:N[:ACTION]``: at ``checkpoint:N`` half-way
@@ -183,6 +183,11 @@ def verify(path) -> int:
     except CorruptFile:
         raise
     except Exception as exc:  # h5py raises OSError, KeyError, RuntimeError... on damage
+        if isinstance(exc, BlockingIOError) or "unable to lock file" in str(exc):
+            # HDF5's own lock: another program has the file open for writing (h5py "r+",
+            # "a"): not damage, and not to be replaced under it
+            raise RunFileLocked(f"{path} is open for writing in another program (HDF5's file "
+                                "lock refuses readers); close it there first") from None
         raise CorruptFile(f"{path}: cannot be read ({type(exc).__name__}: {exc})") from None
 
 
