@@ -49,6 +49,7 @@ from coarsen.modes import initial  # noqa: E402
 from coarsen.modes.constraint import Constraint  # noqa: E402
 from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
 
+import peers  # noqa: E402  (same folder: the problem set-up and the peer solvers)
 import work_precision as wp  # noqa: E402  (same folder)
 
 KMAX = 15.0
@@ -67,7 +68,7 @@ def problem(N, t_end=1.0, n=0.0):
     v = np.zeros_like(a) if n == 0 else a * con.rate(t0) / (2 * con.value(t0))
     a, v = initial.project(grid, a, v, con, t0)
     P0 = dg.multiplier_index_reduced(grid, a, v, con, t0)
-    return wp.Problem(f"N={N}", grid, ModeArrays.of(grid), con, t0, t_end, a, v, P0)
+    return peers.Problem(f"N={N}", grid, ModeArrays.of(grid), con, t0, t_end, a, v, P0)
 
 
 def kernel_trial(method, prob, hw, calls=10):
@@ -108,7 +109,7 @@ def ivp_trial(method, prob, hw, calls=10):
     from scipy.integrate import solve_ivp
     scheme = {"dop853": "DOP853", "rk45": "RK45"}[method.split("_")[0]]
     h = hw / KMAX ** 2.5
-    f, _, ncall = wp._ode_functions(prob, method.endswith("_bg"), time.process_time() + 120)
+    f, _, ncall = peers.ode_functions(prob, method.endswith("_bg"), time.process_time() + 120)
     N = prob.grid.size
     y0 = np.concatenate([prob.a0, prob.v0])
     ts = np.linspace(prob.t0, prob.t1, calls + 1)[1:]
@@ -116,7 +117,7 @@ def ivp_trial(method, prob, hw, calls=10):
         with np.errstate(all="ignore"):
             sol = solve_ivp(f, (prob.t0, prob.t1), y0, method=scheme, rtol=1e3, atol=1e30,
                             first_step=h, max_step=h, t_eval=ts)
-    except wp.Timeout:
+    except peers.Timeout:
         return False, math.nan, math.nan, "timeout", None
     if not sol.success or sol.y.shape[1] < ts.size or not np.all(np.isfinite(sol.y)):
         return False, math.nan, math.nan, "diverged", None
@@ -230,11 +231,11 @@ def resonance(out, quick):
     fig, axes = plt.subplots(2, 2, figsize=(13, 8), squeeze=False)
     for row, N in enumerate((30, 1500)):
         prob0 = problem(N)
-        a1, v1, _ = wp.run_kernel("suzuki", wp.Problem(prob0.name, prob0.grid, prob0.coef,
+        a1, v1, _ = wp.run_kernel("suzuki", peers.Problem(prob0.name, prob0.grid, prob0.coef,
                                                        prob0.con, 0.0, 1.0, prob0.a0, prob0.v0,
                                                        prob0.P0), 0.05)
         P1 = dg.multiplier_index_reduced(prob0.grid, a1, v1, prob0.con, 1.0)
-        prob = wp.Problem(f"N={N}", prob0.grid, prob0.coef, prob0.con, 1.0, 3.0, a1, v1, P1)
+        prob = peers.Problem(f"N={N}", prob0.grid, prob0.coef, prob0.con, 1.0, 3.0, a1, v1, P1)
         ref = wp.run_kernel("suzuki", prob, 0.05)[0]
         E0 = dg.energy(prob.grid, a1, v1)
         scan = np.round(np.linspace(0.2, 12.0, 119 if quick else 473), 4)
@@ -322,9 +323,8 @@ def drift(out, quick):
     rtols = [1e-6, 1e-9] if quick else [1e-5, 1e-7, 1e-9, 1e-11]
     for bg in (False, True):
         for rtol in rtols:
-            f, _, ncall = wp._ode_functions(prob, bg, time.process_time() + 600)
-            sa = float(np.max(np.abs(prob.a0)))
-            atol = np.concatenate([np.full(N, 1e-2 * rtol * sa), np.full(N, 1e-2 * rtol * sa * KMAX ** 2.5)])
+            f, _, ncall = peers.ode_functions(prob, bg, time.process_time() + 600)
+            atol = prob.atol(rtol)
             t = time.perf_counter()
             sol = solve_ivp(f, (0.0, 10.0), np.concatenate([prob.a0, prob.v0]), method="DOP853",
                             rtol=rtol, atol=atol, t_eval=ts)

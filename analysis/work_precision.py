@@ -17,18 +17,15 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
   trig_comp                Suzuki 4th-order composition of the trigonometric step
                            (trig.advance_composed)
   suzuki, yoshida          4th-order compositions of RATTLE (analysis/variants/compose_rattle.py)
-  dop853, dop853_bg, rk45, rk45_bg   scipy solve_ivp on the index-reduced ODE y = (a, a'),
+  dop853, dop853_bg, rk45, rk45_bg   the peers (analysis/peers.py: one problem set-up, one driver
+  radau_bg, bdf_bg, ida_bg           for all): scipy solve_ivp on the index-reduced ODE y = (a, a'),
                            P(a, a', t) = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2,
                            "_bg" with Baumgarte stabilisation g'' + 2 alpha g' + beta^2 g = 0 of
-                           g = sum q2 a^2 - C (alpha = beta = 10, critically damped at rate 10)
-  radau_bg, bdf_bg         scipy implicit solvers on the Baumgarte ODE with an analytic *sparse*
-                           Jacobian: the exact Jacobian is diagonal 2x2 blocks plus a rank-one
-                           (dense) term through P; a dense 2N x 2N Jacobian (N = 6000) does not
-                           fit in a sensible budget, so the rank-one term is dropped (scipy accepts
-                           an approximate Jacobian: it only slows Newton's convergence)
-  ida_bg                   SUNDIALS IDA (scikit-sundae) on the index-1 DAE y = (a, a', P) with the
-                           Baumgarte algebraic equation, sparse direct solver (SuperLU_MT) and the
-                           exact analytic Jacobian (arrowhead: 7N + 1 non-zeros)
+                           g = sum q2 a^2 - C (alpha = beta = 10, critically damped at rate 10);
+                           the implicit radau_bg, bdf_bg with an analytic sparse Jacobian (its
+                           rank-one term through P dropped: a dense 2N x 2N one does not fit);
+                           ida_bg: SUNDIALS IDA (scikit-sundae) on the index-1 DAE y = (a, a', P)
+                           with the exact sparse Jacobian (arrowhead: 7N + 1 non-zeros)
   rattle_remesh            the engine's own method for k* (coarsen.remesh, the [remesh] table of
                            the configs): a band 0 < k <= K that follows k*, the modes above it
                            moved out into adiabatic oscillators (their share of (A2) as a series in
@@ -58,7 +55,7 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
   trig_comp_remesh         ... by Suzuki's 4th-order composition of it (analysis/variants/
                            band_trig_comp.py; did not pay: 4th order only for h K^2.5 -> 0)
 The right-hand sides and residuals of the peers are numba-compiled single passes (the fastest a
-competent user would write); atol is rtol x 1e-2 x the scale of each component (measured: atol =
+competent user would write); atol (peers.Problem.atol) is rtol x 1e-2 x the scale of each component (measured: atol =
 rtol x scale is faster per run but needs a smaller rtol for the same k* error, no net gain; the
 rtol scan of dop853_bg is dense near the 1e-4 crossing so the fastest peer run is found). Every
 method runs on one core: the script sets NUMBA/OPENBLAS/OMP/MKL_NUM_THREADS=1 before numpy is
@@ -148,28 +145,19 @@ for _var in ("NUMBA_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MK
 import statistics
 import sys
 import time
-import tomllib
-from dataclasses import dataclass
 from pathlib import Path
 
-import numba as nb
 import numpy as np
 
+import peers  # analysis/peers.py: the problem set-up and the peer solvers
 from coarsen import diagnostics as dg
 from coarsen import remesh
-from coarsen.config import parse_config
 from coarsen.errors import NumericalFailure
 from coarsen.kernels import rattle, trig
 from variants import band_trig_comp, compose_rattle as compose, trig_extra  # analysis/variants (did not pay)
 from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeArrays
-from coarsen.problem import build_constraint, build_grid, build_state
+from peers import Failure, load_problem
 
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = {"coarsening": ROOT / "runs" / "paper_coarsening.toml",
-           "experiment": ROOT / "runs" / "paper_experiment.toml"}
-ALPHA = 10.0
-BETA = 10.0
 REMESHED = {"rattle_remesh": "rattle", "trig_remesh": "trig", "trig_comp_remesh": "suzuki"}
 """The remeshing methods and how their band is stepped (RemeshParams.kernel, or Suzuki's
 composition of the trigonometric step, analysis/variants/band_trig_comp.py)."""
@@ -245,41 +233,6 @@ QUICK = {
     "trig_comp_remesh": [("narrow", 1.0)],
 }
 REF_H_OMEGA = 0.05
-
-
-@dataclass
-class Problem:
-    name: str
-    grid: object
-    coef: ModeArrays
-    con: object
-    t0: float
-    t1: float
-    a0: np.ndarray
-    v0: np.ndarray
-    P0: float
-    k_cut: float = 15.0
-    velocity: str = "rest"
-
-
-def load_problem(name, t_end, dk=None):
-    data = tomllib.loads(CONFIGS[name].read_text())
-    data["time"]["t_end"] = t_end
-    if dk is not None:
-        data["grid"]["dk"] = dk
-    cfg = parse_config(data)
-    st = build_state(cfg)
-    grid = build_grid(cfg)
-    return Problem(name, grid, ModeArrays.of(grid), build_constraint(cfg), cfg.time.t0, t_end,
-                   st.a.copy(), st.v.copy(), st.P, cfg.initial.k_cut, cfg.initial.velocity)
-
-
-class Failure(Exception):
-    pass
-
-
-class Timeout(Exception):
-    pass
 
 
 # ---------------------------------------------------------------- engine kernels
@@ -375,259 +328,6 @@ def run_remesh(prob, setting, cap, dk_floor=None, method="rattle_remesh"):
     return st.a, st.v, info
 
 
-# ---------------------------------------------------------------- index-reduced ODE
-
-@nb.njit(cache=True, fastmath={"contract"})
-def _ode_rhs(t, y, k3, k5, q2, q5, q7, c0, n, alpha, beta, out):
-    N = k3.size
-    svv = 0.0
-    s7 = 0.0
-    s5 = 0.0
-    s2 = 0.0
-    sav = 0.0
-    for j in range(N):
-        a = y[j]
-        v = y[N + j]
-        a2 = a * a
-        svv += q2[j] * v * v
-        s7 += q7[j] * a2
-        s5 += q5[j] * a2
-        s2 += q2[j] * a2
-        sav += q2[j] * a * v
-    if n == 0.0:
-        C = c0
-        Cp = 0.0
-        Cpp = 0.0
-    else:
-        C = c0 * t ** n
-        Cp = n * c0 * t ** (n - 1.0)
-        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
-    g = s2 - C
-    gp = 2.0 * sav - Cp
-    P = (svv - s7 - 0.5 * Cpp + alpha * gp + 0.5 * beta * beta * g) / s5
-    for j in range(N):
-        out[j] = y[N + j]
-        out[N + j] = -(k5[j] + P * k3[j]) * y[j]
-    return P
-
-
-def _ode_functions(prob, baumgarte, deadline):
-    c = prob.coef
-    k = prob.grid.k
-    q7 = c.q5 * k * k
-    al, be = (ALPHA, BETA) if baumgarte else (0.0, 0.0)
-    c0, n = prob.con.c0, prob.con.n
-    N = k.size
-    ncall = [0]
-
-    def f(t, y):
-        ncall[0] += 1
-        if (ncall[0] & 63) == 0 and time.process_time() > deadline:
-            raise Timeout()
-        out = np.empty(2 * N)
-        _ode_rhs(t, y, c.k3, c.k5, c.q2, c.q5, q7, c0, n, al, be, out)
-        return out
-
-    import scipy.sparse as sp
-    rows = np.concatenate([np.arange(N), np.arange(N, 2 * N)])
-    cols = np.concatenate([np.arange(N, 2 * N), np.arange(N)])
-    tmp = np.empty(2 * N)
-
-    def jac(t, y):
-        P = _ode_rhs(t, y, c.k3, c.k5, c.q2, c.q5, q7, c0, n, al, be, tmp)
-        vals = np.concatenate([np.ones(N), -(c.k5 + P * c.k3)])
-        return sp.csc_matrix((vals, (rows, cols)), shape=(2 * N, 2 * N))
-
-    return f, jac, ncall
-
-
-def run_ivp(method, prob, rtol, cap):
-    from scipy.integrate import solve_ivp
-    scheme = {"dop853": "DOP853", "rk45": "RK45", "radau": "Radau", "bdf": "BDF"}[method.split("_")[0]]
-    baumgarte = method.endswith("_bg")
-    deadline = time.process_time() + cap
-    f, jac, ncall = _ode_functions(prob, baumgarte, deadline)
-    N = prob.grid.size
-    sa = float(np.max(np.abs(prob.a0)))
-    atol = np.concatenate([np.full(N, 1e-2 * rtol * sa),
-                           np.full(N, 1e-2 * rtol * sa * prob.grid.k_max ** 2.5)])
-    y0 = np.concatenate([prob.a0, prob.v0])
-    kw = {}
-    if scheme in ("Radau", "BDF"):
-        kw["jac"] = jac
-    try:
-        sol = solve_ivp(f, (prob.t0, prob.t1), y0, method=scheme, rtol=rtol, atol=atol,
-                        t_eval=[prob.t1], **kw)
-    except Timeout:
-        raise Failure(f"cap {cap:.0f} CPU-s reached ({ncall[0]} RHS calls)") from None
-    if not sol.success or sol.y.shape[1] == 0:
-        raise Failure(f"solver gave up: {sol.message}")
-    y = sol.y[:, -1]
-    if not np.all(np.isfinite(y)):
-        raise Failure("non-finite")
-    return y[:N], y[N:], {"steps": int(sol.t.size), "nfev": int(sol.nfev)}
-
-
-# ---------------------------------------------------------------- SUNDIALS IDA
-
-@nb.njit(cache=True, fastmath={"contract"})
-def _dae_res(t, y, yp, k3, k5, q2, q5, q7, c0, n, alpha, beta, res):
-    N = k3.size
-    svv = 0.0
-    s7 = 0.0
-    s5 = 0.0
-    s2 = 0.0
-    sav = 0.0
-    P = y[2 * N]
-    for j in range(N):
-        a = y[j]
-        v = y[N + j]
-        a2 = a * a
-        svv += q2[j] * v * v
-        s7 += q7[j] * a2
-        s5 += q5[j] * a2
-        s2 += q2[j] * a2
-        sav += q2[j] * a * v
-        res[j] = yp[j] - v
-        res[N + j] = yp[N + j] + (k5[j] + P * k3[j]) * a
-    if n == 0.0:
-        C = c0
-        Cp = 0.0
-        Cpp = 0.0
-    else:
-        C = c0 * t ** n
-        Cp = n * c0 * t ** (n - 1.0)
-        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
-    R = svv - s7 - 0.5 * Cpp + alpha * (2.0 * sav - Cp) + 0.5 * beta * beta * (s2 - C)
-    res[2 * N] = P - R / s5
-
-
-@nb.njit(cache=True, fastmath={"contract"})
-def _dae_jac_values(t, y, cj, k3, k5, q2, q5, q7, c0, n, alpha, beta, vals):
-    """Values in the COO order of ``_dae_pattern``."""
-    N = k3.size
-    svv = 0.0
-    s7 = 0.0
-    s5 = 0.0
-    s2 = 0.0
-    sav = 0.0
-    P = y[2 * N]
-    for j in range(N):
-        a = y[j]
-        v = y[N + j]
-        a2 = a * a
-        svv += q2[j] * v * v
-        s7 += q7[j] * a2
-        s5 += q5[j] * a2
-        s2 += q2[j] * a2
-        sav += q2[j] * a * v
-    if n == 0.0:
-        C = c0
-        Cp = 0.0
-        Cpp = 0.0
-    else:
-        C = c0 * t ** n
-        Cp = n * c0 * t ** (n - 1.0)
-        Cpp = n * (n - 1.0) * c0 * t ** (n - 2.0)
-    R = svv - s7 - 0.5 * Cpp + alpha * (2.0 * sav - Cp) + 0.5 * beta * beta * (s2 - C)
-    i = 0
-    for j in range(N):  # d res_a / d a = cj, d res_a / d v = -1
-        vals[i] = cj
-        vals[i + 1] = -1.0
-        i += 2
-    for j in range(N):  # d res_v / d a, d res_v / d v, d res_v / d P
-        vals[i] = k5[j] + P * k3[j]
-        vals[i + 1] = cj
-        vals[i + 2] = k3[j] * y[j]
-        i += 3
-    for j in range(N):  # last row: -d(R / s5)/d a_j, -d(R / s5)/d v_j
-        a = y[j]
-        v = y[N + j]
-        dRa = -2.0 * q7[j] * a + 2.0 * alpha * q2[j] * v + beta * beta * q2[j] * a
-        dRv = 2.0 * q2[j] * v + 2.0 * alpha * q2[j] * a
-        vals[i] = -(dRa / s5 - R / (s5 * s5) * 2.0 * q5[j] * a)
-        vals[i + 1] = -dRv / s5
-        i += 2
-    vals[i] = 1.0
-
-
-def _dae_pattern(N):
-    r = []
-    cc = []
-    ia = np.arange(N)
-    r += [ia, ia]
-    cc += [ia, N + ia]
-    r += [N + ia, N + ia, N + ia]
-    cc += [ia, N + ia, np.full(N, 2 * N)]
-    last = np.full(N, 2 * N)
-    r += [last, last]
-    cc += [ia, N + ia]
-    # interleave to match the value order of _dae_jac_values
-    rows = np.concatenate([np.stack([r[0], r[1]], 1).ravel(), np.stack([r[2], r[3], r[4]], 1).ravel(),
-                           np.stack([r[5], r[6]], 1).ravel(), [2 * N]])
-    cols = np.concatenate([np.stack([cc[0], cc[1]], 1).ravel(),
-                           np.stack([cc[2], cc[3], cc[4]], 1).ravel(),
-                           np.stack([cc[5], cc[6]], 1).ravel(), [2 * N]])
-    return rows, cols
-
-
-def run_ida(method, prob, rtol, cap):
-    import scipy.sparse as sp
-    from sksundae.ida import IDA
-    c = prob.coef
-    k = prob.grid.k
-    q7 = c.q5 * k * k
-    N = k.size
-    c0, n = prob.con.c0, prob.con.n
-    rows, cols = _dae_pattern(N)
-    coo = sp.coo_matrix((np.arange(1, rows.size + 1, dtype=float), (rows, cols)),
-                        shape=(2 * N + 1, 2 * N + 1))
-    csc = coo.tocsc()
-    csc.sort_indices()
-    perm = (csc.data - 1).astype(np.int64)  # CSC position -> COO index
-    pattern = sp.csc_matrix((np.ones(rows.size), csc.indices, csc.indptr), shape=csc.shape)
-    vals = np.empty(rows.size)
-    deadline = time.process_time() + cap
-    ncall = [0]
-
-    def resfn(t, y, yp, res):
-        ncall[0] += 1
-        _dae_res(t, y, yp, c.k3, c.k5, c.q2, c.q5, q7, c0, n, ALPHA, BETA, res)
-
-    def jacfn(t, y, yp, res, cj, JJ):
-        _dae_jac_values(t, y, cj, c.k3, c.k5, c.q2, c.q5, q7, c0, n, ALPHA, BETA, vals)
-        JJ[:] = vals[perm]
-
-    sa = float(np.max(np.abs(prob.a0)))
-    atol = np.concatenate([np.full(N, 1e-2 * rtol * sa),
-                           np.full(N, 1e-2 * rtol * sa * prob.grid.k_max ** 2.5),
-                           [1e-2 * rtol * max(abs(prob.P0), 1.0)]])
-    y0 = np.concatenate([prob.a0, prob.v0, [prob.P0]])
-    yp0 = np.concatenate([prob.v0, -(c.k5 + prob.P0 * c.k3) * prob.a0, [0.0]])
-    import warnings
-    warnings.filterwarnings("ignore", message="Custom sparse Jacobian approximation")
-    solver = IDA(resfn, jacfn=jacfn, sparsity=pattern, linsolver="sparse", rtol=rtol, atol=atol,
-                 algebraic_idx=[2 * N], max_num_steps=10 ** 7)
-    # step by step (solve() with a 2-point span would store every internal step: GBs here),
-    # checking the wall-time cap between steps
-    sol = solver.init_step(prob.t0, y0, yp0)
-    steps = 0
-    while True:
-        sol = solver.step(prob.t1, method="onestep", tstop=prob.t1)
-        steps += 1
-        if not sol.success:
-            raise Failure(f"IDA gave up at t={float(np.ravel(sol.t)[-1]):.4g}: {sol.message}")
-        if float(np.ravel(sol.t)[-1]) >= prob.t1 * (1 - 1e-14) + 1e-300:
-            break
-        if time.process_time() > deadline:
-            raise Failure(f"cap {cap:.0f} CPU-s reached at t={float(np.ravel(sol.t)[-1]):.4g} "
-                          f"({steps} steps)")
-    y = np.asarray(sol.y).reshape(-1)[-(2 * N + 1):]
-    if not np.all(np.isfinite(y)):
-        raise Failure("non-finite")
-    return y[:N], y[N:2 * N], {"steps": steps, "nfev": ncall[0]}
-
-
 # ---------------------------------------------------------------- driver
 
 def run_method(method, prob, setting, cap, dk_floor=None):
@@ -635,9 +335,7 @@ def run_method(method, prob, setting, cap, dk_floor=None):
         return run_remesh(prob, setting, cap, dk_floor, method)
     if method in KERNELS:
         return run_kernel(method, prob, setting)
-    if method.startswith("ida"):
-        return run_ida(method, prob, setting, cap)
-    return run_ivp(method, prob, setting, cap)
+    return peers.run(method, prob, setting, cap)
 
 
 def warm_up(methods):
@@ -715,11 +413,9 @@ def main(argv=None):
             table[m.strip()] = [(x.split(":")[0], float(x.split(":")[1])) if ":" in x else float(x)
                                 for x in vals.split(",")]
     methods = args.methods.split(",") if args.methods else list(table)
-    try:
-        import sksundae  # noqa: F401
-    except ImportError:
-        print("scikit-sundae not installed: skipping ida_bg", file=sys.stderr)
-        methods = [m for m in methods if not m.startswith("ida")]
+    for m in [m for m in methods if m in peers.PEERS and peers.unavailable(m)]:
+        print(f"{peers.unavailable(m)}: skipping {m}", file=sys.stderr)
+        methods.remove(m)
     if args.interleave:
         return interleave(out, args, table, methods)
     cap = args.cap if args.cap is not None else (8.0 if args.quick else 40.0)
