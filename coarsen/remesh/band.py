@@ -23,14 +23,20 @@ cured by a band whose ends and spacing follow k* and t.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from coarsen.remesh.params import RemeshParams
+    from coarsen.remesh.state import BandState
 
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
 
 
-def band_nodes(k_min, K, t_design, phase, ppd, dk_max, k_floor_uniform=None):
+def band_nodes(k_min: float, K: float, t_design: float, phase: float, ppd: float,
+               dk_max: float, k_floor_uniform=None) -> np.ndarray:
     """Nodes from k_min to K (both included) with density max(geometric, phase-resolved, 1/dk_max)."""
     u = np.linspace(math.log(k_min), math.log(K), 20000)
     k = np.exp(u)
@@ -46,7 +52,7 @@ def band_nodes(k_min, K, t_design, phase, ppd, dk_max, k_floor_uniform=None):
     return nodes
 
 
-def band_top(params, state, kstar, t):
+def band_top(params: RemeshParams, state: BandState, kstar: float, t: float) -> tuple[float, float]:
     """(K, kappa_top): the band top at a remesh at time t, never above the current top.
 
     "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2
@@ -66,7 +72,7 @@ def band_top(params, state, kstar, t):
     return min(state.K, K), kappa_top
 
 
-def smooth_step(x):
+def smooth_step(x) -> np.ndarray:
     """C-infinity step: 0 for x <= 0, 1 for x >= 1."""
     x = np.clip(np.asarray(x, float), 0.0, 1.0)
     out = np.zeros_like(x)
@@ -79,7 +85,7 @@ def smooth_step(x):
     return out
 
 
-def taper(k, K, ratio):
+def taper(k, K: float, ratio: float) -> np.ndarray:
     """Window f: 1 for k <= K/ratio, 0 for k >= K, f = cos(pi S / 2) between (S smooth step in ln k)."""
     x = np.log(np.asarray(k) / (K / ratio)) / math.log(ratio)
     return np.cos(0.5 * math.pi * smooth_step(x))

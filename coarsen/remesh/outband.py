@@ -24,7 +24,7 @@ import numpy as np
 from coarsen.errors import NumericalFailure
 
 
-def _binom_half(m):
+def _binom_half(m: int) -> np.ndarray:
     """binom(-1/2, j) for j = 0..m-1."""
     c = np.empty(m)
     c[0] = 1.0
@@ -33,7 +33,7 @@ def _binom_half(m):
     return c
 
 
-def actions(k, a, v, P):
+def actions(k: np.ndarray, a: np.ndarray, v: np.ndarray, P: float) -> np.ndarray:
     """J = (a'^2 + Omega^2 a^2) / (2 Omega), Omega^2 = k^5 + P k^3 (> 0 required)."""
     om2 = k ** 5 + P * k ** 3
     if np.any(om2 <= 0):
@@ -53,12 +53,12 @@ def _power_sums(coef, base, k):
     return out
 
 
-def moments(k, wJ, m):
+def moments(k: np.ndarray, wJ: np.ndarray, m: int) -> np.ndarray:
     """s_j = binom(-1/2, j) sum wJ k^2 k^(-2.5 - 2j): S(P) = sum_j s_j P^j = sum wJ k^2 / Omega(P)."""
     return _power_sums(_binom_half(m), wJ * k ** -0.5, k)
 
 
-def energy_moments(k, wJ, m):
+def energy_moments(k: np.ndarray, wJ: np.ndarray, m: int) -> np.ndarray:
     """e_j with sum_j e_j P^j = sum wJ (2 k^5 + P k^3) / (2 k Omega(P)) (the out-band energy)."""
     c = _binom_half(m)
     e = c.copy()
@@ -66,12 +66,12 @@ def energy_moments(k, wJ, m):
     return _power_sums(e, wJ * k ** 1.5, k)
 
 
-def share_exact(k, wJ, P):
+def share_exact(k: np.ndarray, wJ: np.ndarray, P: float) -> float:
     """Direct S(P) from the stored out-band nodes (check of the series)."""
     return float(np.sum(wJ * k * k / np.sqrt(k ** 5 + P * k ** 3)))
 
 
-def out_energy(k, wJ, P):
+def out_energy(k: np.ndarray, wJ: np.ndarray, P: float) -> float:
     """Phase-averaged energy of the out-band: sum w J (2 k^5 + P k^3) / (2 k Omega)."""
     if k.size == 0:
         return 0.0
@@ -79,7 +79,7 @@ def out_energy(k, wJ, P):
     return float(np.sum(wJ * (2 * k ** 5 + P * k ** 3) / (2 * k * om)))
 
 
-def pad(s, m):
+def pad(s: np.ndarray, m: int) -> np.ndarray:
     """The series s cut or zero-padded to m terms (a copy)."""
     out = np.zeros(m)
     out[:min(m, s.size)] = s[:m]

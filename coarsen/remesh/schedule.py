@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from coarsen import diagnostics
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
@@ -41,7 +43,7 @@ def first_grid(dk: float, k_cut: float) -> ModeGrid:
     return ModeGrid.uniform(dk, k_cut)
 
 
-def move(grid_old: ModeGrid, a, v, base: Constraint, t: float):
+def move(grid_old: ModeGrid, a: np.ndarray, v: np.ndarray, base: Constraint, t: float):
     """The state (grid, a, a', P, K) on the decade's grid at t, on (A2) and its rate, and the
     remesh info (scale_minus_1, projection, moved)."""
     s = scale(t)

@@ -68,7 +68,7 @@ def total_energy(state: BandState) -> float:
     return diagnostics.energy(state.grid, state.a, state.v) + ob.share(state.emom, state.Pbar)[0]
 
 
-def kstar_refined(k, a, half=4):
+def kstar_refined(k: np.ndarray, a: np.ndarray, half: int = 4) -> float:
     """k* = argmax |a_k| refined by the maximum of a cubic spline through the 2*half+1 nodes
     around the discrete maximum (on the band's non-uniform nodes the three-point parabola of
     ``diagnostics.dominant_wavenumber`` is off by ~(dk/k*)^2)."""
@@ -111,7 +111,8 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
     return st
 
 
-def band_state_on(grid: ModeGrid, a, v, constraint, t0: float, params: RemeshParams) -> BandState:
+def band_state_on(grid: ModeGrid, a: np.ndarray, v: np.ndarray, constraint: Constraint, t0: float,
+                  params: RemeshParams) -> BandState:
     """(a, a') projected onto (A2) at t0 on any grid (the first band's, a file's, a fixed-grid
     run's) as a BandState with no out-band and no P filter yet."""
     from coarsen.modes import initial

@@ -34,7 +34,7 @@ step, whose free flow is exact, so only the coupling P k^3 a is split (``advance
 -8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""
 
 
-def band_stages(kernel: str):
+def band_stages(kernel: str) -> np.ndarray | None:
     """The stage fractions of a band kernel (None for RATTLE); a bad name is a ValueError that
     names it (RemeshParams and BandStepper both check through here)."""
     if kernel not in BAND_KERNELS:
@@ -52,7 +52,8 @@ class EffectiveConstraint:
         self.n, self.c0 = base.n, base.c0
         self.state = None
 
-    def bind(self, state):
+    def bind(self, state) -> EffectiveConstraint:
+        """Follow ``state`` (its out-band series, Pbar, P and tau) from now on."""
         self.state = state
         return self
 
@@ -63,20 +64,20 @@ class EffectiveConstraint:
         s, d = ob.share(st.smom, st.Pbar)
         return s, d
 
-    def value(self, t):
+    def value(self, t: float) -> float:
         return self.base.value(t) - self._S()[0]
 
-    def rate(self, t):
+    def rate(self, t: float) -> float:
         st = self.state
         r = self.base.rate(t)
         if st is None or st.tau <= 0:
             return r
         return r - self._S()[1] * (st.P - st.Pbar) / st.tau
 
-    def accel(self, t):
+    def accel(self, t: float) -> float:
         return self.base.accel(t)
 
-    def check_start(self, t0):
+    def check_start(self, t0: float) -> None:
         self.base.check_start(t0)
 
 
@@ -97,6 +98,8 @@ class BandStepper:
         self._out = np.zeros(ob.N_OUT)
 
     def advance(self, state, nsteps: int) -> None:
+        """Exactly ``nsteps`` steps of ``state`` (a BandState), or ``NumericalFailure`` with the
+        state at the last good step."""
         if nsteps <= 0:
             return
         t_to = state.t + nsteps * state.h

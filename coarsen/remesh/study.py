@@ -22,7 +22,7 @@ from coarsen.remesh.stepper import BandStepper, EffectiveConstraint
 
 def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = None,
         per_decade: int = 200, t_first_out: float = 1e-2, extra_times=(), callback=None,
-        spectra_at=()):
+        spectra_at=()) -> dict:
     """Integrate the paper set-up with remeshing from t0 to t_end. Returns a dict of arrays:
     t, P, Pbar, kstar, n_modes, wall, cpu (process seconds), energy (total, n = 0), residual,
     and ``remesh`` (infos), ``spectra`` {t: (k, a, v)} at the requested times."""

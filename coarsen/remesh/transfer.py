@@ -22,7 +22,8 @@ from scipy.interpolate import CubicSpline
 from coarsen.modes.grid import ModeGrid
 
 
-def demod_interp(k_old, a, v, t, k_new):
+def demod_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray, t: float,
+                 k_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(a, a') on k_new from k_old through the demodulated amplitude Z = (a - i a'/w) e^{-i w t}."""
     w_old = k_old ** 2.5
     ph = w_old * t
@@ -44,12 +45,13 @@ def demod_interp(k_old, a, v, t, k_new):
     return a_n, v_n
 
 
-def plain_interp(k_old, a, v, k_new):
+def plain_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray,
+                 k_new: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(a, a') on k_new by linear interpolation in k, zero outside the old nodes."""
     return np.interp(k_new, k_old, a, left=0.0, right=0.0), np.interp(k_new, k_old, v, left=0.0, right=0.0)
 
 
-def onto_rate(grid: ModeGrid, a, v, rate: float) -> float:
+def onto_rate(grid: ModeGrid, a: np.ndarray, v: np.ndarray, rate: float) -> float:
     """Correct v in place along the constraint force k^3 a so that sum w k^2 a a' = rate / 2
     (the derivative of (A2)); returns the coefficient removed."""
     q2 = grid.w * grid.k ** 2
