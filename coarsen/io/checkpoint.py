@@ -47,15 +47,32 @@ def tmp_path(path: Path) -> Path:
     return path.with_name(path.name + ".tmp")
 
 
+def _by_name(f: h5py.File, value):
+    """An attribute value with every HDF5 object reference replaced by the path of the object
+    it points to (netCDF dimension scales link datasets by reference; a reference's repr is
+    the same for every target, so hashing the repr would not cover the link)."""
+    if isinstance(value, h5py.Reference):
+        return f[value].name if value else None
+    if isinstance(value, np.ndarray):
+        return [_by_name(f, x) for x in value.tolist()] if value.dtype.hasobject else value
+    if isinstance(value, (list, tuple)):
+        return [_by_name(f, x) for x in value]
+    return value
+
+
 def digest(f: h5py.File) -> str:
-    """SHA-256 over every attribute (except ``checksum``) and dataset, in sorted path order."""
+    """SHA-256 over every attribute (except ``checksum``) and dataset, in sorted path order.
+    Attributes holding object references are hashed by the paths they point to."""
     h = hashlib.sha256()
 
     def add_attrs(obj, name):
         for key in sorted(obj.attrs):
             if name == "/" and key == "checksum":
                 continue
-            h.update(f"{name}@{key}={obj.attrs[key]!r};".encode())
+            val = obj.attrs[key]
+            if isinstance(val, np.ndarray) and val.dtype.hasobject:
+                val = _by_name(f, val)
+            h.update(f"{name}@{key}={val!r};".encode())
 
     add_attrs(f, "/")
     names = []

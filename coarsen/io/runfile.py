@@ -1,18 +1,25 @@
 """The HDF5 run file: config, time series, spectra snapshots and the checkpoint to resume from.
 
-Layout (schema ``coarsen-run/2``):
+Layout (schema ``coarsen-run/3``; netCDF-4 compatible, see ``io.netcdf``):
 
     /                     attrs: schema, config (canonical JSON), config_hash, status
                           ("running" | "finished" | "failed"), message, coarsen_version,
-                          sequence (checkpoint number), checksum (SHA-256, see io.checkpoint)
-    /series/<name>        1-D float64, one entry per output time; names in SERIES
-    /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; datasets k, a, v
-    /remesh/<name>        1-D, one entry per remesh: t, kstar, n_modes, energy_change, ...
+                          sequence (checkpoint number), checksum (SHA-256, see io.checkpoint);
+                          Conventions, title, model, source, references, comment
+    /series/<name>        1-D float64 along the coordinate t, one entry per output time; names
+                          in SERIES
+    /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; coordinate k, variables a, v
+    /remesh/<name>        1-D along the coordinate t (remesh times): kstar, n_modes, ...
     /checkpoint           attrs state_class (module:Class of the state), next_output (index of
-                          the next output time), n_rows, n_spectra (rows and spectra written
-                          when it was taken), wall_seconds; datasets k, w (the grid)
+                          the next output time), n_rows, n_spectra, n_remeshes (rows, spectra
+                          and remeshes written when it was taken), wall_seconds; coordinate k
+                          and variable w (the grid)
     /checkpoint/state     every field of the state: scalars as attrs (t_start, h, step, P, work,
                           energy0, P_integral, ...), arrays as datasets (a, v, ...), extra/
+
+Every variable has ``units`` and ``long_name``. Schema 2 (the previous one) is the same layout
+without dimension scales and descriptive attributes: it reads, inspects and resumes the same
+way (a resumed schema-2 file is rewritten as schema 3 at its next checkpoint).
 
 The file is only ever replaced whole (``io.checkpoint.atomic_write``), so it is readable by
 plain h5py at any moment, also after the process was killed.
@@ -28,8 +35,11 @@ import numpy as np
 
 from coarsen import __version__
 from coarsen.io import checkpoint as ckpt
+from coarsen.io import netcdf
 
-SCHEMA = "coarsen-run/2"
+SCHEMA = "coarsen-run/3"
+READABLE_SCHEMAS = ("coarsen-run/2", SCHEMA)
+"""Schemas this version reads (and resumes); it writes ``SCHEMA``."""
 SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_residual",
           "constraint_residual", "constraint_rate_residual", "n_modes", "step")
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
@@ -172,6 +182,7 @@ def _fill(record: RunRecord):
                     st.create_dataset(key, data=val)
                 else:
                     st.attrs[key] = val
+        netcdf.label(f, __version__)
     return fill
 
 
@@ -181,9 +192,24 @@ def write_record(path, record: RunRecord) -> None:
     ckpt.atomic_write(path, _fill(record), record.sequence)
 
 
+class SchemaError(ckpt.CorruptFile):
+    """A run file of a schema this version cannot read (written by a newer version)."""
+
+
+def check_schema(f: h5py.File, path) -> str:
+    """The file's schema, if this version reads it; else ``SchemaError``."""
+    schema = f.attrs.get("schema")
+    schema = schema.decode() if isinstance(schema, bytes) else str(schema)
+    if schema not in READABLE_SCHEMAS:
+        raise SchemaError(f"{path}: schema {schema!r} is not one this version of coarsen "
+                          f"({__version__}) reads ({', '.join(READABLE_SCHEMAS)})")
+    return schema
+
+
 def read_record(path) -> RunRecord:
     """Read a run file (no verification: see ``load_latest``)."""
     with h5py.File(path, "r") as f:
+        check_schema(f, path)
         rec = RunRecord(config_json=str(f.attrs["config"]), config_hash=str(f.attrs["config_hash"]),
                         status=str(f.attrs["status"]), message=str(f.attrs["message"]),
                         sequence=int(f.attrs.get("sequence", 0)))

@@ -1,0 +1,211 @@
+"""Make a run file self-describing in the netCDF-4 way: dimension scales, units and long names.
+
+What: ``label(f)`` runs after the run file's content is written (``runfile._fill``) and before
+its checksum. It turns each group into a netCDF-4 group that xarray (``engine="h5netcdf"``),
+netCDF-C tools and Panoply open without options:
+
+    /series               coordinate t; every series a variable along t
+    /spectra/NNNNNN       coordinate k; a and v along k (t, P, kstar stay group attributes)
+    /remesh               coordinate t (the remesh times); every column along t
+    /checkpoint           coordinate k (the grid); w, state/a and state/v along k; every other
+                          array of the state gets a dimension of its own, ``<name>_n``
+    every variable        ``units`` and ``long_name``
+
+A netCDF-4 dimension is an HDF5 dimension scale; a coordinate variable is a scale with the
+dimension's name; a dimension without a coordinate is a scale whose NAME attribute starts with
+``NOT_A_VARIABLE`` (the netCDF-C convention, which h5netcdf also follows). Scales are linked to
+their variables by object references (``DIMENSION_LIST`` / ``REFERENCE_LIST``): the digest of
+``io.checkpoint`` hashes those by the name of the object they point to.
+
+Why here: the layout of the data (``runfile``) and its description for other tools are two
+jobs; a new series or remesh column needs only a line in ``VARIABLES`` (a name missing there
+still gets ``units = "1"`` and a long name made from its name, so nothing breaks).
+
+Every quantity of the model is dimensionless (the scaled variables of docs/model.md part A),
+so ``units`` is ``"1"`` (the UDUNITS spelling of a pure number) unless it counts something.
+"""
+
+from __future__ import annotations
+
+import h5py
+
+CONVENTIONS = "CF-1.10"
+TITLE = "coarsen run: wrinkle-mode dynamics of a floating elastic sheet after impact"
+MODEL = ("d^2 a_k/dt^2 = -k (k^4 + P k^2) a_k with sum_j w_j k_j^2 a_j^2 = C(t) = c0 t^n "
+         "(docs/model.md part A, one-sided sums over k > 0)")
+REFERENCES = ("O'Kiely, Box, Kodio, Whiteley & Vella, \"Impact on floating thin elastic sheets: "
+              "a mathematical model\"")
+NOT_A_VARIABLE = "This is a netCDF dimension but not a netCDF variable."
+
+DIMENSIONLESS = "1"
+COUNT = "1"
+
+VARIABLES: dict[str, dict[str, dict[str, str]]] = {
+    "series": {
+        "t": {"long_name": "time t (scaled)"},
+        "P": {"long_name": "multiplier P at the output time (scaled hoop stress, P < 0 is "
+                           "compression); carries the stiff modes' oscillation, use P_mean"},
+        "P_mean": {"long_name": "time average of P over the interval since the previous output",
+                   "cell_methods": "t: mean",
+                   "comment": "the average over (t_prev, t]; it is P at the interval midpoint "
+                              "(t_prev + t)/2 to second order, so compensate with that time"},
+        "P_integral": {"long_name": "integral of P dt from t0 to t"},
+        "kstar": {"long_name": "dominant wavenumber k* = argmax_k |a_k| (parabola-refined)"},
+        "energy": {"long_name": "energy E = sum w [(da/dt)^2/(2k) + k^4 a^2/2]"},
+        "energy_balance_residual": {
+            "long_name": "relative energy-balance residual (E - E0 + int (P/2) dC/dt dt) / E0"},
+        "constraint_residual": {"long_name": "relative constraint residual |sum w k^2 a^2 - C| / C"},
+        "constraint_rate_residual": {
+            "long_name": "relative residual of the constraint's rate |sum w k^2 a da/dt - C'/2| / "
+                         "sum w k^2 |a da/dt|"},
+        "n_modes": {"long_name": "number of modes on the grid", "units": COUNT},
+        "step": {"long_name": "steps taken on the current grid", "units": COUNT},
+    },
+    "spectrum": {
+        "k": {"long_name": "wavenumber k"},
+        "a": {"long_name": "mode amplitude a_k"},
+        "v": {"long_name": "mode velocity da_k/dt"},
+    },
+    "remesh": {
+        "t": {"long_name": "time of the remesh"},
+        "kstar": {"long_name": "dominant wavenumber k* before the remesh"},
+        "K": {"long_name": "band top K after the remesh"},
+        "n_modes": {"long_name": "modes on the new band", "units": COUNT},
+        "h": {"long_name": "time step on the new band"},
+        "share_out": {"long_name": "out-band share of the constraint, relative to C"},
+        "energy_before": {"long_name": "total energy (band and out-band) before the remesh"},
+        "energy_after": {"long_name": "total energy (band and out-band) after the remesh"},
+        "energy_change": {"long_name": "energy change of the remesh relative to E0"},
+        "constraint_residual": {"long_name": "relative constraint residual after the remesh"},
+        "rate_residual": {"long_name": "relative residual of the constraint's rate after the remesh"},
+        "wall": {"long_name": "wall time of the remesh", "units": "s"},
+        "moved": {"long_name": "share of the constraint moved out of the band, relative to C"},
+        "moved_mean_minus_inst": {
+            "long_name": "phase-averaged minus instantaneous share moved out, relative to C"},
+        "scale_minus_1": {"long_name": "rescaling of the transferred band minus 1"},
+        "projection": {"long_name": "relative size of the velocity re-projection"},
+    },
+    "checkpoint": {
+        "k": {"long_name": "wavenumber k of the checkpoint's grid"},
+        "w": {"long_name": "quadrature weight w of the checkpoint's grid"},
+        "a": {"long_name": "mode amplitude a_k of the state to resume from"},
+        "v": {"long_name": "mode velocity da_k/dt of the state to resume from"},
+    },
+}
+"""units and long_name (and any other attribute) per variable, by the kind of group it is in.
+Units default to ``"1"``."""
+
+MODE_FIELDS = ("a", "v")
+"""Arrays of a checkpointed state that live on its grid (dimension k)."""
+
+
+def attributes(kind: str, name: str) -> dict[str, str]:
+    """The attributes of variable ``name`` in a group of ``kind`` ("series", "spectrum",
+    "remesh", "checkpoint"); a name not in ``VARIABLES`` gets ``units = "1"`` and a long name
+    made from the name."""
+    attrs = dict(VARIABLES.get(kind, {}).get(name, {}))
+    attrs.setdefault("long_name", name.replace("_", " ") if kind != "checkpoint"
+                     else f"checkpoint state field {name}")
+    attrs.setdefault("units", DIMENSIONLESS)
+    return attrs
+
+
+def global_attributes(version: str) -> dict[str, str]:
+    """Root attributes that name the model, the package and the conventions."""
+    return {"Conventions": CONVENTIONS, "title": TITLE, "model": MODEL,
+            "source": f"coarsen {version}", "references": REFERENCES,
+            "comment": "all quantities are dimensionless (scaled as in docs/model.md)"}
+
+
+def _describe(ds: h5py.Dataset, kind: str, name: str) -> None:
+    for key, val in attributes(kind, name).items():
+        ds.attrs[key] = val
+
+
+def _coordinate(group: h5py.Group, name: str, kind: str) -> h5py.Dataset | None:
+    """Make ``group[name]`` the coordinate variable of a dimension of the same name."""
+    if name not in group or group[name].ndim != 1:
+        return None
+    scale = group[name]
+    scale.make_scale(name)
+    _describe(scale, kind, name)
+    return scale
+
+
+def _pure_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
+    """A netCDF dimension without a coordinate variable (no data is stored for it)."""
+    dim = group.create_dataset(name, shape=(size,), dtype="f4")
+    dim.make_scale(f"{NOT_A_VARIABLE}{size:10d}")
+    return dim
+
+
+def _along(group: h5py.Group, scale: h5py.Dataset, kind: str, skip=()) -> None:
+    """Every other 1-D dataset of ``group`` of the scale's length becomes a variable along it."""
+    for name, ds in group.items():
+        if not isinstance(ds, h5py.Dataset) or ds == scale or name in skip:
+            continue
+        if ds.ndim == 1 and ds.shape == scale.shape:
+            ds.dims[0].attach_scale(scale)
+        _describe(ds, kind, name)
+
+
+def _checkpoint(g: h5py.Group) -> None:
+    k = _coordinate(g, "k", "checkpoint")
+    if "w" in g:
+        g["w"].dims[0].attach_scale(k)
+        _describe(g["w"], "checkpoint", "w")
+    if "state" not in g:
+        return
+    st = g["state"]
+
+    def fields(group, prefix):
+        for name, ds in group.items():
+            if isinstance(ds, h5py.Group):
+                yield from fields(ds, f"{prefix}{name}_")
+            else:
+                yield f"{prefix}{name}", name, ds
+
+    for label, name, ds in list(fields(st, "")):
+        _describe(ds, "checkpoint", label)
+        if ds.ndim == 0:
+            continue
+        if label in MODE_FIELDS and ds.shape == k.shape:
+            ds.dims[0].attach_scale(k)
+            continue
+        for axis, size in enumerate(ds.shape):
+            suffix = "_n" if ds.ndim == 1 else f"_n{axis}"
+            ds.dims[axis].attach_scale(_pure_dimension(g, f"{label}{suffix}", size))
+
+
+def label(f: h5py.File, version: str) -> None:
+    """Dimension scales, units and long names on a freshly written run file (see the module
+    docstring); the data are not touched."""
+    for key, val in global_attributes(version).items():
+        f.attrs[key] = val
+    if "series" in f:
+        t = _coordinate(f["series"], "t", "series")
+        if t is not None:
+            _along(f["series"], t, "series")
+    if "spectra" in f:
+        for g in f["spectra"].values():
+            k = _coordinate(g, "k", "spectrum")
+            if k is not None:
+                _along(g, k, "spectrum")
+    if "remesh" in f:
+        t = _coordinate(f["remesh"], "t", "remesh")
+        if t is not None:
+            _along(f["remesh"], t, "remesh")
+    if "checkpoint" in f:
+        _checkpoint(f["checkpoint"])
+
+
+def is_dimension_only(ds) -> bool:
+    """True for a netCDF dimension without a coordinate variable (holds no data)."""
+    name = ds.attrs.get("NAME", b"")
+    if isinstance(name, bytes):
+        name = name.decode(errors="replace")
+    return isinstance(name, str) and name.startswith(NOT_A_VARIABLE)
+
+
+__all__ = ["VARIABLES", "attributes", "global_attributes", "label", "is_dimension_only",
+           "CONVENTIONS", "NOT_A_VARIABLE"]
