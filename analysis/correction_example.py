@@ -1,4 +1,4 @@
-"""First correction and impactor deceleration for the example experiment of MODEL.md C.
+"""First correction and impactor deceleration for the example experiment of docs/model.md part C.
 
 Run:  OPENBLAS_NUM_THREADS=1 python analysis/correction_example.py [--fd]
 

@@ -1,4 +1,4 @@
-"""Scales of the MODEL.md part C example experiment, and what the camera's numbers mean.
+"""Scales of the docs/model.md part C example experiment, and what the camera's numbers mean.
 
 The example: R_f = 13.30 mm, h = 450 nm, R_s = 1.25 mm, V = 1.11 m/s; a wrinkle arc at
 r = 0.8 R_f imaged over 2.5 ms shows wrinkles coarsening from about 0.3 mm to about 0.6 mm.
@@ -38,7 +38,7 @@ def main(argv=None):
         print(json.dumps(out, indent=2))
         return
 
-    print("Example experiment (MODEL.md part C)")
+    print("Example experiment (docs/model.md part C)")
     print(f"  R_f = {exp.R_f*1e3:.2f} mm, h = {exp.h*1e9:.0f} nm, R_s = {exp.R_s*1e3:.2f} mm, "
           f"V = {exp.V:.2f} m/s")
     print("Scales")

@@ -1,7 +1,7 @@
 """Is the coarsening self-similar? Fit late-time compensated series against candidate laws.
 
 The naive similarity solution predicts that y = k* t^(2/5) (and y = -P t^(4/5)) tends to a
-constant. The length constraint cannot be met by an exactly self-similar spectrum (MODEL.md
+constant. The length constraint cannot be met by an exactly self-similar spectrum (docs/model.md
 part A), so a slow drift is expected. We fit y(t) over a late-time window with
 
     constant          y = A

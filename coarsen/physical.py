@@ -2,10 +2,10 @@
 
 What
 ----
-The wrinkle engine (MODEL.md part A) and the similarity solver (part B) work in scaled
+The wrinkle engine (docs/model.md part A) and the similarity solver (part B) work in scaled
 variables.  An experimentalist has a sheet (radius ``R_f``, thickness ``h``), a sphere
 (radius ``R_s``, speed ``V``, density ``rho_s``) and a camera, and wants answers in
-millimetres and milliseconds.  This module holds the formulas of MODEL.md part C that
+millimetres and milliseconds.  This module holds the formulas of docs/model.md part C that
 connect the two, and nothing else (no solver is called here):
 
     l*     = sqrt(gamma R_f / (rho V^2))        length scale
@@ -34,7 +34,7 @@ when one of the effects the model neglects is not actually small for the given i
 Usage::
 
     from coarsen.physical import Experiment
-    exp = Experiment()                       # MODEL.md part C example experiment
+    exp = Experiment()                       # docs/model.md part C example experiment
     s = exp.scales()
     s.l_star, s.alpha, s.delta, s.wrinkle_time_scale
     s.wavelength(1.4)                        # metres, for wrinkle wavenumber k~ = 1.4
@@ -77,21 +77,21 @@ class ParameterError(ValueError):
 
 
 # Plausible range of each input, (low, high, unit, where it comes from).
-# The MODEL.md part C table (the source's experiments) is widened generously -- by about
+# The docs/model.md part C table (the source's experiments) is widened generously -- by about
 # two orders of magnitude or to hard physical bounds -- so that any real floating-sheet
 # experiment passes while a slip of a factor 1e3 (mm <-> m, nm <-> um, GPa <-> Pa, ...)
 # on the example values is caught.
 PLAUSIBLE_RANGES: dict[str, tuple[float, float, str, str]] = {
-    "R_f": (1e-4, 1.0, "m", "MODEL.md 5.5-17.7 mm"),
-    "h": (1e-9, 1e-4, "m", "MODEL.md 150-530 nm"),
-    "R_s": (1e-5, 0.1, "m", "MODEL.md 0.5-1.75 mm"),
-    "V": (1e-2, 1e2, "m/s", "MODEL.md 0.78-2.85 m/s"),
-    "rho_s": (1e2, 3e4, "kg/m^3", "MODEL.md steel 7720; foam to osmium"),
-    "rho": (1e2, 2e4, "kg/m^3", "MODEL.md water 1000; up to mercury"),
-    "gamma": (1e-3, 1.0, "N/m", "MODEL.md water 0.073; up to liquid metals"),
-    "E": (1e4, 2e12, "Pa", "MODEL.md 3.46 GPa; soft gel to diamond"),
-    "nu": (-1.0, 0.5, "", "MODEL.md 0.33; isotropic bound -1 < nu <= 1/2"),
-    "rho_e": (1e2, 3e4, "kg/m^3", "MODEL.md 1050"),
+    "R_f": (1e-4, 1.0, "m", "source: 5.5-17.7 mm"),
+    "h": (1e-9, 1e-4, "m", "source: 150-530 nm"),
+    "R_s": (1e-5, 0.1, "m", "source: 0.5-1.75 mm"),
+    "V": (1e-2, 1e2, "m/s", "source: 0.78-2.85 m/s"),
+    "rho_s": (1e2, 3e4, "kg/m^3", "source: steel 7720; foam to osmium"),
+    "rho": (1e2, 2e4, "kg/m^3", "source: water 1000; up to mercury"),
+    "gamma": (1e-3, 1.0, "N/m", "source: water 0.073; up to liquid metals"),
+    "E": (1e4, 2e12, "Pa", "source: 3.46 GPa; soft gel to diamond"),
+    "nu": (-1.0, 0.5, "", "source: 0.33; isotropic bound -1 < nu <= 1/2"),
+    "rho_e": (1e2, 3e4, "kg/m^3", "source: 1050"),
     "g": (0.0, 1e2, "m/s^2", "standard 9.81; 0 switches gravity off"),
 }
 
@@ -107,7 +107,7 @@ _STRICTLY_POSITIVE = ("R_f", "h", "R_s", "V", "rho_s", "rho", "gamma", "E", "rho
 
 @dataclass(frozen=True)
 class Experiment:
-    """SI parameters of one impact experiment; defaults are MODEL.md part C.
+    """SI parameters of one impact experiment; defaults are docs/model.md part C.
 
     The sheet/sphere geometry defaults to the example experiment (R_f = 13.30 mm,
     h = 450 nm, R_s = 1.25 mm, V = 1.11 m/s); materials to water, the source's sheet
@@ -197,7 +197,7 @@ class Experiment:
 
 @dataclass(frozen=True)
 class ValidityLimits:
-    """Upper limits on the scaled time t of the similarity solution (MODEL.md B).
+    """Upper limits on the scaled time t of the similarity solution (docs/model.md part B).
 
     ``t_global`` = 1 (t << 1: early time, linearisation), ``t_contact`` = (alpha/xi_c)^2
     (contact radius << R_s), or ``None`` when xi_c was not given.  Both are *scales*: the
@@ -347,7 +347,7 @@ def _scale(x, factor: float):
 
 
 def scales(exp: Experiment) -> Scales:
-    """All MODEL.md part C scales for ``exp`` (validated first)."""
+    """All docs/model.md part C scales for ``exp`` (validated first)."""
     exp.check()
     l_star = math.sqrt(exp.gamma * exp.R_f / (exp.rho * exp.V**2))
     time_scale = l_star / exp.V

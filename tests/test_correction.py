@@ -32,7 +32,7 @@ from coarsen.similarity.fd2d_correction import (
     solve_sphere_correction_fd,
 )
 
-ALPHA = 1.408  # the example experiment of MODEL.md C
+ALPHA = 1.408  # the example experiment of docs/model.md part C
 RHO = 1000.0 / 7720.0
 
 

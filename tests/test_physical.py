@@ -1,4 +1,4 @@
-"""Tests of the dimensional bridge (coarsen.physical, MODEL.md part C)."""
+"""Tests of the dimensional bridge (coarsen.physical, docs/model.md part C)."""
 
 import itertools
 import math
@@ -15,7 +15,7 @@ from coarsen.physical import (
     warnings,
 )
 
-# MODEL.md part C example experiment and materials, written out again here on purpose.
+# docs/model.md part C example experiment and materials, written out again here on purpose.
 R_F, H, R_S, V = 13.30e-3, 450e-9, 1.25e-3, 1.11
 RHO, GAMMA, E, NU, RHO_E, RHO_S, G = 1000.0, 0.073, 3.46e9, 0.33, 1050.0, 7720.0, 9.81
 
@@ -79,7 +79,7 @@ CORNERS = list(itertools.product((150e-9, 530e-9), (5.5e-3, 17.7e-3), (0.78, 2.8
 
 def test_delta_and_alpha_over_parameter_table_corners():
     # delta and alpha are products of powers of the inputs, hence monotone in each, so
-    # their extremes over the MODEL.md box are attained at its corners.
+    # their extremes over the source's parameter box (docs/model.md part C) are attained at its corners.
     deltas, alphas = [], []
     for h, R_f, v, R_s in CORNERS:
         s = Experiment(h=h, R_f=R_f, V=v, R_s=R_s).scales()
@@ -225,7 +225,7 @@ def test_property_bad_values_raise_named_error(case):
 @given(st.sampled_from(NAMES), st.floats(0.0, 1.0))
 @settings(max_examples=100, deadline=None)
 def test_property_values_inside_ranges_of_table_are_accepted(name, u):
-    # log-uniform within a decade of the MODEL.md value is always accepted
+    # log-uniform within a decade of the source's value (docs/model.md part C) is always accepted
     base = Experiment()
     v0 = getattr(base, name)
     v = v0 * 10 ** (u - 0.5) if name not in ("nu", "g") else v0

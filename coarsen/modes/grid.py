@@ -5,7 +5,7 @@ the package) is the *one-sided* constraint
 
     sum_j w_j k_j^2 a_j^2 = C(t),
 
-i.e. C is the integral over k > 0; the two-sided integral of MODEL.md (A2) is twice this. Because
+i.e. C is the integral over k > 0; the two-sided integral of docs/model.md (A2) is twice this. Because
 (A1) is linear, this factor only rescales every a_k by sqrt(2) and changes neither P nor k*.
 
 Weights are cell widths: w_j = (k_{j+1} - k_{j-1}) / 2 with k_0 = 0 and a last cell mirrored on

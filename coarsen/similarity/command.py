@@ -131,7 +131,7 @@ def _write_sweep(rows, results, out):
 @click.option("--out", default="similarity_out", show_default=True, type=click.Path(),
               help="Directory for the sweep PNG/CSV.")
 def similarity(alpha_text, as_json, sweep, out):
-    """Early-time transverse-wave similarity solution (MODEL.md B).
+    """Early-time transverse-wave similarity solution (docs/model.md part B).
 
     For one alpha the error estimate (differences against a coarser, shorter set-up) is
     included.

@@ -1,4 +1,4 @@
-"""Similarity solution of the axisymmetric transverse wave (MODEL.md part B, (B1)-(B4)).
+"""Similarity solution of the axisymmetric transverse wave (docs/model.md part B, (B1)-(B4)).
 
 What: for a point impactor (``alpha = 0``) or a sphere of scaled radius ``alpha > 0`` this
 module computes the sheet shape ``H(xi)``, the contact radius ``xi_c``, the wavefront ``xi_m``
@@ -201,7 +201,7 @@ LEGACY = Resolution(ppw=0.6, waves=0.0, sponge_waves=16.0, far=0.0, anchor="cont
 
 @dataclass
 class SimilarityResult:
-    """Outputs of one similarity solve (see MODEL.md B).
+    """Outputs of one similarity solve (see docs/model.md part B).
 
     Attributes
     ----------

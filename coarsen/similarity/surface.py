@@ -1,4 +1,4 @@
-"""Surface operators for the half-space Laplace problem of the transverse wave (MODEL.md B).
+"""Surface operators for the half-space Laplace problem of the transverse wave (docs/model.md part B).
 
 What: discretisations, on a line of composite Gauss-Legendre panels, of
 
