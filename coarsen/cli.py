@@ -16,6 +16,7 @@ and set the exit status:
 
 from __future__ import annotations
 
+import math
 import sys
 
 import click
@@ -66,7 +67,11 @@ class _Group(click.Group):
 @click.group(cls=_Group)
 @click.version_option(package_name="coarsen")
 def main():
-    """Wrinkle coarsening in a floating elastic sheet after impact."""
+    """Wrinkle coarsening in a floating elastic sheet after impact.
+
+    The model (equations, similarity problem, scales) is described in docs/model.md of the
+    repository; the README has the commands, the config keys and the run-file layout.
+    """
 
 
 @main.command()
@@ -83,18 +88,17 @@ def main():
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True,
               help="Wall-clock seconds between checkpoints.")
 def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
-    """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out."""
-    import math
+    """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.
 
-    from coarsen.config import load_config
+    The equations and the set-ups are in docs/model.md part A.
+    """
+    from coarsen.config import check_t_end, load_config
     from coarsen.job import run_to_file
 
     if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
         raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
-    cfg = load_config(config)
-    if t_end is not None and t_end <= cfg.time.t0:
-        raise ConfigError(f"--t-end = {t_end!r} must be > time.t0 = {cfg.time.t0!r}")
-    state = run_to_file(cfg, out, t_end=t_end, overwrite=overwrite, progress=progress,
+    cfg = check_t_end(load_config(config), t_end)
+    state = run_to_file(cfg, out, overwrite=overwrite, progress=progress,
                         checkpoint_every=checkpoint_every, remesh=not no_remesh)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
 
@@ -178,26 +182,47 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="write PNGs of r_m(t) and lambda(t) here")
 def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot_dir):
-    """Predictions in mm and ms for one impact experiment (SI inputs)."""
+    """Predictions in mm and ms for one impact experiment (SI inputs; the scales of
+    docs/model.md part C)."""
     import json
 
-    from coarsen.physical import Experiment, ParameterError
-    from coarsen.predict import format_prediction, plot_prediction, predict as run_predict
+    from coarsen.api import predict as run_predict
 
     try:
         times = [float(x) for x in times_ms.split(",") if x.strip()]
     except ValueError:
         raise ConfigError(f"--times-ms = {times_ms!r}: not a comma-separated list of numbers") from None
-    try:
-        exp = Experiment(R_f=R_f, h=h, R_s=R_s, V=V, rho_s=rho_s, E=E, gamma=gamma)
-        if not (t0 > 0):
-            raise ParameterError("t0", t0, "must be > 0")
-        p = run_predict(exp, times, r_frac=r_frac, t0=t0)
-    except ParameterError as exc:
-        raise ConfigError(str(exc)) from None
+    p = run_predict(R_f, h, R_s, V, times_ms=times, r_frac=r_frac, t0=t0, rho_s=rho_s, E=E,
+                    gamma=gamma)
     if plot_dir:
-        plot_prediction(p, plot_dir)
-    click.echo(json.dumps(p) if as_json else format_prediction(p))
+        p.plot(plot_dir)
+    click.echo(json.dumps(p.as_dict()) if as_json else str(p))
+
+
+@main.command()
+@click.argument("runfile", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
+              help="Folder for the PNG files (default: RUNFILE without .h5, plus _plots).")
+def plot(runfile, out_dir):
+    """Draw RUNFILE: kstar.png (k* t^(2/5) against log10 log10 t and t), multiplier.png
+    (-P_mean t^(4/5), P_mean at the interval midpoints) and spectra.png (a_k / a_k* against
+    k / k*). The exponents are the naive similarity ones, the same for every n
+    (docs/model.md part A)."""
+    from pathlib import Path
+
+    from coarsen.results import open_run
+
+    run_ = open_run(runfile)
+    out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out}: exists and is not a folder")
+    from coarsen.plots import plot_run
+
+    plot_run(run_, out)
+    for w in run_.warnings:
+        click.echo(f"coarsen: warning: {w}", err=True)
+    click.echo(f"wrote {', '.join(str(out / f'{name}.png') for name in ('kstar', 'multiplier', 'spectra'))}"
+               f" ({run_.status}, t = {run_.t:.6g})")
 
 
 @main.command()

@@ -20,9 +20,12 @@ A config has five tables; every key is optional except where noted, and unknown 
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
+import math
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal, Optional
 
@@ -221,6 +224,73 @@ def parse_config(data: dict) -> RunConfig:
         raise ConfigError(f"config: {first}{more}") from None
 
 
+def set_dotted(data: dict, dotted: str, value, where: str = "config") -> None:
+    """Set ``data["a"]["b"] = value`` for ``dotted = "a.b"`` (tables made as needed, a table
+    that is None, e.g. an absent [remesh], becomes one); a mapping value is merged key by key
+    (an empty one makes an empty table: ``remesh = {}`` turns remeshing on with its defaults)."""
+    parts = dotted.split(".")
+    node = data
+    for p in parts[:-1]:
+        if not isinstance(node, dict):
+            break
+        if node.get(p) is None:
+            node[p] = {}
+        node = node[p]
+    if not isinstance(node, dict) or not all(parts):
+        raise ConfigError(f"{where}: {dotted!r} is not a config key")
+    last = parts[-1]
+    if isinstance(value, Mapping):
+        if not isinstance(node.get(last), dict):
+            node[last] = {}
+        for key, val in value.items():
+            set_dotted(data, f"{dotted}.{key}", val, where)
+    else:
+        node[last] = value
+
+
+def with_overrides(cfg: RunConfig, overrides: Mapping, where: str = "config",
+                   base_dir: Path | None = None) -> RunConfig:
+    """``cfg`` with dotted-key overrides (``{"grid.dk": 0.005, "time": {"t_end": 100.0}}``),
+    validated as a whole; ConfigError (one line) names the bad key or value. A relative
+    ``initial.file`` given here is taken relative to ``base_dir`` (default: the working folder)."""
+    if not overrides:
+        return cfg
+    data = copy.deepcopy(cfg.model_dump(mode="json"))
+    for key, val in overrides.items():
+        if not isinstance(key, str) or not key:
+            raise ConfigError(f"{where}: override key {key!r} is not a dotted config key")
+        set_dotted(data, key, val, where)
+    out = parse_config(data)
+    if out.initial.kind in ("file", "continue") and out.initial.file != cfg.initial.file:
+        out = resolve_initial_file(data, base_dir or Path.cwd())
+    return out
+
+
+def check_t_end(cfg: RunConfig, t_end) -> RunConfig:
+    """``cfg`` run to ``t_end`` instead (None: unchanged); the option's one-line errors."""
+    if t_end is None:
+        return cfg
+    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) or not (
+            math.isfinite(t_end) and t_end > 0):
+        raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
+    if t_end <= cfg.time.t0:
+        raise ConfigError(f"--t-end = {t_end!r} must be > time.t0 = {cfg.time.t0!r}")
+    return cfg.with_t_end(float(t_end))
+
+
+def resolve_initial_file(data: dict, base_dir: Path) -> RunConfig:
+    """The config ``data`` (kind "file" or "continue") with initial.file made absolute
+    (relative to ``base_dir``) and checked to exist."""
+    given = data["initial"]["file"]
+    spec = Path(given)
+    if not spec.is_absolute():
+        spec = (base_dir / spec).resolve()
+    if not spec.exists():
+        raise ConfigError(f"initial.file = {given!r}: file not found ({spec})")
+    data["initial"]["file"] = str(spec)
+    return parse_config(data)
+
+
 def load_config(path) -> RunConfig:
     """Read and validate a TOML config file."""
     path = Path(path)
@@ -236,11 +306,5 @@ def load_config(path) -> RunConfig:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     cfg = parse_config(data)
     if cfg.initial.kind in ("file", "continue"):
-        spec = Path(cfg.initial.file)
-        if not spec.is_absolute():
-            spec = (path.parent / spec).resolve()
-        if not spec.exists():
-            raise ConfigError(f"initial.file = {cfg.initial.file!r}: file not found ({spec})")
-        data.setdefault("initial", {})["file"] = str(spec)
-        cfg = parse_config(data)
+        cfg = resolve_initial_file(data, path.parent)
     return cfg

@@ -6,7 +6,12 @@ class CoarsenError(Exception):
 
 
 class ConfigError(CoarsenError, ValueError):
-    """A configuration key or value is invalid; raised before any work starts."""
+    """A configuration key or value is invalid (bad input); raised before any work starts."""
+
+
+class RunFileError(ConfigError):
+    """A run file that is missing, unreadable, damaged (no version passes its checksum) or of
+    a schema this version does not read: bad input, reported before any work."""
 
 
 class NumericalFailure(CoarsenError, RuntimeError):

@@ -46,7 +46,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from coarsen.config import load_config, parse_config
+from coarsen.config import load_config, parse_config, set_dotted
 from coarsen.errors import CoarsenError, ConfigError
 
 if sys.version_info >= (3, 11):
@@ -88,16 +88,6 @@ def _similarity_runs(path: Path, spec: dict, out_dir: Path) -> list[SimilarityRu
             raise ConfigError(f"{path}: similarity.alpha = {a!r} must be a finite number >= 0")
         runs.append(SimilarityRun(f"alpha-{a:g}", float(a), str(out_dir / f"alpha-{a:g}.json")))
     return runs
-
-
-def _set(data: dict, dotted: str, value, where: str):
-    parts = dotted.split(".")
-    node = data
-    for p in parts[:-1]:
-        node = node.setdefault(p, {})
-        if not isinstance(node, dict):
-            raise ConfigError(f"{where}: {dotted!r} is not a config key")
-    node[parts[-1]] = value
 
 
 def _name(overrides: dict) -> str:
@@ -161,7 +151,7 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
         names.add(name)
         data = copy.deepcopy(base.model_dump(mode="json"))
         for key, val in overrides.items():
-            _set(data, key, val, f"{path}: run {name!r}")
+            set_dotted(data, key, val, f"{path}: run {name!r}")
         try:
             cfg = parse_config(data)
         except ConfigError as exc:

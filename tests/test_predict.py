@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from coarsen.cli import main
 from coarsen.physical import Experiment
-from coarsen.predict import wrinkle_kstar
+from coarsen.prediction import wrinkle_kstar
 
 
 @pytest.mark.parametrize("args,needle", [

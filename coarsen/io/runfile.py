@@ -62,6 +62,7 @@ class RunRecord:
     remeshes: list = field(default_factory=list)  # one dict of numbers per remesh
     checkpoint: dict | None = None  # see state_snapshot; plus n_rows, n_spectra, n_remeshes
     sequence: int = 0
+    schema: str = SCHEMA  # of the file it was read from (it is always written as SCHEMA)
 
     @property
     def n_rows(self) -> int:
@@ -209,10 +210,10 @@ def check_schema(f: h5py.File, path) -> str:
 def read_record(path) -> RunRecord:
     """Read a run file (no verification: see ``load_latest``)."""
     with h5py.File(path, "r") as f:
-        check_schema(f, path)
+        schema = check_schema(f, path)
         rec = RunRecord(config_json=str(f.attrs["config"]), config_hash=str(f.attrs["config_hash"]),
                         status=str(f.attrs["status"]), message=str(f.attrs["message"]),
-                        sequence=int(f.attrs.get("sequence", 0)))
+                        sequence=int(f.attrs.get("sequence", 0)), schema=schema)
         rec.series = {name: list(f["series"][name][()]) for name in SERIES}
         for key in sorted(f["spectra"]):
             g = f["spectra"][key]

@@ -1,4 +1,4 @@
-"""The experiment scene: from SI parameters to predictions in mm and ms (MODEL.md parts B, C).
+"""The experiment scene: from SI parameters to predictions in mm and ms (docs/model.md parts B, C).
 
 For one impact (``physical.Experiment``) this combines
   * the dimensional scales and the neglected-effect checks (``coarsen.physical``),
@@ -9,7 +9,7 @@ For one impact (``physical.Experiment``) this combines
     r_m = (xi_m0 t^(1/2) + xi_m1 t) l*, and the impactor's deceleration and the time where the
     constant-speed assumption fails (``similarity.deceleration``),
   * the wrinkle engine for the n = 3/2 set-up (uniform amplitude and consistent velocity from
-    t~0, MODEL.md part A), whose k*(t~) gives the wavelength lambda = 2 pi delta l* / k* at
+    t~0, docs/model.md part A), whose k*(t~) gives the wavelength lambda = 2 pi delta l* / k* at
     wrinkle time t~ = t / delta^(1/2), and the number of wrinkles 2 pi r / lambda.
 The start time t~0 of the wrinkle model is not fixed by the model; ``t0_scan`` reports how the
 wavelength at the requested times depends on it.
