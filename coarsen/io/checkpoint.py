@@ -47,16 +47,20 @@ def tmp_path(path: Path) -> Path:
     return path.with_name(path.name + ".tmp")
 
 
-def _by_name(f: h5py.File, value):
+def _by_name(f: h5py.File, value, paths: dict):
     """An attribute value with every HDF5 object reference replaced by the path of the object
     it points to (netCDF dimension scales link datasets by reference; a reference's repr is
-    the same for every target, so hashing the repr would not cover the link)."""
+    the same for every target, so hashing the repr would not cover the link). ``paths`` maps
+    object addresses to paths (asking HDF5 for a referenced object's name is ~30x slower)."""
     if isinstance(value, h5py.Reference):
-        return f[value].name if value else None
+        if not value:
+            return None
+        addr = h5py.h5o.get_info(h5py.h5r.dereference(value, f.id)).addr
+        return paths.get(addr, f"<unlisted object {addr}>")
     if isinstance(value, np.ndarray):
-        return [_by_name(f, x) for x in value.tolist()] if value.dtype.hasobject else value
+        return [_by_name(f, x, paths) for x in value.tolist()] if value.dtype.hasobject else value
     if isinstance(value, (list, tuple)):
-        return [_by_name(f, x) for x in value]
+        return [_by_name(f, x, paths) for x in value]
     return value
 
 
@@ -64,21 +68,25 @@ def digest(f: h5py.File) -> str:
     """SHA-256 over every attribute (except ``checksum``) and dataset, in sorted path order.
     Attributes holding object references are hashed by the paths they point to."""
     h = hashlib.sha256()
+    names = []
+    f.visit(names.append)
+    objects = {name: f[name] for name in sorted(names)}
+    paths = None
 
     def add_attrs(obj, name):
+        nonlocal paths
         for key in sorted(obj.attrs):
             if name == "/" and key == "checksum":
                 continue
             val = obj.attrs[key]
             if isinstance(val, np.ndarray) and val.dtype.hasobject:
-                val = _by_name(f, val)
+                if paths is None:
+                    paths = {h5py.h5o.get_info(o.id).addr: "/" + n for n, o in objects.items()}
+                val = _by_name(f, val, paths)
             h.update(f"{name}@{key}={val!r};".encode())
 
     add_attrs(f, "/")
-    names = []
-    f.visit(names.append)
-    for name in sorted(names):
-        obj = f[name]
+    for name, obj in objects.items():
         add_attrs(obj, name)
         if isinstance(obj, h5py.Dataset):
             data = np.ascontiguousarray(obj[()])
