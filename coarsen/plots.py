@@ -75,7 +75,7 @@ def kstar_figure(run: "Run") -> "Figure":
     late = t > 1.0
     if np.count_nonzero(late) >= 5:
         _robust_ylim(left, y[late])
-    p = t > 0
+    p = t > max(run.config.time.t0, 0.0)  # the start: k* of a flat spectrum means nothing
     right.semilogx(t[p], y[p], ".-", ms=3, lw=1)
     right.set_xlabel("t")
     right.set_ylabel("k* t^(2/5)")
@@ -95,7 +95,7 @@ def multiplier_figure(run: "Run") -> "Figure":
     late = tm > 1.0
     if np.count_nonzero(late) >= 5:
         _robust_ylim(left, y[late])
-    p = tm > 0
+    p = tm > max(run.config.time.t0, 0.0)
     right.semilogx(tm[p], y[p], ".-", ms=3, lw=1)
     _robust_ylim(right, y[p])
     right.set_xlabel("t_mid (midpoint of the output interval)")

@@ -272,17 +272,19 @@ def test_plot_writes_the_three_pngs(tmp_path, cli_runs, name):
         assert img.shape[0] > 300 and img.shape[1] > 800
         assert img[..., :3].std() > 0.05  # something is drawn
     # what is drawn is the compensated series of the file
-    figs = coarsen.open_run(f).plot()
+    run = coarsen.open_run(f)
+    figs = run.plot()
     s = read_series(f)
+    t0 = run.config.time.t0
     line = figs["kstar"].axes[1].lines[0]
-    p = s["t"] > 0
-    assert np.allclose(line.get_xdata(), s["t"][p], rtol=0, atol=0)
-    assert np.allclose(line.get_ydata(), s["kstar"][p] * s["t"][p] ** 0.4, rtol=1e-15)
+    p = s["t"] > t0  # after the start
+    assert np.array_equal(line.get_xdata(), s["t"][p])
+    assert np.allclose(line.get_ydata(), s["kstar"][p] * s["t"][p] ** 0.4, rtol=1e-15, atol=0)
     t = s["t"]
     t_mid = np.concatenate((t[:1], 0.5 * (t[:-1] + t[1:])))
     mline = figs["multiplier"].axes[1].lines[0]
-    q = t_mid > 0
-    assert np.allclose(mline.get_ydata(), -s["P_mean"][q] * t_mid[q] ** 0.8, rtol=1e-15)
+    q = t_mid > t0
+    assert np.allclose(mline.get_ydata(), -s["P_mean"][q] * t_mid[q] ** 0.8, rtol=1e-15, atol=0)
 
 
 @pytest.mark.parametrize("damage", ["missing", "garbage", "truncated"])
