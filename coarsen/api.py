@@ -122,21 +122,26 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     cfg = check_t_end(_config(config), t_end)
     if out is None:
         with tempfile.TemporaryDirectory(prefix="coarsen-run-") as tmp:
-            path = Path(tmp) / "run.h5"
-            result = _run_and_read(run_to_file, cfg, path, progress, remesh, True, checkpoint_every)
-            result.path = result.source = None
-            return result
+            return _run_and_read(run_to_file, cfg, Path(tmp) / "run.h5", progress, remesh, True,
+                                 checkpoint_every, keep_path=False)
     return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every)
 
 
-def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoint_every) -> Run:
+def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoint_every,
+                  keep_path=True) -> Run:
+    def read():
+        result = _open_run(path)
+        if not keep_path:  # the temporary file is about to go
+            result.path = result.source = None
+        return result
+
     try:
         run_to_file(cfg, path, overwrite=overwrite, progress=progress,
                     checkpoint_every=checkpoint_every, remesh=remesh)
     except NumericalFailure as exc:
-        exc.run = _open_run(path)
+        exc.run = read()
         raise
-    return _open_run(path)
+    return read()
 
 
 def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any] | RunConfig | None = None,

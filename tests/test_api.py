@@ -162,6 +162,22 @@ def test_the_checksum_covers_which_scale_a_variable_is_attached_to(cli_runs, tmp
         ckpt.verify(f)
 
 
+def test_a_numerical_failure_raises_with_the_run_written_up_to_it(tmp_path):
+    cfg = coarsen.load_config(DATA / "schema2_fixed.toml",
+                              **{"time.h_omega": 1.99, "time.t_end": 30.0})  # unstable step
+    out = tmp_path / "failed.h5"
+    with pytest.raises(coarsen.NumericalFailure, match="energy balance") as err:
+        coarsen.run(cfg, out=out, progress=False)
+    run = err.value.run
+    assert run.status == "failed" and run.message == str(err.value)
+    assert 3 < run.series.sizes["t"] and run.t < 30.0
+    xr.testing.assert_identical(run.series, coarsen.open_run(out).series)
+    with pytest.raises(coarsen.NumericalFailure) as err:
+        coarsen.run(cfg, progress=False)  # in memory: the same run, no file left behind
+    assert err.value.run.path is None
+    xr.testing.assert_identical(err.value.run.series, run.series)
+
+
 # -- load_config -------------------------------------------------------------------------------
 
 def test_load_config_overrides_as_in_sweeps_and_the_clis_errors(tmp_path, cli_runs):
