@@ -8,7 +8,7 @@ from pathlib import Path
 from coarsen.errors import RunFileLocked
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import describe_holder, holder
-from coarsen.io.runfile import checkpoint_time, load_latest
+from coarsen.io.runfile import SCHEMA, checkpoint_time, load_latest
 
 
 def describe(path) -> str:
@@ -37,7 +37,8 @@ def describe(path) -> str:
         rm = {k: v for k, v in cfg["remesh"].items() if v is not None and k != "enabled"}
         grid = "remeshing band" + (f" ({', '.join(f'{k} = {v}' for k, v in rm.items())})" if rm else
                                    " (default parameters)") + f", starting from {grid}"
-    lines.append(f"run file   {path}  (read from {source.name})")
+    lines.append(f"run file   {path}  (read from {source.name}; schema {rec.schema}"
+                 + ("" if rec.schema == SCHEMA else f", rewritten as {SCHEMA} when resumed") + ")")
     lines.append(f"status     {rec.status}" + (f": {rec.message}" if rec.message else ""))
     lines.append(f"config     n = {c['n']:g}, initial {cfg['initial']['kind']} (k_cut = "
                  f"{cfg['initial']['k_cut']:g}, velocity {cfg['initial']['velocity']}), {grid}")

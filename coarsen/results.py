@@ -12,7 +12,7 @@ closed again, as xarray objects with the units and long names of ``io.netcdf``:
     Run.status     "running" | "finished" | "failed" (and Run.message)
 
 Why a snapshot and not a live view: a running job replaces its file whole at each checkpoint
-(``io.checkpoint``); holding the file open would pin one version and, on some file systems,
+(``io.checkpoint``); holding the file open would pin one version and, on Windows,
 block its replacement. ``Run.reload()`` reads the newest version again.
 """
 

@@ -224,6 +224,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     assert run.series["kstar"].attrs["units"] == "1" and "t" in run.series.coords
     res = CliRunner().invoke(main, ["inspect", str(old)])
     assert res.exit_code == 0 and "status     running" in res.output and "coarsen resume" in res.output
+    assert "schema coarsen-run/2, rewritten as coarsen-run/3 when resumed" in res.output
     ref = coarsen.run(run.config, out=tmp_path / "ref.h5", progress=False)
     written = run.series.sizes["t"]
     assert written >= n_rows > 3
