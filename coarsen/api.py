@@ -197,6 +197,9 @@ def open_run(path: str | os.PathLike) -> Run:
     ------
     RunFileError
         No such file, or no version of it that opens and passes its checksum (one line).
+    RunFileLocked
+        The file is open for writing in another program (h5py ``"r+"``/``"a"``), whose HDF5
+        lock refuses readers.
     """
     return _open_run(path)
 
