@@ -1,8 +1,8 @@
 """Make a run file self-describing in the netCDF-4 way: dimension scales, units and long names.
 
-What: ``label(f)`` runs after the run file's content is written (``runfile._fill``) and before
-its checksum. It turns each group into a netCDF-4 group that xarray (``engine="h5netcdf"``),
-netCDF-C tools and Panoply open without options:
+What: ``runfile._fill`` labels each dataset as it writes it (``coordinate``, ``variable``,
+``state_array``), so each group is a netCDF-4 group that xarray (``engine="h5netcdf"``) and
+the netCDF-C library open without options:
 
     /series               coordinate t; every series a variable along t
     /spectra/NNNNNN       coordinate k; a and v along k (t, P, kstar stay group attributes)
@@ -117,19 +117,32 @@ def global_attributes(version: str) -> dict[str, str]:
             "comment": "all quantities are dimensionless (scaled as in docs/model.md)"}
 
 
+def describe_file(f: h5py.File, version: str) -> None:
+    """The root attributes that name the model, the package and the conventions."""
+    for key, val in global_attributes(version).items():
+        f.attrs[key] = val
+
+
 def _describe(ds: h5py.Dataset, kind: str, name: str) -> None:
+    attrs = ds.attrs
     for key, val in attributes(kind, name).items():
-        ds.attrs[key] = val
+        attrs[key] = val
 
 
-def _coordinate(group: h5py.Group, name: str, kind: str) -> h5py.Dataset | None:
-    """Make ``group[name]`` the coordinate variable of a dimension of the same name."""
-    if name not in group or group[name].ndim != 1:
-        return None
-    scale = group[name]
-    scale.make_scale(name)
-    _describe(scale, kind, name)
-    return scale
+def coordinate(ds: h5py.Dataset, kind: str, name: str) -> h5py.Dataset:
+    """Make the 1-D dataset ``ds`` the coordinate variable of the dimension ``name`` (its own
+    name in its group), with its units and long name; returns it, to attach variables to."""
+    ds.make_scale(name)
+    _describe(ds, kind, name)
+    return ds
+
+
+def variable(ds: h5py.Dataset, kind: str, name: str, *scales: h5py.Dataset | None) -> None:
+    """Label ``ds`` (called ``name`` in its group) and attach one coordinate per axis."""
+    for axis, scale in enumerate(scales):
+        if scale is not None and ds.shape[axis] == scale.shape[0]:
+            ds.dims[axis].attach_scale(scale)
+    _describe(ds, kind, name)
 
 
 def _pure_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
@@ -139,64 +152,20 @@ def _pure_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
     return dim
 
 
-def _along(group: h5py.Group, scale: h5py.Dataset, kind: str, skip=()) -> None:
-    """Every other 1-D dataset of ``group`` of the scale's length becomes a variable along it."""
-    for name, ds in group.items():
-        if not isinstance(ds, h5py.Dataset) or ds == scale or name in skip:
-            continue
-        if ds.ndim == 1 and ds.shape == scale.shape:
-            ds.dims[0].attach_scale(scale)
-        _describe(ds, kind, name)
-
-
-def _checkpoint(g: h5py.Group) -> None:
-    k = _coordinate(g, "k", "checkpoint")
-    if "w" in g:
-        g["w"].dims[0].attach_scale(k)
-        _describe(g["w"], "checkpoint", "w")
-    if "state" not in g:
+def state_array(ds: h5py.Dataset, dims_group: h5py.Group, label: str, k: h5py.Dataset) -> None:
+    """An array of a checkpointed state: a mode array (``MODE_FIELDS``) lies along the grid k;
+    any other gets a dimension of its own per axis, ``<label>_n`` (``_n0``, ``_n1``, ... for
+    more than one axis), made in ``dims_group`` (the checkpoint group, which readers of the
+    state never list)."""
+    _describe(ds, "checkpoint", label)
+    if ds.ndim == 0:
         return
-    st = g["state"]
-
-    def fields(group, prefix):
-        for name, ds in group.items():
-            if isinstance(ds, h5py.Group):
-                yield from fields(ds, f"{prefix}{name}_")
-            else:
-                yield f"{prefix}{name}", name, ds
-
-    for label, name, ds in list(fields(st, "")):
-        _describe(ds, "checkpoint", label)
-        if ds.ndim == 0:
-            continue
-        if label in MODE_FIELDS and ds.shape == k.shape:
-            ds.dims[0].attach_scale(k)
-            continue
-        for axis, size in enumerate(ds.shape):
-            suffix = "_n" if ds.ndim == 1 else f"_n{axis}"
-            ds.dims[axis].attach_scale(_pure_dimension(g, f"{label}{suffix}", size))
-
-
-def label(f: h5py.File, version: str) -> None:
-    """Dimension scales, units and long names on a freshly written run file (see the module
-    docstring); the data are not touched."""
-    for key, val in global_attributes(version).items():
-        f.attrs[key] = val
-    if "series" in f:
-        t = _coordinate(f["series"], "t", "series")
-        if t is not None:
-            _along(f["series"], t, "series")
-    if "spectra" in f:
-        for g in f["spectra"].values():
-            k = _coordinate(g, "k", "spectrum")
-            if k is not None:
-                _along(g, k, "spectrum")
-    if "remesh" in f:
-        t = _coordinate(f["remesh"], "t", "remesh")
-        if t is not None:
-            _along(f["remesh"], t, "remesh")
-    if "checkpoint" in f:
-        _checkpoint(f["checkpoint"])
+    if label in MODE_FIELDS and ds.shape == k.shape:
+        ds.dims[0].attach_scale(k)
+        return
+    for axis, size in enumerate(ds.shape):
+        suffix = "_n" if ds.ndim == 1 else f"_n{axis}"
+        ds.dims[axis].attach_scale(_pure_dimension(dims_group, f"{label}{suffix}", size))
 
 
 def is_dimension_only(ds) -> bool:
@@ -207,5 +176,5 @@ def is_dimension_only(ds) -> bool:
     return isinstance(name, str) and name.startswith(NOT_A_VARIABLE)
 
 
-__all__ = ["VARIABLES", "attributes", "global_attributes", "label", "is_dimension_only",
-           "CONVENTIONS", "NOT_A_VARIABLE"]
+__all__ = ["VARIABLES", "attributes", "global_attributes", "describe_file", "coordinate",
+           "variable", "state_array", "is_dimension_only", "CONVENTIONS", "NOT_A_VARIABLE"]

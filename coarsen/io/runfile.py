@@ -141,6 +141,8 @@ def checkpoint_time(c: dict) -> float:
 
 
 def _fill(record: RunRecord):
+    """The function that writes ``record`` into an open h5py.File, labelled as netCDF-4 as
+    it goes (``io.netcdf``: each dataset is made a coordinate or a variable along one)."""
     def fill(f: h5py.File):
         f.attrs["schema"] = SCHEMA
         f.attrs["config"] = record.config_json
@@ -148,21 +150,30 @@ def _fill(record: RunRecord):
         f.attrs["coarsen_version"] = __version__
         f.attrs["status"] = record.status
         f.attrs["message"] = record.message
+        netcdf.describe_file(f, __version__)
         grp = f.create_group("series")
+        t = netcdf.coordinate(grp.create_dataset("t", data=np.asarray(record.series["t"], dtype="f8")),
+                              "series", "t")
         for name in SERIES:
-            grp.create_dataset(name, data=np.asarray(record.series[name], dtype="f8"))
+            if name != "t":
+                ds = grp.create_dataset(name, data=np.asarray(record.series[name], dtype="f8"))
+                netcdf.variable(ds, "series", name, t)
         spec = f.create_group("spectra")
         for i, s in enumerate(record.spectra):
             g = spec.create_group(f"{i:06d}")
             for key in ("t", "P", "kstar"):
                 g.attrs[key] = s[key]
-            for key in ("k", "a", "v"):
-                g.create_dataset(key, data=s[key])
+            k = netcdf.coordinate(g.create_dataset("k", data=s["k"]), "spectrum", "k")
+            for key in ("a", "v"):
+                netcdf.variable(g.create_dataset(key, data=s[key]), "spectrum", key, k)
         if record.remeshes:
             rem = f.create_group("remesh")
             keys = sorted(set().union(*record.remeshes))
-            for key in keys:
-                rem.create_dataset(key, data=np.array([r.get(key, np.nan) for r in record.remeshes]))
+            cols = {key: np.array([r.get(key, np.nan) for r in record.remeshes]) for key in keys}
+            t = netcdf.coordinate(rem.create_dataset("t", data=cols.pop("t")), "remesh", "t") \
+                if "t" in cols else None
+            for key, col in cols.items():
+                netcdf.variable(rem.create_dataset(key, data=col), "remesh", key, t)
         c = record.checkpoint
         if c is not None:
             g = f.create_group("checkpoint")
@@ -171,19 +182,18 @@ def _fill(record: RunRecord):
             for key in OPTIONAL_CHECKPOINT_ATTRS:
                 if key in c:
                     g.attrs[key] = np.asarray(c[key], dtype="i8")
-            g.create_dataset("k", data=c["k"])
-            g.create_dataset("w", data=c["w"])
+            k = netcdf.coordinate(g.create_dataset("k", data=c["k"]), "checkpoint", "k")
+            netcdf.variable(g.create_dataset("w", data=c["w"]), "checkpoint", "w", k)
             st = g.create_group("state")
             for key, val in c["fields"].items():
                 if key == "extra":
                     extra = st.create_group("extra")
                     for name, arr in val.items():
-                        extra.create_dataset(name, data=arr)
+                        netcdf.state_array(extra.create_dataset(name, data=arr), g, f"extra_{name}", k)
                 elif isinstance(val, np.ndarray):
-                    st.create_dataset(key, data=val)
+                    netcdf.state_array(st.create_dataset(key, data=val), g, key, k)
                 else:
                     st.attrs[key] = val
-        netcdf.label(f, __version__)
     return fill
 
 
