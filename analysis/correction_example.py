@@ -16,7 +16,7 @@ import json
 import numpy as np
 
 from coarsen.physical import Experiment
-from coarsen.similarity.correction import correction_summary
+from coarsen.similarity.summary import correction_summary
 
 
 def main(argv=None):

@@ -2,21 +2,28 @@
 truncation L and against resolution, for the point impactor and at large alpha, the Wagner
 trend, and timings.
 
-Run from the repository root with single-threaded BLAS:
-``OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 PYTHONPATH=. python analysis/similarity_convergence.py
-[--quick]`` (the path makes sure this checkout's ``coarsen`` is used). Prints tables (no
-timed test):
+Run from the repository root (the path makes sure this checkout's ``coarsen`` is used; the
+solver limits BLAS to one thread itself):
+``PYTHONPATH=. python analysis/similarity_convergence.py [--quick]`` prints tables 1-6 (no
+timed test); ``PYTHONPATH=. python analysis/similarity_convergence.py correction`` prints the
+refinement study of the first correction (table 7, ~15 min):
 
 1. point impactor, truncation: the far-zone length L = far * xi_s and the wave-zone length
    (``waves`` wavelengths before the layer) varied at fixed resolution; for contrast the
-   earlier short set-up (``LEGACY``: L = end of the layer) with and without the layer;
+   set-up without the absorbing layer (bare truncation);
 2. point impactor, resolution (nodes per panel and panels per wavelength);
 3. large alpha (50, 100): two resolutions x two truncations (the refinement study of the
-   tests) with the spreads, xi_c against L, and the ``LEGACY`` layout for contrast;
+   tests) with the spreads and xi_c against L;
 4. the 2-D finite-difference cross-check at three grid scales with Richardson extrapolation;
 5. Wagner limit: xi_c / sqrt(3 alpha) - 1 and its log-slope;
 6. CPU (process) and wall time per alpha of the default set-up and of the sweep
    (``coarsen similarity --sweep``: with the error estimates).
+7. first correction at alpha = 0, 0.1, 1, 4, 10: ``xi_c1``, ``xi_m1``, ``H1'(xi_c0)`` and the
+   deceleration bracket ``B`` on the default set-up and on finer, more graded and longer ones;
+   the spread over the refined set-ups gives the digits, compared with the values of the
+   earlier layout (contact-anchored, L at the end of the layer; recorded with commit 21aeb4f by
+   ``correction_summary(alpha, 1000/7720, 0.007)``), whose own check claimed 2.3 digits at
+   alpha = 4 and 1.5 at alpha = 10.
 Differences are against the most refined / longest run of each table (table 2: p=20).
 """
 
@@ -25,11 +32,9 @@ from __future__ import annotations
 import math
 import sys
 import time
-from dataclasses import replace
 
 from coarsen.similarity import Resolution, solve, solve_point, wagner_contact_constant
 from coarsen.similarity.fd2d import solve_point_fd
-from coarsen.similarity.solve import LEGACY
 
 KEYS = ("xi_m", "retraction_noslip", "H_prime_0")
 SKEYS = ("xi_c", "xi_m", "retraction_wrap")
@@ -61,10 +66,9 @@ def main(quick=False):
     for wv in (20, 30, 40, 60):
         _row(f"waves={wv} (xi_s={Resolution(waves=wv).layout(0)[0]:.2f})",
              solve_point(Resolution(waves=wv)), ref)
-    print("   LEGACY (L = end of the layer, contact-anchored) and bare truncation (no layer):")
-    for xs in (5.0, 6.0, 7.0, 8.0):
-        _row(f"legacy xi_s={xs:g}", solve_point(replace(LEGACY, xs_point=xs)), ref)
-        _row(f"bare   xi_s={xs:g}", solve_point(replace(LEGACY, xs_point=xs, sponge=0.0)), ref)
+    print("   bare truncation (no absorbing layer):")
+    for far in (2.0, 5.0):
+        _row(f"bare   far={far:g}", solve_point(Resolution(far=far, sponge=0.0)), ref)
     print(f"   reference: far=10, waves=60, sponge_waves=40, L={ref.L:.1f}")
 
     print("\n2. point impactor, resolution (default truncation)")
@@ -93,8 +97,6 @@ def main(quick=False):
         for far in (1.5, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0):
             r, dt = _timed(alpha, Resolution(far=far))
             _row(f"   far={far:g}", r, ref, dt, SKEYS)
-        r, dt = _timed(alpha, LEGACY)
-        _row("   LEGACY layout (old default)", r, ref, dt, SKEYS)
     print(f"   fine = {fine}, long = {long_}")
 
     print("\n4. 2-D finite differences (point impactor), error vs the surface solver")
@@ -137,5 +139,61 @@ def main(quick=False):
           f"{max(r['rel_error_estimate'] for r in rows):.1e}")
 
 
+#: the first correction of the earlier layout (``LEGACY``, removed), recorded with commit 21aeb4f
+OLD_LAYOUT = {0.0: {"xi_m1": 0.049254954276153215},
+              0.1: {"xi_c1": -0.007686068178118402, "xi_m1": 0.051477981659563125},
+              1.0: {"xi_c1": -0.2878235821374401, "xi_m1": 0.09664906263741957},
+              4.0: {"xi_c1": -0.20660199384101202, "xi_m1": -0.05775444787904461},
+              10.0: {"xi_c1": -0.11716357692115854, "xi_m1": -0.09405207516059332}}
+CORRECTION_SETUPS = {
+    "default": {},
+    "p20 ppw1.2": dict(p=20, ppw=1.2),
+    "p24 ppw1.6": dict(p=24, ppw=1.6),
+    "p20 ppw1.2 grade13": dict(p=20, ppw=1.2, grade=13),
+    "p20 ppw1.2 long": dict(p=20, ppw=1.2, waves=55, sponge_waves=40, far=6.5),
+    "p20 ppw1.2 waves80": dict(p=20, ppw=1.2, waves=80),
+}
+
+
+def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
+    """Table 7 (see the module docstring)."""
+    from coarsen.similarity.correction import correction_fields
+    from coarsen.similarity.deceleration import bracket_routes
+
+    keys = ("xi_c1", "xi_m1", "H1_prime_c", "B")
+    print("7. first correction: values on each set-up; digits = -log10(spread / |value|) over "
+          "the refined set-ups (all but the default)")
+    for a in alphas:
+        vals = {}
+        for name, kw in CORRECTION_SETUPS.items():
+            t = time.process_time()
+            lf, c = correction_fields(a, Resolution(**kw))
+            v = {"xi_c1": c.xi_c1, "xi_m1": c.xi_m1, "H1_prime_c": c.H1_prime_c,
+                 "B": bracket_routes(lf)["direct"] if a > 0 else float("nan")}
+            vals[name] = v
+            print(f"   alpha={a:<5g} {name:20s} n={c.n_nodes:5d} " + " ".join(
+                f"{k}={v[k]:+.9f}" for k in keys) + f"  cpu {time.process_time() - t:5.1f}s",
+                flush=True)
+        refined = [v for n, v in vals.items() if n != "default"]
+        for k in keys:
+            if a == 0 and k in ("xi_c1", "B"):
+                continue
+            xs = [v[k] for v in refined]
+            mid = 0.5 * (max(xs) + min(xs))
+            spread = max(xs) - min(xs)
+            dig = -math.log10(max(spread, 1e-16) / abs(mid))
+            dflt = -math.log10(max(abs(vals["default"][k] - mid), 1e-16) / abs(mid))
+            old = OLD_LAYOUT.get(a, {}).get(k)
+            txt = ""
+            if old is not None:
+                od = -math.log10(max(abs(old - mid), 1e-16) / abs(mid))
+                txt = f"; earlier layout {old:+.9f}: {od:.1f} digits (gained {min(dig, dflt) - od:+.1f})"
+            print(f"   alpha={a:<5g} {k:10s} refined {mid:+.9f} +- {spread / 2:.1e} ({dig:.1f} "
+                  f"digits); default set-up {dflt:.1f} digits{txt}", flush=True)
+
+
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    if "correction" in sys.argv:
+        correction_study()
+    else:
+        main(quick="--quick" in sys.argv)

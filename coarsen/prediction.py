@@ -80,7 +80,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
     sim = similarity
     corr = None
     if sc.alpha > 0:
-        from coarsen.similarity.correction import correction_summary
+        from coarsen.similarity.summary import correction_summary
 
         corr = correction_summary(sc.alpha, exp.rho / exp.rho_s, sc.gravity, estimate_error=False)
     t = sc.to_scaled_time(times_ms * 1e-3)

@@ -15,11 +15,11 @@ from scipy import integrate
 from coarsen.similarity import SimilarityError
 from coarsen.similarity.correction import (
     CHECK_RESOLUTION,
-    _linear_solve,
-    correction_summary,
-    leading_fields,
+    linear_solve,
     solve_correction,
 )
+from coarsen.similarity.leading import leading_fields
+from coarsen.similarity.summary import correction_summary
 from coarsen.similarity.deceleration import (
     bracket_routes,
     deceleration,
@@ -77,7 +77,7 @@ def test_general_m_assembly_reproduces_leading_order(alpha, sphere):
     lf = sphere[0] if alpha > 0 else leading_fields(0.0)
     n = lf.grid.n
     qd = -np.ones(len(lf.y)) if alpha > 0 else None  # disc data by quadrature, not closed form
-    s, b, B3, B5, H, Hp = _linear_solve(lf, np.zeros(n), qd, np.zeros(n), m=1.0, hc=lf.hc)
+    s, b, B3, B5, H, Hp = linear_solve(lf, np.zeros(n), qd, np.zeros(n), m=1.0, hc=lf.hc)
     assert abs(b - lf.result.H_prime_0) < 1e-9
     assert abs(B3 - lf.A3) < 1e-8
     assert np.max(np.abs(H - lf.H0)) < 1e-9

@@ -2,12 +2,23 @@
 
 What: a click command object ``similarity`` (wired into the main CLI elsewhere) that prints, for
 one scaled sphere radius ``--alpha`` (0 = point impactor), the contact radius, wavefront,
-retraction prefactors, tail fit and error estimate (``--json`` for one JSON object), or with
-``--sweep`` tabulates alpha over 0.01..100 (each row with its error estimate against a coarser,
-shorter set-up) and writes a CSV table and PNG figures to ``--out``.
+retraction prefactors, tail fit and each quantity's error estimate (``--json`` for one JSON
+object, :meth:`~.result.SimilarityResult.summary`), or with ``--sweep`` tabulates alpha over
+0.01..100 (each row with its error estimate against a coarser, shorter set-up) and writes a CSV
+table and PNG figures to ``--out``.
+
+Every alpha >= 0 gets an answer or a one-line refusal (a thin layer over :func:`~.solve.solve`,
+with one BLAS thread):
+
+* exit 0: numbers; every quantity whose relative error estimate exceeds
+  :data:`~.result.FLAG_TOLERANCE` is marked (``*`` in the text, ``"flagged"`` in JSON), and
+  only the far-field fits (:data:`~.result.FIT_KEYS`) can be;
+* exit 2: bad input (not a number, NaN, inf, negative) or alpha beyond the validated range,
+  refused before any work;
+* exit 3: a numerical failure (failed root search, or an error estimate of a core quantity
+  above the tolerance: no numbers are printed).
 
 Why separate: keeps the solver importable without click/matplotlib and gives the CLI one job.
-Bad input (alpha < 0, NaN, a failed root search) ends with a one-line message and exit code 2.
 """
 
 from __future__ import annotations
@@ -20,12 +31,19 @@ import os
 import click
 import numpy as np
 
-from .solve import Resolution, SimilarityError, solve
+from .blas import one_blas_thread
+from .errors import SimilarityError, check_alpha
+from .large_alpha import check_range
+from .layout import Resolution
+from .result import FIT_KEYS, FLAG_TOLERANCE
+from .solve import solve
 
 SWEEP_ALPHAS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
 CSV_KEYS = ("alpha", "xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap",
             "retraction_noslip", "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent",
             "rel_error_estimate", "status")
+TEXT_KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip",
+             "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent", "L", "n_nodes")
 
 
 def _jsonable(d):
@@ -40,16 +58,9 @@ def _jsonable(d):
     return out
 
 
-def _fail(msg: str):
+def _fail(msg: str, status: int = 2):
     click.echo(f"Error: {msg}", err=True)
-    raise SystemExit(2)
-
-
-def _parse_alpha(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        _fail(f"alpha must be a number, got {text!r}")
+    raise SystemExit(status)
 
 
 #: a sweep row is "ok" when the coarser set-up agrees to this relative difference in xi_c,
@@ -60,8 +71,7 @@ EST_KEYS = ("xi_c", "xi_m", "retraction_wrap")
 
 def _relative_estimate(r) -> float:
     """Largest relative difference against the coarser set-up over :data:`EST_KEYS`."""
-    est = r.error_estimate
-    return max(est[k] / abs(getattr(r, k)) for k in EST_KEYS if getattr(r, k) != 0)
+    return max(r.relative_error(k) for k in EST_KEYS if getattr(r, k) != 0)
 
 
 def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: float = 100.0):
@@ -123,6 +133,33 @@ def _write_sweep(rows, results, out):
     return csv, png
 
 
+def answer_or_refusal(alpha_text: str):
+    """The result for ``alpha_text``, or ``(status, message)`` of the one-line refusal.
+
+    Status 2: bad or out-of-range alpha (before any work); 3: numerical failure, including a
+    core quantity whose relative error estimate exceeds :data:`~.result.FLAG_TOLERANCE`.
+    """
+    try:
+        alpha = check_alpha(alpha_text)
+        check_range(alpha)
+    except SimilarityError as exc:
+        return None, (2, str(exc))
+    try:
+        r = solve(alpha, estimate_error=True)
+    except SimilarityError as exc:
+        return None, (3, str(exc))
+    except MemoryError:
+        return None, (3, f"out of memory at alpha = {alpha:g}")
+    bad = [k for k in (r.flagged or ()) if k not in FIT_KEYS]
+    if bad:
+        k = bad[0]
+        return None, (3, f"at alpha = {alpha:g} the error estimate of {k} is "
+                         f"{r.relative_error(k):.1e} relative, above {FLAG_TOLERANCE:g}: "
+                         f"no answer (this should not happen inside the validated range; "
+                         f"please report it)")
+    return r, None
+
+
 @click.command("similarity")
 @click.option("--alpha", "alpha_text", default="0", show_default=True,
               help="Scaled sphere radius R_s/l*; 0 = point impactor.")
@@ -131,11 +168,18 @@ def _write_sweep(rows, results, out):
 @click.option("--out", default="similarity_out", show_default=True, type=click.Path(),
               help="Directory for the sweep PNG/CSV.")
 def similarity(alpha_text, as_json, sweep, out):
-    """Early-time transverse-wave similarity solution (docs/model.md part B).
+    """Early-time transverse-wave similarity solution (alpha = R_s/l*).
 
-    For one alpha the error estimate (differences against a coarser, shorter set-up) is
-    included.
+    Every quantity comes with its error estimate (full solve: the difference against a coarser,
+    shorter set-up; large alpha: the remainder of the asymptotic expansion); those above 1e-4
+    relative are marked. Exit status 0: an answer; 2: bad or out-of-range alpha; 3: numerical
+    failure.
     """
+    with one_blas_thread():
+        _similarity(alpha_text, as_json, sweep, out)
+
+
+def _similarity(alpha_text, as_json, sweep, out):
     if sweep:
         rows, results = sweep_table()
         csv, png = _write_sweep(rows, results, out)
@@ -156,20 +200,29 @@ def similarity(alpha_text, as_json, sweep, out):
                 click.echo(f"* error estimate above {SWEEP_TOL:g} (coarser set-up differs more)")
             click.echo(f"wrote {csv} and {png}")
         return
-    alpha = _parse_alpha(alpha_text)
-    try:
-        r = solve(alpha, estimate_error=True)
-    except SimilarityError as exc:
-        _fail(str(exc))
+    r, refusal = answer_or_refusal(alpha_text)
+    if refusal:
+        _fail(*refusal[::-1])
     d = _jsonable(r.summary())
     if as_json:
         click.echo(json.dumps(d))
         return
-    kind = "point impactor" if alpha == 0 else f"sphere, alpha = {alpha:g}"
-    click.echo(f"transverse-wave similarity solution ({kind})")
-    for k in ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip",
-              "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent", "L", "n_nodes"):
+    flagged = set(r.flagged or ())
+    kind = "point impactor" if r.alpha == 0 else f"sphere, alpha = {r.alpha:g}"
+    how = "full solve" if r.method == "full" else "large-alpha asymptotics (Wagner limit)"
+    click.echo(f"transverse-wave similarity solution ({kind}; {how})")
+    for k in TEXT_KEYS:
         v = d[k]
-        click.echo(f"  {k:18s} {v:.10g}" if isinstance(v, float) else f"  {k:18s} {v}")
+        mark = " *" if k in flagged else ""
+        if v is None:
+            click.echo(f"  {k:18s} -")
+        else:
+            click.echo((f"  {k:18s} {v:.10g}" if isinstance(v, float) else f"  {k:18s} {v}") + mark)
     for k, v in d.get("error_estimate", {}).items():
-        click.echo(f"  err({k}) {'':{max(0, 12 - len(k))}s}{v:.2e}")
+        if d.get(k) is None:
+            continue
+        txt = "-" if v is None else f"{v:.2e}"
+        click.echo(f"  err({k}) {'':{max(0, 12 - len(k))}s}{txt}" + (" *" if k in flagged else ""))
+    if flagged:
+        click.echo(f"* relative error estimate above {FLAG_TOLERANCE:g} (or unknown): a far-field "
+                   f"fit, not a converged number")

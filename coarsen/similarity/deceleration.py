@@ -37,7 +37,9 @@ from dataclasses import dataclass, asdict
 
 import numpy as np
 
-from .solve import LEGACY, Resolution, SimilarityError
+from .errors import SimilarityError
+from .layout import Resolution
+from .leading import LeadingFields, disc_grid, leading_fields, neumann_to_dirichlet
 
 __all__ = [
     "DecelerationResult",
@@ -50,10 +52,22 @@ __all__ = [
 ]
 
 
-def bracket_routes(lf, parts_grade: int = None, parts_p: int = None) -> dict:
-    """``B`` by the three routes of the module docstring, from :class:`LeadingFields`."""
-    from .correction import _disc_grid, _neumann_to_dirichlet
+def bracket_routes(lf: LeadingFields, parts_grade: int = None, parts_p: int = None) -> dict:
+    """``B`` by the three routes of the module docstring, from :class:`~.leading.LeadingFields`.
 
+    Parameters
+    ----------
+    lf : LeadingFields
+        Leading-order fields of a sphere.
+    parts_grade, parts_p : int, optional
+        Geometric levels and nodes per panel of the second disc grid of the ``parts`` route
+        (default: twice the levels plus 4, and 6 more nodes than ``lf``'s disc grid).
+
+    Returns
+    -------
+    dict
+        ``{"direct": B, "parts": B, "momentum": B}``.
+    """
     if lf.alpha <= 0:
         raise SimilarityError("the deceleration bracket needs a sphere (alpha > 0)")
     xc, a = lf.xc, lf.alpha
@@ -62,17 +76,17 @@ def bracket_routes(lf, parts_grade: int = None, parts_p: int = None) -> dict:
     # parts: another disc grid, f0 re-evaluated by the ring kernel there and at xi_c0
     p = parts_p or lf.dgrid.p + 6
     grade = parts_grade or 2 * (len(lf.dgrid.breaks) - 2) + 4
-    dg2 = _disc_grid(xc, p, grade)
+    dg2 = disc_grid(xc, p, grade)
     y2, w2 = dg2.nodes, dg2.weights
     tails = [(2.5 * lf.A3, 3.0), (3.5 * lf.A5, 5.0)]
-    f2 = _neumann_to_dirichlet(lf.grid, lf.g0, np.concatenate([y2, [xc]]), xc, -1.0, None,
-                               tails, lf.prob.L)
+    f2 = neumann_to_dirichlet(lf.grid, lf.g0, np.concatenate([y2, [xc]]), xc, -1.0, None,
+                              tails, lf.prob.L)
     parts = xc / a - 0.5 * (3.0 * (w2 @ (f2[:-1] * y2)) - xc * xc * f2[-1])
     momentum = 15.0 / 4.0 * lf.A3
     return {"direct": float(direct), "parts": float(parts), "momentum": float(momentum)}
 
 
-def bracket(lf) -> float:
+def bracket(lf: LeadingFields) -> float:
     """The deceleration bracket ``B`` (direct route)."""
     return bracket_routes(lf)["direct"]
 
@@ -107,6 +121,20 @@ def deceleration_time(alpha, rho_over_rho_s, B) -> float:
 
 @dataclass
 class DecelerationResult:
+    """Deceleration bracket and trajectory of a sphere (scaled units, see the module docstring).
+
+    Attributes
+    ----------
+    alpha, rho_over_rho_s, gravity : float
+        ``R_s / l*``, liquid over sphere density, ``g l* / V^2``.
+    B : float
+        Bracket (direct route).
+    B_routes : dict
+        The three routes of :func:`bracket_routes`.
+    t_dec : float
+        Where the constant-speed assumption fails.
+    """
+
     alpha: float
     rho_over_rho_s: float
     gravity: float
@@ -115,20 +143,31 @@ class DecelerationResult:
     t_dec: float
 
     def z(self, t):
+        """Impactor height :func:`impactor_height`."""
         return impactor_height(t, self.alpha, self.rho_over_rho_s, self.B, self.gravity)
 
     def speed_lost(self, t):
+        """Speed lost :func:`speed_lost` (units of ``V``)."""
         return speed_lost(t, self.alpha, self.rho_over_rho_s, self.B, self.gravity)
 
     def summary(self) -> dict:
+        """JSON-ready dict of the fields."""
         return asdict(self)
 
 
 def deceleration(alpha: float, rho_over_rho_s: float, gravity: float = 0.0,
-                 res: Resolution = LEGACY, lf=None) -> DecelerationResult:
-    """Bracket ``B``, ``t_dec`` and the trajectory for a sphere (see the module docstring)."""
-    from .correction import leading_fields
+                 res: Resolution = Resolution(), lf: LeadingFields = None) -> DecelerationResult:
+    """Bracket ``B``, ``t_dec`` and the trajectory for a sphere (see the module docstring).
 
+    Parameters
+    ----------
+    alpha, rho_over_rho_s, gravity : float
+        ``R_s / l*`` (> 0), liquid over sphere density (> 0), ``g l*/V^2`` (>= 0).
+    res : Resolution
+        Resolution of the leading solve (if ``lf`` is not given).
+    lf : LeadingFields, optional
+        Precomputed leading-order fields.
+    """
     _check(float(alpha), float(rho_over_rho_s), float(gravity))
     if lf is None:
         lf = leading_fields(alpha, res)

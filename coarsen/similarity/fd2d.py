@@ -22,7 +22,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-__all__ = ["FDResult", "solve_point_fd"]
+__all__ = ["FDResult", "dipole_robin_row", "fd_weights", "solve_point_fd", "xi_nodes"]
 
 
 def dipole_robin_row(add, fid, r, i, j, X, Z):
@@ -33,9 +33,9 @@ def dipole_robin_row(add, fid, r, i, j, X, Z):
     ii = np.arange(i - 2, i + 1) if i == nx - 1 else np.arange(max(i - 1, 0), i + 2)
     if i == 0:
         ii = np.array([0, 1, 2])
-    wx = _fd_weights(xi, X[ii], 1)
+    wx = fd_weights(xi, X[ii], 1)
     jj = np.arange(j - 2, j + 1) if j == nz - 1 else np.arange(j - 1, j + 2)
-    wzz = _fd_weights(ze, Z[jj], 1)
+    wzz = fd_weights(ze, Z[jj], 1)
     for k, ik in enumerate(ii):
         add(r, fid(ik, j), xi * wx[k])
     for k, jk in enumerate(jj):
@@ -43,7 +43,7 @@ def dipole_robin_row(add, fid, r, i, j, X, Z):
     add(r, r, 2.0)
 
 
-def _fd_weights(z, x, m):
+def fd_weights(z, x, m):
     """Fornberg weights: derivative ``m`` at ``z`` from values at points ``x``."""
     n = len(x)
     c = np.zeros((n, m + 1))
@@ -78,7 +78,10 @@ class FDResult:
     H: np.ndarray
 
 
-def _xi_nodes(scale, xs, W, Lx, hmax=0.05):
+def xi_nodes(scale, xs, W, Lx, hmax=0.05):
+    """Surface nodes from 0: ~12 per local wavelength ``8 pi / xi^3`` (at most ``hmax``, all
+    times ``scale``) up to the end of the layer ``xs + W``, then growing by 4% per node to
+    ``Lx``. Shared with :mod:`.fd2d_correction`."""
     nodes = [0.0]
     x = 0.0
     while x < xs + W:
@@ -113,7 +116,7 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
     FDResult
     """
     W = 16 * 8 * np.pi / xs ** 3
-    X = _xi_nodes(scale, xs, W, Lx)
+    X = xi_nodes(scale, xs, W, Lx)
     d0 = scale * 0.002
     Z = [0.0]
     d = d0
@@ -138,7 +141,7 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
     u = np.clip((X - xs) / W, 0, 1)
     sig = sponge * (X / 4.0) * u ** 3 * (10 - 15 * u + 6 * u * u)
     # H'(0) one-sided (2nd order): weights for A3 = (4/15) H'(0)
-    w0 = _fd_weights(0.0, X[:3], 1)
+    w0 = fd_weights(0.0, X[:3], 1)
 
     for j in range(nz):
         for i in range(nx):
@@ -146,7 +149,7 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
             xi, ze = X[i], Z[j]
             if j == 0:
                 # (B2): f_zeta = H - xi H'/2 (f_zeta one-sided, H' central)
-                wz = _fd_weights(0.0, Z[:3], 1)
+                wz = fd_weights(0.0, Z[:3], 1)
                 if i == nx - 1:
                     add(r, r, 1.0)  # f = 0 far along the surface (f ~ xi^-6 there)
                     continue
@@ -154,14 +157,14 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
                     add(r, fid(i, k), wz[k])
                 add(r, hid(i), -1.0)
                 if i > 0:
-                    wx = _fd_weights(xi, X[i - 1:i + 2], 1)
+                    wx = fd_weights(xi, X[i - 1:i + 2], 1)
                     for k in range(3):
                         add(r, hid(i - 1 + k), 0.5 * xi * wx[k])
                 continue
             if i == nx - 1 or j == nz - 1:
                 dipole_robin_row(add, fid, r, i, j, X, Z)
                 continue
-            wzz = _fd_weights(ze, Z[j - 1:j + 2], 2)
+            wzz = fd_weights(ze, Z[j - 1:j + 2], 2)
             for k in range(3):
                 add(r, fid(i, j - 1 + k), wzz[k])
             if i == 0:
@@ -170,8 +173,8 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
                 add(r, fid(0, j), -4.0 / h ** 2)
                 add(r, fid(1, j), 4.0 / h ** 2)
             else:
-                w2 = _fd_weights(xi, X[i - 1:i + 2], 2)
-                w1 = _fd_weights(xi, X[i - 1:i + 2], 1)
+                w2 = fd_weights(xi, X[i - 1:i + 2], 2)
+                w1 = fd_weights(xi, X[i - 1:i + 2], 1)
                 for k in range(3):
                     add(r, fid(i - 1 + k, j), w2[k] + w1[k] / xi)
     # surface dynamic condition and H boundary values
@@ -188,8 +191,8 @@ def solve_point_fd(scale: float = 1.0, xs: float = 5.5, sponge: float = 0.25,
                 add(r, hid(k), -(4.0 / 15.0) * w0[k] * xi ** -3)
             continue
         # (1/2)(f - xi f_xi) - H''/xi + sig*(g - g_tail) = 0 ; g = H - xi H'/2 (dashpot)
-        w1 = _fd_weights(xi, X[i - 1:i + 2], 1)
-        w2 = _fd_weights(xi, X[i - 1:i + 2], 2)
+        w1 = fd_weights(xi, X[i - 1:i + 2], 1)
+        w2 = fd_weights(xi, X[i - 1:i + 2], 2)
         add(r, fid(i, 0), 0.5)
         for k in range(3):
             add(r, fid(i - 1 + k, 0), -0.5 * xi * w1[k])

@@ -32,7 +32,7 @@ import numpy as np
 from scipy import sparse
 from scipy.sparse.linalg import spsolve
 
-from .fd2d import _fd_weights, _xi_nodes, dipole_robin_row
+from .fd2d import fd_weights, xi_nodes, dipole_robin_row
 
 __all__ = ["FDCorrection", "FDSphereCorrection", "solve_point_correction_fd",
            "solve_sphere_correction_fd"]
@@ -48,7 +48,7 @@ class FDCorrection:
 
 
 def _grid(scale, xs, W, Lx, Lz):
-    X = _xi_nodes(scale, xs, W, Lx)
+    X = xi_nodes(scale, xs, W, Lx)
     d = scale * 0.002
     Z = [0.0]
     while Z[-1] > -Lz:
@@ -73,12 +73,12 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
         cols.append(c)
         vals.append(v)
 
-    wz = _fd_weights(0.0, Z[:3], 1)
-    wx1 = [None] + [_fd_weights(X[i], X[i - 1:i + 2], 1) for i in range(1, nx - 1)]
-    wx2 = [None] + [_fd_weights(X[i], X[i - 1:i + 2], 2) for i in range(1, nx - 1)]
+    wz = fd_weights(0.0, Z[:3], 1)
+    wx1 = [None] + [fd_weights(X[i], X[i - 1:i + 2], 1) for i in range(1, nx - 1)]
+    wx2 = [None] + [fd_weights(X[i], X[i - 1:i + 2], 2) for i in range(1, nx - 1)]
     for j in range(nz):
         ze = Z[j]
-        wzz = _fd_weights(ze, Z[j - 1:j + 2], 2) if 0 < j < nz - 1 else None
+        wzz = fd_weights(ze, Z[j - 1:j + 2], 2) if 0 < j < nz - 1 else None
         for i in range(nx):
             r = fid(i, j)
             xi = X[i]
@@ -94,7 +94,7 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
                 add(r, hid(i), -m)
                 if i > 0:
                     if i == ic:
-                        wr = _fd_weights(xi, X[i:i + 3], 1)
+                        wr = fd_weights(xi, X[i:i + 3], 1)
                         for k in range(3):
                             add(r, hid(i + k), 0.5 * xi * wr[k])
                     else:
@@ -121,7 +121,7 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
             rhs[r] = hc if i == ic else Hfix[i]
             continue
         if i == nx - 1:
-            w1 = _fd_weights(xi, X[i - 2:i + 1], 1)
+            w1 = fd_weights(xi, X[i - 2:i + 1], 1)
             for k in range(3):
                 add(r, hid(i - 2 + k), xi * w1[k])
             add(r, hid(i), 3.0)
@@ -131,7 +131,7 @@ def _assemble_solve(X, Z, m, hc, q, R, cdamp, ic=0, Hfix=None):
             add(r, fid(i - 1 + k, 0), -0.5 * xi * wx1[i][k])
             add(r, hid(i - 1 + k), -wx2[i][k] / xi)
         if cdamp[i] > 0 and 2 <= i <= nx - 3:
-            w3 = _fd_weights(xi, X[i - 2:i + 3], 3)
+            w3 = fd_weights(xi, X[i - 2:i + 3], 3)
             for k in range(5):
                 add(r, hid(i - 2 + k), cdamp[i] / xi * w3[k])
         rhs[r] = R[i]
@@ -146,7 +146,7 @@ def _d1(X, u):
     for i in range(len(X)):
         sl = slice(0, 3) if i == 0 else (slice(len(X) - 3, len(X)) if i == len(X) - 1
                                          else slice(i - 1, i + 2))
-        out[i] = _fd_weights(X[i], X[sl], 1) @ u[sl]
+        out[i] = fd_weights(X[i], X[sl], 1) @ u[sl]
     return out
 
 
@@ -155,7 +155,7 @@ def _d2(X, u):
     for i in range(len(X)):
         sl = slice(0, 4) if i == 0 else (slice(len(X) - 4, len(X)) if i == len(X) - 1
                                          else slice(i - 1, i + 2))
-        out[i] = _fd_weights(X[i], X[sl], 2) @ u[sl]
+        out[i] = fd_weights(X[i], X[sl], 2) @ u[sl]
     return out
 
 
@@ -180,8 +180,8 @@ def solve_point_correction_fd(scale: float = 1.0, xs: float = 5.5, sponge: float
     fs = f0[0]
     f0x = _d1(X, fs)
     f0x[0] = 0.0  # symmetry axis
-    wz1 = _fd_weights(0.0, Z[:4], 1)
-    wz2 = _fd_weights(0.0, Z[:5], 2)
+    wz1 = fd_weights(0.0, Z[:4], 1)
+    wz2 = fd_weights(0.0, Z[:5], 2)
     f0z = wz1 @ f0[:4]
     f0zz = wz2 @ f0[:5]
     f0zx = _d1(X, f0z)
@@ -271,8 +271,8 @@ def solve_sphere_correction_fd(alpha: float, xi_c0: float, scale: float = 1.0,
     fs = f0[0]
     f0x = _piecewise_d1(X, fs, ic)
     f0x[0] = 0.0
-    wz1 = _fd_weights(0.0, Z[:4], 1)
-    wz2 = _fd_weights(0.0, Z[:5], 2)
+    wz1 = fd_weights(0.0, Z[:4], 1)
+    wz2 = fd_weights(0.0, Z[:5], 2)
     f0z = wz1 @ f0[:4]
     f0zz = wz2 @ f0[:5]
     f0zx = _piecewise_d1(X, f0z, ic)
@@ -283,8 +283,8 @@ def solve_sphere_correction_fd(alpha: float, xi_c0: float, scale: float = 1.0,
     q[-1] = 0.0
     _, H1, _ = _assemble_solve(X, Z, 1.5, 0.0, q, R, cdamp, ic, zero)
     H1[:ic] = 0.0
-    w1 = _fd_weights(X[ic], X[ic:ic + 3], 1)
-    w2 = _fd_weights(X[ic], X[ic:ic + 4], 2)
+    w1 = fd_weights(X[ic], X[ic:ic + 3], 1)
+    w2 = fd_weights(X[ic], X[ic:ic + 4], 2)
     H1pc = float(w1 @ H1[ic:ic + 3])
     H0ppc = float(w2 @ H0[ic:ic + 4])
     slope = float(w1 @ H0[ic:ic + 3]) - xi_c0 / alpha

@@ -28,11 +28,13 @@ from scipy import special
 
 __all__ = [
     "PanelGrid",
+    "panel_matrices",
     "ring_kernel",
     "potential_matrix",
     "disc_potential",
     "disc_potential_combo",
     "tail_potential",
+    "log_density_potential",
     "log_moments",
 ]
 
@@ -49,7 +51,7 @@ def _gauss(p: int):
 
 
 @lru_cache(maxsize=None)
-def _panel_matrices(p: int):
+def panel_matrices(p: int):
     """Reference-panel matrices on [-1, 1] for p Gauss nodes.
 
     Returns (x, w, Dref, Iref, Vinv) with Dref the spectral differentiation matrix, Iref the
@@ -92,7 +94,7 @@ class PanelGrid:
         self.breaks = np.asarray(self.breaks, dtype=float)
         if np.any(np.diff(self.breaks) <= 0):
             raise ValueError("panel breaks must increase")
-        x, w, _, _, _ = _panel_matrices(self.p)
+        x, w, _, _, _ = panel_matrices(self.p)
         a, b = self.breaks[:-1], self.breaks[1:]
         self.half = 0.5 * (b - a)
         self.mid = 0.5 * (a + b)
@@ -111,7 +113,7 @@ class PanelGrid:
 
     def diff_matrix(self) -> np.ndarray:
         """Block-diagonal spectral differentiation matrix (d/dxi on each panel)."""
-        _, _, Dref, _, _ = _panel_matrices(self.p)
+        _, _, Dref, _, _ = panel_matrices(self.p)
         D = np.zeros((self.n, self.n))
         p = self.p
         for j in range(self.npanel):
@@ -120,7 +122,7 @@ class PanelGrid:
 
     def cumint_matrix(self) -> np.ndarray:
         """Matrix ``C`` with ``(C u)_i = int_{a}^{xi_i} u``, spectrally accurate."""
-        _, w, _, Iref, _ = _panel_matrices(self.p)
+        _, w, _, Iref, _ = panel_matrices(self.p)
         p = self.p
         C = np.zeros((self.n, self.n))
         for j in range(self.npanel):
@@ -132,7 +134,7 @@ class PanelGrid:
 
     def right_cumint(self, M: np.ndarray) -> np.ndarray:
         """``M @ C`` for the cumulative integration matrix ``C``, in O(rows * n * p)."""
-        _, _, _, Iref, _ = _panel_matrices(self.p)
+        _, _, _, Iref, _ = panel_matrices(self.p)
         p, npan = self.p, self.npanel
         M3 = M.reshape(M.shape[0], npan, p)
         S = M3.sum(axis=2)  # (rows, npan)
@@ -144,7 +146,7 @@ class PanelGrid:
     def interp_matrix(self, xq: np.ndarray) -> np.ndarray:
         """Matrix evaluating the panel interpolant at points ``xq`` (inside the grid)."""
         xq = np.atleast_1d(np.asarray(xq, dtype=float))
-        _, _, _, _, Vinv = _panel_matrices(self.p)
+        _, _, _, _, Vinv = panel_matrices(self.p)
         j = np.clip(np.searchsorted(self.breaks, xq, side="right") - 1, 0, self.npanel - 1)
         t = (xq - self.mid[j]) / self.half[j]
         P = npleg.legvander(t, self.p - 1) @ Vinv  # (nq, p)
@@ -284,7 +286,7 @@ def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
     """
     targets = np.atleast_1d(np.asarray(targets, dtype=float))
     p = grid.p
-    xg, wg, _, _, Vinv = _panel_matrices(p)
+    xg, wg, _, _, Vinv = panel_matrices(p)
     rho = grid.nodes
     M = grid.weights[None, :] * ring_kernel(targets[:, None], rho[None, :])
     # near pairs
@@ -344,3 +346,61 @@ def tail_potential(targets, L: float, power: float) -> np.ndarray:
     rho = L / u
     K = ring_kernel(targets[:, None], rho[None, :])
     return L ** (1 - power) * (K * (u ** (power - 2) * w)[None, :]).sum(axis=1)
+
+
+def _two_sided_rule(p: float, q: float):
+    """Nodes and weights on ``[p, q]`` graded dyadically toward both ends (log singularities)."""
+    t, w = _graded_rule()  # graded toward t = +1 on [-1, 1]
+    m, hh = 0.5 * (p + q), 0.25 * (q - p)
+    right = m + hh * (1.0 + t)  # [m, q], graded toward q
+    left = m - hh * (1.0 + t)  # [p, m], graded toward p
+    return np.concatenate([left, right]), np.concatenate([hh * w, hh * w])
+
+
+def log_density_potential(a: float, b: float, c: float, targets) -> np.ndarray:
+    """``int_a^b k(xi, rho) log|rho - c| d rho`` for an end point ``c`` of ``[a, b]``.
+
+    The potential of a logarithmically singular density on one panel (the first correction's
+    forcing is ``~ log|xi - xi_c0|`` at the contact point), which the panel rules, exact for
+    polynomial densities, integrate only to ``O(h / p^2)``. Gauss rules graded dyadically toward
+    the singular points: toward ``c`` for targets beyond ``c`` or farther than one panel length
+    from the other end; toward both ends of ``[a, x]`` and ``[x, b]`` for a target ``x`` on the
+    panel, and of ``[a, b]`` for one close to its other end. Relative accuracy ~1e-12.
+
+    Parameters
+    ----------
+    a, b : float
+        The panel, ``a < b``.
+    c : float
+        ``a`` or ``b``: where the logarithm is singular.
+    targets : array_like
+        Target radii (> 0).
+    """
+    targets = np.atleast_1d(np.asarray(targets, dtype=float))
+    if c not in (a, b):
+        raise ValueError("c must be an end point of the panel")
+    h = b - a
+    t, w = _graded_rule()  # graded toward t = +1
+    sgn = 1.0 if c == b else -1.0
+    rho = 0.5 * (a + b) + sgn * 0.5 * h * t
+    wr = 0.5 * h * w * np.log(np.abs(rho - c))
+    if c == b:
+        near = (targets > a - h) & (targets < b)
+    else:
+        near = (targets > a) & (targets < b + h)
+    out = np.empty(len(targets))
+    far = ~near
+    if np.any(far):
+        out[far] = ring_kernel(targets[far][:, None], rho[None, :]) @ wr
+    for i in np.nonzero(near)[0]:
+        x = targets[i]
+        pieces = [(a, x), (x, b)] if a < x < b else [(a, b)]
+        val = 0.0
+        for p, q in pieces:
+            r, wq = _two_sided_rule(p, q)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                g = ring_kernel(x, r) * np.log(np.abs(r - c))
+            # nodes that round onto a singular point carry a negligible weight
+            val += float(np.where(np.isfinite(g), g, 0.0) @ wq)
+        out[i] = val
+    return out

@@ -1,0 +1,140 @@
+"""Large-alpha asymptotics of the similarity solution: fit and agreement with the full solve.
+
+Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is used)::
+
+    PYTHONPATH=. python analysis/similarity_large_alpha.py collect   # full solves, ~4 min
+    PYTHONPATH=. python analysis/similarity_large_alpha.py fit       # constants and table
+
+``collect`` solves the full problem (``solve_sphere``) at alpha = 20..400 (the fit set) and 150,
+250 (held out) with three set-ups, ``base`` (the default), ``fine`` (p = 20, ppw = 0.9, longer
+wave zone, layer and far zone: the refinement study of the tests) and ``coarser`` (the error
+estimate's), caching them in ``study_out/large_alpha/data.json``.
+
+``fit`` fits the correction models of ``coarsen/similarity/large_alpha.py`` (``BASES``: a
+primary and an alternative model per quantity) to the ``fine`` values on the fit set, weighted
+by the data's own accuracy (``|fine - base|``), prints the ``COEFFICIENTS`` literal that the
+module holds, and the agreement table: for every alpha, the relative difference between the full
+solve and the asymptotics (with the module's constants), the asymptotics' own error estimate and
+the full solve's (``|fine - base|``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from coarsen.similarity import FULL_SOLVE_MAX, Resolution, solve_sphere
+from coarsen.similarity import large_alpha as la
+
+OUT = Path("study_out/large_alpha")
+FIT_ALPHAS = (20.0, 30.0, 50.0, 70.0, 100.0, 140.0, 200.0, 280.0, 400.0)
+HELD_OUT = (150.0, 250.0)
+SETUPS = {"base": Resolution(),
+          "fine": Resolution(p=20, ppw=0.9, waves=55, sponge_waves=40, far=6.5),
+          "coarser": Resolution().coarser()}
+KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip", "tail_A3")
+#: the floor of the error estimate is the largest primary-fit residual, or the full solve's own
+#: accuracy, over FLOOR_FROM <= alpha <= FULL_SOLVE_MAX (beyond, the full solve is less accurate
+#: and its points only enter the fit, with their weights)
+FLOOR_FROM = 100.0
+
+
+def collect(alphas=FIT_ALPHAS + HELD_OUT):
+    OUT.mkdir(parents=True, exist_ok=True)
+    path = OUT / "data.json"
+    data = json.loads(path.read_text()) if path.exists() else {}
+    for a in alphas:
+        row = data.setdefault(f"{a:g}", {})
+        for name, res in SETUPS.items():
+            if name in row:
+                continue
+            t = time.process_time()
+            r = solve_sphere(a, res)
+            row[name] = {k: getattr(r, k) for k in KEYS}
+            print(f"alpha={a:g} {name:8s} xi_c={r.xi_c:.10f} R={r.retraction_noslip:.8g} "
+                  f"cpu {time.process_time() - t:.1f}s", flush=True)
+            path.write_text(json.dumps(data, indent=1))
+    return data
+
+
+def _targets(a, r):
+    """The fitted quantities of one full solve (see ``large_alpha.BASES``)."""
+    xc = r["xi_c"]
+    hc = -1 + xc * xc / (2 * a)
+    return {"y": a * a * (xc / math.sqrt(3 * a) - 1),
+            "kappa": (r["xi_m"] - xc) * xc ** 3 / 4,
+            "h": (hc - r["H_min"]) * xc ** 2,
+            "rho": r["retraction_noslip"] / xc ** 3 - la.RHO_WAGNER,
+            "a3": la.A3_WAGNER ** -1 * r["tail_A3"] / xc ** 3 - 1}
+
+
+def fit(data):
+    alphas = np.array([float(a) for a in data])
+    sel = np.isin(alphas, FIT_ALPHAS)
+    fine = [_targets(a, data[f"{a:g}"]["fine"]) for a in alphas]
+    base = [_targets(a, data[f"{a:g}"]["base"]) for a in alphas]
+    coef = {}
+    for q, models in la.BASES.items():
+        y = np.array([f[q] for f in fine])
+        dy = np.abs(y - np.array([b[q] for b in base]))
+        wgt = 1.0 / np.maximum(dy, 1e-9 * np.abs(y).max())
+        out = []
+        for names in models:
+            V = np.array([[la._basis(n, a) for n in names] for a in alphas])
+            c, *_ = np.linalg.lstsq(V[sel] * wgt[sel, None], y[sel] * wgt[sel], rcond=None)
+            out.append(tuple(float(v) for v in c))
+        coef[q] = tuple(out)
+    la.COEFFICIENTS = dict(coef, floor={})
+    floor = {}
+    for k in KEYS:
+        worst = 0.0
+        for a in alphas[sel]:
+            if not FLOOR_FROM <= a <= FULL_SOLVE_MAX:
+                continue
+            f, b = data[f"{a:g}"]["fine"][k], data[f"{a:g}"]["base"][k]
+            v = la.large_alpha_values(a)[k]
+            worst = max(worst, abs(v - f) / abs(f), abs(f - b) / abs(f))
+        floor[k] = float(f"{worst:.2g}")
+    coef["floor"] = floor
+    return coef
+
+
+def table(data):
+    print(f"{'alpha':>6} " + " ".join(f"{k:>26s}" for k in KEYS))
+    print(f"{'':6s} " + " ".join(f"{'full-asym  est(asym) est(full)':>26s}" for _ in KEYS))
+    for a_txt in sorted(data, key=float):
+        a = float(a_txt)
+        fine, base = data[a_txt]["fine"], data[a_txt]["base"]
+        r = la.solve_large_alpha(a)
+        cells = []
+        for k in KEYS:
+            v = getattr(r, k)
+            cells.append(f"{(fine[k] - v) / abs(v):+9.1e} {r.relative_error(k):8.1e} "
+                         f"{abs(fine[k] - base[k]) / abs(fine[k]):7.1e}")
+        tag = " (held out)" if a in HELD_OUT else ""
+        print(f"{a:6g} " + " ".join(f"{c:>26s}" for c in cells) + tag)
+
+
+def main(argv):
+    cmd = argv[1] if len(argv) > 1 else "fit"
+    if cmd == "collect":
+        collect()
+        return
+    data = json.loads((OUT / "data.json").read_text())
+    coef = fit(data)
+    print("COEFFICIENTS = {")
+    for q, v in coef.items():
+        print(f"    {q!r}: {v!r},")
+    print("}")
+    la.COEFFICIENTS = coef
+    print()
+    table(data)
+
+
+if __name__ == "__main__":
+    main(sys.argv)
