@@ -1,4 +1,6 @@
-"""First correction and impactor deceleration for the example experiment of docs/model.md part C.
+"""First correction and impactor deceleration for the example experiment.
+
+(``docs/model.md``, part C.)
 
 Run:  OPENBLAS_NUM_THREADS=1 python analysis/correction_example.py [--fd]
 

@@ -187,7 +187,8 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
             txt = ""
             if old is not None:
                 od = -math.log10(max(abs(old - mid), 1e-16) / abs(mid))
-                txt = f"; earlier layout {old:+.9f}: {od:.1f} digits (gained {min(dig, dflt) - od:+.1f})"
+                txt = (f"; earlier layout {old:+.9f}: {od:.1f} digits "
+                       f"(gained {min(dig, dflt) - od:+.1f})")
             print(f"   alpha={a:<5g} {k:10s} refined {mid:+.9f} +- {spread / 2:.1e} ({dig:.1f} "
                   f"digits); default set-up {dflt:.1f} digits{txt}", flush=True)
 

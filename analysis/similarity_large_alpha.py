@@ -4,11 +4,13 @@ Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is
 
     PYTHONPATH=. python analysis/similarity_large_alpha.py collect   # full solves, ~4 min
     PYTHONPATH=. python analysis/similarity_large_alpha.py fit       # constants and table
+    PYTHONPATH=. python analysis/similarity_large_alpha.py scan      # the full solve's range
 
-``collect`` solves the full problem (``solve_sphere``) at alpha = 20..400 (the fit set) and 150,
-250 (held out) with three set-ups, ``base`` (the default), ``fine`` (p = 20, ppw = 0.9, longer
-wave zone, layer and far zone: the refinement study of the tests) and ``coarser`` (the error
-estimate's), caching them in ``study_out/large_alpha/data.json``.
+``collect`` solves the full problem (``solve_sphere``) at alpha = 20..400 (the fit set), 150
+(not fitted, but in the error estimate's floor) and 170, 250 (held out) with three set-ups,
+``base`` (the default), ``fine`` (p = 20, ppw = 0.9, longer wave zone, layer and far zone: the
+refinement study of the tests) and ``coarser`` (the error estimate's), caching them in
+``study_out/large_alpha/data.json``.
 
 ``fit`` fits the correction models of ``coarsen/similarity/large_alpha.py`` (``BASES``: a
 primary and an alternative model per quantity) to the ``fine`` values on the fit set, weighted
@@ -16,6 +18,11 @@ by the data's own accuracy (``|fine - base|``), prints the ``COEFFICIENTS`` lite
 module holds, and the agreement table: for every alpha, the relative difference between the full
 solve and the asymptotics (with the module's constants), the asymptotics' own error estimate and
 the full solve's (``|fine - base|``).
+
+``scan`` runs ``solve(alpha, estimate_error=True)`` (what ``coarsen similarity`` does) on 48
+log-spaced alphas from 1e-3 to ``FULL_SOLVE_MAX`` and 12 from there to 1e6 and prints each
+one's largest relative error estimate over the core quantities, the quantity it belongs to,
+the method and the CPU time: the validation of ``FULL_SOLVE_MAX`` and of the hand-over.
 """
 
 from __future__ import annotations
@@ -33,7 +40,11 @@ from coarsen.similarity import large_alpha as la
 
 OUT = Path("study_out/large_alpha")
 FIT_ALPHAS = (20.0, 30.0, 50.0, 70.0, 100.0, 140.0, 200.0, 280.0, 400.0)
-HELD_OUT = (150.0, 250.0)
+#: not in the fit, but in the floor of the error estimate (at alpha = 150 both full set-ups sit
+#: 1.5e-7 off the smooth trend in xi_c, a resonance of the discrete problem nearby)
+EXTRA = (150.0,)
+#: neither in the fit nor in the floor: the test's comparison points
+HELD_OUT = (170.0, 250.0)
 SETUPS = {"base": Resolution(),
           "fine": Resolution(p=20, ppw=0.9, waves=55, sponge_waves=40, far=6.5),
           "coarser": Resolution().coarser()}
@@ -44,7 +55,7 @@ KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_nos
 FLOOR_FROM = 100.0
 
 
-def collect(alphas=FIT_ALPHAS + HELD_OUT):
+def collect(alphas=FIT_ALPHAS + EXTRA + HELD_OUT):
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / "data.json"
     data = json.loads(path.read_text()) if path.exists() else {}
@@ -85,7 +96,7 @@ def fit(data):
         wgt = 1.0 / np.maximum(dy, 1e-9 * np.abs(y).max())
         out = []
         for names in models:
-            V = np.array([[la._basis(n, a) for n in names] for a in alphas])
+            V = np.array([[la.basis(n, a) for n in names] for a in alphas])
             c, *_ = np.linalg.lstsq(V[sel] * wgt[sel, None], y[sel] * wgt[sel], rcond=None)
             out.append(tuple(float(v) for v in c))
         coef[q] = tuple(out)
@@ -93,7 +104,7 @@ def fit(data):
     floor = {}
     for k in KEYS:
         worst = 0.0
-        for a in alphas[sel]:
+        for a in alphas[sel | np.isin(alphas, EXTRA)]:
             if not FLOOR_FROM <= a <= FULL_SOLVE_MAX:
                 continue
             f, b = data[f"{a:g}"]["fine"][k], data[f"{a:g}"]["base"][k]
@@ -116,8 +127,29 @@ def table(data):
             v = getattr(r, k)
             cells.append(f"{(fine[k] - v) / abs(v):+9.1e} {r.relative_error(k):8.1e} "
                          f"{abs(fine[k] - base[k]) / abs(fine[k]):7.1e}")
-        tag = " (held out)" if a in HELD_OUT else ""
+        tag = " (held out)" if a in HELD_OUT else (" (not fitted)" if a in EXTRA else "")
         print(f"{a:6g} " + " ".join(f"{c:>26s}" for c in cells) + tag)
+
+
+def scan():
+    from coarsen.similarity import solve
+    from coarsen.similarity.result import FIT_KEYS, QUANTITY_KEYS
+
+    core = [k for k in QUANTITY_KEYS if k not in FIT_KEYS]
+    alphas = list(np.geomspace(1e-3, FULL_SOLVE_MAX, 48)) + list(np.geomspace(FULL_SOLVE_MAX,
+                                                                              1e6, 13)[1:])
+    worst = {}
+    for a in alphas:
+        t = time.process_time()
+        r = solve(float(a), estimate_error=True)
+        rel = {k: r.relative_error(k) for k in core}
+        k = max(rel, key=lambda q: rel[q])
+        worst.setdefault(r.method, []).append(rel[k])
+        print(f"alpha={a:10.4g} {r.method:11s} largest relative estimate {rel[k]:8.1e} ({k})  "
+              f"flagged {list(r.flagged)}  cpu {time.process_time() - t:5.1f}s", flush=True)
+    for m, v in worst.items():
+        print(f"{m}: largest relative error estimate of a core quantity {max(v):.1e} "
+              f"over {len(v)} alphas")
 
 
 def main(argv):
@@ -125,12 +157,15 @@ def main(argv):
     if cmd == "collect":
         collect()
         return
+    if cmd == "scan":
+        scan()
+        return
     data = json.loads((OUT / "data.json").read_text())
     coef = fit(data)
-    print("COEFFICIENTS = {")
-    for q, v in coef.items():
-        print(f"    {q!r}: {v!r},")
-    print("}")
+    import pprint
+
+    print("COEFFICIENTS = " + pprint.pformat(coef, width=96, sort_dicts=False).replace(
+        "\n", "\n" + " " * len("COEFFICIENTS = ")))
     la.COEFFICIENTS = coef
     print()
     table(data)

@@ -192,8 +192,11 @@ def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot
         times = [float(x) for x in times_ms.split(",") if x.strip()]
     except ValueError:
         raise ConfigError(f"--times-ms = {times_ms!r}: not a comma-separated list of numbers") from None
-    p = run_predict(R_f, h, R_s, V, times_ms=times, r_frac=r_frac, t0=t0, rho_s=rho_s, E=E,
-                    gamma=gamma)
+    from coarsen.similarity.blas import one_blas_thread
+
+    with one_blas_thread():  # the similarity solver's many small dense solves
+        p = run_predict(R_f, h, R_s, V, times_ms=times, r_frac=r_frac, t0=t0, rho_s=rho_s, E=E,
+                        gamma=gamma)
     if plot_dir:
         p.plot(plot_dir)
     click.echo(json.dumps(p.as_dict()) if as_json else str(p))

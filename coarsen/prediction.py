@@ -73,16 +73,24 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
     if not 0 < r_frac <= 1:
         raise ParameterError("r_frac", r_frac, "must be in (0, 1] (radius as a fraction of R_f)")
     sc = exp.scales()
-    if similarity is None:
-        from coarsen.similarity.solve import solve
+    from coarsen.similarity import SimilarityError
 
-        similarity = solve(sc.alpha)
-    sim = similarity
-    corr = None
-    if sc.alpha > 0:
-        from coarsen.similarity.summary import correction_summary
+    try:
+        if similarity is None:
+            from coarsen.similarity.solve import solve
 
-        corr = correction_summary(sc.alpha, exp.rho / exp.rho_s, sc.gravity, estimate_error=False)
+            similarity = solve(sc.alpha)
+        sim = similarity
+        corr = None
+        # the first correction needs the full solve's grid (alpha <= FULL_SOLVE_MAX); beyond,
+        # the similarity numbers come from the large-alpha asymptotics and it is left out
+        if sc.alpha > 0 and sim.method == "full":
+            from coarsen.similarity.summary import correction_summary
+
+            corr = correction_summary(sc.alpha, exp.rho / exp.rho_s, sc.gravity,
+                                      estimate_error=False)
+    except SimilarityError as exc:
+        raise ParameterError("alpha = R_s/l*", sc.alpha, str(exc)) from None
     t = sc.to_scaled_time(times_ms * 1e-3)
     tt = sc.seconds_to_wrinkle_time(times_ms * 1e-3)
     lim = sc.validity_limits(sim.xi_c if sim.xi_c > 0 else None)

@@ -1,4 +1,4 @@
-"""Axisymmetric transverse-wave similarity solver (docs/model.md part B).
+"""Axisymmetric transverse-wave similarity solver (``docs/model.md``, part B).
 
 ``solve(alpha)`` returns a :class:`SimilarityResult` (frozen) for a point impactor
 (``alpha = 0``) or a sphere of scaled radius ``alpha``: contact radius, wavefront, ``H'(xi_c)``,

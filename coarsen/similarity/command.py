@@ -91,7 +91,8 @@ def sweep_table(alphas=SWEEP_ALPHAS, res: Resolution = Resolution(), max_alpha: 
             d = r.summary()
             est = _relative_estimate(r)
             d["rel_error_estimate"] = est
-            d["status"] = "ok" if est < SWEEP_TOL else f"ok (error estimate {est:.1e} > {SWEEP_TOL:g})"
+            d["status"] = ("ok" if est < SWEEP_TOL
+                           else f"ok (error estimate {est:.1e} > {SWEEP_TOL:g})")
             rows.append(d)
             results.append(r)
         except SimilarityError as exc:
@@ -217,7 +218,8 @@ def _similarity(alpha_text, as_json, sweep, out):
         if v is None:
             click.echo(f"  {k:18s} -")
         else:
-            click.echo((f"  {k:18s} {v:.10g}" if isinstance(v, float) else f"  {k:18s} {v}") + mark)
+            txt = f"  {k:18s} {v:.10g}" if isinstance(v, float) else f"  {k:18s} {v}"
+            click.echo(txt + mark)
     for k, v in d.get("error_estimate", {}).items():
         if d.get(k) is None:
             continue

@@ -48,8 +48,7 @@ region and the wavefront, not the far field. The absorbing layer removes it befo
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field, asdict, replace
+from dataclasses import dataclass, field, asdict
 
 import numpy as np
 from scipy import linalg
@@ -63,6 +62,9 @@ from .unit import sponge_ramp
 
 __all__ = [
     "CHECK_RESOLUTION",
+    "FINE_ABOVE",
+    "check_resolution",
+    "correction_resolution",
     "CorrectionResult",
     "correction_fields",
     "forcing",
@@ -71,10 +73,28 @@ __all__ = [
     "wavefront",
 ]
 
-#: finer and longer set-up for the convergence check: more nodes per panel and per wavelength,
-#: three more geometric levels toward the contact point (the forcing is log-singular there),
-#: a longer wave zone, layer and far zone
+#: finer and longer set-up for the convergence check at alpha <= 2: more nodes per panel and per
+#: wavelength, three more geometric levels toward the contact point (the forcing is log-singular
+#: there), a longer wave zone, layer and far zone
 CHECK_RESOLUTION = Resolution(p=20, ppw=0.9, grade=13, waves=55.0, sponge_waves=40.0, far=6.5)
+#: above this alpha the correction needs more resolution in the wave zone than the leading order
+#: (its forcing holds products of the waves, at twice their wavenumber): p = 16, 0.8 panels per
+#: wavelength leave 1e-4 (alpha = 4) to 7e-4 (alpha = 10) where p = 20, 1.2 leave <= 3e-5
+FINE_ABOVE = 2.0
+
+
+def correction_resolution(alpha: float) -> Resolution:
+    """The set-up :func:`~.summary.correction_summary` uses: the leading order's default up to
+    :data:`FINE_ABOVE`, ``p = 20`` and 1.2 panels per wavelength above."""
+    return Resolution() if alpha <= FINE_ABOVE else Resolution(p=20, ppw=1.2)
+
+
+def check_resolution(alpha: float) -> Resolution:
+    """A finer, more graded and longer set-up than :func:`correction_resolution` for the
+    convergence check."""
+    if alpha <= FINE_ABOVE:
+        return CHECK_RESOLUTION
+    return Resolution(p=24, ppw=1.4, grade=12, waves=55.0, sponge_waves=40.0, far=6.5)
 
 
 @dataclass

@@ -38,8 +38,8 @@ from dataclasses import dataclass, asdict
 import numpy as np
 
 from .errors import SimilarityError
-from .layout import Resolution
-from .leading import LeadingFields, disc_grid, leading_fields, neumann_to_dirichlet
+from .layout import Resolution, disc_grid
+from .leading import LeadingFields, leading_fields, neumann_to_dirichlet
 
 __all__ = [
     "DecelerationResult",

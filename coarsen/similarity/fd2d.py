@@ -1,4 +1,6 @@
-"""Finite-difference cross-check of the point-impactor similarity solution (docs/model.md part B).
+"""Finite-difference cross-check of the point-impactor similarity solution.
+
+(``docs/model.md``, part B.)
 
 What: (B1)-(B4) for the point impactor solved directly on a 2-D stretched grid in
 ``(xi, zeta)`` with second-order finite differences, one sparse LU solve. This is the source's

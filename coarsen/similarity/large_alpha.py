@@ -39,12 +39,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .errors import SimilarityError, check_alpha
 from .result import SimilarityResult
 
-__all__ = ["ALPHA_MAX", "BASES", "COEFFICIENTS", "check_range", "large_alpha_values",
+__all__ = ["ALPHA_MAX", "BASES", "basis", "COEFFICIENTS", "check_range", "large_alpha_values",
            "solve_large_alpha", "wagner_contact_constant"]
 
 #: largest alpha answered (the asymptotic forms hold for any larger alpha; this bound keeps
@@ -68,7 +66,8 @@ def wagner_contact_constant() -> float:
     return math.sqrt(3.0)
 
 
-def _basis(name: str, a: float) -> float:
+def basis(name: str, a: float) -> float:
+    """Value at ``a`` of the basis function ``name`` of :data:`BASES` (``ln`` = natural log)."""
     la = math.log(a)
     return {"1": 1.0, "1/a": 1 / a, "1/a2": a ** -2, "1/a3": a ** -3, "ln/a": la / a,
             "ln/a2": la / a ** 2, "ln": la}[name]
@@ -110,7 +109,7 @@ def check_range(alpha: float) -> None:
 
 
 def _model(q: str, which: int, a: float) -> float:
-    return sum(c * _basis(b, a) for b, c in zip(BASES[q][which], COEFFICIENTS[q][which]))
+    return sum(c * basis(b, a) for b, c in zip(BASES[q][which], COEFFICIENTS[q][which]))
 
 
 def large_alpha_values(alpha: float, which: int = 0) -> dict:

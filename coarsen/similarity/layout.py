@@ -24,7 +24,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["Resolution", "count_panels", "make_breaks"]
+from .surface import PanelGrid
+
+__all__ = ["Resolution", "count_panels", "disc_grid", "make_breaks"]
 
 
 @dataclass(frozen=True)
@@ -152,3 +154,10 @@ def make_breaks(xc: float, npan: int, res: Resolution):
     if 0 < j < len(reg) - 1:
         reg[j] = xs
     return np.concatenate([[xc], geo, reg]), xs, L
+
+
+def disc_grid(xc: float, p: int, grade: int) -> PanelGrid:
+    """Panels on the contact disc ``(0, xc)``: ``grade`` geometric levels toward ``xc``, ``p``
+    nodes each."""
+    db = xc - xc * 2.0 ** (-np.arange(0, grade + 1, dtype=float))
+    return PanelGrid(np.concatenate([db, [xc]]), p)

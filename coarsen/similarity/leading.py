@@ -20,19 +20,14 @@ from functools import cached_property
 import numpy as np
 
 from .errors import check_alpha
-from .layout import Resolution
+from .layout import Resolution, disc_grid
 from .result import SimilarityResult
 from .solve import problem_of, solve
 from .surface import PanelGrid, disc_potential, panel_matrices, potential_matrix, tail_potential
 from .unit import ContactProblem
 
-__all__ = ["LeadingFields", "disc_grid", "leading_fields", "neumann_to_dirichlet"]
-
-
-def disc_grid(xc: float, p: int, grade: int) -> PanelGrid:
-    """Panels on the contact disc ``(0, xc)``: ``grade`` geometric levels toward ``xc``."""
-    db = xc - xc * 2.0 ** (-np.arange(0, grade + 1, dtype=float))
-    return PanelGrid(np.concatenate([db, [xc]]), p)
+__all__ = ["LeadingFields", "contact_panel", "kink_term", "leading_fields", "neumann_to_dirichlet",
+           "panel_diff"]
 
 
 def neumann_to_dirichlet(grid: PanelGrid, g_out, targets, xc: float, disc_g, dgrid: PanelGrid,

@@ -40,7 +40,7 @@ FIT_KEYS = ("tail_A5", "osc_amplitude", "osc_exponent")
 
 @dataclass(frozen=True, eq=False)
 class SimilarityResult:
-    """Outputs of one similarity solve (MODEL.md part B), in similarity variables.
+    """Outputs of one similarity solve (``docs/model.md``, part B), in similarity variables.
 
     ``xi = r / t^(1/2)``, sheet height ``w = t H(xi)``; lengths in units of ``l*``, times in
     ``l*/V``. The scalar fields are the JSON object of ``coarsen similarity --json``

@@ -1,4 +1,4 @@
-"""Similarity solution of the axisymmetric transverse wave (MODEL.md part B, (B1)-(B4)).
+"""Similarity solution of the axisymmetric transverse wave (``docs/model.md``, part B).
 
 What: ``solve(alpha)`` gives the sheet shape ``H(xi)``, the contact radius ``xi_c``, the
 wavefront ``xi_m``, ``H'(xi_c)``, the edge-retraction prefactors ``R_wrap`` and ``R_noslip``,

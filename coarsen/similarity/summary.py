@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
-from .correction import CHECK_RESOLUTION, correction_fields
+from .correction import check_resolution, correction_fields, correction_resolution
 from .deceleration import bracket_routes, deceleration_time
 from .errors import SimilarityError, check_alpha
 from .layout import Resolution
@@ -29,7 +29,7 @@ def _digits(a, b):
 
 
 def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
-                       res: Resolution = Resolution(), estimate_error: bool = True) -> dict:
+                       res: Resolution = None, estimate_error: bool = True) -> dict:
     """First correction and impactor deceleration as a JSON-ready dict (scaled units).
 
     Parameters
@@ -41,10 +41,10 @@ def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
         Liquid over sphere density.
     gravity : float
         ``g l* / V^2`` (``coarsen.physical.Scales.gravity``).
-    res : Resolution
-        Discretisation.
+    res : Resolution, optional
+        Discretisation (default :func:`~.correction.correction_resolution`).
     estimate_error : bool
-        Repeat on :data:`~.correction.CHECK_RESOLUTION` (more nodes per panel and per
+        Repeat on :func:`~.correction.check_resolution` (more nodes per panel and per
         wavelength, deeper contact grading, longer wave zone and far zone) and report the
         differences and the number of agreeing digits.
 
@@ -66,6 +66,9 @@ def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
         raise SimilarityError(f"rho/rho_s must be > 0, got {rho_over_rho_s!r}")
     if not (gravity >= 0 and math.isfinite(gravity)):
         raise SimilarityError(f"gravity g l*/V^2 must be >= 0, got {gravity!r}")
+
+    res = correction_resolution(alpha) if res is None else res
+    check = check_resolution(alpha)
 
     def one(r):
         lf, c = correction_fields(alpha, r)
@@ -95,8 +98,8 @@ def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
         "convergence": None,
     }
     if estimate_error:
-        c2, routes2 = one(CHECK_RESOLUTION)
-        conv = {"check_resolution": asdict(CHECK_RESOLUTION),
+        c2, routes2 = one(check)
+        conv = {"check_resolution": asdict(check),
                 "xi_m1": abs(c.xi_m1 - c2.xi_m1), "xi_m1_digits": _digits(c.xi_m1, c2.xi_m1)}
         if alpha > 0:
             conv.update({"xi_c1": abs(c.xi_c1 - c2.xi_c1),

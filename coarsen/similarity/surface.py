@@ -1,4 +1,6 @@
-"""Surface operators for the half-space Laplace problem of the transverse wave (docs/model.md part B).
+"""Surface operators for the half-space Laplace problem of the transverse wave.
+
+(``docs/model.md``, part B.)
 
 What: discretisations, on a line of composite Gauss-Legendre panels, of
 

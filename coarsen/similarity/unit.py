@@ -33,23 +33,16 @@ from __future__ import annotations
 import numpy as np
 from scipy import linalg
 
-from .layout import Resolution, make_breaks
+from .layout import Resolution, disc_grid, make_breaks
 from .surface import PanelGrid, disc_potential, panel_matrices, potential_matrix, tail_potential
 
-__all__ = ["ContactProblem", "UnitKernels", "unit_for", "disc_nodes", "sponge_ramp"]
+__all__ = ["ContactProblem", "UnitKernels", "sponge_ramp", "unit_for"]
 
 
 def sponge_ramp(x, xs: float, W: float):
     """The layer's smooth ramp, 0 before ``xs`` and 1 beyond ``xs + W`` (C^2 quintic)."""
     r = np.clip((np.asarray(x, dtype=float) - xs) / W, 0.0, 1.0)
     return r ** 3 * (10 - 15 * r + 6 * r * r)
-
-
-def disc_nodes(c: float, res: Resolution) -> PanelGrid:
-    """Panels on the contact disc ``(0, c)``, graded geometrically toward ``c`` (``res.grade``
-    levels), ``res.p`` nodes each."""
-    db = c - c * 2.0 ** (-np.arange(0, res.grade + 1, dtype=float))
-    return PanelGrid(np.concatenate([db, [c]]), res.p)
 
 
 def _pop(F, grid):
@@ -104,7 +97,7 @@ class UnitKernels:
         # disc contributions to the moment int f rho (rho < xi_c)
         self.disc = None
         if cu > 0:
-            dg = disc_nodes(cu, res)
+            dg = disc_grid(cu, res.p, res.grade)
             y, wy = dg.nodes, dg.weights
             Md = potential_matrix(grid, y)
             Fsd = g_from_s(Md)
