@@ -115,6 +115,25 @@ def fit(data):
     return coef
 
 
+def format_coefficients(coef) -> str:
+    """The ``COEFFICIENTS`` literal of ``large_alpha.py`` (10 significant digits)."""
+    g = lambda v: f"{v:.10g}"  # noqa: E731
+    lines = ["COEFFICIENTS = {"]
+    for q, models in coef.items():
+        if q == "floor":
+            continue
+        lines.append(f"    {q!r}: (")
+        for m in models:
+            lines.append("        (" + ", ".join(g(v) for v in m) + ("," if len(m) == 1 else "")
+                         + "),")
+        lines.append("    ),")
+    lines.append('    "floor": {' + ", ".join(f"{k!r}: {v:.2g}" for k, v in coef["floor"].items())
+                 + "},")
+    out = "\n".join(lines + ["}"])
+    # wrap the floor line
+    return out.replace(", 'retraction_wrap'", ",\n              'retraction_wrap'")
+
+
 def table(data):
     print(f"{'alpha':>6} " + " ".join(f"{k:>26s}" for k in KEYS))
     print(f"{'':6s} " + " ".join(f"{'full-asym  est(asym) est(full)':>26s}" for _ in KEYS))
@@ -162,10 +181,7 @@ def main(argv):
         return
     data = json.loads((OUT / "data.json").read_text())
     coef = fit(data)
-    import pprint
-
-    print("COEFFICIENTS = " + pprint.pformat(coef, width=96, sort_dicts=False).replace(
-        "\n", "\n" + " " * len("COEFFICIENTS = ")))
+    print(format_coefficients(coef))
     la.COEFFICIENTS = coef
     print()
     table(data)
