@@ -152,9 +152,9 @@ def table(data):
 
 def scan():
     from coarsen.similarity import solve
-    from coarsen.similarity.result import FIT_KEYS, QUANTITY_KEYS
+    from coarsen.similarity.result import FAR_FIELD_KEYS, QUANTITY_KEYS
 
-    core = [k for k in QUANTITY_KEYS if k not in FIT_KEYS]
+    core = [k for k in QUANTITY_KEYS if k not in FAR_FIELD_KEYS]
     alphas = list(np.geomspace(1e-3, FULL_SOLVE_MAX, 48)) + list(np.geomspace(FULL_SOLVE_MAX,
                                                                               1e6, 13)[1:])
     worst = {}
@@ -163,12 +163,14 @@ def scan():
         r = solve(float(a), estimate_error=True)
         rel = {k: r.relative_error(k) for k in core}
         k = max(rel, key=lambda q: rel[q])
-        worst.setdefault(r.method, []).append(rel[k])
-        print(f"alpha={a:10.4g} {r.method:11s} largest relative estimate {rel[k]:8.1e} ({k})  "
-              f"flagged {list(r.flagged)}  cpu {time.process_time() - t:5.1f}s", flush=True)
+        a3 = r.relative_error("tail_A3")
+        worst.setdefault(r.method, []).append((rel[k], a3))
+        print(f"alpha={a:10.4g} {r.method:11s} largest relative estimate {rel[k]:8.1e} ({k}), "
+              f"A3 {a3:8.1e}, flagged {list(r.flagged)}  cpu {time.process_time() - t:5.1f}s",
+              flush=True)
     for m, v in worst.items():
-        print(f"{m}: largest relative error estimate of a core quantity {max(v):.1e} "
-              f"over {len(v)} alphas")
+        print(f"{m}: over {len(v)} alphas the largest relative error estimate of a core quantity "
+              f"is {max(x for x, _ in v):.1e}, of A3 {max(y for _, y in v):.1e}")
 
 
 def main(argv):

@@ -23,9 +23,10 @@ from coarsen.similarity.large_alpha import (
     RHO_WAGNER,
     solve_large_alpha,
 )
-from coarsen.similarity.result import FIT_KEYS, QUANTITY_KEYS
+from coarsen.similarity.result import FAR_FIELD_KEYS, QUANTITY_KEYS
 
-CORE = tuple(k for k in QUANTITY_KEYS if k not in FIT_KEYS)
+CORE = tuple(k for k in QUANTITY_KEYS if k not in FAR_FIELD_KEYS)
+REPORTED = CORE + ("tail_A3",)  # what the asymptotics give
 
 
 def _cli(alpha_text):
@@ -45,7 +46,7 @@ def test_extreme_alpha_answer_or_refusal_within_10s(alpha):
         assert p.returncode == 0, p.stderr
         d = json.loads(p.stdout)
         assert d["method"] == "large_alpha" and d["alpha"] == float(alpha)
-        for k in CORE:  # every reported quantity meets the error bar
+        for k in REPORTED:  # every reported quantity meets the error bar
             assert d[k] is not None and d["error_estimate"][k] < FLAG_TOLERANCE * abs(d[k]), k
         assert d["flagged"] == []
     else:
@@ -69,7 +70,7 @@ def both():
             for a in (170.0, 250.0)}
 
 
-@pytest.mark.parametrize("key", CORE)
+@pytest.mark.parametrize("key", REPORTED)
 def test_asymptotics_agree_with_the_full_solve(both, key):
     for a, (full, asym) in both.items():
         v, w = getattr(full, key), getattr(asym, key)

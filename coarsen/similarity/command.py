@@ -12,7 +12,7 @@ with one BLAS thread):
 
 * exit 0: numbers; every quantity whose relative error estimate exceeds
   :data:`~.result.FLAG_TOLERANCE` is marked (``*`` in the text, ``"flagged"`` in JSON), and
-  only the far-field fits (:data:`~.result.FIT_KEYS`) can be;
+  only the far-field coefficients (:data:`~.result.FAR_FIELD_KEYS`) can be;
 * exit 2: bad input (not a number, NaN, inf, negative) or alpha beyond the validated range,
   refused before any work;
 * exit 3: a numerical failure (failed root search, or an error estimate of a core quantity
@@ -35,7 +35,7 @@ from .blas import one_blas_thread
 from .errors import SimilarityError, check_alpha
 from .large_alpha import check_range
 from .layout import Resolution
-from .result import FIT_KEYS, FLAG_TOLERANCE
+from .result import FAR_FIELD_KEYS, FLAG_TOLERANCE
 from .solve import solve
 
 SWEEP_ALPHAS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
@@ -151,7 +151,7 @@ def answer_or_refusal(alpha_text: str):
         return None, (3, str(exc))
     except MemoryError:
         return None, (3, f"out of memory at alpha = {alpha:g}")
-    bad = [k for k in (r.flagged or ()) if k not in FIT_KEYS]
+    bad = [k for k in (r.flagged or ()) if k not in FAR_FIELD_KEYS]
     if bad:
         k = bad[0]
         return None, (3, f"at alpha = {alpha:g} the error estimate of {k} is "
@@ -227,4 +227,4 @@ def _similarity(alpha_text, as_json, sweep, out):
         click.echo(f"  err({k}) {'':{max(0, 12 - len(k))}s}{txt}" + (" *" if k in flagged else ""))
     if flagged:
         click.echo(f"* relative error estimate above {FLAG_TOLERANCE:g} (or unknown): a far-field "
-                   f"fit, not a converged number")
+                   f"coefficient, not a converged number")

@@ -24,7 +24,7 @@ from .errors import SimilarityError
 from .farfield import envelope_fit, retraction
 from .surface import PanelGrid, panel_matrices
 
-__all__ = ["FIT_KEYS", "FLAG_TOLERANCE", "QUANTITY_KEYS", "SimilarityResult", "build_result",
+__all__ = ["FAR_FIELD_KEYS", "FLAG_TOLERANCE", "QUANTITY_KEYS", "SimilarityResult", "build_result",
            "first_minimum"]
 
 #: a reported quantity whose relative error estimate exceeds this is flagged
@@ -32,10 +32,11 @@ FLAG_TOLERANCE = 1e-4
 #: the quantities of a result that carry an error estimate
 QUANTITY_KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip",
                  "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent")
-#: of those, the far-field fits: effective coefficients of a truncated expansion (``A5``: the
-#: next term changes it by ~(xi_c/L)^2 ~ 1e-2) and of the WKB envelope; reported with their
-#: estimates and usually flagged, never used downstream
-FIT_KEYS = ("tail_A5", "osc_amplitude", "osc_exponent")
+#: of those, the far-field coefficients: ``A3`` (good to 1e-5..8e-5 over alpha = 0..200) and the
+#: fits, effective coefficients of a truncated expansion (``A5``: the next term changes it by
+#: ~(xi_c/L)^2 ~ 1e-2) and of the WKB envelope; reported with their estimates and flagged when
+#: these exceed :data:`FLAG_TOLERANCE`, never a reason to refuse an answer
+FAR_FIELD_KEYS = ("tail_A3", "tail_A5", "osc_amplitude", "osc_exponent")
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +63,7 @@ class SimilarityResult:
         Edge-retraction prefactors ``R`` with ``-u_r(inf) = R t^(3/2)``: the sheet wraps the
         sphere (``xi_c^3/(6 alpha^2) + (1/2) int H'^2``) or does not slip on it.
     tail_A3, tail_A5 : float or None
-        Far-field smooth tail ``H ~ A3 xi^-3 + A5 xi^-5`` (``A5`` is a fit, see :data:`FIT_KEYS`).
+        Far-field smooth tail ``H ~ A3 xi^-3 + A5 xi^-5`` (see :data:`FAR_FIELD_KEYS`).
     osc_amplitude, osc_exponent : float or None
         Fit of the wave envelope ``|H - tail| ~ C xi^-beta`` (WKB: ``beta = 6.5``).
     L : float or None
