@@ -45,8 +45,10 @@ __all__ = [
     "with_error_estimate",
 ]
 
-#: largest alpha of the full solve in :func:`solve` (validated: every relative error estimate
-#: of the core quantities below 1e-5 on a scan of alpha; beyond, :mod:`.large_alpha`)
+#: largest alpha of the full solve in :func:`solve`. Validated by
+#: ``analysis/similarity_large_alpha.py scan`` (48 alphas, 1e-3..200): every relative error
+#: estimate of the core quantities <= 2.5e-5 (of A3 <= 8.4e-5); beyond, :mod:`.large_alpha`
+#: (which agrees with the full solve to within both error estimates from alpha = 20 to 400)
 FULL_SOLVE_MAX = 200.0
 
 
