@@ -169,7 +169,7 @@ def answer_or_refusal(alpha_text: str):
 @click.option("--out", default="similarity_out", show_default=True, type=click.Path(),
               help="Directory for the sweep PNG/CSV.")
 def similarity(alpha_text, as_json, sweep, out):
-    """Early-time transverse-wave similarity solution (alpha = R_s/l*).
+    """Early-time transverse-wave similarity solution (docs/model.md part B; alpha = R_s/l*).
 
     Every quantity comes with its error estimate (full solve: the difference against a coarser,
     shorter set-up; large alpha: the remainder of the asymptotic expansion); those above 1e-4
