@@ -1,0 +1,333 @@
+"""Asymptotic theory of the late-time drift (the derivation is in ``docs/drift_theory.md``).
+
+What. The universal functions of one mode under a self-similar multiplier P = -p t^(-4/5)
+(p constant), and the late-time law they give with the length constraint (A2) at n = 0:
+
+* ``growth(p)``: the largest amplification ln max |a_k / a_k(0)| of a mode started at rest, and
+  where (kappa = k t^(2/5)) it is reached. In the similarity variables s = ln t, kappa the mode
+  equation is k-free, y'' - y' = (p kappa^3 - kappa^5) y, so both are functions of p alone.
+  WKB: Gamma(p) = C1 p^(5/4) + C2 ln p + C3 + o(1), with C1 = (5/4) B(3/4, 3/2) exact, C2 = 5/8.
+* ``peak_kappa(p)``: the Airy (turning-point) estimate of where the amplification peaks,
+  kappa_pk = sqrt(p) exp(AIRY p^(-5/6)), AIRY = (2/5) |a'_1| (4/5)^(-1/3): k* is the mode that
+  has just passed k^2 = -P, a little beyond it.
+* ``finite_part_mu(p)``: the amplitude exponent mu of the similarity solution of the second
+  kind, a_k = t^mu F(kappa): the constraint's divergent part is the inert bath of modes that have
+  grown and been left behind; what must vanish is the finite part of int kappa^(2 - 5 mu)
+  Phi_p^2 d kappa. Its root tends to 2/5 (not the naive 3/5): the dominant amplitude grows like
+  t^(2/5) and the share of (A2) held near k* falls like t^(-2/5).
+* ``law_p(t, c)``, ``law_kappa(t, c)``: the late-time law for a flat (frozen) initial spectrum:
+  the dominant mode must be amplified from its frozen level a0 by Gamma(p) = (2/5) ln t + const,
+  so p solves C1 p^(5/4) + C2 ln p = (2/5) (ln t + c) and k* t^(2/5) = peak_kappa(p). As
+  t -> oo: k* t^(2/5) ~ (ln t)^(2/5), -P t^(4/5) ~ (ln t)^(4/5). The one constant c carries the
+  memory of the start (ln a0 and the early transient).
+
+Why here. The drift study (``coarsen.drift``, ``analysis/drift_theory.py``) fits these laws
+and tests every prediction against the runs; the tests check the functions against direct
+integration of the mode equation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import integrate, optimize, special
+
+C1 = 1.25 * float(special.beta(0.75, 1.5))
+"""WKB amplification exponent: (5/2) int_0^1 u^(1/2) (1 - u^2)^(1/2) du p^(5/4) = C1 p^(5/4)."""
+
+AIRY_ZERO = 1.0187929716474710  # |a'_1|, the first zero of Ai'
+AIRY = 0.4 * AIRY_ZERO * 0.8 ** (-1.0 / 3.0)
+"""Turning-point shift: ln(kappa_pk / sqrt p) = AIRY p^(-5/6) (= 0.43898...)."""
+
+C2 = 0.625
+"""Coefficient of ln p in Gamma(p): 5/8 (fitted to ``growth`` on p = 20 ... 500 with the two
+terms below: 0.62510; tests/test_theory.py)."""
+
+C3, C4, C5 = 1.06879, 0.21988, 0.0832
+"""Gamma(p) = C1 p^(5/4) + C2 ln p + C3 + C4 p^(-5/6) + C5 p^(-5/3) + ...: C3..C5 fitted with
+C2 = 5/8 to ``growth`` on p = 20 ... 500 (largest residual 2.6e-5; with C2 free the fit gives
+C2 = 0.62510)."""
+
+
+def _rhs_riccati(p):
+    def f(s, u):
+        k = math.exp(0.4 * s)
+        return [p * k ** 3 - k ** 5 + u[0] - u[0] * u[0], u[0]]
+    return f
+
+
+def growth(p: float, kappa0: float = 1e-3) -> tuple[float, float]:
+    """(Gamma, kappa_pk): ln max |y| of the mode started at rest (y -> 1 as kappa -> 0) under
+    P = -p t^(-4/5), and the kappa where it is reached (the first maximum, past the turning
+    point kappa^2 = p). Integrated as the Riccati equation u = y'/y (no overflow at large p)
+    from the frozen series y = 1 + (25/6) p kappa^3 at kappa0, to the first zero of u."""
+    if not p > 0:
+        raise ValueError(f"p = {p!r} must be > 0")
+    s0 = 2.5 * math.log(kappa0 / math.sqrt(p))
+    k0 = math.exp(0.4 * s0)
+    y0 = 1.0 + 25.0 / 6.0 * p * k0 ** 3
+    u0 = 5.0 * p * k0 ** 3 / y0
+    s_turn = 2.5 * math.log(math.sqrt(p))
+
+    def past_peak(s, u):
+        return u[0] if s > s_turn else 1.0
+    past_peak.terminal = True
+    past_peak.direction = -1
+    sol = integrate.solve_ivp(_rhs_riccati(p), (s0, s_turn + 5.0), [u0, math.log(y0)],
+                              method="DOP853", rtol=1e-11, atol=1e-12, events=past_peak)
+    if not sol.t_events[0].size:
+        raise RuntimeError(f"no amplitude maximum found for p = {p}")
+    s_pk = float(sol.t_events[0][0])
+    return float(sol.y_events[0][0][1]), math.exp(0.4 * s_pk)
+
+
+def log_amplitude(kappa: float, p: float, eps: float = 0.0, kappa0: float = 1e-3) -> float:
+    """ln |a_k / a_k(0)| at the observation time (s = ln t = 0) of the mode whose kappa there
+    is ``kappa``, started at rest long before, under the drifting multiplier
+    -P t^(4/5) = p + eps s (eps = dp / d ln t; eps = 0 is the frozen-p problem). Riccati
+    equation for the growth up to kappa^2 = 0.8 p, then the linear equation (the mode may
+    oscillate through zero after its turning point)."""
+    s0 = 2.5 * math.log(kappa0 * math.sqrt(p) / kappa)
+
+    def pp(s):
+        return p + eps * s
+
+    def riccati(s, u):
+        k = kappa * math.exp(0.4 * s)
+        return [pp(s) * k ** 3 - k ** 5 + u[0] - u[0] * u[0], u[0]]
+
+    k0 = kappa * math.exp(0.4 * s0)
+    y0 = 1.0 + 25.0 / 6.0 * pp(s0) * k0 ** 3
+    u0 = 5.0 * pp(s0) * k0 ** 3 / y0
+    sc = min(0.0, 2.5 * math.log(math.sqrt(0.8 * p) / kappa))
+    sol = integrate.solve_ivp(riccati, (s0, sc), [u0, math.log(y0)], method="DOP853",
+                              rtol=1e-11, atol=1e-12)
+    u_c, lg = float(sol.y[0, -1]), float(sol.y[1, -1])
+    if sc >= 0.0:
+        return lg
+
+    def linear(s, w):
+        k = kappa * math.exp(0.4 * s)
+        return [w[1], w[1] + (pp(s) * k ** 3 - k ** 5) * w[0]]
+    sol = integrate.solve_ivp(linear, (sc, 0.0), [1.0, u_c], method="DOP853", rtol=1e-11,
+                              atol=1e-12)
+    return lg + math.log(abs(float(sol.y[0, -1])))
+
+
+def spatial_peak(p: float, eps: float = 0.0) -> tuple[float, float]:
+    """(ln max_k |a_k / a_k(0)|, kappa at the maximum) over the modes at one time: the first
+    maximum of the spectrum past the turning point, what k* = argmax |a_k| picks."""
+    r = math.sqrt(p)
+    ks = r * np.linspace(0.95, 1.4, 46)
+    v = np.array([log_amplitude(k, p, eps) for k in ks])
+    i = int(np.argmax(v))
+    res = optimize.minimize_scalar(lambda k: -log_amplitude(k, p, eps),
+                                   bracket=(ks[max(i - 1, 0)], ks[i], ks[min(i + 1, ks.size - 1)]),
+                                   tol=1e-10)
+    return float(-res.fun), float(res.x)
+
+
+def history(p: float, d: float = 0.01) -> tuple[float, float, float, float]:
+    """(Gamma, kappa_pk, T, K1) at p: the frozen-p peak and its first-order response to a drift
+    eps = dp/d ln t: Gamma_eff = Gamma - T eps, kappa_eff = kappa_pk (1 + K1 eps). T is the lag
+    (in e-folds of t) with which the peak mode's amplification follows p."""
+    G0, k0 = spatial_peak(p, 0.0)
+    Gp, kp = spatial_peak(p, d)
+    Gm, km = spatial_peak(p, -d)
+    return G0, k0, -(Gp - Gm) / (2 * d), (kp - km) / (2 * d) / k0
+
+
+def growth_wkb(p):
+    """Gamma(p) from its large-p expansion C1 p^(5/4) + C2 ln p + C3 + C4 p^(-5/6) + C5 p^(-5/3)."""
+    p = np.asarray(p, float)
+    return C1 * p ** 1.25 + C2 * np.log(p) + C3 + C4 * p ** (-5.0 / 6.0) + C5 * p ** (-5.0 / 3.0)
+
+
+def peak_kappa(p):
+    """Airy estimate of the kappa of the amplitude peak: sqrt(p) exp(AIRY p^(-5/6))."""
+    p = np.asarray(p, float)
+    return np.sqrt(p) * np.exp(AIRY * p ** (-5.0 / 6.0))
+
+
+def mode_profile(p: float, kappa_max: float, n: int = 400_001):
+    """(kappa, Phi, dPhi/ds) of the mode started at rest, on points uniform in kappa^(5/2) (the
+    phase of the oscillations beyond the turning point) up to kappa_max."""
+    s0, s1 = 2.5 * math.log(1e-4), 2.5 * math.log(kappa_max)
+
+    def f(s, u):
+        k = math.exp(0.4 * s)
+        return [u[1], u[1] + (p * k ** 3 - k ** 5) * u[0]]
+    sol = integrate.solve_ivp(f, (s0, s1), [1.0, 0.0], rtol=1e-10, atol=1e-12, method="DOP853",
+                              dense_output=True)
+    th = np.linspace(0.0, kappa_max ** 2.5, n)[1:]
+    kap = np.concatenate((np.geomspace(1e-4, th[0] ** 0.4, 400)[:-1], th ** 0.4))
+    y, dy = sol.sol(2.5 * np.log(kap))
+    return kap, y, dy
+
+
+def bath_amplitude2(kap, y, dy, p):
+    """A^2 of the oscillations beyond the turning point, <Phi^2> = (A^2/2) (1 - p/kappa^2)^(-1/2),
+    from the adiabatic invariant of y'' - y' + Omega^2 y = 0 (median over kappa > 3 sqrt p)."""
+    m = kap > 3.0 * math.sqrt(p)
+    k = kap[m]
+    om = np.sqrt(k ** 5 - p * k ** 3)
+    z, zp = y[m] * k ** -1.25, (dy[m] - 0.5 * y[m]) * k ** -1.25
+    J = (zp * zp + om * om * z * z) / om
+    return float(np.median(k ** 2.5 * J / om * np.sqrt(1.0 - p / k ** 2)))
+
+
+def finite_part(mu, kap, y, A2, p):
+    """Finite part of int_0^oo kappa^(2 - 5 mu) Phi^2 d kappa: the integral to kappa minus the
+    antiderivative of the bath's mean tail (A^2/2) kappa^(2-5mu) (1 + p / (2 kappa^2)),
+    averaged over the outer 40% (the oscillating remainder decays like kappa^(1/2 - 5 mu))."""
+    g = kap ** (2.0 - 5.0 * mu) * y * y
+    I = np.concatenate(([0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(kap))))
+    tail = 0.5 * A2 * (kap ** (3 - 5 * mu) / (3 - 5 * mu) + 0.5 * p * kap ** (1 - 5 * mu) / (1 - 5 * mu))
+    m = kap > 0.6 * kap[-1]
+    return float(np.mean((I - tail)[m]))
+
+
+def finite_part_mu(p: float, kappa_factor: float = 12.0, n: int = 400_001) -> float:
+    """The exponent mu of a_k = t^mu F(kappa) for which the constraint's finite part vanishes
+    (the similarity solution of the second kind at this p; see the module docstring)."""
+    kap, y, dy = mode_profile(p, kappa_factor * math.sqrt(p), n)
+    A2 = bath_amplitude2(kap, y, dy, p)
+    return float(optimize.brentq(lambda m: finite_part(m, kap, y, A2, p), 0.3, 0.55, xtol=1e-8))
+
+
+def tabulate(ps) -> list[tuple[float, float, float, float, float]]:
+    """Rows (p, Gamma, kappa_pk, T, K1) of ``history`` (the table ``_TABLE`` was made with
+    ``tabulate(np.geomspace(1.5, 128, 23))``; ~3 min)."""
+    return [(float(p), *history(float(p))) for p in ps]
+
+
+class _History:
+    """Cubic splines in ln p through ``_TABLE``: Gamma - C1 p^(5/4), kappa_pk / sqrt(p), T, K1."""
+
+    def __init__(self, table):
+        from scipy.interpolate import CubicSpline
+
+        tab = np.asarray(table, float)
+        p = tab[:, 0]
+        self.lo, self.hi = float(p[0]), float(p[-1])
+        x = np.log(p)
+        self.g = CubicSpline(x, tab[:, 1] - C1 * p ** 1.25)
+        self.r = CubicSpline(x, tab[:, 2] / np.sqrt(p))
+        self.T = CubicSpline(x, tab[:, 3])
+        self.K1 = CubicSpline(x, tab[:, 4])
+
+    def gamma(self, p):
+        return C1 * p ** 1.25 + self.g(np.log(p))
+
+    def gamma_prime(self, p):
+        return 1.25 * C1 * p ** 0.25 + self.g(np.log(p), 1) / p
+
+    def eps(self, p):
+        """dp / d ln t of the law (first order): (2/5) / Gamma'(p)."""
+        return 0.4 / self.gamma_prime(p)
+
+    def gamma_eff(self, p):
+        """ln(a_k* / a_0) under the drifting p of the law: Gamma - T eps."""
+        return self.gamma(p) - self.T(np.log(p)) * self.eps(p)
+
+    def kappa(self, p):
+        """k* t^(2/5) under the drifting p of the law: kappa_pk (1 + K1 eps)."""
+        x = np.log(p)
+        return np.sqrt(p) * self.r(x) * (1.0 + self.K1(x) * self.eps(p))
+
+
+_HIST = None
+
+
+def _hist() -> _History:
+    global _HIST
+    if _HIST is None:
+        _HIST = _History(_TABLE)
+    return _HIST
+
+
+def amplification(p):
+    """Gamma_eff(p) = ln(a_k* / a_0): the dominant mode's amplification from its frozen level
+    when -P t^(4/5) = p drifts at the rate of the law (``history``, first order)."""
+    return _hist().gamma_eff(np.asarray(p, float))
+
+
+def kappa_of_p(p):
+    """k* t^(2/5) as a function of p = -P t^(4/5) (the turning-point peak with the drift's
+    first-order correction): the relation between the two compensated series, no free
+    parameter."""
+    return _hist().kappa(np.asarray(p, float))
+
+
+def law_p(t, c: float):
+    """-P t^(4/5) of the late-time law: the root p of Gamma_eff(p) = (2/5) (ln t + c)
+    (NaN where it falls outside the table, p < 1.5: the early, not yet asymptotic, times)."""
+    h = _hist()
+    t = np.atleast_1d(np.asarray(t, float))
+    rhs = 0.4 * (np.log(t) + c)
+    out = np.full(rhs.shape, np.nan)
+    lo, hi = h.gamma_eff(h.lo), h.gamma_eff(h.hi)
+    for i, r in enumerate(rhs):
+        if lo <= r <= hi:
+            out[i] = optimize.brentq(lambda x: h.gamma_eff(x) - r, h.lo, h.hi, xtol=1e-14,
+                                     rtol=1e-14)
+    return out
+
+
+def law_kappa(t, c: float):
+    """k* t^(2/5) of the late-time law: kappa_of_p(law_p(t, c))."""
+    p = law_p(t, c)
+    out = np.full(p.shape, np.nan)
+    ok = np.isfinite(p)
+    out[ok] = kappa_of_p(p[ok])
+    return out
+
+
+def law_local_exponents(t, c: float):
+    """(d ln kappa* / d ln ln t, d ln p / d ln ln t) of the law at t (central differences)."""
+    t = np.asarray(t, float)
+    h = 1e-4
+    lt = np.log(np.log(t))
+    up, dn = np.exp(np.exp(lt + h)), np.exp(np.exp(lt - h))
+    dk = (np.log(law_kappa(up, c)) - np.log(law_kappa(dn, c))) / (2 * h)
+    dp = (np.log(law_p(up, c)) - np.log(law_p(dn, c))) / (2 * h)
+    return dk, dp
+
+
+def law_asymptote(t, c: float = 0.0):
+    """The leading order: (kappa*, p) = ((2 (ln t + c) / (5 C1))^(2/5), its square)."""
+    x = (0.4 * (np.log(np.asarray(t, float)) + c) / C1) ** 0.8
+    return np.sqrt(x), x
+
+
+def kcut_time_shift(k_cut_from: float, k_cut_to: float) -> float:
+    """Exact: a uniform start on (0, k_cut_to] is the scaling image of (0, k_cut_from], so its
+    k* t^(2/5) and P t^(4/5) at time t are those of the other at t (k_cut_to/k_cut_from)^(5/2);
+    in ln t the curves are shifted by (5/2) ln(k_cut_to / k_cut_from)."""
+    return 2.5 * math.log(k_cut_to / k_cut_from)
+_TABLE = (  # (p, Gamma, kappa_pk, T, K1) = (p, *history(p)) on geomspace(1.5, 128, 23)
+    (1.5, 3.4235796950034123, 1.6273558509698574, 6.348730599708929, -0.25651587255956465),
+    (1.835986, 4.117265638977364, 1.7283931644246049, 5.7028030154749665, -0.20504294455201982),
+    (2.24723, 4.970683878112197, 1.845528767469362, 5.203765100590063, -0.16471934476679018),
+    (2.750589, 6.033671718040518, 1.980363015417587, 4.817809701869713, -0.13149919920686715),
+    (3.366695, 7.368807824798848, 2.134298245112025, 4.5191030553261236, -0.10395666570399976),
+    (4.120803, 9.055241836904749, 2.3088401324277816, 4.2901512236878325, -0.08143847403484776),
+    (5.043825, 11.194072506364618, 2.50574116795735, 4.119185865157959, -0.06332131599012482),
+    (6.173595, 13.915120978621127, 2.727025545892252, 3.9976742175081625, -0.04892940910735896),
+    (7.556423, 17.385404312742075, 2.9749908529188516, 3.919008073320107, -0.03761392736621249),
+    (9.248991, 21.81990260635436, 3.2522190431237354, 3.877898868027607, -0.028788650803918802),
+    (11.320679, 27.495390500426804, 3.561596926481969, 3.870047336964255, -0.021953785635538545),
+    (13.856406, 34.76820999919522, 3.906342053506862, 3.891932270191134, -0.01668964528422816),
+    (16.960113, 44.09715704825803, 4.2900341444430445, 3.9406631736031983, -0.012654002500437835),
+    (20.759021, 56.07292547541668, 4.716649884433757, 4.0138716304426225, -0.009573654577377277),
+    (25.408849, 71.45602949134911, 5.190603531426647, 4.109628188772518, -0.0072292964180401265),
+    (31.100195, 91.2256062972764, 5.716791221448148, 4.2263764906145695, -0.00545073636201496),
+    (38.066349, 116.64225304301318, 6.300640823065186, 4.3628801112348015, -0.0041045281686814825),
+    (46.592858, 149.3289323360006, 6.948167379141079, 4.51817895419282, -0.0030872312260141936),
+    (57.029226, 191.37510355085126, 7.666034395288016, 4.691552946444233, -0.002320922613891206),
+    (69.803243, 245.47081527378313, 8.46162177743401, 4.882491844141157, -0.0017428428979087813),
+    (85.438521, 315.0793312659674, 9.343101685066758, 5.090669875465892, -0.0013084464667446876),
+    (104.575957, 404.6593704759719, 10.319521981778708, 5.315924437371677, -0.0009820153224103934),
+    (128.0, 519.9512071075844, 11.400898629868848, 5.558238189320264, -0.0007364087903430757),
+)
