@@ -73,3 +73,68 @@ def test_flags_a_law_outside_the_candidates():
     assert "no candidate fits" in v.summary
     y = 1.2 * np.log(T) ** 0.25 + rng.normal(0, sig, T.size)
     assert drift_test(T, y, sig).best_fits_error_bars
+
+
+TL = np.logspace(3, 100, 98)  # one point a decade, as the late-time study
+
+
+def test_shifted_logarithm_recovered_with_honest_errors():
+    """A (ln t + c)^beta with known A, c, beta over 1e3 ... 1e100: the fit recovers them and
+    its 1-sigma intervals cover beta about 68% of the time."""
+    A, c, beta, rel = 0.9, 6.0, 0.42, 2e-4
+    truth = A * (np.log(TL) + c) ** beta
+    inside = 0
+    for seed in range(30):
+        rng = np.random.default_rng(300 + seed)
+        y = truth * (1 + rel * rng.standard_normal(TL.size))
+        f = fit_laws(TL, y, rel * truth, laws=("shifted_log_power",))["shifted_log_power"]
+        for name, val in (("A", A), ("c", c), ("beta", beta)):
+            assert abs(f.params[name] - val) < 4.5 * f.errors[name], name
+        inside += abs(f.params["beta"] - beta) < f.errors["beta"]
+    assert 0.5 < inside / 30 < 0.87
+
+
+def test_fixed_exponent_shifted_law_rejects_a_wrong_exponent():
+    """Data made with beta = 0.45: the law with beta fixed at 2/5 is rejected by chi^2 over a
+    window where the error bars resolve the difference; the free-beta law is not."""
+    rel = 2e-4
+    y = 0.8 * (np.log(TL) + 4.0) ** 0.45
+    fits = fit_laws(TL, y * (1 + rel * np.random.default_rng(5).standard_normal(TL.size)),
+                    rel * y, gamma=0.4, laws=("shifted_log", "shifted_log_power"))
+    assert fits["shifted_log"].p_value < 1e-6
+    assert fits["shifted_log_power"].p_value > 0.01
+
+
+def test_theory_law_recovers_its_constant_and_windows_and_limit():
+    from coarsen import theory
+    from coarsen.drift import beta_limit, fit_windows
+
+    rel, c = 2e-4, 5.0
+    t = TL[TL >= 1e4]
+    y = theory.law_kappa(t, c)
+    noisy = y * (1 + rel * np.random.default_rng(11).standard_normal(t.size))
+    f = fit_laws(t, noisy, rel * y, series="kstar", laws=("theory",))["theory"]
+    assert abs(f.params["c"] - c) < 4 * f.errors["c"]
+    assert f.p_value > 0.01
+    rows = fit_windows(t, noisy, rel * y, windows=((1e4, 1e100), (1e20, 1e100), (1e50, 1e100)),
+                       series="kstar")
+    assert all(r["fits"]["theory"].p_value > 1e-3 for r in rows)
+    lim = beta_limit(rows)
+    # a shifted logarithm fitted to the law finds an exponent within 1.5% of the law's 2/5 in
+    # every window, but not 2/5 itself: the law's ln p corrections are not of that form (the
+    # fitted beta is 0.3966 over [1e20, 1e100] for this law; docs/drift_theory.md)
+    assert len(lim["beta"]) == 3
+    assert all(abs(b - 0.4) < 0.006 for b in lim["beta"])
+    assert abs(lim["limit"] - 0.4) < 0.006
+
+
+def test_local_exponents_of_a_power_of_log():
+    from coarsen.drift import local_exponents
+
+    rel = 1e-4
+    t = np.logspace(2, 60, 400)
+    y = 1.3 * np.log(t) ** 0.37
+    out = local_exponents(t, y, rel)
+    assert len(out) > 40
+    for r in out:
+        assert abs(r["beta_eff"] - 0.37) < 1e-6 + 3 * r["err"]
