@@ -54,11 +54,15 @@ BYTES_PER_MODE_STEP = 64
 def _band(kern, *stages):
     """A band kernel (coarsen.kernels.outband) called like ``rattle.advance``: an out-band share
     of 5% of (A2) and a P-filter, so the per-step target C - S(Pbar) is evaluated as in a run."""
-    smom = np.array([0.05])
+    smom = np.array([0.0, 0.01])
     out9 = np.zeros(outband.N_OUT)
 
+    # [c0, n, deficit, t_ref, scale, tau]: the deficit C - 5% (n = 0), the moments unscaled
+    target = np.array([1.0, 0.0, 0.95, 0.0, 1.0, 0.0])
+
     def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
-        kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, P_start, smom, 20 * h,
+        target[0], target[1], target[5] = c0, n, 20 * h
+        kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, P_start, smom,
              *stages, out9)
         out[0] = out9[0]
     return advance

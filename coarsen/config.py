@@ -131,12 +131,15 @@ class RemeshConfig(BaseModel):
     treatment: Optional[Literal["adiabatic", "frozen", "plain", "schedule"]] = None
     beta: Optional[float] = Field(default=None, gt=1)
     follow: Optional[Literal["similarity", "kstar"]] = None
+    kappa_top: Optional[float] = Field(default=None, ge=0)
     beta_min: Optional[float] = Field(default=None, gt=1)
     taper: Optional[float] = Field(default=None, gt=1)
     growth: Optional[float] = Field(default=None, gt=1)
     phase: Optional[float] = Field(default=None, gt=0)
     ppd: Optional[float] = Field(default=None, gt=0)
     k_min: Optional[float] = Field(default=None, gt=0)
+    bottom: Optional[Literal["frozen", "fixed"]] = None
+    frozen_tol: Optional[float] = Field(default=None, gt=0, lt=0.1)
     dk_max: Optional[float] = Field(default=None, gt=0)
     h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
     kernel: Optional[Literal["rattle", "trig"]] = None

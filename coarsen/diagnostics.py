@@ -72,3 +72,27 @@ def dominant_wavenumber(k: np.ndarray, a: np.ndarray) -> float:
     # vertex of y0 + d01 (x - x0) + curv (x - x0)(x - x1)
     xv = 0.5 * (x0 + x1) - 0.5 * d01 / curv
     return float(min(max(xv, x0), x2))
+
+
+EDGE_NODES = 3
+"""k* within this many nodes of either end of the grid stops the run (``peak_inside``)."""
+
+
+def peak_inside(k: np.ndarray, a: np.ndarray, t: float, where: str = "grid") -> int:
+    """Index of argmax |a_k|, or a NumericalFailure if it lies within EDGE_NODES of either end
+    of the nodes: the grid no longer holds the peak (k* has reached a fixed bottom, or the top is
+    too low), and any k* reported would be the edge's, not the spectrum's. Call it once the run
+    has left its start (a flat start has its maximum anywhere). Grids too small to have an
+    interior (a few test modes) are not checked."""
+    from coarsen.errors import NumericalFailure
+
+    i = int(np.argmax(np.abs(a)))
+    if k.size <= 4 * EDGE_NODES:
+        return i
+    if i < EDGE_NODES or i >= k.size - EDGE_NODES:
+        edge, ke = ("bottom", k[0]) if i < EDGE_NODES else ("top", k[-1])
+        raise NumericalFailure(
+            f"k* = {k[i]:.6g} at t = {t:.6g} is within {EDGE_NODES} nodes of the {where}'s "
+            f"{edge} k = {ke:.6g}: the {where} cannot represent the spectral peak")
+    return i
+

@@ -115,6 +115,11 @@ class FixedGrid:
 
     @staticmethod
     def kstar(state: ModeState) -> float:
+        """k* by the parabola through the three nodes around argmax |a_k|; once the run has
+        taken a step, a maximum within ``diagnostics.EDGE_NODES`` of either end of the grid is
+        a numerical failure (k* has left the grid: a brute-force run taken too far)."""
+        if state.step > 0:
+            diagnostics.peak_inside(state.grid.k, state.a, state.t, "grid")
         return diagnostics.dominant_wavenumber(state.grid.k, state.a)
 
     def stepper_factory(self, grid: ModeGrid, constraint: Constraint) -> Stepper:

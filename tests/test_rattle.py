@@ -214,6 +214,8 @@ def test_runner_stops_a_run_whose_energy_balance_breaks():
 
         on_failure = on_finish = after_output
 
-    with pytest.raises(NumericalFailure, match="energy balance violated|no real position"):
+    # (the garbage can show first as a peak at the top of the grid: diagnostics.peak_inside)
+    with pytest.raises(NumericalFailure,
+                       match="energy balance violated|no real position|cannot represent the spectral peak"):
         runner.run(s, c, times, [False] * times.size, handlers=[Keep()])
     assert all(abs(r["energy_balance_residual"]) <= runner.ENERGY_TOLERANCE for r in Keep.rows)

@@ -58,7 +58,8 @@ def test_transfer_keeps_constraint_and_rate(treatment):
     new, info = R.Remesher(p2).remesh(st, c)
     eff = R.EffectiveConstraint(c).bind(new)
     assert info["share_out"] > 0.05
-    total = diagnostics.constraint_value(new.grid, new.a) + ob.share(new.smom, new.Pbar)[0]
+    total = (diagnostics.constraint_value(new.grid, new.a) + new.share0
+             + ob.share(new.smom, new.Pbar / new.mom_scale)[0])
     assert abs(total - c.value(new.t)) <= 1e-12 * c.value(new.t)
     assert info["constraint_residual"] <= 1e-12
     if treatment != "plain":  # plain removal deliberately leaves the rate to the first step

@@ -8,20 +8,24 @@ share of the constraint is
     S(P) = sum_out w k^2 <a^2> = sum_out w k^2 J_k / Omega_k(P)
          = sum_m P^m s_m,   s_m = binom(-1/2, m) sum_out w k^2 J_k k^(-5/2 - 2m)
 
-(the series converges for |P| < min k_out^2; ``coarsen.remesh`` stores the moments s_m). The
-band then obeys (A2) with the effective target C_band(t) = C(t) - S(Pbar(t)), where Pbar is P
+(the series converges for |P| < min k_out^2; ``coarsen.remesh`` stores the moments s_m for
+m >= 1, scaled by K^(2m), and the P^0 part inside the band's share deficit D = C - s_0, see
+``_target``). The band then obeys (A2) with the effective target C_band(t) = C(t) - S(Pbar(t)),
+where Pbar is P
 low-pass filtered over a time tau (a few periods of the band's stiffest mode): the out-band
 responds adiabatically to the slow part of P; feeding it the raw multiplier would give P a
 spurious fast dynamics of its own. dC_band/dt = C'(t) - S'(Pbar) (P - Pbar) / tau.
 
 ``advance_band`` is ``coarsen.kernels.rattle.advance`` (same fused single pass, same closed-form
-multipliers, same status codes) with that per-step target. With all s_m = 0 beyond s_0 it is a
-band with a frozen out-band share; with s = 0 it is the engine's RATTLE step for step.
+multipliers, same status codes) with that per-step target. With all moments 0 it is a band with
+a frozen out-band share C - D; with D = C as well it is the engine's RATTLE step for step.
 ``advance_band_trig`` is the same with ``coarsen.kernels.trig``'s step (the free flow exact);
-with s = 0 it is ``trig.advance`` step for step.
+without an out-band it is ``trig.advance`` step for step.
 
 out = [status, steps done, P at the end, L of the last step, work int (P/2) C_band' dt,
-       discriminant (on failure), t of failure, Pbar at the end, int P dt]
+       discriminant (on failure), t of failure, Pbar at the end, int P dt,
+       int (int P dt') dt] (the integrals over the call, from its start; the double one drives
+       the frozen modes below the band, ``coarsen.remesh.reservoir``)
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from coarsen.kernels.trig import _multipliers as _trig_multipliers
 from coarsen.kernels.trig import _pass2 as _trig_pass2
 from coarsen.kernels.trig import _update as _trig_update
 
-N_OUT = 9
+N_OUT = 10
 
 CACHE = CACHE_ENTRY
 """Not cached on disk (see ``rattle.CACHE_ENTRY``): loaded from numba's cache these kernels give
@@ -63,23 +67,37 @@ def share(smom, P):
 
 
 @nb.njit(cache=CACHE)
-def _target(t, c0, n, smom, Pbar, Pin, tau):
-    """C_band(t) = C(t) - S(Pbar) and its rate C'(t) - S'(Pbar) (Pin - Pbar) / tau."""
+def _target(t, target, smom, Pbar, Pin):
+    """C_band(t) = D + c0 (t^n - t_ref^n) - dS(Pbar) and its rate C'(t) - S'(Pbar) (Pin - Pbar) / tau.
+
+    ``target`` = [c0, n, D, t_ref, scale, tau] (``TARGET_FIELDS``): D = C(t_ref) - S(0) is the
+    band's share deficit, carried as a number of its own (for n = 0 it is the band's target
+    exactly; never C - S, which at late times is the difference of two numbers equal to 40
+    digits); dS(P) = S(P) - S(0) = sum_{m >= 1} smom_m (P / scale)^m, the moments scaled by
+    scale = K^2 of the band top so that none overflows when k ~ 1e-40 (smom[0] is 0)."""
+    c0 = target[0]
+    n = target[1]
+    C = target[2]
+    scale = target[4]
+    tau = target[5]
     if n == 0.0:
-        C = c0
         Cp = 0.0
     else:
-        C = c0 * t ** n
+        C += c0 * (t ** n - target[3] ** n)
         Cp = n * c0 * t ** (n - 1.0)
-    S0, S1 = share(smom, Pbar)
+    S0, S1 = share(smom, Pbar / scale)
     C -= S0
     if tau > 0.0:
-        Cp -= S1 * (Pin - Pbar) / tau
+        Cp -= S1 / scale * (Pin - Pbar) / tau
     return C, Cp
 
 
+TARGET_FIELDS = ("c0", "n", "deficit", "t_ref", "scale", "tau")
+"""The layout of the band kernels' ``target`` array (see ``_target``)."""
+
+
 @nb.njit(cache=CACHE, inline="always")
-def _report(out, status, done, P, lam, work, Pbar, P_int):
+def _report(out, status, done, P, lam, work, Pbar, P_int, P_int2):
     """The band kernels' ``out`` (the layout in the module docstring; out[5], out[6] are
     written where a step fails)."""
     out[0] = status
@@ -89,11 +107,12 @@ def _report(out, status, done, P, lam, work, Pbar, P_int):
     out[4] = work
     out[7] = Pbar
     out[8] = P_int
+    out[9] = P_int2
 
 
 @nb.njit(cache=CACHE)
-def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start, smom,
-                 tau, out):
+def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, Pbar_start, smom,
+                 out):
     """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
 
     Same fused single pass and look-ahead as ``rattle.advance``: P at a step time is reported
@@ -104,11 +123,13 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
     mu = P_start
     P_prev = P_start
     Pbar = Pbar_start
+    tau = target[5]
     relax = 1.0 - math.exp(-h / tau) if tau > 0.0 else 1.0
-    Cp_prev = _target(t_start, c0, n, smom, Pbar, P_start, tau)[1]
+    Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
     Cp_cur = Cp_prev
     work = 0.0
     P_int = 0.0
+    P_int2 = 0.0
     status = OK
     done = 0
     for s in range(nsteps + 1):
@@ -116,13 +137,15 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
         t_next = t_s + h
         _sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
         Pbar_next = Pbar + relax * (mu - Pbar)
-        C, Cp = _target(t_next, c0, n, smom, Pbar_next, mu, tau)
+        C, Cp = _target(t_next, target, smom, Pbar_next, mu)
         status, new_lam, new_mu = _multipliers(sums, h, C, Cp, out)
         if s > 0:
             P_s = 0.5 * (mu + new_lam) if status == OK else mu
             Cp_s = Cp_cur
             work += 0.25 * h * (P_prev * Cp_prev + P_s * Cp_s)
+            P_int_before = P_int
             P_int += 0.5 * h * (P_prev + P_s)
+            P_int2 += 0.5 * h * (P_int_before + P_int)
             P_prev = P_s
             Cp_prev = Cp_s
             done = s
@@ -136,7 +159,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_
         mu = new_mu
         Pbar = Pbar_next
         Cp_cur = Cp
-    _report(out, status, done, P_prev, lam, work, Pbar, P_int)
+    _report(out, status, done, P_prev, lam, work, Pbar, P_int, P_int2)
 
 
 TRIG_ONE = np.array([1.0])
@@ -170,8 +193,8 @@ def _stage_sets(k3, k5, q5, h, gam):
 
 
 @nb.njit(cache=CACHE)
-def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, Pbar_start,
-                      smom, tau, gam, out):
+def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, Pbar_start,
+                      smom, gam, out):
     """``nsteps`` steps of the band, each a symmetric composition (stage fractions ``gam``) of
     the trigonometric RATTLE step of ``coarsen.kernels.trig``, with target C - S(Pbar), in place.
 
@@ -190,6 +213,7 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
     ns = gam.size
     cset, which = _stage_sets(k3, k5, q5, h, gam)
     relax = np.empty(ns)
+    tau = target[5]
     for i in range(ns):
         relax[i] = 1.0 - math.exp(-gam[i] * h / tau) if tau > 0.0 else 1.0
     a_keep = np.empty_like(a) if ns > 1 else a[:0]
@@ -202,9 +226,10 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
     P_prev = P_start
     P_step = P_start
     Pbar = Pbar_start
-    Cp_prev = _target(t_start, c0, n, smom, Pbar, P_start, tau)[1]
+    Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
     work = 0.0
     P_int = 0.0
+    P_int2 = 0.0
     status = OK
     done = 0
     for s in range(nsteps):
@@ -213,14 +238,14 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
         if ns > 1:
             a_keep[:] = a
             v_keep[:] = v
-        keep = (lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int)
+        keep = (lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int, P_int2)
         t = t_start + s * h
         mean = 0.0
         for i in range(ns):
             hs = gam[i] * h
             t = t + hs if i < ns - 1 else t_start + (s + 1) * h
             Pbar_next = Pbar + relax[i] * (mu - Pbar)
-            C, Cp = _target(t, c0, n, smom, Pbar_next, mu, tau)
+            C, Cp = _target(t, target, smom, Pbar_next, mu)
             _trig_pass2(a, v, cset[prev], cset[which[i]], q2, lam, mu, pending, sums)
             status, new_lam, new_mu = _trig_multipliers(sums, hs, C, Cp, out)
             if status != OK:
@@ -232,7 +257,9 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
             pending = True
             Pbar = Pbar_next
             work += 0.25 * hs * (P_prev * Cp_prev + mu * Cp)
+            P_int_before = P_int
             P_int += 0.5 * hs * (P_prev + mu)
+            P_int2 += 0.5 * hs * (P_int_before + P_int)
             P_prev = mu
             Cp_prev = Cp
             mean += gam[i] * mu
@@ -240,7 +267,7 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
             if ns > 1:
                 a[:] = a_keep
                 v[:] = v_keep
-                lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int = keep
+                lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int, P_int2 = keep
             else:
                 pending = False  # the failing pass applied the last step's update
             break
@@ -249,4 +276,4 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, 
     if pending:
         c = cset[prev]
         _trig_update(a, v, c[0], c[1], c[2], c[3], c[4], c[5], lam, mu)
-    _report(out, status, done, P_step, lam, work, Pbar, P_int)
+    _report(out, status, done, P_step, lam, work, Pbar, P_int, P_int2)

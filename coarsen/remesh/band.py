@@ -4,7 +4,14 @@ Why. The stiffest mode sets the step (omega ~ k_max^(5/2)) while k* falls like t
 fixed grid recurs once neighbouring modes dephase (phase step 2.5 k^(3/2) dk t ~ 2 pi). Both are
 cured by a band whose ends and spacing follow k* and t.
 
-* Nodes (``band_nodes``): k_min (fixed, tiny) to K, node density
+* Bottom (``band_bottom``): the modes far below k* are frozen: a mode at rest obeys
+  a'' ~ -k^3 P a, so it differs from its initial amplitude by k^3 |int int P| ~ (25/6) |P| t^2 k^3
+  (docs/drift_theory.md, section 2). The bottom sits where that is ``frozen_tol`` at the next
+  remesh, k_b = (tol / ((25/6) |P| t^(4/5) t_d^(6/5)))^(1/3): it falls like t^(-2/5) (times
+  p^(-1/3) as p = -P t^(4/5) drifts), so the band is self-similar at both ends and its cost per
+  decade flat. The modes that enter from below at a remesh are taken from the model of the
+  frozen modes (``coarsen.remesh.reservoir``). With ``bottom = "fixed"`` it stays k_min.
+* Nodes (``band_nodes``): the bottom to K, node density
   max(ppd / (k ln 10), 2.5 k^(3/2) t_d / phase, 1 / dk_max): geometric at low k (the low-k tail
   that matters for the drift), and above it the spacing that keeps the phase step between
   neighbours below ``phase`` radians up to the design time t_d = growth * t (the next remesh).
@@ -52,22 +59,44 @@ def band_nodes(k_min: float, K: float, t_design: float, phase: float, ppd: float
     return nodes
 
 
+FROZEN_COEF = 25.0 / 6.0
+"""a = a0 (1 + (25/6) p kappa^3 + ...) for a mode started at rest under P = -p t^(-4/5)."""
+
+
+def band_bottom(params: RemeshParams, state: BandState, t: float) -> float:
+    """The lowest node of the band built at a remesh at time t (see the module docstring)."""
+    p = params
+    if p.bottom == "fixed":
+        return p.k_min
+    t_d = p.growth * t
+    P = abs(state.Pbar)
+    if not P > 0:
+        return state.grid.k[0]
+    return (p.frozen_tol / (FROZEN_COEF * P * t ** 0.8 * t_d ** 1.2)) ** (1.0 / 3.0)
+
+
 def band_top(params: RemeshParams, state: BandState, kstar: float, t: float) -> tuple[float, float]:
     """(K, kappa_top): the band top at a remesh at time t, never above the current top.
 
     "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2
     to 2.5 at 1e10), its cost per decade grows like kappa*^5 (modes ~ K^(5/2) t, steps ~ t K^(5/2)).
-    "similarity": K = kappa_top t^(-2/5) with kappa_top = beta k* t^(2/5) at the first remesh: the
-    band is self-similar in kappa = k t^(2/5), so modes and steps per decade are constant; K / k*
-    falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up), and the rule
-    falls back to K = beta_min k* if it would go below that. Either way K >= 2 taper sqrt(-P)."""
+    "similarity": K = kappa_top t^(-2/5) with kappa_top = beta k* t^(2/5) at the first remesh (or
+    the ``kappa_top`` given): the band is self-similar in kappa = k t^(2/5), so modes and steps
+    per decade are constant (cost ~ kappa_top^5); K / k*
+    falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up by 1e10), and the
+    rule falls back to K = beta_min k* if it would go below that (then the cost per decade grows
+    like kappa*^5: kappa* drifts like (ln t)^(2/5), docs/drift_theory.md; a run to late times
+    sets kappa_top >= beta_min kappa*(t_end) instead). Either way K >= 2 taper sqrt(-P)."""
     p = params
     # the slab moved out (k >= K / taper) must be stable oscillators well clear of k^2 = -P,
     # where the P-series of their share converges at least like 4^-j
     K_stable = 2.0 * p.taper * math.sqrt(max(-state.Pbar, 0.0))
     if p.follow == "kstar":
         return min(state.K, max(p.beta * kstar, K_stable)), 0.0
-    kappa_top = state.kappa_top if state.kappa_top > 0 else p.beta * kstar * t ** 0.4
+    if state.kappa_top > 0:
+        kappa_top = state.kappa_top
+    else:
+        kappa_top = p.kappa_top if p.kappa_top > 0 else p.beta * kstar * t ** 0.4
     K = max(kappa_top * t ** -0.4, p.beta_min * kstar, K_stable)
     return min(state.K, K), kappa_top
 

@@ -7,7 +7,8 @@ adiabatic invariant and their phase-averaged share of (A2) is a function of P al
 
     S(P) = sum w k^2 J / Omega(P) = sum_j s_j P^j        (``moments``; ``share_exact`` directly),
 
-kept as a power series in P whose moments s_j add up over every slab moved out. The band then
+kept as a power series in P / K^2 whose moments s_j add up over every slab moved out (s_0, the
+P^0 part, goes into the band's deficit, ``coarsen.remesh.target``). The band then
 obeys (A2) with target C - S(Pbar) (``coarsen.remesh.stepper.EffectiveConstraint``; the numba
 band kernels that use it are in ``coarsen/kernels/outband.py``). The out-band's phase-averaged
 energy is a series in P too (``energy_moments``; ``out_energy`` directly), so the total energy,
@@ -42,9 +43,10 @@ def actions(k: np.ndarray, a: np.ndarray, v: np.ndarray, P: float) -> np.ndarray
     return (v * v + om2 * a * a) / (2.0 * om)
 
 
-def _power_sums(coef, base, k):
-    """coef_j sum base k^(-2j), j = 0 .. len(coef) - 1: the P-series of a sum over modes."""
-    inv = k ** -2.0
+def _power_sums(coef, base, k, scale=1.0):
+    """coef_j sum base (scale / k^2)^j, j = 0 .. len(coef) - 1: the P-series of a sum over
+    modes in powers of P / scale (scale = K^2 keeps every term O(1) when k ~ 1e-40)."""
+    inv = scale / (k * k)
     out = np.empty(coef.size)
     term = base.copy()
     for j in range(coef.size):
@@ -53,17 +55,19 @@ def _power_sums(coef, base, k):
     return out
 
 
-def moments(k: np.ndarray, wJ: np.ndarray, m: int) -> np.ndarray:
-    """s_j = binom(-1/2, j) sum wJ k^2 k^(-2.5 - 2j): S(P) = sum_j s_j P^j = sum wJ k^2 / Omega(P)."""
-    return _power_sums(_binom_half(m), wJ * k ** -0.5, k)
+def moments(k: np.ndarray, wJ: np.ndarray, m: int, scale: float = 1.0) -> np.ndarray:
+    """s_j = binom(-1/2, j) sum wJ k^(-1/2) (scale / k^2)^j: S(P) = sum_j s_j (P / scale)^j
+    = sum wJ k^2 / Omega(P)."""
+    return _power_sums(_binom_half(m), wJ * k ** -0.5, k, scale)
 
 
-def energy_moments(k: np.ndarray, wJ: np.ndarray, m: int) -> np.ndarray:
-    """e_j with sum_j e_j P^j = sum wJ (2 k^5 + P k^3) / (2 k Omega(P)) (the out-band energy)."""
+def energy_moments(k: np.ndarray, wJ: np.ndarray, m: int, scale: float = 1.0) -> np.ndarray:
+    """e_j with sum_j e_j (P / scale)^j = sum wJ (2 k^5 + P k^3) / (2 k Omega(P)) (the out-band
+    energy)."""
     c = _binom_half(m)
     e = c.copy()
     e[1:] += 0.5 * c[:-1]
-    return _power_sums(e, wJ * k ** 1.5, k)
+    return _power_sums(e, wJ * k ** 1.5, k, scale)
 
 
 def share_exact(k: np.ndarray, wJ: np.ndarray, P: float) -> float:
@@ -79,8 +83,3 @@ def out_energy(k: np.ndarray, wJ: np.ndarray, P: float) -> float:
     return float(np.sum(wJ * (2 * k ** 5 + P * k ** 3) / (2 * k * om)))
 
 
-def pad(s: np.ndarray, m: int) -> np.ndarray:
-    """The series s cut or zero-padded to m terms (a copy)."""
-    out = np.zeros(m)
-    out[:min(m, s.size)] = s[:m]
-    return out

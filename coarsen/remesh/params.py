@@ -18,6 +18,7 @@ from coarsen.remesh.stepper import band_stages
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")
 FOLLOW = ("similarity", "kstar")
+BOTTOMS = ("frozen", "fixed")
 
 
 @dataclass(frozen=True)
@@ -27,7 +28,10 @@ class RemeshParams:
     The band top K is beta k* at the first remesh and then follows ``follow``; the window runs
     from K / taper to K; a remesh is due when t >= growth * t_last (not before t_first); nodes
     keep the neighbour phase step below ``phase`` up to growth * t, with ``ppd`` geometric nodes
-    per decade down to k_min and spacing at most dk_max; the band's step is h_omega / K^2.5 with
+    per decade down to the bottom and spacing at most dk_max. The bottom is k_min on the first
+    band; then ``bottom = "frozen"`` puts it where the modes below are still their initial
+    state to ``frozen_tol`` (it falls like t^(-2/5), ``coarsen.remesh.band.band_bottom``), and
+    ``"fixed"`` keeps k_min for the whole run. The band's step is h_omega / K^2.5 with
     ``kernel``; the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
     A bad value is a ValueError that names it.
     """
@@ -35,12 +39,15 @@ class RemeshParams:
     treatment: str = "adiabatic"
     beta: float = 10.0        # band top K = beta k* at the first remesh
     follow: str = "similarity"  # K then falls like t^(-2/5) ("similarity") or stays beta k* ("kstar")
+    kappa_top: float = 0.0    # "similarity": K t^(2/5) for the whole run (0: beta k* t^(2/5) at the first remesh)
     beta_min: float = 4.0     # "similarity": K never below beta_min k* (then it follows k*)
     taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
     growth: float = 2.0       # remesh when t >= growth * t_last
     phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
     ppd: float = 200.0        # geometric nodes per decade at low k (sets the k* resolution: 1.1% of k*)
-    k_min: float = 1e-7       # lowest node (fixed for the whole run)
+    k_min: float = 1e-7       # lowest node of the first band ("fixed": of every band)
+    bottom: str = "frozen"    # the band bottom follows the frozen modes ("frozen") or stays k_min
+    frozen_tol: float = 1e-4  # "frozen": the modes below the bottom differ from their start by < this
     dk_max: float = 1.0 / 400.0
     h_omega: float = 0.1      # h = h_omega / K^2.5 (0.35 leaves a 1e-3 error in k*; see study)
     kernel: str = "rattle"    # how the band is stepped: BAND_KERNELS
@@ -55,6 +62,12 @@ class RemeshParams:
         band_stages(self.kernel)
         if self.follow not in FOLLOW:
             raise ValueError(f"remesh.follow = {self.follow!r} not one of {FOLLOW}")
+        if self.bottom not in BOTTOMS:
+            raise ValueError(f"remesh.bottom = {self.bottom!r} not one of {BOTTOMS}")
+        if not 0 < self.frozen_tol < 0.1:
+            raise ValueError(f"remesh.frozen_tol = {self.frozen_tol!r} must be in (0, 0.1)")
+        if not self.kappa_top >= 0:
+            raise ValueError(f"remesh.kappa_top = {self.kappa_top!r} must be >= 0 (0: from beta)")
         for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
                      "t_first"):
             if not getattr(self, name) > 0:

@@ -39,13 +39,17 @@ from coarsen.kernels import outband as ob
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
 from coarsen.remesh import schedule
-from coarsen.remesh.band import band_nodes, band_top, taper
-from coarsen.remesh.outband import actions, energy_moments, moments, pad, share_exact
+from coarsen.remesh.band import band_bottom, band_nodes, band_top, taper
+from coarsen.remesh.outband import actions, energy_moments, moments, share_exact
 from coarsen.remesh.params import RemeshParams
 from coarsen.remesh.state import (BandState, band_state_on, continued, initial_band_state,
                                   kstar_refined, total_energy)
-from coarsen.remesh.stepper import BandStepper, EffectiveConstraint, base_constraint
+from coarsen.remesh.stepper import BandStepper
+from coarsen.remesh.target import (EffectiveConstraint, band_target, base_constraint,
+                                   rescaled_moments)
+from coarsen.remesh import reservoir
 from coarsen.remesh.transfer import demod_interp, onto_rate
+
 
 
 class Remesher:
@@ -81,13 +85,22 @@ class Remesher:
             st = initial_band_state(self.params, base, t0, velocity, payload)
         elif kind == "grid":
             grid, a, v = payload
-            st, _ = self.remesh(band_state_on(grid, a, v, base, t0, self.params), base)
+            first = band_state_on(grid, a, v, base, t0, self.params)
+            _set_model(first, reservoir.flat(first, t0))  # the file's spectrum, flat below it
+            st, _ = self.remesh(first, base)
             st.energy_total0 = total_energy(st)
             st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
         else:
             st = continued(payload, base, payload.t)
+            _set_model(st, reservoir.flat(st, payload.t))
         self.constraint.bind(st)
         return st
+
+    def start_function(self):
+        """f(grid) -> (a_raw, v_raw) of the run's start, or None (the default uniform start, or
+        a start given on nodes); what the frozen modes below the band are made of."""
+        kind, payload = self.start or ("spectrum", None)
+        return payload if kind == "spectrum" else None
 
     def stepper_factory(self, grid, constraint) -> BandStepper:
         """The band's stepper (``runner.run`` makes one per grid)."""
@@ -107,7 +120,12 @@ class Remesher:
 
     @staticmethod
     def kstar(state: BandState) -> float:
-        """k* on the band's non-uniform nodes (spline-refined)."""
+        """k* on the band's non-uniform nodes (spline-refined). Once the run has left its start
+        (a flat start may have its maximum anywhere), a maximum within
+        ``diagnostics.EDGE_NODES`` of either end of the band is a numerical failure
+        (``diagnostics.peak_inside``): a fixed bottom reached by k*, or a top too low."""
+        if state.n_remesh >= 1 or state.step > 0:
+            diagnostics.peak_inside(state.grid.k, state.a, state.t, "band")
         return kstar_refined(state.grid.k, state.a)
 
     # the rule ------------------------------------------------------------------------------
@@ -135,20 +153,25 @@ class Remesher:
         if p.treatment == "schedule":
             new, transfer_info = _source_schedule(p, state, base, t)
         elif p.treatment == "plain":
-            new, transfer_info = _plain(p, state, base, t, kstar)
+            new, transfer_info = _plain(p, state, base, t, kstar, self.start_function())
         else:
-            new, transfer_info = _tapered(p, state, base, t, kstar)
+            new, transfer_info = _tapered(p, state, base, t, kstar, self.start_function())
         new.t_last = t
         new.n_remesh = state.n_remesh + 1
         new.t_design = p.growth * t if p.treatment != "schedule" else 0.0
         E_after = total_energy(new)
-        Cb = base.value(t) - ob.share(new.smom, new.Pbar)[0]
+        Cb = band_target(new, base, t)
+        if not Cb > 0:
+            raise NumericalFailure(f"remesh at t = {t:.6g}: the band's share of (A2) is {Cb:.3e} "
+                                   "(the out-band holds all of it)")
+        new.mode_steps = state.mode_steps
         info = dict(
-            t=t, kstar=kstar, K=new.K, n_modes=new.grid.size, h=new.h,
-            share_out=float(ob.share(new.smom, new.Pbar)[0]) / base.value(t),
+            t=t, kstar=kstar, K=new.K, k_bottom=float(new.grid.k[0]), n_modes=new.grid.size,
+            h=new.h, share_out=1.0 - Cb / base.value(t), band_share=Cb / base.value(t),
+            mode_steps=state.mode_steps,
             energy_before=E_before, energy_after=E_after,
             energy_change=(E_after - E_before) / abs(state.energy_total0),
-            constraint_residual=abs(diagnostics.constraint_value(new.grid, new.a) - Cb) / base.value(t),
+            constraint_residual=abs(diagnostics.constraint_value(new.grid, new.a) - Cb) / Cb,
             rate_residual=diagnostics.constraint_rate_residual(
                 new.grid, new.a, new.v, EffectiveConstraint(base).bind(new).rate(t)),
             wall=time.perf_counter() - wall,
@@ -169,8 +192,53 @@ class Remesher:
 # ------------------------------------------------------------------------------------------
 # the treatments: each gives the new state and its part of the info
 
+def _new_nodes(p: RemeshParams, state: BandState, t: float, K: float, start=None):
+    """The new band's nodes, bottom (``band.band_bottom``) to K, (a, a') on them, and the
+    frozen-mode model for below it: the demodulated transfer where the old band was, the model
+    (``coarsen.remesh.reservoir``, fitted on the old band's low nodes the first time) below."""
+    g_old = state.grid
+    k_old = g_old.k
+    k_bot = band_bottom(p, state, t)
+    nodes = band_nodes(k_bot, K, p.growth * t, p.phase, p.ppd, p.dk_max)
+    a_n, v_n = demod_interp(k_old, state.a, state.v, t, nodes)
+    if p.bottom == "frozen" and not reservoir.has_model(state):
+        _set_model(state, _migrated_model(state, t))
+    res = reservoir.model_of(state)
+    below = nodes < k_old[0] * (1 - 1e-12)
+    if np.any(below):
+        if p.bottom != "frozen":
+            raise NumericalFailure(f"remesh at t = {t:.6g}: band bottom {k_bot:.4g} below the old "
+                                   f"one {k_old[0]:.4g} with remesh.bottom = {p.bottom!r}")
+        a_n[below], v_n[below] = reservoir.evaluate(res, nodes[below], t, start, p.k_cut)
+    return nodes, a_n, v_n, res
+
+
+def _set_model(state, model: dict) -> None:
+    for name, val in model.items():
+        setattr(state, name, val)
+
+
+def _migrated_model(state, t):
+    """A frozen-mode model for a state that has none (a run file from before the moving
+    bottom): flat from the band's lowest node now, at rest if that node's velocity would move
+    it by less than frozen_tol-level (1e-6 of its amplitude) in the time elapsed (a start at
+    rest; its lowest node's a' is the frozen correction -k^3 a I1, whose linear extrapolation
+    in time would be wrong), else with that velocity (a moving start)."""
+    model = reservoir.flat(state, t)
+    if abs(model["res_v0"]) * max(t, 1.0) <= 1e-6 * abs(model["res_a0"]):
+        model["res_v0"] = 0.0
+    return model
+
+
+def _deficit_now(state: BandState, base: Constraint, t: float) -> float:
+    """D carried to time t: D + C(t) - C(t_ref) (exact for n = 0: D itself)."""
+    if base.n == 0.0:
+        return state.deficit
+    return state.deficit + base.value(t) - base.value(state.t_ref)
+
+
 def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
-           kstar: float) -> tuple[BandState, dict]:
+           kstar: float, start=None) -> tuple[BandState, dict]:
     """Sharp cut at K: the new band from interpolation below K, everything above dropped with
     its instantaneous share of (A2) frozen; no rescale of the velocities, no projection (the
     kernel's first step absorbs it)."""
@@ -178,43 +246,42 @@ def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
     k_old, a_old, v_old = g_old.k, state.a, state.v
     K_old = state.K
     K, kappa_top = band_top(p, state, kstar, t)
-    nodes = band_nodes(p.k_min, K, p.growth * t, p.phase, p.ppd, p.dk_max)
+    nodes, a_n, v_n, res = _new_nodes(p, state, t, K, start)
     inside = k_old <= K
-    a_n, v_n = demod_interp(k_old, a_old, v_old, t, nodes)
     f_old = np.where(inside, 0.0, 1.0)  # fraction moved out, per old node
-    removed = g_old.w * k_old ** 2 * a_old ** 2 * f_old
-    S_new = state.S_frozen + float(removed.sum())
+    removed = float(np.sum(g_old.w * k_old ** 2 * a_old ** 2 * f_old))
+    S_new = state.S_frozen + removed
     grid = ModeGrid.from_nodes(nodes)
-    smom = np.array([S_new])
     out_k, out_wJ = state.out_k, state.out_wJ
+    scale = K * K
+    emom = rescaled_moments(state.emom, state.mom_scale, scale, p.n_moments)
     if K < K_old:
         sel = ~inside
         J = actions(k_old[sel], a_old[sel], v_old[sel], max(state.Pbar, -0.25 * K * K))
         out_k, out_wJ = k_old[sel], g_old.w[sel] * J
-    Cb = base.value(t) - S_new
-    sc = math.sqrt(Cb / diagnostics.constraint_value(grid, a_n))
+        emom += energy_moments(k_old[sel], g_old.w[sel] * J, p.n_moments, scale)
+    deficit = _deficit_now(state, base, t) - removed
+    sc = math.sqrt(deficit / diagnostics.constraint_value(grid, a_n))
     a_n = a_n * sc
-    emom = pad(state.emom, p.n_moments)
-    if K < K_old:
-        emom += energy_moments(k_old[sel], g_old.w[sel] * J, p.n_moments)
     new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
-                    work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
+                    work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=state.Pbar,
                     tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
-                    emom=emom, kappa_top=kappa_top)
-    return new, dict(scale_minus_1=sc - 1.0, projection=0.0, moved=float(removed.sum()) / base.value(t))
+                    emom=emom, kappa_top=kappa_top, deficit=deficit,
+                    share0=state.share0 + removed, t_ref=t, mom_scale=scale, **res)
+    return new, dict(scale_minus_1=sc - 1.0, projection=0.0, moved=removed / base.value(t))
 
 
 def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
-             kstar: float) -> tuple[BandState, dict]:
+             kstar: float, start=None) -> tuple[BandState, dict]:
     """"adiabatic" and "frozen": the band keeps f (a, a') on the new nodes, (1 - f^2) of every
     old mode's action leaves on the old grid, as moments of S(P) ("adiabatic") or as the share
-    at removal ("frozen"); then (a, a') are scaled onto C - S and projected onto its rate."""
+    at removal ("frozen"); the P^0 part of what leaves comes off the band's deficit D. Then
+    (a, a') are scaled onto the band's target and projected onto its rate."""
     g_old = state.grid
     k_old, a_old, v_old = g_old.k, state.a, state.v
     K, kappa_top = band_top(p, state, kstar, t)
-    nodes = band_nodes(p.k_min, K, p.growth * t, p.phase, p.ppd, p.dk_max)
+    nodes, a_n, v_n, res = _new_nodes(p, state, t, K, start)
     f_n = taper(nodes, K, p.taper)
-    a_n, v_n = demod_interp(k_old, a_old, v_old, t, nodes)
     a_n *= f_n
     v_n *= f_n
     # what leaves: (1 - f^2) of every old mode's action, on the old grid
@@ -226,36 +293,44 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
     wJ = frac[sel] * g_old.w[sel] * J
     out_k, out_wJ = k_old[sel], wJ  # the slab moved now (diagnostics; the series carry the physics)
     moved_inst = float(np.sum(frac * g_old.w * k_old ** 2 * a_old ** 2))
+    scale = K * K
+    S_mean_moved = share_exact(k_old[sel], wJ, Pref)
     if p.treatment == "adiabatic":
-        smom = state.smom.copy() if state.smom.size == p.n_moments else pad(state.smom, p.n_moments)
-        dmom = moments(k_old[sel], wJ, p.n_moments)
-        smom += dmom
-        S_frozen = 0.0
-        # series check against the direct sum (for the slab moved now)
-        s_series = ob.share(dmom, Pref)[0]
-        s_direct = share_exact(k_old[sel], wJ, Pref)
-        if abs(s_series - s_direct) > 1e-10 * base.value(t):  # the share enters C - S
+        dmom = moments(k_old[sel], wJ, p.n_moments, scale)
+        # series check against the direct sum (for the slab moved now), relative to the band's
+        # share, which is what the series' error enters
+        s_series = float(ob.share(dmom, Pref / scale)[0])
+        if abs(s_series - S_mean_moved) > 1e-10 * max(S_mean_moved, 1e-300):
             raise NumericalFailure(f"out-band P-series not converged at t = {t:.6g}: "
-                                   f"{s_series:.16g} vs {s_direct:.16g}")
+                                   f"{s_series:.16g} vs {S_mean_moved:.16g}")
+        moved0 = float(dmom[0])
+        dmom[0] = 0.0
+        smom = rescaled_moments(state.smom, state.mom_scale, scale, p.n_moments) + dmom
+        S_frozen = 0.0
     else:  # frozen: the phase-averaged share at removal, fixed
-        S_frozen = state.S_frozen + share_exact(k_old[sel], wJ, Pref)
-        smom = np.array([S_frozen])
-    emom = pad(state.emom, p.n_moments) + energy_moments(k_old[sel], wJ, p.n_moments)
+        moved0 = S_mean_moved
+        S_frozen = state.S_frozen + S_mean_moved
+        smom = np.zeros(1)
+    emom = (rescaled_moments(state.emom, state.mom_scale, scale, p.n_moments)
+            + energy_moments(k_old[sel], wJ, p.n_moments, scale))
     grid = ModeGrid.from_nodes(nodes)
     tau = p.tau_omega / K ** 2.5 if p.treatment == "adiabatic" else 0.0
     new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                     work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
                     tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen,
-                    emom=emom, kappa_top=kappa_top)
+                    emom=emom, kappa_top=kappa_top, deficit=_deficit_now(state, base, t) - moved0,
+                    share0=state.share0 + moved0, t_ref=t, mom_scale=scale, **res)
     # exact (A2) and its derivative
     target = EffectiveConstraint(base).bind(new)
     Cb = target.value(t)
+    if not Cb > 0:
+        raise NumericalFailure(f"remesh at t = {t:.6g}: nothing of (A2) is left for the band "
+                               f"(target {Cb:.3e}); the out-band took it all")
     sc = math.sqrt(Cb / diagnostics.constraint_value(grid, new.a))
     new.a *= sc
     new.v *= sc
     beta = onto_rate(grid, new.a, new.v, target.rate(t))
     q2, k3a = grid.w * grid.k ** 2, grid.k ** 3 * new.a
-    S_mean_moved = share_exact(k_old[sel], wJ, Pref)
     info = dict(scale_minus_1=sc - 1.0,
                 projection=beta * math.sqrt(float(np.dot(q2, k3a * k3a))
                                             / max(float(np.dot(q2, new.v * new.v)), 1e-300)),
@@ -271,5 +346,5 @@ def _source_schedule(p: RemeshParams, state: BandState, base: Constraint,
     grid, a_n, v_n, P, K, info = schedule.move(state.grid, state.a, state.v, base, t)
     new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=P,
                     work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=P, tau=0.0,
-                    K=K, t_last=t)
+                    K=K, t_last=t, deficit=base.value(t), share0=0.0, t_ref=t, mom_scale=K * K)
     return new, info

@@ -1,9 +1,8 @@
 """How the band is stepped between remeshes, and what it must satisfy while it is.
 
-* Target (``EffectiveConstraint``): the band obeys (A2) with the target C(t) - S(Pbar), S the
-  out-band's share (``coarsen.remesh.outband``) at the filtered multiplier Pbar, and the rate
-  C'(t) - S'(Pbar) (P - Pbar) / tau. It stands in for ``Constraint`` wherever the run loop checks
-  residuals, so the runner checks the band against its true target.
+* Target (``coarsen.remesh.target``): the band obeys (A2) with the target C(t) - S(Pbar), S the
+  out-band's share at the filtered multiplier Pbar, carried as a deficit of its own; the kernels
+  get it as the array [c0, n, D, t_ref, mom_scale, tau] (``kernels.outband.TARGET_FIELDS``).
 * Step (``BandStepper``, ``RemeshParams.kernel``, ``BAND_KERNELS``): RATTLE (default; the study's
   numbers) or the trigonometric RATTLE step (``"trig"``), whose k* error is ~14x smaller at the
   same h_omega: at h_omega = 0.35 it reaches t = 1e10 for 0.17-0.23 CPU-s per decade (RATTLE at
@@ -13,6 +12,11 @@
   ``coarsen/kernels/outband.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
   beyond ``VALID_FACTOR`` times that (outputs, where remeshes are decided, were too sparse).
+* Magnitudes: in the physical variables the band's smallest coefficient w k^5 falls like
+  t^(-12/5) (1e-255 at t = 1e100); a grid whose smallest coefficient is below ``TINY`` (or whose
+  amplitudes exceed ``HUGE``) is refused before a step is taken, so a run that would under- or
+  overflow stops with a message instead of continuing on denormals (``MAX_T_END`` is the
+  resulting bound on t_end, checked before a run starts).
 """
 
 from __future__ import annotations
@@ -24,7 +28,15 @@ from coarsen.kernels import outband as ob
 from coarsen.kernels import rattle
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeArrays, ModeGrid
+from coarsen.remesh import reservoir
 from coarsen.remesh.band import VALID_FACTOR
+from coarsen.remesh.target import EffectiveConstraint, base_constraint, migrate  # noqa: F401
+
+TINY = 1e-295
+HUGE = 1e295
+MAX_T_END = 1e110
+"""The largest t_end a frozen-bottom band is allowed: w k^5 at its bottom node, 1.2e-255 at
+t = 1e100 on the paper set-up, scales like t^(-12/5) and would reach TINY near t = 1e118."""
 
 BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
 """How the band is stepped (``RemeshParams.kernel``), both 2nd order and symmetric, the same
@@ -42,50 +54,6 @@ def band_stages(kernel: str) -> np.ndarray | None:
     return BAND_KERNELS[kernel]
 
 
-class EffectiveConstraint:
-    """What the band must satisfy: C(t) - S(Pbar) and its rate. Duck-types ``Constraint`` for
-    ``runner.diagnose`` (value, rate, accel, n, c0) once ``bind(state)`` has been called, so the
-    runner's constraint residual checks the band against its true target."""
-
-    def __init__(self, base: Constraint):
-        self.base = base
-        self.n, self.c0 = base.n, base.c0
-        self.state = None
-
-    def bind(self, state) -> EffectiveConstraint:
-        """Follow ``state`` (its out-band series, Pbar, P and tau) from now on."""
-        self.state = state
-        return self
-
-    def _S(self):
-        st = self.state
-        if st is None:
-            return 0.0, 0.0
-        s, d = ob.share(st.smom, st.Pbar)
-        return s, d
-
-    def value(self, t: float) -> float:
-        return self.base.value(t) - self._S()[0]
-
-    def rate(self, t: float) -> float:
-        st = self.state
-        r = self.base.rate(t)
-        if st is None or st.tau <= 0:
-            return r
-        return r - self._S()[1] * (st.P - st.Pbar) / st.tau
-
-    def accel(self, t: float) -> float:
-        return self.base.accel(t)
-
-    def check_start(self, t0: float) -> None:
-        self.base.check_start(t0)
-
-
-def base_constraint(constraint) -> Constraint:
-    """The law C(t) itself, whether given as a ``Constraint`` or as a band's ``EffectiveConstraint``."""
-    return constraint.base if isinstance(constraint, EffectiveConstraint) else constraint
-
-
 class BandStepper:
     """``advance(state, nsteps)`` for a BandState: one of BAND_KERNELS on the band with the
     out-band target."""
@@ -96,6 +64,18 @@ class BandStepper:
         self.constraint = base_constraint(constraint)
         self.coef = ModeArrays.of(grid)
         self._out = np.zeros(ob.N_OUT)
+        self._target = np.zeros(len(ob.TARGET_FIELDS))
+        self._checked = False
+
+    def _check_magnitudes(self, state) -> None:
+        q5 = float(np.min(self.coef.q5))
+        amax = float(np.max(np.abs(state.a)))
+        if not (q5 > TINY and amax < HUGE):
+            raise NumericalFailure(
+                f"band at t = {state.t:.6g} cannot be represented in double precision: smallest "
+                f"w k^5 = {q5:.3e}, largest |a| = {amax:.3e} (limits {TINY:g}, {HUGE:g}); "
+                f"t_end must stay below ~{MAX_T_END:g}")
+        self._checked = True
 
     def advance(self, state, nsteps: int) -> None:
         """Exactly ``nsteps`` steps of ``state`` (a BandState), or ``NumericalFailure`` with the
@@ -108,22 +88,30 @@ class BandStepper:
                 f"band grid designed up to t = {state.t_design:.4g} asked to reach t = {t_to:.4g}: "
                 "outputs (where the remesher is asked) must be at least every factor "
                 f"{VALID_FACTOR:g} in t beyond the remesh growth factor")
+        if not self._checked:
+            migrate(state, self.constraint)  # a state made by hand or read from an old file
+            self._check_magnitudes(state)
         c = self.coef
         out = self._out
         out[:] = 0.0
+        tg = self._target
+        tg[0], tg[1] = self.constraint.c0, self.constraint.n
+        tg[2], tg[3], tg[4], tg[5] = state.deficit, state.t_ref, state.mom_scale, state.tau
         args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
-                self.constraint.c0, self.constraint.n, state.P, state.Pbar, state.smom, state.tau)
+                tg, state.P, state.Pbar, state.smom)
         if self.stages is None:
             ob.advance_band(*args, out)
         else:
             ob.advance_band_trig(*args, self.stages, out)
         done = int(out[1])
         state.step += done
+        state.mode_steps += float(done) * self.grid.size
         if done > 0:
             state.P = float(out[2])
             state.Pbar = float(out[7])
             state.work += float(out[4])
             state.P_integral += float(out[8])
+            reservoir.advance(state, done * state.h, float(out[8]), float(out[9]))
         status = int(out[0])
         if status == rattle.NO_REAL_ROOT:
             raise NumericalFailure(f"band: no real position multiplier at t = {out[6]:.10g} "
