@@ -87,6 +87,12 @@ class Engine:
             except ValueError as exc:
                 raise ConfigError(f"config: {exc}") from None
             self.constraint = self.remesher.constraint
+            limit = remesh.MAX_T_END
+            if self.remesher.params.bottom == "frozen" and cfg.time.t_end > limit:
+                raise ConfigError(
+                    f"time.t_end = {cfg.time.t_end:g} cannot be reached: beyond t ~ {limit:g} the "
+                    "band's smallest coefficient w k^5 (falling like t^(-12/5)) leaves double "
+                    "precision")
         else:
             self.remesher = runner.FixedGrid()
             self.constraint = problem.build_constraint(cfg)

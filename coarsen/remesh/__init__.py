@@ -44,8 +44,9 @@ from coarsen.remesh.outband import actions, energy_moments, moments, out_energy,
 from coarsen.remesh.params import FOLLOW, TREATMENTS, RemeshParams, params_from_config
 from coarsen.remesh.remesher import Remesher
 from coarsen.remesh.state import (BandState, band_state_on, continued, initial_band_state,
-                                  kstar_refined, total_energy)
-from coarsen.remesh.stepper import BAND_KERNELS, BandStepper, EffectiveConstraint, band_stages
+                                  kstar_refined, similarity_image, total_energy)
+from coarsen.remesh.stepper import (BAND_KERNELS, MAX_T_END, BandStepper, EffectiveConstraint,
+                                    band_stages)
 from coarsen.remesh.study import run
 from coarsen.remesh.transfer import demod_interp, onto_rate, plain_interp
 
@@ -53,9 +54,9 @@ __all__ = [
     # the public surface
     "Remesher", "from_config", "RemeshParams", "BandState", "run",
     # the parts of the method
-    "BAND_KERNELS", "BandStepper", "EffectiveConstraint", "FOLLOW", "TREATMENTS", "VALID_FACTOR",
+    "BAND_KERNELS", "MAX_T_END", "BandStepper", "EffectiveConstraint", "FOLLOW", "TREATMENTS", "VALID_FACTOR",
     "actions", "band_nodes", "band_stages", "band_state_on", "band_top", "continued",
     "demod_interp", "energy_moments", "initial_band_state", "kstar_refined", "moments",
     "onto_rate", "out_energy", "params_from_config", "plain_interp", "share_exact",
-    "smooth_step", "taper", "total_energy",
+    "similarity_image", "smooth_step", "taper", "total_energy",
 ]

@@ -263,6 +263,7 @@ def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
     deficit = _deficit_now(state, base, t) - removed
     sc = math.sqrt(deficit / diagnostics.constraint_value(grid, a_n))
     a_n = a_n * sc
+    res = reservoir.scaled(res, sc, 0.0)
     new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
                     work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=state.Pbar,
                     tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
@@ -330,6 +331,9 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
     new.a *= sc
     new.v *= sc
     beta = onto_rate(grid, new.a, new.v, target.rate(t))
+    # the frozen modes below follow the band's corrections (a uniform scale, a' -= beta k^3 a),
+    # so the spectrum stays continuous across the bottom
+    _set_model(new, reservoir.scaled(reservoir.model_of(new), sc, beta))
     q2, k3a = grid.w * grid.k ** 2, grid.k ** 3 * new.a
     info = dict(scale_minus_1=sc - 1.0,
                 projection=beta * math.sqrt(float(np.dot(q2, k3a * k3a))

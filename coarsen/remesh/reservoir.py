@@ -98,6 +98,23 @@ def evaluate(res: dict, k, t: float, start=None, k_cut: float = 15.0):
             v0 - k3 * a0 * res["res_I1"])
 
 
+def scaled(res: dict, scale: float, beta: float) -> dict:
+    """The model after the band it continues was corrected at a remesh: (a, a') scaled by
+    ``scale`` (onto the band's target of (A2)), then a' -= beta k^3 a (onto its rate); for the
+    frozen modes the latter is I1 -> I1 + beta."""
+    out = dict(res)
+    if has_model_fields(out):
+        out["res_scale"] *= scale
+        out["res_a0"] *= scale
+        out["res_v0"] *= scale
+        out["res_I1"] += beta
+    return out
+
+
+def has_model_fields(res: dict) -> bool:
+    return not math.isnan(res["res_t"])
+
+
 def advance(state, dt: float, i1: float, i2: float) -> None:
     """The model's integrals after a call of the band kernel that took dt and returned
     int P = i1 and int (int P) = i2 over the call (both from the call's start)."""
