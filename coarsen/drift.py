@@ -18,6 +18,7 @@ part A), so a slow drift is expected. We fit y(t) over a late-time window with
     theory            the law of coarsen.theory with its one constant c: -P t^(4/5) = law_p(t, c),
                       k* t^(2/5) = law_kappa(t, c) (only with ``series`` given; no amplitude
                       parameter: a test of the theory, not a fit of a shape)
+    theory_gamma      the same with the measured next order: a_k* ~ t^(2/5) p^(-gamma) (c, gamma)
 
 by weighted least squares with the numerical error bars sigma_i (from a convergence study) as
 known standard deviations, and compare them by chi^2, AIC = chi^2 + 2p and BIC = chi^2 + p ln n.
@@ -65,10 +66,12 @@ def _shifted(t, A, c, beta):
     return A * np.maximum(np.log(t) + c, 1e-300) ** beta
 
 
-def _theory(series):
+def _theory(series, with_gamma=False):
     from coarsen import theory
 
     law = theory.law_kappa if series == "kstar" else theory.law_p
+    if with_gamma:
+        return lambda t, c, g: law(t, c, g)
     return lambda t, c: law(t, c)
 
 
@@ -98,6 +101,7 @@ def _laws(gamma: float, series: str | None = None):
         if series not in SERIES:
             raise ValueError(f"series = {series!r} not one of {SERIES}")
         laws["theory"] = (_theory(series), ["c"], lambda t, y: [5.0])
+        laws["theory_gamma"] = (_theory(series, True), ["c", "gamma"], lambda t, y: [5.0, 0.1])
     return laws
 
 

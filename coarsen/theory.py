@@ -260,24 +260,29 @@ def kappa_of_p(p):
     return _hist().kappa(np.asarray(p, float))
 
 
-def law_p(t, c: float):
-    """-P t^(4/5) of the late-time law: the root p of Gamma_eff(p) = (2/5) (ln t + c)
-    (NaN where it falls outside the table, p < 1.5: the early, not yet asymptotic, times)."""
+def law_p(t, c: float, gamma: float = 0.0):
+    """-P t^(4/5) of the late-time law: the root p of Gamma_eff(p) + gamma ln p = (2/5)(ln t + c)
+    (NaN where it falls outside the table, p < 1.5: the early, not yet asymptotic, times).
+    gamma = 0 is the law of docs/drift_theory.md (7); gamma measures the slow departure of the
+    dominant amplitude from t^(2/5) (a_k* ~ t^(2/5) p^(-gamma)) that the quasi-static closure
+    leaves open (section 6)."""
     h = _hist()
     t = np.atleast_1d(np.asarray(t, float))
     rhs = 0.4 * (np.log(t) + c)
     out = np.full(rhs.shape, np.nan)
-    lo, hi = h.gamma_eff(h.lo), h.gamma_eff(h.hi)
+
+    def f(x):
+        return h.gamma_eff(x) + gamma * math.log(x)
+    lo, hi = f(h.lo), f(h.hi)
     for i, r in enumerate(rhs):
         if lo <= r <= hi:
-            out[i] = optimize.brentq(lambda x: h.gamma_eff(x) - r, h.lo, h.hi, xtol=1e-14,
-                                     rtol=1e-14)
+            out[i] = optimize.brentq(lambda x: f(x) - r, h.lo, h.hi, xtol=1e-14, rtol=1e-14)
     return out
 
 
-def law_kappa(t, c: float):
-    """k* t^(2/5) of the late-time law: kappa_of_p(law_p(t, c))."""
-    p = law_p(t, c)
+def law_kappa(t, c: float, gamma: float = 0.0):
+    """k* t^(2/5) of the late-time law: kappa_of_p(law_p(t, c, gamma))."""
+    p = law_p(t, c, gamma)
     out = np.full(p.shape, np.nan)
     ok = np.isfinite(p)
     out[ok] = kappa_of_p(p[ok])
