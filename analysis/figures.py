@@ -4,7 +4,10 @@
         [--universality A.h5 B.h5 ...] [--error-bar 1e-3 | --error-budget FILE] [--t-fit 1e3] --out DIR
 
 Writes DIR/*.png and DIR/figures.json:
-  kstar.png         k* t^(2/5) against log10(log10 t), and k* against t with the t^(-2/5) line
+  kstar.png         k* t^(2/5) against log10(log10 t) with its error bars and the theory's law
+                    (docs/drift_theory.md, fitted), and k* against t with the t^(-2/5) line
+  exponents.png     local exponents d ln y / d ln ln t of k* t^(2/5) and -P t^(4/5) with error
+                    bars, against the law's (theory: -> 2/5 and 4/5)
   multiplier.png    -P and -P t^(4/5) against t: raw (instantaneous, sampled at the outputs)
                     and smoothed (P_mean: the exact time average of P over each output interval)
   spectra.png       a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10
@@ -29,7 +32,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen.drift import GAMMA, drift_test  # noqa: E402
+from coarsen import theory  # noqa: E402
+from coarsen.drift import GAMMA, WINDOWS, beta_limit, drift_test, fit_windows  # noqa: E402
+from coarsen.drift import local_exponents as windowed_exponents  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
 
 
@@ -86,11 +91,21 @@ def at_decades(s, rel_err):
     return out
 
 
-def fig_kstar(s, path):
+def fig_kstar(s, path, rel_err=None, law=None):
+    """``law``: (c, gamma) of the theory's law fitted to the run (drawn over t >= 1e3)."""
     t, k = s["t"], s["kstar"]
     m = t > 1.0
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    ax[0].plot(np.log10(np.log10(t[m])), k[m] * t[m] ** 0.4, ".-")
+    x, y = np.log10(np.log10(t[m])), k[m] * t[m] ** 0.4
+    ax[0].plot(x, y, ".-", ms=2, lw=0.8, label="run")
+    if rel_err is not None:
+        e = rel_err("kstar", t[m]) * y
+        ax[0].fill_between(x, y - e, y + e, alpha=0.3, label="error bar")
+    if law is not None:
+        tl = t[m][t[m] >= 1e3]
+        ax[0].plot(np.log10(np.log10(tl)), theory.law_kappa(tl, *law), "k--", lw=0.8,
+                   label=f"law: c = {law[0]:.2f}, gamma = {law[1]:.3f}")
+    ax[0].legend(fontsize=8)
     ax[0].set_xlabel("log10(log10 t)")
     ax[0].set_ylabel("k* t^(2/5)")
     ax[0].set_title("compensated dominant wavenumber")
@@ -102,6 +117,28 @@ def fig_kstar(s, path):
     ax[1].set_ylabel("k*")
     ax[1].legend()
     _save(fig, path)
+
+
+def fig_exponents(s, rel_err, path, law=None):
+    """Local exponents over windows of fixed width in ln ln t, with error bars; the law's."""
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    out = {}
+    for a, (key, tt, y) in zip(ax, compensated(s)):
+        m = (tt > 1e3) & (y > 0)
+        rows = windowed_exponents(tt[m], y[m], rel_err(key, tt[m]))
+        out[key] = rows
+        tx = np.array([r["t"] for r in rows])
+        a.errorbar(np.log10(np.log10(tx)), [r["beta_eff"] for r in rows], yerr=[r["err"] for r in rows],
+                   fmt=".", ms=3, label="run")
+        if law is not None and tx.size:
+            dk, dp = theory.law_local_exponents(tx, *law)
+            a.plot(np.log10(np.log10(tx)), dk if key == "kstar" else dp, "k--", lw=0.8, label="law")
+        a.axhline(GAMMA[key], color="gray", lw=0.5)
+        a.set_xlabel("log10(log10 t)")
+        a.set_ylabel(("d ln(k* t^(2/5))" if key == "kstar" else "d ln(-P t^(4/5))") + " / d ln ln t")
+        a.legend(fontsize=8)
+    _save(fig, path)
+    return out
 
 
 def fig_multiplier(s, path):
@@ -191,6 +228,48 @@ def fig_universality(files, path):
     _save(fig, path)
 
 
+def fig_universality_law(files, path, law, rel_err):
+    """k* t^(2/5) of every run (to their latest time) with the theory's law over it: gamma from
+    the paper run, c fitted to each run over t >= 1e3 (the law's one constant is the memory of
+    the start, docs/drift_theory.md section 5); the right panel is each run against its law."""
+    from coarsen.drift import fit_laws
+
+    c0, g = law
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    res = {}
+    for i, f in enumerate(files):
+        s = read_series(f)
+        t = s["t"]
+        m = t >= 1e3
+        y = s["kstar"][m] * t[m] ** 0.4
+        tt = t[m]
+        color = f"C{i % 10}"
+        try:
+            fit = fit_laws(tt, y, rel_err("kstar", tt) * y, series="kstar", laws=("theory_gamma",))
+        except ValueError:
+            continue
+        # c alone with gamma held at the paper run's value
+        from scipy import optimize
+        cf, _ = optimize.curve_fit(lambda x, c: theory.law_kappa(x, c, g), tt, y, p0=[c0],
+                                   sigma=rel_err("kstar", tt) * y)
+        res[f] = {"c_with_paper_gamma": float(cf[0]),
+                  "free": {k: v for k, v in fit["theory_gamma"].params.items()} if fit else None}
+        x = np.log10(np.log10(tt))
+        ax.plot(x, y, color=color, lw=0.8, label=Path(f).stem)
+        law_y = theory.law_kappa(tt, cf[0], g)
+        ax.plot(x, law_y, "--", color=color, lw=0.6)
+        bx.plot(x, y / law_y - 1, color=color, lw=0.8, label=f"{Path(f).stem}: c = {cf[0]:.2f}")
+    ax.set_xlabel("log10(log10 t)")
+    ax.set_ylabel("k* t^(2/5) (dashed: law, own c)")
+    ax.legend(fontsize=7)
+    bx.axhline(0.0, color="k", lw=0.5)
+    bx.set_xlabel("log10(log10 t)")
+    bx.set_ylabel(f"run / law(c, gamma = {g:.3f}) - 1")
+    bx.legend(fontsize=7)
+    _save(fig, path)
+    return res
+
+
 def compensated(s):
     """The two series the drift is judged on, as (key, t, y): k* t^(2/5) at the output times and
     -P_mean t^(4/5) at the interval midpoints."""
@@ -234,6 +313,31 @@ def spread(numbers):
     return out
 
 
+def window_fits(s, rel_err):
+    """Every candidate law (with the theory's) over the windows of coarsen.drift.WINDOWS, and
+    whether the shifted logarithm's exponent tends to a limit as the window moves later."""
+    out = {}
+    for key, tt, y in compensated(s):
+        m = tt >= 1e3
+        rows = fit_windows(tt[m], y[m], rel_err(key, tt[m]) * np.abs(y[m]), WINDOWS,
+                           gamma=GAMMA[key], series=key)
+        out[key] = {"windows": [{"window": r["window"], "n": r["n"], "best": r.get("best"),
+                                 "fits": {n: {"params": f.params, "errors": f.errors,
+                                              "chi2": f.chi2, "dof": f.n - f.p, "p_value": f.p_value}
+                                          for n, f in r["fits"].items()}} for r in rows],
+                    "beta_limit": beta_limit(rows)}
+    return out
+
+
+def law_of(fits):
+    """(c, gamma) of the theory's law fitted over the first window to k* t^(2/5), or None."""
+    try:
+        f = fits["kstar"]["windows"][0]["fits"]["theory_gamma"]["params"]
+        return f["c"], f["gamma"]
+    except (KeyError, IndexError):
+        return None
+
+
 def verdicts(s, t_fit, rel_err):
     if t_fit <= 10:
         raise SystemExit(f"--t-fit = {t_fit} must be > 10 (the laws use log10 log10 t > 0)")
@@ -243,7 +347,7 @@ def verdicts(s, t_fit, rel_err):
         if m.sum() < 4:
             out[key] = "not enough late-time points"
             continue
-        v = drift_test(tt[m], y[m], rel_err(key, tt[m]) * np.abs(y[m]), gamma=GAMMA[key])
+        v = drift_test(tt[m], y[m], rel_err(key, tt[m]) * np.abs(y[m]), gamma=GAMMA[key], series=key)
         out[key] = {"summary": v.summary, "self_similar": v.self_similar, "best": v.best,
                     "best_fits_error_bars": v.best_fits_error_bars,
                     "akaike_weights": v.akaike_weights,
@@ -267,20 +371,27 @@ def main():
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     s = read_series(args.coarsening)
-    fig_kstar(s, out / "kstar.png")
+    err = ErrorBars(args.error_bar, args.error_budget)
+    fits = window_fits(s, err) if s["t"][-1] > 1e5 else {}
+    law = law_of(fits)
+    fig_kstar(s, out / "kstar.png", err, law)
     fig_multiplier(s, out / "multiplier.png")
     fig_spectra(read_spectra(args.coarsening), out / "spectra.png")
     fig_conservation(s, out / "conservation.png")
-    err = ErrorBars(args.error_bar, args.error_budget)
     numbers = {"coarsening": args.coarsening, "error_bar": err.describe(),
                "decades": at_decades(s, err),
-               "drift": verdicts(s, args.t_fit, err), "local_exponents": local_exponents(s)}
+               "drift": verdicts(s, args.t_fit, err), "windows": fits, "law": law,
+               "local_exponents": local_exponents(s),
+               "local_exponents_windowed": fig_exponents(s, err, out / "exponents.png", law)}
     if args.experiment:
         e = read_series(args.experiment)
         fig_wavelength(e, out / "wavelength.png")
         numbers["experiment_decades"] = at_decades(e, err)
     if args.universality:
         fig_universality([args.coarsening, *args.universality], out / "universality.png")
+        if law is not None:
+            numbers["universality_law"] = fig_universality_law(
+                [args.coarsening, *args.universality], out / "universality_law.png", law, err)
         numbers["universality"] = {}
         for f in args.universality:
             u = read_series(f)
@@ -300,6 +411,19 @@ def main():
               f"P_mean t^(4/5) = {d['P_mean_t45']:.5f}")
     for key, v in numbers["drift"].items():
         print(f"drift test ({key}): {v['summary'] if isinstance(v, dict) else v}")
+    for key, v in fits.items():
+        for w in v["windows"]:
+            sl = w["fits"].get("shifted_log_power")
+            tg = w["fits"].get("theory_gamma")
+            print(f"{key} window {w['window'][0]:.0e}..{w['window'][1]:.0e}: best {w['best']}; "
+                  + (f"A (ln t + c)^beta: beta = {sl['params']['beta']:.4f} +- {sl['errors']['beta']:.1g} "
+                     f"(chi2/dof {sl['chi2'] / max(sl['dof'], 1):.3g}); " if sl else "")
+                  + (f"theory law: c = {tg['params']['c']:.3f}, gamma = {tg['params']['gamma']:.4f} "
+                     f"(chi2/dof {tg['chi2'] / max(tg['dof'], 1):.3g})" if tg else ""))
+        bl = v["beta_limit"]
+        if "limit" in bl:
+            print(f"{key}: beta of the shifted logarithm by window {['%.4f' % b for b in bl['beta']]}, "
+                  f"extrapolated to 1/ln t -> 0: {bl['limit']:.4f} +- {bl['limit_err']:.1g}")
 
 
 if __name__ == "__main__":

@@ -289,14 +289,14 @@ def law_kappa(t, c: float, gamma: float = 0.0):
     return out
 
 
-def law_local_exponents(t, c: float):
+def law_local_exponents(t, c: float, gamma: float = 0.0):
     """(d ln kappa* / d ln ln t, d ln p / d ln ln t) of the law at t (central differences)."""
     t = np.asarray(t, float)
     h = 1e-4
     lt = np.log(np.log(t))
     up, dn = np.exp(np.exp(lt + h)), np.exp(np.exp(lt - h))
-    dk = (np.log(law_kappa(up, c)) - np.log(law_kappa(dn, c))) / (2 * h)
-    dp = (np.log(law_p(up, c)) - np.log(law_p(dn, c))) / (2 * h)
+    dk = (np.log(law_kappa(up, c, gamma)) - np.log(law_kappa(dn, c, gamma))) / (2 * h)
+    dp = (np.log(law_p(up, c, gamma)) - np.log(law_p(dn, c, gamma))) / (2 * h)
     return dk, dp
 
 
