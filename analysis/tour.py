@@ -55,7 +55,7 @@ def main(argv=None) -> None:
           f"[{kstar.attrs['units']}]")
     assert series["t"].equals(run.series["t"]) and series["kstar"].equals(run.series["kstar"])
     comp = run.compensated()
-    for decade in range(0, int(np.log10(run.t)) + 1, 2):
+    for decade in range(0, int(np.floor(np.log10(run.t) + 1e-3)) + 1, 2):  # t_end rounded to the step
         row = comp.sel(t=10.0 ** decade, method="nearest")
         print(f"   t = {float(row.t):9.3g}:  k* t^(2/5) = {float(row.kstar_compensated):.5f}"
               f"   -P_mean t^(4/5) = {float(row.P_mean_compensated):.5f}")

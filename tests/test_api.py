@@ -211,8 +211,13 @@ def test_load_config_overrides_as_in_sweeps_and_the_clis_errors(tmp_path, cli_ru
 def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     """tests/data/schema2_*.h5 were written by the previous version (schema coarsen-run/2, see
     make_schema2_fixtures.sh) and killed part-way. This version reads them, inspects them and
-    resumes them to the same series and spectra, bit for bit, as an uninterrupted run of the
-    same config by this version; the resumed file is schema 3."""
+    resumes them; the resumed file is schema 3. The fixed-grid file resumes to the same series
+    and spectra, bit for bit, as an uninterrupted run of the same config by this version. The
+    remeshed one was made before the band's bottom followed the frozen modes and its target was
+    carried as a deficit (issue 13, a deliberate change of the numerics from the first remesh
+    on): its rows equal this version's to the first remesh, and the resumed run (its band state
+    converted, ``remesh.target.migrate``) agrees with this version's uninterrupted run to 1e-4
+    in k* and P_mean (measured 2e-6 and 3.2e-5), inside the remeshing's own error."""
     old = tmp_path / "old.h5"
     shutil.copy(DATA / f"schema2_{name}.h5", old)
     with h5py.File(old, "r") as h:
@@ -228,11 +233,22 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     ref = coarsen.run(run.config, out=tmp_path / "ref.h5", progress=False)
     written = run.series.sizes["t"]
     assert written >= n_rows > 3
+    same = written
+    if name == "remeshed":  # up to the first remesh
+        t_remesh = ref.remeshes["t"].values[0]
+        same = int(np.searchsorted(run.series["t"].values, t_remesh, side="right"))
+        assert 3 < same < written
     for var in run.series.data_vars:  # the old file's rows are this version's first rows
-        assert np.array_equal(run.series[var].values, ref.series[var].values[:written]), var
+        assert np.array_equal(run.series[var].values[:same], ref.series[var].values[:same]), var
     proc = coarsen_cmd("resume", str(old))
     assert proc.returncode == 0, proc.stderr
-    assert_same_series_and_spectra(old, ref.path, remesh=(name == "remeshed"))
+    if name == "fixed":
+        assert_same_series_and_spectra(old, ref.path)
+    else:
+        sa, sb = read_series(old), read_series(ref.path)
+        assert np.array_equal(sa["t"], sb["t"])
+        for var in ("kstar", "P_mean"):
+            assert np.allclose(sa[var], sb[var], rtol=1e-4, atol=0), var
     done = coarsen.open_run(old)
     assert done.schema == "coarsen-run/3" and done.status == "finished"
     with xr.open_dataset(old, group="series", engine="h5netcdf") as ds:
