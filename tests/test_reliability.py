@@ -185,7 +185,9 @@ def test_interrupted_run_is_one_line_and_resumes_bit_for_bit(tmp_path, reference
     line, the file keeps its last checkpoint and resumes to the uninterrupted run."""
     cfg, ref = reference
     out = tmp_path / "run.h5"
-    proc = start_run(cfg, out, "output:9:stop")
+    # SIGINT at its default in the child: a shell starts background jobs with it ignored
+    proc = start_run(cfg, out, "output:9:stop",
+                     preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         wait_until_stopped(proc)
         proc.send_signal(signal.SIGINT)
