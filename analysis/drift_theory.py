@@ -130,17 +130,27 @@ def kcut_shift(base, other, k_cut):
     return rows
 
 
-def shape(path, times=(1e10, 1e30, 1e60, 1e100)):
-    """Bath slope d ln|a| / d ln k over k* x [3, 10] (the envelope: maxima of |a| per bin) and the
-    relative half-width of the peak at each time."""
+def shape(path, times=(1e4, 1e10, 1e20, 1e30, 1e60, 1e100)):
+    """Bath slope d ln|a| / d ln k of the envelope (maxima of |a| per bin) from 1.5 k* to where
+    the band's taper begins (0.9 K / taper; NaN when that is less than a factor 1.5 above, as at
+    late times when K ~ 3 k*: the bath is then in the out-band), and the relative half-width of
+    the peak at each time."""
+    import tomllib  # noqa: F401  (the taper ratio is read from the stored config)
+
+    with h5py.File(path, "r") as f:
+        r = f["remesh"]
+        rt, rK = r["t"][()], r["K"][()]
+        taper = json.loads(f.attrs["config"]).get("remesh", {}).get("taper") or 2.0
     out = []
     for s in read_spectra(path):
-        if not any(abs(np.log10(s["t"]) - np.log10(tt)) < 0.01 for tt in times):
+        if s["t"] <= 0 or not any(abs(np.log10(s["t"]) - np.log10(tt)) < 0.01 for tt in times):
             continue
         k, a = s["k"], np.abs(s["a"])
         i = int(np.argmax(a))
         ks = k[i]
-        edges = np.geomspace(1.5 * ks, 6.0 * ks, 9)
+        q = max(0, int(np.searchsorted(rt, s["t"], side="right")) - 1)
+        top = min(6.0 * ks, 0.9 * rK[q] / taper)
+        edges = np.geomspace(1.5 * ks, top, 9) if top > 2.25 * ks else np.array([])
         xs, ys = [], []
         for lo, hi in zip(edges[:-1], edges[1:]):
             sel = (k >= lo) & (k < hi)

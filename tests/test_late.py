@@ -221,8 +221,10 @@ def test_late_config_validated():
 
 def test_migrated_old_band_state_gets_a_flat_model_at_rest():
     """A band state from a file made before the moving bottom (no deficit, no model): bound to
-    its constraint it gets the deficit from its smom[0]; at its next remesh a flat model at rest
-    from its lowest node (a start at rest: that node's velocity is the frozen correction)."""
+    its constraint it gets the deficit from its smom[0]; at its next remesh a flat model from its
+    lowest nodes whose k -> 0 velocity is zero to rounding (a start at rest: the lowest nodes'
+    velocity is the frozen correction ~ k^3, which a constant would turn into a drift growing
+    like t: 1e-17 at t = 100 was an O(1) error by t = 1e18)."""
     st, rows, rem = run_band(small(bottom="fixed"), 50.0)
     from coarsen.remesh.target import rescaled_moments
 
@@ -236,5 +238,7 @@ def test_migrated_old_band_state_gets_a_flat_model_at_rest():
     assert old.deficit == pytest.approx(1.0 - s0, rel=1e-12)
     assert eff.value(old.t) == pytest.approx(rem.constraint.bind(st).value(st.t), rel=1e-9)
     new, info = R.Remesher(small(), c).remesh(old, c)
-    assert new.res_kind == 1 and new.res_v0 == 0.0
+    assert new.res_kind == 1
+    assert abs(new.res_v0) * new.t < 1e-10 * abs(new.res_a0)
+    assert abs(old.v[0]) > 1e3 * abs(new.res_v0)  # the lowest node itself moves
     assert new.res_a0 == pytest.approx(old.a[0], rel=1e-4)  # (times the remesh's scale onto (A2))

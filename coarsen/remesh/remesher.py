@@ -220,14 +220,8 @@ def _set_model(state, model: dict) -> None:
 
 def _migrated_model(state, t):
     """A frozen-mode model for a state that has none (a run file from before the moving
-    bottom): flat from the band's lowest node now, at rest if that node's velocity would move
-    it by less than frozen_tol-level (1e-6 of its amplitude) in the time elapsed (a start at
-    rest; its lowest node's a' is the frozen correction -k^3 a I1, whose linear extrapolation
-    in time would be wrong), else with that velocity (a moving start)."""
-    model = reservoir.flat(state, t)
-    if abs(model["res_v0"]) * max(t, 1.0) <= 1e-6 * abs(model["res_a0"]):
-        model["res_v0"] = 0.0
-    return model
+    bottom): ``reservoir.flat`` from the band's lowest nodes now (their k -> 0 limits)."""
+    return reservoir.flat(state, t)
 
 
 def _deficit_now(state: BandState, base: Constraint, t: float) -> float:

@@ -21,8 +21,11 @@ on the paper run: k* t^(2/5) off by 3e-4 at 1e12, 8% at 1e15). So:
   new nodes with the projection onto (A2) that the first band got (``scale``, ``beta``:
   a_0 = scale a_raw, a_0' = scale v_raw - beta k^3 a_0, as ``modes.initial.project``);
 * ``"flat"``: a start given on nodes (a file, a continued run): below its lowest node the
-  spectrum is taken as flat, (a, a') of that node (documented; a file whose spectrum is not flat
-  at its low end should reach lower).
+  spectrum is taken as frozen and flat, a_0 = A0 + A3 k^3, a_0' = V0 + V3 k^3 fitted on its
+  lowest nodes (the k^3 terms are the frozen correction the start already carries; the
+  constants are the k -> 0 limits, so a continued start at rest, whose lowest a' is the
+  constraint's rate correction -beta k^3 a, gets V0 = 0 to rounding, not a drift; a file whose
+  spectrum is not flat at its low end should reach lower).
 
 The model lives in the BandState (``res_*`` fields, checkpointed with it); the start function
 is rebuilt from the config on resume.
@@ -37,7 +40,8 @@ import numpy as np
 from coarsen.modes.grid import ModeGrid
 
 KINDS = ("start", "flat")
-FIELDS = ("res_t", "res_kind", "res_scale", "res_beta", "res_a0", "res_v0", "res_I1", "res_I2")
+FIELDS = ("res_t", "res_kind", "res_scale", "res_beta", "res_a0", "res_v0", "res_a3", "res_v3",
+          "res_I1", "res_I2")
 """The BandState fields of the model (res_kind indexes KINDS)."""
 
 
@@ -60,14 +64,25 @@ def from_start(t0: float, scale: float, beta: float, vratio: float = 0.0) -> dic
     ``vratio``: for the default start (no function: uniform on (0, k_cut]) a_raw' = vratio a_raw
     (0 at rest, C'/(2C) for a consistent start)."""
     return dict(res_t=float(t0), res_kind=0, res_scale=float(scale), res_beta=float(beta),
-                res_a0=0.0, res_v0=float(vratio), res_I1=0.0, res_I2=0.0)
+                res_a0=0.0, res_v0=float(vratio), res_a3=0.0, res_v3=0.0, res_I1=0.0, res_I2=0.0)
+
+
+FIT_MIN = 8
+FIT_RANGE = 1.3
 
 
 def flat(state, t0: float) -> dict:
-    """The model of a run that starts from a spectrum on nodes (kind "flat"): (a, a') of the
-    lowest node of ``state`` at t0."""
+    """The model of a run that starts from a spectrum on nodes (kind "flat"): (a, a') = (A0 + A3
+    k^3, V0 + V3 k^3), least squares on the state's nodes below 1.3 times its lowest (at least
+    FIT_MIN of them), at t0."""
+    k, a, v = state.grid.k, state.a, state.v
+    m = min(k.size, max(FIT_MIN, int(np.searchsorted(k, FIT_RANGE * k[0], side="right"))))
+    X = np.vstack([np.ones(m), (k[:m] / k[0]) ** 3]).T
+    (A0, A3), *_ = np.linalg.lstsq(X, a[:m], rcond=None)
+    (V0, V3), *_ = np.linalg.lstsq(X, v[:m], rcond=None)
     return dict(res_t=float(t0), res_kind=1, res_scale=1.0, res_beta=0.0,
-                res_a0=float(state.a[0]), res_v0=float(state.v[0]), res_I1=0.0, res_I2=0.0)
+                res_a0=float(A0), res_v0=float(V0), res_a3=float(A3) / k[0] ** 3,
+                res_v3=float(V3) / k[0] ** 3, res_I1=0.0, res_I2=0.0)
 
 
 def model_of(state) -> dict:
@@ -87,7 +102,8 @@ def start_values(res: dict, k, start=None, k_cut: float = 15.0):
         a0 = res["res_scale"] * np.asarray(a_raw, float)
         v0 = res["res_scale"] * np.asarray(v_raw, float) - res["res_beta"] * k ** 3 * a0
         return a0, v0
-    return np.full(k.shape, res["res_a0"]), np.full(k.shape, res["res_v0"])
+    k3 = k ** 3
+    return res["res_a0"] + res["res_a3"] * k3, res["res_v0"] + res["res_v3"] * k3
 
 
 def evaluate(res: dict, k, t: float, start=None, k_cut: float = 15.0):
@@ -105,8 +121,8 @@ def scaled(res: dict, scale: float, beta: float) -> dict:
     out = dict(res)
     if has_model_fields(out):
         out["res_scale"] *= scale
-        out["res_a0"] *= scale
-        out["res_v0"] *= scale
+        for name in ("res_a0", "res_v0", "res_a3", "res_v3"):
+            out[name] *= scale
         out["res_I1"] += beta
     return out
 

@@ -70,6 +70,8 @@ class BandState(ModeState):
     res_beta: float = 0.0          #   a_0' = scale v_raw - beta k^3 a_0,
     res_a0: float = 0.0            #   "flat": (a, a') below the lowest node ("start", default
     res_v0: float = 0.0            #   uniform spectrum: a_raw' = res_v0 a_raw),
+    res_a3: float = 0.0            #   "flat": the k^3 terms of (a, a') below the lowest node,
+    res_v3: float = 0.0
     res_I1: float = 0.0            #   int_{t0}^t P dt,
     res_I2: float = 0.0            #   int_{t0}^t (int P) dt
 
@@ -117,6 +119,8 @@ def similarity_image(state: BandState, s: float) -> BandState:
     st.res_beta *= s ** 0.2
     st.res_a0 *= la
     st.res_v0 *= lv if st.res_kind == 1 else 1.0 / s
+    st.res_a3 *= la * lk ** -3
+    st.res_v3 *= lv * lk ** -3
     st.res_I1 *= s ** 0.2
     st.res_I2 *= s ** 1.2
     return st
