@@ -56,14 +56,9 @@ def error_bars(budget, t, key):
 
 
 def start_amplitude(path):
-    """a_0: the frozen amplitude at k -> 0 of the run's start (the reservoir of the last
-    checkpoint, which carries the remesh corrections), and the time it refers to."""
-    with h5py.File(path, "r") as f:
-        st = f["checkpoint/state"]
-        kind = int(st.attrs.get("res_kind", 0))
-        if kind == 0:
-            return float(st.attrs["res_scale"])  # a_raw = 1 for the flat default start
-        return float(st.attrs["res_a0"])
+    """a_0: the frozen amplitude at k -> 0 of the run's start, read off the band's lowest node
+    in the last spectrum (frozen to 1e-4 there, and a smooth start is flat that far down)."""
+    return float(abs(read_spectra(path)[-1]["a"][0]))
 
 
 def per_decade(path, budget):
@@ -224,8 +219,9 @@ def main():
     for f in a.universality:
         fu = law_fits(f, a.error_budget)
         cu = fu["kstar"][0]["fits"].get("theory", {}).get("params", {}).get("c")
+        tg = fu["kstar"][0]["fits"].get("theory_gamma", {}).get("params", {})
         r = start_amplitude(f) / a0_base
-        res["universality"][f] = {"c": cu, "a0_ratio": r,
+        res["universality"][f] = {"c": cu, "c_gamma": tg, "a0_ratio": r,
                                   "c_predicted_from_a0": (c_base - 2.5 * np.log(r)) if c_base else None,
                                   "fits": fu}
     figure(rows, fits, out / "theory.png", a.run)
@@ -251,7 +247,9 @@ def main():
               "offset at the same t: " + ", ".join(f"{x['offset_vs_15_same_t']:+.2%} (1e{np.log10(x['t']):.0f})"
                                                   for x in rr[::max(1, len(rr) // 6)]))
     for f, u in res["universality"].items():
-        print(f"universality {f}: c = {u['c']}, a0 ratio {u['a0_ratio']:.4g}, predicted c {u['c_predicted_from_a0']}")
+        print(f"universality {f}: c = {u['c']:.3f} (law, gamma = 0; paper run {c_base:.3f}), a0 ratio to the "
+              f"paper run {u['a0_ratio']:.4g}, so predicted c {u['c_predicted_from_a0']:.3f}; free "
+              f"(c, gamma) = ({u['c_gamma'].get('c', float('nan')):.3f}, {u['c_gamma'].get('gamma', float('nan')):.3f})")
     for s in res["shape"]:
         print(f"shape t = {s['t']:.0e}: bath slope {s['bath_slope']:.3f} (theory -1), peak half-width "
               f"{s['half_width']:.4f} of k*, p^(-5/6) = {s['p^(-5/6)']:.4f}")

@@ -242,3 +242,25 @@ def test_migrated_old_band_state_gets_a_flat_model_at_rest():
     assert abs(new.res_v0) * new.t < 1e-10 * abs(new.res_a0)
     assert abs(old.v[0]) > 1e3 * abs(new.res_v0)  # the lowest node itself moves
     assert new.res_a0 == pytest.approx(old.a[0], rel=1e-4)  # (times the remesh's scale onto (A2))
+
+
+def test_continued_start_at_rest_has_frozen_modes_at_rest():
+    """A band state continued from rest (initial.kind = "continue", velocity = "rest"; as the
+    study continues the n = 3/2 run with n = 0): the frozen modes below the band are at rest
+    exactly (V0 = 0, not the fit's 1e-6 of the constraint's rate correction), so at t = 1e30
+    the band's lowest mode is still its start to 1e-3 and k* is inside the band (with a
+    fitted V0 of 1e-22 the lowest modes drifted past the peak by t ~ 1e36)."""
+    p = small()
+    st, _, _ = run_band(p, 50.0)
+    st.v[:] = 0.0  # problem.final_state with initial.velocity = "rest"
+    c0 = Constraint()
+    rem2 = R.Remesher(p, c0)
+    rem2.start = ("continue", st)
+    cont = rem2.initial_state(st.t)
+    assert cont.res_kind == 1 and cont.res_v0 == 0.0
+    end, rows, _ = run_band(p, 1e30, state=cont, rem=rem2)
+    assert end.grid.k[0] < 1e-10
+    assert end.res_v0 == 0.0
+    # (the model's a0 carries the remeshes' scale corrections onto (A2), as the band does)
+    assert abs(end.a[0] / end.res_a0 - 1) < 1e-3
+    assert rows[-1]["kstar"] > 10 * end.grid.k[0]

@@ -86,13 +86,14 @@ class Remesher:
         elif kind == "grid":
             grid, a, v = payload
             first = band_state_on(grid, a, v, base, t0, self.params)
-            _set_model(first, reservoir.flat(first, t0))  # the file's spectrum, flat below it
+            # the file's spectrum, flat below it (at rest if its velocities were all zero)
+            _set_model(first, reservoir.flat(first, t0, at_rest=not np.any(v)))
             st, _ = self.remesh(first, base)
             st.energy_total0 = total_energy(st)
             st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
         else:
             st = continued(payload, base, payload.t)
-            _set_model(st, reservoir.flat(st, payload.t))
+            _set_model(st, reservoir.flat(st, payload.t, at_rest=not np.any(payload.v)))
         self.constraint.bind(st)
         return st
 
@@ -220,8 +221,13 @@ def _set_model(state, model: dict) -> None:
 
 def _migrated_model(state, t):
     """A frozen-mode model for a state that has none (a run file from before the moving
-    bottom): ``reservoir.flat`` from the band's lowest nodes now (their k -> 0 limits)."""
-    return reservoir.flat(state, t)
+    bottom): ``reservoir.flat`` from the band's lowest nodes now (their k -> 0 limits), at rest
+    if the fitted k -> 0 velocity would move them by less than 1e-6 of their amplitude in the
+    time elapsed (a start at rest; the lowest nodes then hold only the frozen correction)."""
+    model = reservoir.flat(state, t)
+    if abs(model["res_v0"]) * max(t, 1.0) <= 1e-6 * abs(model["res_a0"]):
+        model = reservoir.flat(state, t, at_rest=True)
+    return model
 
 
 def _deficit_now(state: BandState, base: Constraint, t: float) -> float:

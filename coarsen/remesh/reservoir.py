@@ -71,15 +71,22 @@ FIT_MIN = 8
 FIT_RANGE = 1.3
 
 
-def flat(state, t0: float) -> dict:
+def flat(state, t0: float, at_rest: bool = False) -> dict:
     """The model of a run that starts from a spectrum on nodes (kind "flat"): (a, a') = (A0 + A3
     k^3, V0 + V3 k^3), least squares on the state's nodes below 1.3 times its lowest (at least
-    FIT_MIN of them), at t0."""
+    FIT_MIN of them), at t0. ``at_rest``: the start's raw velocities were zero (the projection
+    onto the constraint's rate then leaves a' = -beta k^3 a), so V0 = 0 exactly: a fitted V0
+    is only the fit's error (1e-6 of a' there), and over 1e100 time units a frozen mode would
+    carry it as a drift V0 t."""
     k, a, v = state.grid.k, state.a, state.v
     m = min(k.size, max(FIT_MIN, int(np.searchsorted(k, FIT_RANGE * k[0], side="right"))))
-    X = np.vstack([np.ones(m), (k[:m] / k[0]) ** 3]).T
+    x3 = (k[:m] / k[0]) ** 3
+    X = np.vstack([np.ones(m), x3]).T
     (A0, A3), *_ = np.linalg.lstsq(X, a[:m], rcond=None)
-    (V0, V3), *_ = np.linalg.lstsq(X, v[:m], rcond=None)
+    if at_rest:
+        V0, V3 = 0.0, float(np.dot(x3, v[:m]) / np.dot(x3, x3))
+    else:
+        (V0, V3), *_ = np.linalg.lstsq(X, v[:m], rcond=None)
     return dict(res_t=float(t0), res_kind=1, res_scale=1.0, res_beta=0.0,
                 res_a0=float(A0), res_v0=float(V0), res_a3=float(A3) / k[0] ** 3,
                 res_v3=float(V3) / k[0] ** 3, res_I1=0.0, res_I2=0.0)
