@@ -166,9 +166,50 @@ def cmd_bench(args):
         cpu = float(f["checkpoint"].attrs["wall_seconds"])
     msd = mode_steps_per_decade(out)
     v = np.array(list(msd.values()))
-    print(f"coarsen run runs/paper_late.toml: wall {np.median(walls):.1f} s median of {walls} "
-          f"(one core, start-up included); compute {cpu:.1f} s")
-    print(f"mode-steps per decade: min {v.min():.4e} max {v.max():.4e} (max/min - 1 = {v.max() / v.min() - 1:.2%})")
+    print(f"coarsen run runs/paper_late.toml: wall {np.median(walls):.1f} s median of "
+          f"{[round(w, 1) for w in walls]} (one core, start-up included); compute {cpu:.1f} s")
+    print(f"mode-steps per decade: min {v.min():.4e} max {v.max():.4e} (max/min - 1 = "
+          f"{v.max() / v.min() - 1:.2%}); without the first decade (the start's band before the "
+          f"first remesh): max/min - 1 = {v[1:].max() / v[1:].min() - 1:.2%}")
+    print("  by decade: " + " ".join(f"{m}:{x / 1e7:.3f}" for m, x in msd.items() if m % 10 == 0 or m < 3))
+    cpu = cpu_per_decade()
+    c = np.array(list(cpu.values()))
+    print(f"CPU s per decade (in-process, one core): min {c.min():.3f} max {c.max():.3f} median "
+          f"{np.median(c):.3f} (max/min - 1 = {c.max() / c.min() - 1:.1%}; decades 1 .. 99: "
+          f"{c[1:].max() / c[1:].min() - 1:.1%})")
+    print("  by decade: " + " ".join(f"{m}:{x:.3f}" for m, x in cpu.items() if m % 10 == 0 or m < 3))
+
+
+def cpu_per_decade():
+    """Process time per decade of the late run, in-process (the runner with a handler that
+    reads time.process_time at each output; no file written)."""
+    from coarsen import runner
+    from coarsen.config import load_config
+    from coarsen.job import Engine, schedule
+
+    cfg = load_config(BASE)
+    eng = Engine(cfg)
+    st = eng.initial_state()
+    times, spectra = schedule(cfg)
+    marks = {}
+
+    class Clock:
+        def on_output(self, state, row, spectrum):
+            m = int(np.floor(np.log10(max(row["t"], 1e-300)) + 1e-9))
+            marks.setdefault(m, time.process_time())
+
+        def after_output(self, *a):
+            pass
+
+        def on_failure(self, *a):
+            pass
+
+        def on_finish(self, *a):
+            pass
+
+    runner.run(st, eng.constraint, times, spectra, handlers=[Clock()], remesher=eng.remesher)
+    ms = sorted(m for m in marks if m >= 0)
+    return {m: marks[m + 1] - marks[m] for m in ms if m + 1 in marks}
 
 
 def main(argv=None):

@@ -1,6 +1,10 @@
 """The run recorder: a runner handler that keeps the run's series and spectra and writes the run
-file (with a checkpoint of the state) on a wall-clock interval, at every remesh, on failure and
-at the end. It decides *when* to write; ``coarsen.io`` decides *how*.
+file (with a checkpoint of the state) on a wall-clock interval, on failure and at the end. It
+decides *when* to write; ``coarsen.io`` decides *how*.
+
+Not at every remesh: a remesh is a deterministic function of the state, so a run resumed from a
+checkpoint before it repeats it bit for bit, and each write is the whole file (the run to 1e100
+has 285 remeshes and a 15 MB file: writing at each took ~70 of its 86 s).
 
 On a numerical failure the file is rewritten with the rows up to the failure and status
 "failed", but the checkpoint inside stays the last good one taken before. A write the operating
@@ -61,7 +65,7 @@ class RunRecorder:
             self.record.remeshes.append({k: float(v) for k, v in remeshed.items()
                                          if isinstance(v, (int, float, np.floating, np.integer))})
         now = time.monotonic()
-        if remeshed is not None or now - self.last_write >= self.every or index == 0:
+        if now - self.last_write >= self.every or index == 0:
             self.checkpoint(state, index + 1)
 
     def checkpoint(self, state, next_output: int):
