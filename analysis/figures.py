@@ -13,11 +13,12 @@ Writes DIR/*.png and DIR/figures.json:
   spectra.png       a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10
   wavelength.png    2 pi / k* against t for the n = 3/2 run, with the t^(2/5) slope
   conservation.png  n = 0 energy error and the constraint residual over the run
-  universality.png  k* t^(2/5) of several runs (different initial spectra) on one plot
+  universality.png  robust k* t^(2/5) (series kstar_robust) of several runs (different initial
+                    spectra) on one plot, argmax k* dotted where it differs
 P_mean (the time average of P over each output interval) is placed at the interval midpoint.
 figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), the
 drift test's verdict (coarsen.drift) for both over t >= --t-fit, the local exponents
-d ln y / d ln ln t per decade, and the universality spread of k* t^(2/5) per decade.
+d ln y / d ln ln t per decade, and the universality spread of the robust k* t^(2/5) per decade.
 """
 
 from __future__ import annotations
@@ -86,6 +87,7 @@ def at_decades(s, rel_err):
         ks = s["kstar"][i] * t[i] ** 0.4
         ps = s["P_mean"][i] * mid_times(s)[i] ** 0.8
         out.append({"t": float(t[i]), "kstar_t25": float(ks),
+                    "kstar_robust_t25": float(robust(s)[i] * t[i] ** 0.4),
                     "kstar_t25_err": float(abs(ks) * rel_err("kstar", t[i])),
                     "P_mean_t45": float(ps), "P_mean_t45_err": float(abs(ps) * rel_err("P", t[i]))})
     return out
@@ -198,32 +200,44 @@ def fig_conservation(s, path):
     _save(fig, path)
 
 
+def robust(s):
+    """The series kstar_robust (coarsen.wavenumber: k* made continuous where two lobes trade
+    places; k* itself where one lobe dominates), or kstar for a file written before it existed."""
+    kr = s.get("kstar_robust")
+    if kr is None or not np.all(np.isfinite(kr[s["t"] > 1.0])):
+        return s["kstar"]
+    return kr
+
+
 def fig_universality(files, path):
-    """Left: k* t^(2/5) of every run; right: its relative difference from the first run (the
-    paper set-up) at the same t: a spread that shrinks at late times is a drift that forgets
-    the initial spectrum."""
+    """Left: the robust k* t^(2/5) of every run (solid; argmax k*, dotted, where it differs);
+    right: its relative difference from the first run (the paper set-up) at the same t: a spread
+    that shrinks at late times is a drift that forgets the initial spectrum."""
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
     first = read_series(files[0])
     m0 = first["t"] > 1.0
-    ref_t, ref = first["t"][m0], first["kstar"][m0] * first["t"][m0] ** 0.4
+    ref_t, ref = first["t"][m0], robust(first)[m0] * first["t"][m0] ** 0.4
     for i, f in enumerate(files):
         s = read_series(f)
         m = s["t"] > 1.0
-        x, y = s["t"][m], s["kstar"][m] * s["t"][m] ** 0.4
+        x, y = s["t"][m], robust(s)[m] * s["t"][m] ** 0.4
+        ya = s["kstar"][m] * x ** 0.4
         color = f"C{i % 10}"
         ax.plot(np.log10(np.log10(x)), y, color=color, label=Path(f).stem)
+        if np.any(np.abs(ya / y - 1) > 1e-6):
+            ax.plot(np.log10(np.log10(x)), ya, ":", color=color, lw=0.8)
         if i > 0:
             r = np.interp(np.log(x), np.log(ref_t), ref)
             bx.plot(np.log10(np.log10(x)), y / r - 1, color=color, label=Path(f).stem)
     ax.set_xlabel("log10(log10 t)")
-    ax.set_ylabel("k* t^(2/5)")
+    ax.set_ylabel("k* t^(2/5) (robust; dotted: argmax)")
     lo, hi = ax.get_ylim()
     ax.set_ylim(max(lo, 0.8 * ref.min()), min(hi, 1.25 * ref.max()))  # a run that blows up leaves the frame
     ax.legend(fontsize=8)
     bx.axhline(0.0, color="k", lw=0.5)
     bx.set_ylim(-0.15, 0.15)
     bx.set_xlabel("log10(log10 t)")
-    bx.set_ylabel(f"k* t^(2/5) / ({Path(files[0]).stem}) - 1")
+    bx.set_ylabel(f"robust k* t^(2/5) / ({Path(files[0]).stem}) - 1")
     bx.legend(fontsize=8)
     _save(fig, path)
 
@@ -294,14 +308,14 @@ def local_exponents(s):
 
 def spread(numbers):
     """At each decade reached by every model run (the source's schedule, a numerical artefact,
-    left out), the relative spread (max - min) / median of k* t^(2/5) over the initial spectra:
-    a spread that falls towards the error bar is a drift that forgets its start."""
+    left out), the relative spread (max - min) / median of the robust k* t^(2/5) over the initial
+    spectra: a spread that falls towards the error bar is a drift that forgets its start."""
     runs = {numbers["coarsening"]: numbers["decades"]}
     runs.update({f: u["decades"] for f, u in numbers["universality"].items() if "schedule" not in Path(f).stem})
     by_t = {}
     for f, decs in runs.items():
         for d in decs:
-            by_t.setdefault(round(np.log10(d["t"])), {})[Path(f).stem] = d["kstar_t25"]
+            by_t.setdefault(round(np.log10(d["t"])), {})[Path(f).stem] = d["kstar_robust_t25"]
     out = []
     for m, vals in sorted(by_t.items()):
         if len(vals) < len(runs):
@@ -404,7 +418,7 @@ def main():
         print(f"local exponent d ln y / d ln ln t of {key}: " + ", ".join(
             f"{d['beta_eff']:.3f} (1e{np.log10(d['t']):.0f})" for d in numbers["local_exponents"] if d["y"] == key))
     for d in numbers.get("universality_spread", []):
-        print(f"t = {d['t']:<8.0e} k* t^(2/5) over {len(d['runs'])} initial spectra: "
+        print(f"t = {d['t']:<8.0e} robust k* t^(2/5) over {len(d['runs'])} initial spectra: "
               f"{d['min']:.4f} .. {d['max']:.4f}, spread {d['relative_spread']:.2%}")
     for d in numbers["decades"]:
         print(f"t = {d['t']:<10.3g} k* t^(2/5) = {d['kstar_t25']:.5f} +- {d['kstar_t25_err']:.1e}   "

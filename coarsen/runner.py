@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from typing import Protocol, runtime_checkable
 
-from coarsen import diagnostics
+from coarsen import diagnostics, wavenumber
 from coarsen.errors import NumericalFailure
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
@@ -147,6 +147,7 @@ def diagnose(state: ModeState, constraint: Constraint, last=None,
         "P_mean": P_mean,
         "P_integral": state.P_integral,
         "kstar": kstar,
+        "kstar_robust": wavenumber.robust_wavenumber(g.k, a, kstar=kstar),
         "energy": E,
         "energy_balance_residual": (E - E0 + state.work) / abs(E0),
         "constraint_residual": diagnostics.constraint_residual(g, a, C),

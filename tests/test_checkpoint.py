@@ -210,6 +210,29 @@ def test_file_from_before_a_new_config_field_still_resumes(tmp_path, reference):
     assert proc.returncode != 0
 
 
+def test_file_from_before_a_new_series_still_resumes(tmp_path, reference):
+    """A run file written before the series kstar_robust existed resumes: its old rows read as
+    NaN, the rows after the resume carry the values, every other series is the uninterrupted
+    run's bit for bit."""
+    cfg, ref = reference
+    out = tmp_path / "run.h5"
+    proc = coarsen_cmd("run", str(cfg), "--out", str(out), env={ckpt.CRASH_HOOK_ENV: "output:7"})
+    assert proc.returncode != 0
+    with h5py.File(out, "r+") as f:
+        n_old = f["checkpoint"].attrs["n_rows"]
+        del f["series/kstar_robust"]
+        f.attrs["checksum"] = ckpt.digest(f)
+    proc = coarsen_cmd("resume", str(out))
+    assert proc.returncode == 0, proc.stderr
+    sa, sb = read_series(out), read_series(ref)
+    assert sa.keys() == sb.keys()
+    for name in sa:
+        if name != "kstar_robust":
+            assert np.array_equal(sa[name], sb[name]), name
+    assert np.all(np.isnan(sa["kstar_robust"][:n_old]))
+    assert np.array_equal(sa["kstar_robust"][n_old:], sb["kstar_robust"][n_old:])
+
+
 def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole."""
     cfg = tmp_path / "c.toml"

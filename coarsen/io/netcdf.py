@@ -51,6 +51,8 @@ VARIABLES: dict[str, dict[str, dict[str, str]]] = {
                               "(t_prev + t)/2 to second order, so compensate with that time"},
         "P_integral": {"long_name": "integral of P dt from t0 to t"},
         "kstar": {"long_name": "dominant wavenumber k* = argmax_k |a_k| (parabola-refined)"},
+        "kstar_robust": {"long_name": "robust dominant wavenumber: k* made continuous where two "
+                                      "lobes of |a_k| trade places (coarsen.wavenumber)"},
         "energy": {"long_name": "energy E = sum w [(da/dt)^2/(2k) + k^4 a^2/2]"},
         "energy_balance_residual": {
             "long_name": "relative energy-balance residual (E - E0 + int (P/2) dC/dt dt) / E0"},

@@ -40,8 +40,10 @@ from coarsen.io import netcdf
 SCHEMA = "coarsen-run/3"
 READABLE_SCHEMAS = ("coarsen-run/2", SCHEMA)
 """Schemas this version reads (and resumes); it writes ``SCHEMA``."""
-SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "energy", "energy_balance_residual",
-          "constraint_residual", "constraint_rate_residual", "n_modes", "step")
+SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "kstar_robust", "energy",
+          "energy_balance_residual", "constraint_residual", "constraint_rate_residual", "n_modes",
+          "step")
+"""A series missing from a file (one written before it existed, e.g. kstar_robust) reads as NaN."""
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
                     "wall_seconds")
 OPTIONAL_CHECKPOINT_ATTRS = ("sessions",)
@@ -224,7 +226,10 @@ def read_record(path) -> RunRecord:
         rec = RunRecord(config_json=str(f.attrs["config"]), config_hash=str(f.attrs["config_hash"]),
                         status=str(f.attrs["status"]), message=str(f.attrs["message"]),
                         sequence=int(f.attrs.get("sequence", 0)), schema=schema)
-        rec.series = {name: list(f["series"][name][()]) for name in SERIES}
+        n = f["series"]["t"].shape[0]
+        # a series added after the file was written (e.g. kstar_robust) reads as NaN
+        rec.series = {name: list(f["series"][name][()]) if name in f["series"] else [np.nan] * n
+                      for name in SERIES}
         for key in sorted(f["spectra"]):
             g = f["spectra"][key]
             rec.spectra.append({"t": float(g.attrs["t"]), "P": float(g.attrs["P"]),

@@ -1,0 +1,237 @@
+"""Issue 17 study: remeshed random-phase runs against brute force, and why they differ.
+
+The random-phase start of the paper set-up (n = 0, at rest, a_k = cos phi(k) on 0 < k <= 15,
+phases a smooth field of k with correlation length ``corr``), integrated
+
+  * on a fixed uniform grid dk = 1/DK, k <= 15 (the brute-force reference; RATTLE at
+    h omega_max = 0.35, the engine's fixed-grid default), and
+  * with the engine's remeshing ([remesh] table: any RemeshParams key),
+
+with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-spaced times
+(for running means of P), and spectra at the check times. Results: study_out/random/*.npz.
+
+    python analysis/random_phase_study.py brute --seed 1 --corr 1 --dk 1600 [--t-end 300] [--h-omega 0.35]
+    python analysis/random_phase_study.py remeshed --seed 1 --corr 1 [--set beta=20 --set taper=3 ...] [--tag NAME]
+    python analysis/random_phase_study.py compare [--ref-dk 6400] [--tags a,b,...]
+        k* (and running-mean P) of every remeshed run against the reference of the same start
+    python analysis/random_phase_study.py refs
+        convergence of the references in dk (and h) for every start that has several
+
+Heavy: a reference at dk = 1/6400 to t = 300 is ~7e10 mode-steps (minutes). Run one at a time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "study_out" / "random"
+CHECK_TIMES = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
+
+
+def config(seed, corr, t_end, dk=400, remesh=None, h_omega=0.35, kind="random_phase"):
+    """The paper set-up with a random-phase start (kind = "uniform": the uniform one)."""
+    from coarsen.config import parse_config
+    ini = {"kind": kind, "k_cut": 15.0, "velocity": "rest"}
+    if kind == "random_phase":
+        ini.update(seed=int(seed), correlation=float(corr))
+    data = {"grid": {"kind": "uniform", "dk": 1.0 / dk, "k_max": 15.0},
+            "initial": ini, "constraint": {"n": 0.0},
+            "time": {"t0": 0.0, "t_end": float(t_end), "h_omega": h_omega},
+            "output": {"first": 0.01, "per_decade": 20, "spectra_per_decade": 0}}
+    if remesh is not None:
+        data["remesh"] = dict(remesh)
+    return parse_config(data)
+
+
+class Rows:
+    def __init__(self, spectra_at=()):
+        self.rows, self.spectra, self.want = [], {}, list(spectra_at)
+
+    def on_output(self, state, row, spectrum):
+        self.rows.append(row)
+        for tw in self.want:
+            if abs(state.t - tw) <= 0.5 * state.h and tw not in self.spectra:
+                self.spectra[tw] = (state.grid.k.copy(), state.a.copy(), state.v.copy())
+
+    def after_output(self, *a):
+        pass
+
+    def on_failure(self, *a):
+        pass
+
+    def on_finish(self, *a):
+        pass
+
+
+def integrate(cfg, per_decade=100, spectra=True, callback=None):
+    """Run cfg (remeshed if it has [remesh]) with dense outputs; a dict of arrays."""
+    from coarsen import runner
+    from coarsen.job import Engine
+    from coarsen.schedule import log_times
+    t_end = cfg.time.t_end
+    eng = Engine(cfg)
+    st = eng.initial_state()
+    ts = log_times(0.01, t_end, per_decade)
+    ts = np.unique(np.concatenate(([0.0], ts, [t for t in CHECK_TIMES if t <= t_end])))
+    rows = Rows(CHECK_TIMES if spectra else ())
+    wall, cpu = time.perf_counter(), time.process_time()
+    handlers = [rows] if callback is None else [rows, callback]
+    runner.run(st, eng.constraint, ts, [False] * ts.size, handlers=handlers, remesher=eng.remesher,
+               stepper_factory=eng.stepper_factory)
+    out = {key: np.array([r[key] for r in rows.rows]) for key in rows.rows[0]}
+    out["wall"] = time.perf_counter() - wall
+    out["cpu"] = time.process_time() - cpu
+    if eng.remesher is not None:
+        out["n_remesh"] = len(eng.remesher.log)
+    for tw, (k, a, v) in rows.spectra.items():
+        out[f"k_{tw:g}"], out[f"a_{tw:g}"], out[f"v_{tw:g}"] = k, a, v
+    return out
+
+
+def case_name(seed, corr, kind="random_phase"):
+    return "uniform" if kind == "uniform" else f"s{seed}_c{corr:g}"
+
+
+def cmd_brute(args):
+    cfg = config(args.seed, args.corr, args.t_end, dk=args.dk, h_omega=args.h_omega, kind=args.kind)
+    out = integrate(cfg)
+    name = OUT / f"brute_{case_name(args.seed, args.corr, args.kind)}_dk{args.dk}_h{args.h_omega:g}_t{args.t_end:g}.npz"
+    np.savez(name, **out)
+    print(f"wrote {name}: wall {out['wall']:.1f} s, cpu {out['cpu']:.1f} s", flush=True)
+
+
+def parse_sets(sets):
+    table = {}
+    for s in sets or ():
+        key, val = s.split("=", 1)
+        try:
+            val = int(val) if val.isdigit() else float(val)
+        except ValueError:
+            pass
+        table[key] = val
+    return table
+
+
+def cmd_remeshed(args):
+    table = parse_sets(args.set)
+    cfg = config(args.seed, args.corr, args.t_end, remesh=table, kind=args.kind)
+    out = integrate(cfg)
+    tag = args.tag or ("base" if not table else "_".join(f"{k}{v}" for k, v in table.items()))
+    name = OUT / f"rem_{case_name(args.seed, args.corr, args.kind)}_{tag}.npz"
+    np.savez(name, table=json.dumps(table), **out)
+    print(f"wrote {name}: wall {out['wall']:.1f} s, cpu {out['cpu']:.2f} s, "
+          f"{out.get('n_remesh', 0)} remeshes", flush=True)
+    if args.compare:
+        ref = best_ref(case_name(args.seed, args.corr, args.kind))
+        if ref is not None:
+            print(tag, " ".join(f"{tc:g}:{e:+.1e}" for tc, e in errors(out, ref[1]).items()))
+
+
+def load(path):
+    d = np.load(path, allow_pickle=False)
+    return {k: d[k] for k in d.files}
+
+
+def at(t, y, tc):
+    i = int(np.argmin(np.abs(np.log(np.maximum(t, 1e-300)) - np.log(tc))))
+    return float(y[i])
+
+
+def errors(out, ref, times=CHECK_TIMES, key="kstar"):
+    res = {}
+    for tc in times:
+        if out["t"][-1] >= tc * 0.999 and ref["t"][-1] >= tc * 0.999:
+            res[tc] = at(out["t"], out[key], tc) / at(ref["t"], ref[key], tc) - 1
+    return res
+
+
+def refs_of(case):
+    """{(dk, h_omega): path} of the brute-force references of a start."""
+    res = {}
+    for p in OUT.glob(f"brute_{case}_dk*_h*_t*.npz"):
+        parts = p.stem.split("_")
+        dk = int([x for x in parts if x.startswith("dk")][0][2:])
+        h = float([x for x in parts if x.startswith("h")][-1][1:])
+        res[(dk, h)] = p
+    return res
+
+
+def best_ref(case, dk=None):
+    refs = refs_of(case)
+    if not refs:
+        return None
+    keys = [k for k in refs if dk is None or k[0] == dk] or list(refs)
+    key = max(keys, key=lambda k: (k[0], -k[1]))
+    return key, load(refs[key])
+
+
+def cmd_refs(args):
+    cases = sorted({p.stem.split("_dk")[0][len("brute_"):] for p in OUT.glob("brute_*.npz")})
+    for case in cases:
+        refs = refs_of(case)
+        key, best = best_ref(case)
+        print(f"# {case}: k* against the reference dk = 1/{key[0]}, h omega = {key[1]:g}")
+        for k in sorted(refs):
+            if k == key:
+                continue
+            e = errors(load(refs[k]), best)
+            print(f"  dk 1/{k[0]:<6d} h {k[1]:<5g}" + "".join(f" | t={tc:g}: {x:+.1e}" for tc, x in e.items()))
+
+
+def cmd_compare(args):
+    rows = {}
+    for p in sorted(OUT.glob("rem_*.npz")):
+        case, tag = p.stem[4:].split("_", 2)[:2], p.stem[4:].split("_", 2)[2:]
+        case = "_".join(case) if not p.stem.startswith("rem_uniform") else "uniform"
+        tag = p.stem[len("rem_" + case + "_"):]
+        if args.tags and tag not in args.tags.split(","):
+            continue
+        ref = best_ref(case, args.ref_dk)
+        if ref is None:
+            continue
+        out = load(p)
+        e = errors(out, ref[1])
+        rows.setdefault(tag, {})[case] = (e, float(out["cpu"]), ref[0])
+    for tag, cases in rows.items():
+        print(f"## {tag}")
+        for case, (e, cpu, rk) in sorted(cases.items()):
+            print(f"  {case:10s} (ref 1/{rk[0]}) " + " ".join(f"{tc:g}:{x:+.1e}" for tc, x in e.items())
+                  + f" | max {max(abs(x) for x in e.values()):.1e} | cpu {cpu:.1f}s")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    for name, func in (("brute", cmd_brute), ("remeshed", cmd_remeshed)):
+        b = sub.add_parser(name)
+        b.add_argument("--seed", type=int, default=1)
+        b.add_argument("--corr", type=float, default=1.0)
+        b.add_argument("--kind", default="random_phase", choices=("random_phase", "uniform"))
+        b.add_argument("--t-end", type=float, default=300.0)
+        b.set_defaults(func=func)
+        if name == "brute":
+            b.add_argument("--dk", type=int, default=1600, help="spacing 1/DK")
+            b.add_argument("--h-omega", type=float, default=0.35)
+        else:
+            b.add_argument("--set", action="append", help="a [remesh] key=value (repeatable)")
+            b.add_argument("--tag", default=None)
+            b.add_argument("--compare", action="store_true")
+    c = sub.add_parser("compare")
+    c.add_argument("--ref-dk", type=int, default=None)
+    c.add_argument("--tags", default=None)
+    c.set_defaults(func=cmd_compare)
+    r = sub.add_parser("refs")
+    r.set_defaults(func=cmd_refs)
+    args = p.parse_args(argv)
+    OUT.mkdir(parents=True, exist_ok=True)
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,93 @@
+"""The robust dominant wavenumber (coarsen.wavenumber, series kstar_robust): equal to k* where
+one lobe dominates, continuous where two lobes trade places, convergent under refinement."""
+
+import numpy as np
+
+from coarsen import problem, runner
+from coarsen.config import parse_config
+from coarsen.diagnostics import dominant_wavenumber
+from coarsen.schedule import output_times
+from coarsen.wavenumber import BLEND, robust_wavenumber
+
+
+def two_lobes(k, s, k1=1.0, k2=1.6, width=0.08):
+    """|a| with two lobes separated by a zero, heights 1 + s and 1 - s."""
+    g = lambda kc: np.exp(-0.5 * ((k - kc) / width) ** 2)  # noqa: E731
+    return (1 + s) * g(k1) - (1 - s) * g(k2)
+
+
+def test_no_jump_when_two_peaks_cross():
+    """Heights of two lobes swept through each other: argmax jumps by ln(1.6) = 0.47 between two
+    neighbouring sweep values, the robust wavenumber moves by a step that halves when the sweep
+    step halves (continuous), and away from the crossing (one lobe lower by more than BLEND) it is
+    argmax to 1e-9."""
+    k = np.linspace(0.3, 2.5, 2201)
+    steps = {}
+    for n in (401, 801, 1601):
+        s = np.linspace(-0.3, 0.3, n)
+        kr = np.array([robust_wavenumber(k, two_lobes(k, x)) for x in s])
+        ka = np.array([dominant_wavenumber(k, two_lobes(k, x)) for x in s])
+        assert np.max(np.abs(np.diff(np.log(ka)))) > 0.4
+        steps[n] = np.max(np.abs(np.diff(np.log(kr))))
+        far = (1 - np.abs(s)) / (1 + np.abs(s)) < 1 - BLEND - 0.01
+        assert np.allclose(kr[far], ka[far], rtol=1e-9)
+        assert np.all(np.diff(kr) <= 1e-12)  # monotone from the k2 lobe to the k1 lobe
+    assert steps[401] < 0.05
+    assert 1.7 < steps[401] / steps[801] < 2.3 and 1.7 < steps[801] / steps[1601] < 2.3
+
+
+def test_shoulder_enters_with_zero_weight():
+    """A lobe born at a shoulder of the tallest one (a max-min pair appearing) does not move the
+    estimate: its prominence is zero at birth."""
+    k = np.linspace(0.5, 2.0, 3001)
+    base = np.exp(-0.5 * ((k - 1.0) / 0.15) ** 2)
+    vals = []
+    for eps in np.linspace(0.0, 0.02, 41):  # a bump on the right flank grows into a local max
+        bump = (0.3 + eps) * np.exp(-0.5 * ((k - 1.25) / 0.03) ** 2)
+        vals.append(robust_wavenumber(k, base + bump))
+    assert np.max(np.abs(np.diff(np.log(vals)))) < 1e-3
+
+
+def _run(cfg, t):
+    """kstar and kstar_robust rows of cfg at the outputs up to t."""
+    class Rows(list):
+        def on_output(self, state, row, spectrum):
+            self.append(row)
+
+        def after_output(self, *a):
+            pass
+
+        on_failure = on_finish = after_output
+
+    state = problem.build_state(cfg)
+    times, spectra = output_times(0.0, t, 0.01, 20, 0)
+    rows = Rows()
+    runner.run(state, problem.build_constraint(cfg), times, spectra, handlers=[rows])
+    return rows
+
+
+def _cfg(dk, t_end, **initial):
+    return parse_config({"grid": {"dk": dk, "k_max": 6.0},
+                         "initial": {"k_cut": 6.0, **initial},
+                         "time": {"t0": 0.0, "t_end": t_end}})
+
+
+def test_equals_kstar_on_the_uniform_start():
+    """On the uniform start one lobe dominates at every output t >= 1 (the next one is below
+    0.72 of it), so kstar_robust is the run's k* to rounding (far inside the error bar 2e-4)."""
+    rows = _run(_cfg(0.01, 20.0), 20.0)
+    late = [r for r in rows if r["t"] >= 1.0]
+    rel = max(abs(r["kstar_robust"] / r["kstar"] - 1) for r in late)
+    assert rel < 1e-12
+
+
+def test_converges_under_refinement():
+    """Random phases (correlation 1, seed 1) on k <= 6 at t = 3, where two lobes share the weight
+    (kstar_robust is 16% above k*), on fixed grids dk = 1/50 ... 1/400: successive differences
+    fall by more than 2x per halving of dk (measured 4.9x, 6.3x: the run's own convergence)."""
+    ini = {"kind": "random_phase", "seed": 1, "correlation": 1.0}
+    rows = [_run(_cfg(dk, 3.0, **ini), 3.0)[-1] for dk in (1 / 50, 1 / 100, 1 / 200, 1 / 400)]
+    vals = [r["kstar_robust"] for r in rows]
+    assert rows[-1]["kstar_robust"] > 1.1 * rows[-1]["kstar"]
+    d = np.abs(np.diff(vals))
+    assert d[1] < d[0] / 2 and d[2] < d[1] / 2
