@@ -166,6 +166,45 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
 
 
 @main.command()
+@click.argument("config", type=click.Path(dir_okay=False))
+@click.option("--seeds", required=True,
+              help="Seeds: A:B (inclusive), a,b,c, or a mix (1:8,20); at least 2.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Local processes (default: the CPU count).")
+@click.option("--scheduler", default=None, help="Address of a dask.distributed scheduler.")
+@click.option("--out-dir", type=click.Path(file_okay=False), default=None,
+              help="Run files and summary.h5 (default: CONFIG's folder / <stem>_ensemble).")
+@click.option("--plot", "plot_png", type=click.Path(dir_okay=False), default=None,
+              help="Write a PNG of the three compensated series with their bands.")
+def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
+    """Run a random-phase CONFIG for many seeds (skip finished, resume unfinished), then write
+    summary.h5: mean, std and 95% bootstrap CI of k* t^(2/5), the robust k* t^(2/5) and
+    P_mean t^(4/5) at every output time."""
+    from pathlib import Path
+
+    from coarsen.config import load_config
+    from coarsen.ensemble import Ensemble, check_config, parse_seeds, plot_summary, run_ensemble
+
+    seed_list = parse_seeds(seeds)
+    if workers is not None and scheduler is not None:
+        raise ConfigError("--workers and --scheduler exclude each other (the scheduler's cluster "
+                          "decides the workers)")
+    cfg = load_config(config)
+    check_config(cfg)
+    out = Path(out_dir) if out_dir else Path(config).with_name(Path(config).stem + "_ensemble")
+    ens = Ensemble(cfg, tuple(seed_list), out)
+    done, summary = run_ensemble(ens, workers=workers, scheduler=scheduler)
+    counts = {}
+    for _, what in done:
+        counts[what] = counts.get(what, 0) + 1
+    click.echo(f"{len(done)} seeds: " + ", ".join(f"{n} {w}" for w, n in counts.items())
+               + f"; {ens.summary_path}: {summary}")
+    if plot_png:
+        plot_summary(ens.summary_path, plot_png)
+        click.echo(f"wrote {plot_png}")
+
+
+@main.command()
 @click.option("--Rf", "R_f", type=float, default=13.30e-3, show_default=True, help="sheet radius [m]")
 @click.option("--h", "h", type=float, default=450e-9, show_default=True, help="sheet thickness [m]")
 @click.option("--Rs", "R_s", type=float, default=1.25e-3, show_default=True, help="sphere radius [m]")
