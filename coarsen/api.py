@@ -236,6 +236,10 @@ class Prediction:
         The wrinkle model's start time t~0 used for ``rows``.
     radius_mm : float
         Where wrinkles are counted.
+    ensemble : pandas.DataFrame or None
+        With ``predict(..., ensemble=N)``: per time (index ``t_ms``) the mean robust k*, and the
+        mean, std, 95% CI of the mean (``*_ci``) and central 95% range over the seeds
+        (``*_range``) of ``wavelength_mm`` and ``n_wrinkles``.
     """
 
     rows: "pd.DataFrame"
@@ -249,6 +253,7 @@ class Prediction:
     deceleration_ms: float | None
     wrinkle_t0: float
     radius_mm: float
+    ensemble: "pd.DataFrame | None" = None
     raw: dict = field(repr=False, default_factory=dict)
 
     def as_dict(self) -> dict:
@@ -269,7 +274,8 @@ class Prediction:
 
 def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: float = 1.11, *,
             times_ms: Sequence[float] = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0), r_frac: float = 0.8,
-            t0: float = 0.1, similarity=None, **materials: float) -> Prediction:
+            t0: float = 0.1, similarity=None, ensemble: int | None = None, correlation: float = 1.0,
+            **materials: float) -> Prediction:
     """Predictions in mm and ms for one impact experiment (SI inputs; ``coarsen predict``).
 
     Parameters
@@ -287,6 +293,12 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
     similarity : SimilarityResult, optional
         ``coarsen.similarity.solve(alpha)`` for this experiment's alpha, if already solved
         (it is checked to be for the same alpha); solved here otherwise.
+    ensemble : int, optional
+        N >= 2: also run seeds 1..N of random initial phases (``coarsen predict --ensemble``)
+        and give their mean wavelength and count, the 95% CI of the mean and the central 95%
+        range over the seeds (``Prediction.ensemble``).
+    correlation : float
+        Phase correlation length (in k) of those random starts.
     **materials : float
         ``rho_s``, ``rho``, ``gamma``, ``E``, ``nu``, ``rho_e``, ``g`` (SI; defaults: steel sphere,
         water, the source's sheet; see docs/model.md part C).
@@ -316,7 +328,8 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
             if not abs(similarity.alpha - alpha) <= 1e-12 * max(alpha, 1.0):
                 raise ParameterError("similarity", f"alpha = {similarity.alpha!r}",
                                      f"is not this experiment's alpha = {alpha!r}")
-        p = _predict(exp, list(times_ms), r_frac=r_frac, t0=t0, similarity=similarity)
+        p = _predict(exp, list(times_ms), r_frac=r_frac, t0=t0, similarity=similarity,
+                     ensemble=ensemble, correlation=correlation)
     except ParameterError as exc:
         raise ConfigError(str(exc)) from None
     except TypeError as exc:
@@ -324,11 +337,16 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
     rows = pd.DataFrame(p["rows"]).set_index("t_ms")
     by_t0 = pd.DataFrame({f"t0={k}": v for k, v in p["wavelength_mm_by_t0"].items()},
                          index=pd.Index([r["t_ms"] for r in p["rows"]], name="t_ms"))
+    ens = None
+    if p.get("ensemble"):
+        ens = pd.DataFrame([{k: (tuple(v) if isinstance(v, list) else v) for k, v in r.items()}
+                            for r in p["ensemble"]["rows"]],
+                           index=pd.Index([r["t_ms"] for r in p["rows"]], name="t_ms"))
     return Prediction(rows=rows, wavelength_by_t0=by_t0, scales=p["scales"],
                       similarity=p["similarity"], correction=p["correction"],
                       experiment=p["experiment"], warnings=tuple(p["warnings"]),
                       validity_ms=p["validity_ms"], deceleration_ms=p["deceleration_ms"],
-                      wrinkle_t0=p["wrinkle_t0"], radius_mm=p["radius_mm"], raw=p)
+                      wrinkle_t0=p["wrinkle_t0"], radius_mm=p["radius_mm"], ensemble=ens, raw=p)
 
 
 __all__ = ["load_config", "run", "resume", "open_run", "predict", "Prediction", "Run"]

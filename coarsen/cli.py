@@ -220,12 +220,26 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", "plot_dir", type=click.Path(file_okay=False), default=None,
               help="write PNGs of r_m(t) and lambda(t) here")
-def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot_dir):
+@click.option("--ensemble", "ensemble", default=None,
+              help="N >= 2: also the wavelength and count over N random initial phases (mean, "
+                   "95% CI of the mean, 95% range), beside the uniform start")
+@click.option("--correlation", type=float, default=1.0, show_default=True,
+              help="phase correlation length (in k) of the random starts of --ensemble")
+def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot_dir, ensemble,
+            correlation):
     """Predictions in mm and ms for one impact experiment (SI inputs; the scales of
     docs/model.md part C)."""
     import json
 
     from coarsen.api import predict as run_predict
+    from coarsen.physical import ParameterError
+    from coarsen.prediction import check_ensemble_size
+
+    if ensemble is not None:
+        try:
+            ensemble = check_ensemble_size(ensemble)
+        except ParameterError as exc:
+            raise ConfigError(str(exc)) from None
 
     try:
         times = [float(x) for x in times_ms.split(",") if x.strip()]
@@ -235,7 +249,7 @@ def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot
 
     with one_blas_thread():  # the similarity solver's many small dense solves
         p = run_predict(R_f, h, R_s, V, times_ms=times, r_frac=r_frac, t0=t0, rho_s=rho_s, E=E,
-                        gamma=gamma)
+                        gamma=gamma, ensemble=ensemble, correlation=correlation)
     if plot_dir:
         p.plot(plot_dir)
     click.echo(json.dumps(p.as_dict()) if as_json else str(p))

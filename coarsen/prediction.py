@@ -44,14 +44,20 @@ class _Keep:
         pass
 
 
-def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = 1 / 400, k_max: float = 15.0):
-    """k*(t~) of the n = 3/2 engine set-up at the wrinkle times ``t_tilde`` (> t0)."""
+def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = 1 / 400, k_max: float = 15.0,
+                  seed: int | None = None, correlation: float = 1.0, key: str = "kstar"):
+    """k*(t~) of the n = 3/2 engine set-up at the wrinkle times ``t_tilde`` (> t0): uniform
+    amplitude and consistent velocity, or with ``seed`` random phases of that correlation length
+    (a_k = cos phi(k), consistent velocity). ``key`` = "kstar_robust" gives the robust dominant
+    wavenumber instead (coarsen.wavenumber)."""
     t_tilde = np.atleast_1d(np.asarray(t_tilde, float))
     if np.any(t_tilde <= t0):
         raise ParameterError("t0", t0, f"wrinkle start time must precede the times asked "
                              f"(earliest t~ = {t_tilde.min():.3g})")
-    cfg = parse_config({"grid": {"dk": dk, "k_max": k_max},
-                        "initial": {"kind": "uniform", "k_cut": k_max, "velocity": "consistent"},
+    initial = {"kind": "uniform", "k_cut": k_max, "velocity": "consistent"}
+    if seed is not None:
+        initial.update(kind="random_phase", seed=int(seed), correlation=float(correlation))
+    cfg = parse_config({"grid": {"dk": dk, "k_max": k_max}, "initial": initial,
                         "constraint": {"n": 1.5},
                         "time": {"t0": t0, "t_end": float(t_tilde.max())}})
     state = problem.build_state(cfg)
@@ -59,14 +65,71 @@ def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = 1 / 400, k_max: float = 
     times = np.concatenate(([t0], np.sort(t_tilde)))
     runner.run(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
     got_t = np.array([r["t"] for r in keep.rows[1:]])
-    got_k = np.array([r["kstar"] for r in keep.rows[1:]])
+    got_k = np.array([r[key] for r in keep.rows[1:]])
     order = np.argsort(np.argsort(t_tilde))
     return got_k[order], got_t[order]
 
 
+def check_ensemble_size(n) -> int:
+    """The --ensemble size: an integer >= 2 (a spread needs two samples), else ParameterError."""
+    value = None
+    if isinstance(n, (int, np.integer)) and not isinstance(n, bool):
+        value = int(n)
+    elif isinstance(n, str):
+        try:
+            value = int(n.strip())
+        except ValueError:
+            value = None
+    if value is None or value < 2:
+        raise ParameterError("ensemble", n, "must be an integer >= 2 (number of random starts)")
+    return value
+
+
+def wrinkle_ensemble(t_tilde, n: int, t0: float = 0.1, correlation: float = 1.0,
+                     dk: float = 1 / 400, k_max: float = 15.0) -> np.ndarray:
+    """Robust dominant wavenumber at the wrinkle times for seeds 1 .. n of random initial phases
+    (``wrinkle_kstar`` with a seed): array (n, len(t_tilde))."""
+    n = check_ensemble_size(n)
+    return np.array([wrinkle_kstar(t_tilde, t0=t0, dk=dk, k_max=k_max, seed=s,
+                                   correlation=correlation, key="kstar_robust")[0]
+                     for s in range(1, n + 1)])
+
+
+def ensemble_rows(kr: np.ndarray, to_wavelength, r: float) -> list:
+    """Per time: mean, 95% CI of the mean (coarsen.ensemble.bootstrap_ci) and the central 95%
+    range over the seeds (where one experiment's value falls; for fewer than 40 seeds these
+    empirical quantiles are close to the extremes) of the wavelength [mm] and wrinkle count."""
+    from coarsen.ensemble import bootstrap_ci
+
+    lam = to_wavelength(kr) * 1e3  # mm, per seed and time
+    count = 2 * np.pi * r * 1e3 / lam
+    out = []
+    for name, v in (("wavelength_mm", lam), ("n_wrinkles", count)):
+        lo, hi = bootstrap_ci(v)
+        q_lo, q_hi = np.quantile(v, [0.025, 0.975], axis=0)
+        out.append({f"{name}_mean": v.mean(axis=0), f"{name}_ci": (lo, hi),
+                    f"{name}_range": (q_lo, q_hi), f"{name}_std": v.std(axis=0, ddof=1)})
+    rows = []
+    for i in range(kr.shape[1]):
+        row = {"kstar_robust_mean": float(kr[:, i].mean())}
+        for d in out:
+            for key, val in d.items():
+                row[key] = [float(val[0][i]), float(val[1][i])] if isinstance(val, tuple) else float(val[i])
+        rows.append(row)
+    return rows
+
+
 def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0: float = 0.1,
-            t0_scan=T0_SCAN, similarity=None) -> dict:
-    """Everything ``coarsen predict`` prints, as a JSON-ready dict (lengths in mm, times in ms)."""
+            t0_scan=T0_SCAN, similarity=None, ensemble: int | None = None,
+            correlation: float = 1.0) -> dict:
+    """Everything ``coarsen predict`` prints, as a JSON-ready dict (lengths in mm, times in ms).
+    With ``ensemble`` = N (>= 2), also the wrinkle wavelength and count over N random initial
+    phases (seeds 1 .. N, phase correlation length ``correlation``): mean, 95% CI of the mean
+    and central 95% range over the seeds, under "ensemble"."""
+    if ensemble is not None:
+        ensemble = check_ensemble_size(ensemble)
+        if not (correlation > 0 and np.isfinite(correlation)):
+            raise ParameterError("correlation", correlation, "must be a finite length > 0")
     times_ms = np.asarray(times_ms, float)
     if times_ms.size == 0 or not np.all(np.isfinite(times_ms)) or np.any(times_ms <= 0):
         raise ParameterError("times_ms", times_ms.tolist(), "must be finite and > 0")
@@ -113,6 +176,13 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
             "kstar": float(kstar[i]), "wavelength_mm": float(lam[i] * 1e3),
             "n_wrinkles": float(2 * np.pi * r / lam[i]),
         })
+    ens = None
+    if ensemble is not None:
+        kr = wrinkle_ensemble(tt, ensemble, t0=t0, correlation=correlation)
+        ens = {"n": ensemble, "seeds": [1, ensemble], "correlation": correlation,
+               "statistic": "robust dominant wavenumber (kstar_robust); CI: bootstrap-t of the "
+                            "mean; range: 2.5% and 97.5% quantiles over the seeds",
+               "rows": ensemble_rows(kr, sc.wavelength, r)}
     scan = {}
     for t0_i in t0_scan:
         if t0_i < tt.min():
@@ -132,6 +202,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
         "wrinkle_t0": t0, "radius_mm": float(r * 1e3),
         "rows": rows,
         "wavelength_mm_by_t0": scan,
+        "ensemble": ens,
     }
 
 
@@ -163,6 +234,21 @@ def format_prediction(p: dict) -> str:
         lines.append(f"  {r['t_ms']:6.3g}   {r['r_m_mm']:13.4g} {two}  {r['u_r_wrap_mm']:9.4g}  "
                      f"{r['u_r_noslip_mm']:11.4g}  {lost}   {r['t_wrinkle']:6.3g} {r['kstar']:6.4g}  "
                      f"{r['wavelength_mm']:10.4g}  {r['n_wrinkles']:8.4g}{flag}")
+    if p.get("ensemble"):
+        e = p["ensemble"]
+        lines += ["", f"  wrinkles from random initial phases (seeds 1-{e['n']}, correlation "
+                      f"{e['correlation']:g}, robust k*): mean, 95% CI of the mean, 95% range over "
+                      "the seeds; uniform start beside",
+                  "  t [ms]  lambda [mm]: uniform   mean  (CI of mean)        [95% range]      "
+                  "wrinkles: uniform   mean  (CI)          [95% range]"]
+        for r, q in zip(p["rows"], e["rows"]):
+            lines.append(
+                f"  {r['t_ms']:6.3g}  {r['wavelength_mm']:19.4g} {q['wavelength_mm_mean']:7.4g} "
+                f"({q['wavelength_mm_ci'][0]:.4g}-{q['wavelength_mm_ci'][1]:.4g})  "
+                f"[{q['wavelength_mm_range'][0]:.4g}-{q['wavelength_mm_range'][1]:.4g}]  "
+                f"{r['n_wrinkles']:16.4g} {q['n_wrinkles_mean']:7.4g} "
+                f"({q['n_wrinkles_ci'][0]:.4g}-{q['n_wrinkles_ci'][1]:.4g})  "
+                f"[{q['n_wrinkles_range'][0]:.4g}-{q['n_wrinkles_range'][1]:.4g}]")
     if p["wavelength_mm_by_t0"]:
         lines.append("")
         lines.append("  lambda [mm] at these times for other wrinkle start times t~0:")

@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from coarsen.cli import main
 from coarsen.physical import Experiment
-from coarsen.prediction import wrinkle_kstar
+from coarsen.prediction import ensemble_rows, wrinkle_ensemble, wrinkle_kstar
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -54,3 +54,40 @@ def test_predict_json_is_consistent_with_the_scales():
     for r in p["rows"]:
         assert r["r_m_two_term_mm"] - r["r_m_mm"] == pytest.approx(
             c["xi_m1"] * r["t"] * sc.l_star * 1e3, rel=1e-5, abs=1e-9)
+
+
+@pytest.mark.parametrize("n", ["1", "0", "-4", "2.5", "2.0", "x", ""])
+def test_ensemble_size_is_refused_with_one_line_before_any_work(n, monkeypatch):
+    import importlib
+
+    solve_mod = importlib.import_module("coarsen.similarity.solve")
+
+    def no_work(*a, **k):
+        raise AssertionError("work started")
+
+    monkeypatch.setattr(solve_mod, "solve", no_work)
+    monkeypatch.setattr("coarsen.prediction.wrinkle_kstar", no_work)
+    res = CliRunner().invoke(main, ["predict", "--ensemble", n])
+    assert res.exit_code == 2 and "ensemble" in res.output and "Traceback" not in res.output
+    assert len(res.output.strip().splitlines()) == 1
+
+
+def test_wrinkle_ensemble_is_its_seeds_and_its_bands_contain_them():
+    """Seeds 1..3 of random phases: each row is that seed's own engine run; the mean lies in the
+    CI of the mean, the central 95% range lies within the seeds' extremes, and the random starts
+    differ from each other and from the uniform start."""
+    tt = np.array([1.0, 3.0])
+    kr = wrinkle_ensemble(tt, 3, t0=0.1, dk=1 / 100, k_max=10.0)
+    for s in (1, 2, 3):
+        k, _ = wrinkle_kstar(tt, t0=0.1, dk=1 / 100, k_max=10.0, seed=s, key="kstar_robust")
+        assert np.array_equal(kr[s - 1], k)
+    uniform, _ = wrinkle_kstar(tt, t0=0.1, dk=1 / 100, k_max=10.0)
+    assert np.all(np.ptp(kr, axis=0) > 1e-3) and np.all(np.abs(kr.mean(axis=0) / uniform - 1) > 1e-4)
+    rows = ensemble_rows(kr, lambda k: 2 * np.pi / k * 1e-3, 1.0)
+    lam = 2 * np.pi / kr
+    for i, r in enumerate(rows):
+        assert r["wavelength_mm_mean"] == pytest.approx(lam[:, i].mean(), rel=1e-12)
+        lo, hi = r["wavelength_mm_ci"]
+        assert lo <= r["wavelength_mm_mean"] <= hi
+        q_lo, q_hi = r["wavelength_mm_range"]
+        assert lam[:, i].min() <= q_lo <= q_hi <= lam[:, i].max()
