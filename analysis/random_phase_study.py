@@ -87,8 +87,9 @@ def integrate(cfg, per_decade=100, spectra=True, callback=None):
     out = {key: np.array([r[key] for r in rows.rows]) for key in rows.rows[0]}
     out["wall"] = time.perf_counter() - wall
     out["cpu"] = time.process_time() - cpu
-    if eng.remesher is not None:
-        out["n_remesh"] = len(eng.remesher.log)
+    log = getattr(eng.remesher, "log", None)
+    if log is not None:
+        out["n_remesh"] = len(log)
     for tw, (k, a, v) in rows.spectra.items():
         out[f"k_{tw:g}"], out[f"a_{tw:g}"], out[f"v_{tw:g}"] = k, a, v
     return out
