@@ -16,6 +16,9 @@ with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-sp
         k* (and running-mean P) of every remeshed run against the reference of the same start
     python analysis/random_phase_study.py refs
         convergence of the references in dk (and h) for every start that has several
+    python analysis/random_phase_study.py late --seed 1 --corr 1 [--set t_first=32 ...]
+        does the early error survive? k* t^(2/5) at 1e2 .. 1e10 of the default band against a
+        variant (default: t_first = 32, exact to 2e-5 up to t = 30), relative differences
 
 Heavy: a reference at dk = 1/6400 to t = 300 is ~7e10 mode-steps (minutes). Run one at a time.
 """
@@ -206,6 +209,22 @@ def cmd_compare(args):
                   + f" | max {max(abs(x) for x in e.values()):.1e} | cpu {cpu:.1f}s")
 
 
+def cmd_late(args):
+    table = parse_sets(args.set) or {"t_first": 32.0}
+    res = {}
+    for name, tab in (("base", {}), ("variant", table)):
+        out = integrate(config(args.seed, args.corr, 1.0e10, remesh=tab), per_decade=20, spectra=False)
+        res[name] = {d: at(out["t"], out["kstar"], 10.0 ** d) * 10.0 ** (0.4 * d) for d in range(2, 11)}
+        res[name]["cpu"] = out["cpu"]
+    rel = {d: res["variant"][d] / res["base"][d] - 1 for d in range(2, 11)}
+    print(f"{case_name(args.seed, args.corr)} {table} vs base (cpu {res['variant']['cpu']:.0f} s vs "
+          f"{res['base']['cpu']:.1f} s): " + " ".join(f"1e{d}:{v:+.1e}" for d, v in rel.items()), flush=True)
+    path = OUT / "late.json"
+    allres = json.loads(path.read_text()) if path.exists() else {}
+    allres[f"{case_name(args.seed, args.corr)} {json.dumps(table, sort_keys=True)}"] = {str(d): v for d, v in rel.items()}
+    path.write_text(json.dumps(allres, indent=1))
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -229,6 +248,11 @@ def main(argv=None):
     c.set_defaults(func=cmd_compare)
     r = sub.add_parser("refs")
     r.set_defaults(func=cmd_refs)
+    lt = sub.add_parser("late")
+    lt.add_argument("--seed", type=int, default=1)
+    lt.add_argument("--corr", type=float, default=1.0)
+    lt.add_argument("--set", action="append", help="the variant's [remesh] key=value")
+    lt.set_defaults(func=cmd_late)
     args = p.parse_args(argv)
     OUT.mkdir(parents=True, exist_ok=True)
     args.func(args)
