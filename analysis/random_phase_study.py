@@ -212,16 +212,25 @@ def cmd_compare(args):
 def cmd_late(args):
     table = parse_sets(args.set) or {"t_first": 32.0}
     res = {}
+    ref = best_ref(case_name(args.seed, args.corr))
+    early = {}
     for name, tab in (("base", {}), ("variant", table)):
         out = integrate(config(args.seed, args.corr, 1.0e10, remesh=tab), per_decade=20, spectra=False)
         res[name] = {d: at(out["t"], out["kstar"], 10.0 ** d) * 10.0 ** (0.4 * d) for d in range(2, 11)}
         res[name]["cpu"] = out["cpu"]
+        if ref is not None:
+            early[name] = errors(out, ref[1])
+            print(f"{case_name(args.seed, args.corr)} {name:7s} {tab}: vs brute force " +
+                  " ".join(f"{tc:g}:{e:+.1e}" for tc, e in early[name].items()) + f" | cpu to 1e10 {out['cpu']:.1f} s")
     rel = {d: res["variant"][d] / res["base"][d] - 1 for d in range(2, 11)}
     print(f"{case_name(args.seed, args.corr)} {table} vs base (cpu {res['variant']['cpu']:.0f} s vs "
           f"{res['base']['cpu']:.1f} s): " + " ".join(f"1e{d}:{v:+.1e}" for d, v in rel.items()), flush=True)
     path = OUT / "late.json"
     allres = json.loads(path.read_text()) if path.exists() else {}
-    allres[f"{case_name(args.seed, args.corr)} {json.dumps(table, sort_keys=True)}"] = {str(d): v for d, v in rel.items()}
+    allres[f"{case_name(args.seed, args.corr)} {json.dumps(table, sort_keys=True)}"] = {
+        "late_rel": {str(d): v for d, v in rel.items()},
+        "early_vs_brute": {name: {f"{tc:g}": v for tc, v in e.items()} for name, e in early.items()},
+        "cpu": {name: res[name]["cpu"] for name in res}}
     path.write_text(json.dumps(allres, indent=1))
 
 

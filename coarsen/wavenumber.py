@@ -8,14 +8,17 @@ A random-phase start is different: its modes start at rest, so (A1) being linear
 common P, a_k(t) = A(k) g_k(t) with A(k) = cos phi(k) the initial amplitude and g_k the response
 to P. Wherever A has a zero (seed 2 of the study: k = 0.0104; seed 1: k = 0.164), the zero, fixed
 in k, sweeps through the peak, which moves to lower k like t^(-2/5): the peak splits into two
-lobes that trade heights within ~0.05 decade, and k* jumps (seed 2 at t ~ 1.1e6: k* t^(2/5)
-2.90 -> 2.42; P t^(4/5) moves by 30% in the same time, so the event itself is physical and fast).
+lobes that trade heights within ~0.05 decade, and k* jumps (seed 1 at t ~ 600: k* t^(2/5)
+2.35 -> 1.80; seed 2 at t ~ 1.1e6: 2.90 -> 2.43, while P_mean t^(4/5) falls by half within 0.1
+decade: the event itself is physical and fast).
 
 No smoothing can remove such a switch without averaging over the whole peak: the two lobes are
 as far apart as the peak is wide. A smoothed peak or a moment ratio of the peak region does not
-jump, but it is then a different functional, 0.5-3% off argmax on the uniform start and drifting
-with t (its main lobe is asymmetric: bounded by a zero on the right), which would change the
-late-time law of k* t^(2/5) that the study fits (measured: analysis/robust_wavenumber.py).
+jump, but it is then a different functional, on the uniform start 0.1-8% off argmax and drifting
+with t by 0.7-10% from t = 1 to 1e10 (the main lobe is asymmetric: bounded by a zero on the
+right), which would change the late-time law of k* t^(2/5) that the study fits (Gaussian-smoothed
+peak in ln k, sigma 0.1 / 0.3; |a|^(2p)-weighted mean of ln k, p = 2, 4, 8:
+analysis/robust_wavenumber.py).
 
 So ``robust_wavenumber`` keeps argmax where argmax is well posed and only blends where it is
 not: the weighted mean of the log-positions of the lobes of |a_k| whose height is within
