@@ -40,6 +40,7 @@ cubic spline through 2 ``half`` + 1 nodes, as ``coarsen.remesh.kstar_refined``).
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -91,7 +92,9 @@ def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
     if idx.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     base = np.concatenate(([0.0], amp, [0.0]))  # the ends are a dip to zero
-    prom = peak_prominences(base, idx + 1)[0]
+    with warnings.catch_warnings():  # a plateau's first node has prominence 0: weight 0, as meant
+        warnings.simplefilter("ignore")
+        prom = peak_prominences(base, idx + 1)[0]
     pos = np.empty(idx.size)
     height = np.empty(idx.size)
     for j, i in enumerate(idx):

@@ -19,7 +19,7 @@ from click.testing import CliRunner
 import coarsen
 from coarsen.cli import main
 from coarsen.io import checkpoint as ckpt
-from coarsen.io.runfile import read_series, read_spectra
+from coarsen.io.runfile import SERIES, read_series, read_spectra
 
 DATA = Path(__file__).parent / "data"
 
@@ -51,10 +51,17 @@ def coarsen_cmd(*args, env=None):
                           text=True, env=full_env)
 
 
-def assert_same_series_and_spectra(a, b, remesh=False):
+def assert_same_series_and_spectra(a, b, remesh=False, new_series=None):
+    """``new_series`` = {name: n}: a series that ``a`` (a file of an earlier version, resumed)
+    lacked: NaN in its first n rows, ``b``'s values after them."""
     sa, sb = read_series(a), read_series(b)
     assert sa.keys() == sb.keys()
+    new_series = new_series or {}
     for name in sa:
+        if name in new_series:
+            n = new_series[name]
+            assert np.all(np.isnan(sa[name][:n])) and np.array_equal(sa[name][n:], sb[name][n:]), name
+            continue
         assert np.array_equal(sa[name], sb[name]), name
     pa, pb = read_spectra(a), read_spectra(b)
     assert len(pa) == len(pb)
@@ -223,6 +230,8 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     with h5py.File(old, "r") as h:
         assert h.attrs["schema"] == "coarsen-run/2" and h.attrs["status"] == "running"
         n_rows = h["checkpoint"].attrs["n_rows"]
+        added = [name for name in SERIES if name not in h["series"]]  # series added since
+    assert added == ["kstar_robust"]
     run = coarsen.open_run(old)
     assert run.schema == "coarsen-run/2" and run.status == "running"
     assert run.config.hash() == coarsen.load_config(DATA / f"schema2_{name}.toml").hash()
@@ -239,11 +248,14 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         same = int(np.searchsorted(run.series["t"].values, t_remesh, side="right"))
         assert 3 < same < written
     for var in run.series.data_vars:  # the old file's rows are this version's first rows
+        if var in added:  # read as NaN
+            assert np.all(np.isnan(run.series[var].values)), var
+            continue
         assert np.array_equal(run.series[var].values[:same], ref.series[var].values[:same]), var
     proc = coarsen_cmd("resume", str(old))
     assert proc.returncode == 0, proc.stderr
     if name == "fixed":
-        assert_same_series_and_spectra(old, ref.path)
+        assert_same_series_and_spectra(old, ref.path, new_series={v: n_rows for v in added})
     else:
         sa, sb = read_series(old), read_series(ref.path)
         assert np.array_equal(sa["t"], sb["t"])

@@ -1,7 +1,7 @@
-"""Random-phase starts against brute force on a small set-up (issue 17): a remesh that keeps the
-band top (K clamped at the start's top) moves nothing to the out-band, so the remeshed run is
-the brute-force run to the transfer's accuracy; the default band, whose adiabatic out-band is
-what fails for rough spectra, is the known limit (README, analysis/random_phase_study.py)."""
+"""Random-phase starts against brute force on a small set-up (issue 17): remeshes that move
+nothing to the out-band (band top held at the start's top, taper -> 1) reproduce the fixed grid
+to the transfer's accuracy, so what the default band gets wrong for rough spectra is the
+out-band, not the transfer (README "Random initial wrinkles", analysis/random_phase_study.py)."""
 
 import numpy as np
 
@@ -40,19 +40,18 @@ def _cfg(dk, remesh=None):
     return parse_config(data)
 
 
-def test_remesh_that_keeps_the_top_moves_nothing_out_and_equals_brute_force():
+def test_remeshes_that_move_nothing_out_equal_brute_force():
     """Correlated random phases on k <= 6 to t = 12, band top held at k_cut = 6 (follow = "kstar",
-    beta = 100): no remesh moves anything out (share_out = 0 at every one), and at the last
-    outputs (the same step times: both step with h = 0.1 / 6^(5/2)) k* and the exact time average
-    of P over the output interval agree with a fixed grid dk = 1/2000 to 2e-5 and 1e-3 (measured
-    1.1e-5 and 1.7e-4; the fixed grid's own change to dk = 1/4000: 8e-7 and 2.6e-4). Before
-    remeshes that keep the top moved nothing, they tapered the top slab into the out-band at each
-    remesh."""
+    beta = 100) and taper 1 + 1e-6 (so a remesh moves out only the top node, where the taper is
+    0: 1.8e-4 of (A2)): four remeshes, and at the last outputs (the same step times: both step
+    with h = 0.1 / 6^(5/2)) k* and the exact time average of P over the output interval agree with
+    a fixed grid dk = 1/2000 to 5e-5 and 3e-3 (measured 2.9e-5 and 1.5e-3; the fixed grid's own
+    change to dk = 1/4000: 8e-7 and 2.6e-4)."""
     held, log = _run(_cfg(0.005, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "follow": "kstar",
-                                  "beta": 100.0}))
-    assert len(log) >= 3 and all(i["share_out"] == 0.0 and i["K"] == 6.0 for i in log)
+                                  "beta": 100.0, "taper": 1.0 + 1e-6}))
+    assert len(log) >= 3 and all(i["share_out"] < 3e-4 and i["K"] == 6.0 for i in log)
     brute, _ = _run(_cfg(1 / 2000))
     for r, b in zip(held[-5:], brute[-5:]):
         assert abs(r["t"] - b["t"]) < 1e-9 * r["t"]
-        assert abs(r["kstar"] / b["kstar"] - 1) < 2e-5
-        assert abs(r["P_mean"] / b["P_mean"] - 1) < 1e-3
+        assert abs(r["kstar"] / b["kstar"] - 1) < 5e-5
+        assert abs(r["P_mean"] / b["P_mean"] - 1) < 3e-3
