@@ -14,7 +14,12 @@
           and chi^2 is indicative only;
         * the spread: relative standard deviation over seeds per decade, and its power law in t
           and in ln t over t >= --t-fit;
-        * seeds for a 1% CI: the n with t_(0.975, n-1) s / sqrt(n) <= 0.01 mean, per decade.
+        * seeds for a 1% CI: the n with t_(0.975, n-1) s / sqrt(n) <= 0.01 mean, per decade;
+        * the memory of the start (docs/drift_theory.md): each seed's constant c of the theory's
+          law (coarsen.drift "theory" fit of -P_mean t^(4/5) and of k* t^(2/5), t = 1e3 .. 1e10,
+          error bars 1e-3 y) against the c predicted from its frozen amplitude a_0 at k -> 0,
+          c_uniform - (5/2) ln(a_0 / a_0,uniform); and (mean / uniform - 1) ln t per decade,
+          constant if the ensemble mean's offset decays like 1/ln t.
 """
 
 from __future__ import annotations
@@ -109,6 +114,9 @@ def cmd_analyze(args):
                 print(f"    1e{d:<2d} {m:9.5f} [{lo:9.5f}, {hi:9.5f}]  {sd / abs(m):6.2%}  {uv:9.5f}  "
                       f"{(m - uv) / half if half > 0 else math.nan:+7.2f}  {need}")
             res[name]["decades"][q] = rows
+            print("    (mean / uniform - 1) ln t: " + " ".join(
+                f"1e{round(math.log10(r['t']))}: {(r['mean'] / r['uniform'] - 1) * math.log(r['t']):+.3f}"
+                for r in rows if r["t"] >= 1e2))
             # late-time law of the mean (and the uniform start's, for comparison)
             key = "P" if q == "P_mean_t45" else "kstar"
             sign = -1.0 if q == "P_mean_t45" else 1.0
@@ -134,7 +142,59 @@ def cmd_analyze(args):
             b = -np.polyfit(np.log(np.log(t[m])), np.log(rs), 1)[0]
             res[name]["spread_law"][q] = {"t_power": float(a), "lnt_power": float(b)}
             print(f"  spread: rel. std ~ t^(-{a:.3f}) ~ (ln t)^(-{b:.2f}) over t >= {args.t_fit:g}")
+        res[name]["memory"] = memory(name, u)
     (OUT / "science.json").write_text(json.dumps(res, indent=1, default=float))
+
+
+def start_amplitude(path):
+    """|a| at the band's lowest node in the last spectrum: the start's frozen amplitude a_0."""
+    from coarsen.io.runfile import read_spectra
+    return float(abs(read_spectra(path)[-1]["a"][0]))
+
+
+def theory_c(t, y, key, window=(1e3, 1.01e10)):
+    from coarsen.drift import fit_laws
+    m = (t >= window[0]) & (t <= window[1]) & np.isfinite(y) & (y > 0)
+    f = fit_laws(t[m], y[m], 1e-3 * y[m], gamma=0.4 if key == "kstar" else 0.8, series=key)
+    return f["theory"].params["c"] if "theory" in f else math.nan
+
+
+def memory(name, uniform_series):
+    """Per seed: the theory's c from its run, and predicted from its a_0 (see the docstring)."""
+    from coarsen.io.runfile import read_series
+
+    def cs(s):
+        t = s["t"]
+        tm = np.concatenate(([t[0]], 0.5 * (t[1:] + t[:-1])))
+        return {"P": theory_c(tm, -s["P_mean"] * tm ** 0.8, "P"),
+                "kstar": theory_c(t, s["kstar"] * t ** 0.4, "kstar")}
+    cu = cs(uniform_series)
+    a0u = start_amplitude(OUT / "uniform.h5")
+    rows = []
+    for f in sorted((OUT / name).glob("seed-*.h5")):
+        c = cs(read_series(f))
+        a0 = start_amplitude(f)
+        rows.append({"seed": int(f.stem.split("-")[1]), "a0_ratio": a0 / a0u,
+                     "c_P": c["P"], "c_kstar": c["kstar"],
+                     "c_predicted_P": cu["P"] - 2.5 * math.log(a0 / a0u),
+                     "c_predicted_kstar": cu["kstar"] - 2.5 * math.log(a0 / a0u)})
+    out = {"uniform_c": cu, "seeds": rows}
+    print(f"  memory of the start (theory's c, t = 1e3..1e10): uniform c_P = {cu['P']:.3f}, "
+          f"c_kstar = {cu['kstar']:.3f}")
+    for key in ("P", "kstar"):
+        fit = np.array([r[f"c_{key}"] for r in rows])
+        pred = np.array([r[f"c_predicted_{key}"] for r in rows])
+        ok = np.isfinite(fit) & np.isfinite(pred)
+        r = float(np.corrcoef(fit[ok], pred[ok])[0, 1])
+        d = fit[ok] - pred[ok]
+        out[key] = {"mean_fit": float(fit[ok].mean()), "std_fit": float(fit[ok].std(ddof=1)),
+                    "mean_pred": float(pred[ok].mean()), "std_pred": float(pred[ok].std(ddof=1)),
+                    "corr": r, "mean_fit_minus_pred": float(d.mean()), "std_fit_minus_pred": float(d.std(ddof=1)),
+                    "n": int(ok.sum())}
+        print(f"    {key}: fitted c {fit[ok].mean():.3f} +- {fit[ok].std(ddof=1):.3f} (std over {ok.sum()} "
+              f"seeds), predicted from a_0 {pred[ok].mean():.3f} +- {pred[ok].std(ddof=1):.3f}; "
+              f"correlation {r:.3f}; fitted - predicted {d.mean():+.3f} +- {d.std(ddof=1):.3f}")
+    return out
 
 
 def main():
