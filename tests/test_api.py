@@ -51,24 +51,33 @@ def coarsen_cmd(*args, env=None):
                           text=True, env=full_env)
 
 
-def assert_same_series_and_spectra(a, b, remesh=False, new_series=None):
+def roundoff_equal(x, y, rel=0.0):
+    """Bit for bit (rel = 0), or equal to round-off: |x - y| <= rel (max |y| + 1)."""
+    x, y = np.asarray(x), np.asarray(y)
+    if rel == 0.0:
+        return np.array_equal(x, y)
+    return x.shape == y.shape and bool(np.all(np.abs(x - y) <= rel * (np.max(np.abs(y)) + 1.0)))
+
+
+def assert_same_series_and_spectra(a, b, remesh=False, new_series=None, rel=0.0):
     """``new_series`` = {name: n}: a series that ``a`` (a file of an earlier version, resumed)
-    lacked: NaN in its first n rows, ``b``'s values after them."""
+    lacked: NaN in its first n rows, ``b``'s values after them. ``rel`` > 0: equal to that
+    round-off instead of bit for bit (``roundoff_equal``)."""
     sa, sb = read_series(a), read_series(b)
     assert sa.keys() == sb.keys()
     new_series = new_series or {}
     for name in sa:
         if name in new_series:
             n = new_series[name]
-            assert np.all(np.isnan(sa[name][:n])) and np.array_equal(sa[name][n:], sb[name][n:]), name
+            assert np.all(np.isnan(sa[name][:n])) and roundoff_equal(sa[name][n:], sb[name][n:], rel), name
             continue
-        assert np.array_equal(sa[name], sb[name]), name
+        assert roundoff_equal(sa[name], sb[name], rel), name
     pa, pb = read_spectra(a), read_spectra(b)
     assert len(pa) == len(pb)
     for x, y in zip(pa, pb):
         assert x["t"] == y["t"]
         for key in ("k", "a", "v"):
-            assert np.array_equal(x[key], y[key]), key
+            assert roundoff_equal(x[key], y[key], rel), key
     if remesh:
         with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
             for key in fb["remesh"]:
@@ -214,13 +223,21 @@ def test_load_config_overrides_as_in_sweeps_and_the_clis_errors(tmp_path, cli_ru
 
 # -- the schema-2 fixtures ---------------------------------------------------------------------
 
+ROUNDOFF = 1e-11
+"""Round-off between machine code of different numba/NumPy versions, relative to a series' scale."""
+
+
 @pytest.mark.parametrize("name", ["fixed", "remeshed"])
 def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     """tests/data/schema2_*.h5 were written by the previous version (schema coarsen-run/2, see
     make_schema2_fixtures.sh) and killed part-way. This version reads them, inspects them and
-    resumes them; the resumed file is schema 3. The fixed-grid file resumes to the same series
-    and spectra, bit for bit, as an uninterrupted run of the same config by this version. The
-    remeshed one was made before the band's bottom followed the frozen modes and its target was
+    resumes them; the resumed file is schema 3 and keeps the old rows bit for bit. The
+    fixed-grid file resumes to the same series and spectra as an uninterrupted run of the same
+    config by this version, to round-off: bit for bit with the NumPy/numba that wrote the
+    fixtures; with later ones (numba 0.68, NumPy 2.4) the kernels' machine code differs in the
+    last bits (1e-13 in P from the first output, 4.5e-12 by the end, 1e-15 elsewhere), so the
+    test allows 1e-11 of each series' scale. (Bit-for-bit resume within one version is
+    tests/test_checkpoint.py's.) The remeshed one was made before the band's bottom followed the frozen modes and its target was
     carried as a deficit (issue 13, a deliberate change of the numerics from the first remesh
     on): its rows equal this version's to the first remesh, and the resumed run (its band state
     converted, ``remesh.target.migrate``) agrees with this version's uninterrupted run to 1e-4
@@ -251,14 +268,18 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         if var in added:  # read as NaN
             assert np.all(np.isnan(run.series[var].values)), var
             continue
-        assert np.array_equal(run.series[var].values[:same], ref.series[var].values[:same]), var
+        assert roundoff_equal(run.series[var].values[:same], ref.series[var].values[:same], ROUNDOFF), var
+    before = read_series(old)
     proc = coarsen_cmd("resume", str(old))
     assert proc.returncode == 0, proc.stderr
+    after = read_series(old)
+    for var in before:  # the old rows, bit for bit
+        assert np.array_equal(after[var][:n_rows], before[var][:n_rows], equal_nan=True), var
     if name == "fixed":
-        assert_same_series_and_spectra(old, ref.path, new_series={v: n_rows for v in added})
+        assert_same_series_and_spectra(old, ref.path, new_series={v: n_rows for v in added}, rel=ROUNDOFF)
     else:
         sa, sb = read_series(old), read_series(ref.path)
-        assert np.array_equal(sa["t"], sb["t"])
+        assert roundoff_equal(sa["t"], sb["t"], ROUNDOFF)  # step times: h follows the band
         for var in ("kstar", "P_mean"):
             assert np.allclose(sa[var], sb[var], rtol=1e-4, atol=0), var
     done = coarsen.open_run(old)

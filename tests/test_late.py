@@ -192,10 +192,28 @@ def test_band_bottom_reached_by_kstar_stops_the_run(tmp_path):
 
 
 def test_fixed_grid_run_past_its_bottom_stops(tmp_path):
-    text = CFG.format(dk=0.05, k_max=3.0, t_end=1e6)
+    """A fixed grid whose bottom k* reaches while the run is still right: a geometric grid on
+    0.3 <= k <= 3 (1.2% spacing, so the peak stays resolved down to the bottom), flat start on
+    k <= 3: k* ~ 1.49 t^(-2/5) reaches the third node near t = 50 (measured 50.1), long before
+    this grid's own breakdown (t ~ 500). Exit 3, one line naming the bottom; the outputs before
+    it are kept. (A uniform grid is no test of this guard: its bottom is dk, and it breaks down,
+    k* wandering up, before k* can reach dk.)"""
+    import h5py
+
+    text = CFG.format(dk=0.05, k_max=3.0, t_end=1e6).replace(
+        'kind = "uniform"\ndk = 0.05\n', 'kind = "geometric"\nk_min = 0.3\nn_modes = 200\n', 1)
+    assert 'kind = "geometric"' in text
     proc, out = _cli(tmp_path, text)
-    assert proc.returncode == 3
-    assert "within 3 nodes of the grid's bottom k = 0.05" in proc.stderr
+    assert proc.returncode == 3, proc.stderr
+    line = proc.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert "within 3 nodes of the grid's bottom k = 0.3" in line
+    with h5py.File(out, "r") as f:
+        assert f.attrs["status"] == "failed"
+        t, ks = f["series/t"][()], f["series/kstar"][()]
+    assert 20 < t[-1] < 100
+    # what was written before the stop is the physics (k* t^(2/5) ~ 1.4-1.5), not an edge value
+    assert np.all(np.abs(ks[t > 5] * t[t > 5] ** 0.4 - 1.45) < 0.1)
 
 
 def test_unreachable_t_end_refused_before_any_work(tmp_path):

@@ -56,9 +56,14 @@ def test_second_kind_exponent_tends_to_two_fifths():
 
 
 def test_the_table_is_what_history_computes():
+    """The stored table against ``history`` recomputed: Gamma, kappa_pk and T to 1e-6; K1, a
+    central difference over d = 0.01 of two peak positions that a Brent search locates only to
+    ~sqrt(machine eps) of a flat maximum (~1e-8), to its own noise ~1e-8 / d = 1e-6 (abs 5e-6:
+    the table was made with an earlier SciPy, and 1.1e-6 is what a later one gives)."""
     for row in (th._TABLE[4], th._TABLE[12]):
         again = th.history(row[0])
-        assert again == pytest.approx(row[1:], rel=1e-6, abs=1e-8)
+        assert again[:3] == pytest.approx(row[1:4], rel=1e-6, abs=1e-8)
+        assert again[3] == pytest.approx(row[4], abs=5e-6)
 
 
 def test_law_is_monotone_and_tends_to_its_asymptote():
