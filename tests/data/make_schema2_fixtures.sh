@@ -16,4 +16,7 @@ rm -f "$dest/schema2_remeshed.h5"
 COARSEN_TEST_CRASH=output:22 python -m coarsen run "$dest/schema2_remeshed.toml" \
     --out "$dest/schema2_remeshed.h5" --checkpoint-every 1e9 --no-progress
 rm -f "$dest"/schema2_*.h5.prev "$dest"/schema2_*.h5.tmp
+# the libraries whose machine code wrote them: bit-for-bit equality with this version's runs
+# holds only under the same ones (tests/test_api.py compares to round-off otherwise)
+python -c "import json, sys, numpy, numba, llvmlite; json.dump({'numpy': numpy.__version__, 'numba': numba.__version__, 'llvmlite': llvmlite.__version__}, open(sys.argv[1], 'w'), indent=1)" "$dest/schema2_machine.json"
 python -c "import h5py, sys; [print(p, h5py.File(p, 'r').attrs['schema'], h5py.File(p, 'r').attrs['status']) for p in sys.argv[1:]]" "$dest"/schema2_*.h5
