@@ -1,11 +1,13 @@
 """Issue 17, item 4: the science of random starts with statistics.
 
-    python analysis/random_ensemble.py run [--seeds 1:64] [--workers 2]
+    python analysis/random_ensemble.py run [--seeds 1:64] [--workers 2] [--late]
         coarsen ensemble of runs/random_phase.toml (correlation 1) and runs/random_phase_c05.toml
-        (0.5) into study_out/ensemble/{c1,c05}/, and the uniform paper run study_out/ensemble/uniform.h5
-    python analysis/random_ensemble.py analyze [--t-fit 1e3]
+        (0.5) into study_out/ensemble/{c1,c05}/, and the uniform paper run study_out/ensemble/uniform.h5;
+        with --late the same to t = 1e100 on the late-time band (runs/random_phase_late.toml,
+        runs/random_phase_c05_late.toml, runs/paper_late.toml) into study_out/ensemble_late/
+    python analysis/random_ensemble.py analyze [--t-fit 1e3] [--late]
         from the summaries (numbers to study_out/ensemble/science.json):
-        * per decade 1 .. 1e10: ensemble mean and 95% CI of k* t^(2/5), the robust k* t^(2/5) and
+        * per decade 1 .. 1e10 (and 1e20 .. 1e100 with --late): ensemble mean and 95% CI of k* t^(2/5), the robust k* t^(2/5) and
           P_mean t^(4/5), the uniform start's value, and (mean - uniform) / CI half-width;
         * the late-time law: coarsen.drift's fits (t >= --t-fit) of the ensemble mean, with error
           bars sqrt(sem^2 + (SYS y)^2) (--sys-err SYS, default 3e-3: the early out-band error of
@@ -16,7 +18,7 @@
           and in ln t over t >= --t-fit;
         * seeds for a 1% CI: the n with t_(0.975, n-1) s / sqrt(n) <= 0.01 mean, per decade;
         * the memory of the start (docs/drift_theory.md): each seed's constant c of the theory's
-          law (coarsen.drift "theory" fit of -P_mean t^(4/5) and of k* t^(2/5), t = 1e3 .. 1e10,
+          law (coarsen.drift "theory" fit of -P_mean t^(4/5) and of k* t^(2/5), t = 1e3 .. t_end,
           error bars 1e-3 y) against the c predicted from its frozen amplitude a_0 at k -> 0,
           c_uniform - (5/2) ln(a_0 / a_0,uniform); and (mean / uniform - 1) ln t per decade,
           constant if the ensemble mean's offset decays like 1/ln t.
@@ -34,6 +36,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "study_out" / "ensemble"
 CASES = {"c1": ROOT / "runs" / "random_phase.toml", "c05": ROOT / "runs" / "random_phase_c05.toml"}
+UNIFORM = ROOT / "runs" / "paper_coarsening.toml"
+DECADES = list(range(0, 11))
+
+
+def use_late():
+    """Switch to the to-1e100 study (--late)."""
+    global OUT, CASES, UNIFORM, DECADES
+    OUT = ROOT / "study_out" / "ensemble_late"
+    CASES = {"c1": ROOT / "runs" / "random_phase_late.toml",
+             "c05": ROOT / "runs" / "random_phase_c05_late.toml"}
+    UNIFORM = ROOT / "runs" / "paper_late.toml"
+    DECADES = list(range(0, 11)) + list(range(20, 101, 10))
 
 
 def cmd_run(args):
@@ -46,7 +60,7 @@ def cmd_run(args):
     OUT.mkdir(parents=True, exist_ok=True)
     uni = OUT / "uniform.h5"
     if not uni.exists():
-        run_to_file(load_config(ROOT / "runs" / "paper_coarsening.toml"), uni, progress=False)
+        run_to_file(load_config(UNIFORM), uni, progress=False)
     for name, cfg_path in CASES.items():
         ens = Ensemble(load_config(cfg_path), tuple(parse_seeds(args.seeds)), OUT / name)
         wall = time.perf_counter()
@@ -98,7 +112,7 @@ def cmd_analyze(args):
             st = s[q]
             print(f"  {q}: decade  mean [95% CI]  rel.std  uniform  (mean-uniform)/CI_half  seeds for 1% CI")
             rows = []
-            for d in range(0, 11):
+            for d in DECADES:
                 tc = 10.0 ** d
                 if t[-1] < tc * 0.999:
                     continue
@@ -152,9 +166,9 @@ def start_amplitude(path):
     return float(abs(read_spectra(path)[-1]["a"][0]))
 
 
-def theory_c(t, y, key, window=(1e3, 1.01e10)):
+def theory_c(t, y, key, t_min=1e3):
     from coarsen.drift import fit_laws
-    m = (t >= window[0]) & (t <= window[1]) & np.isfinite(y) & (y > 0)
+    m = (t >= t_min) & np.isfinite(y) & (y > 0)
     f = fit_laws(t[m], y[m], 1e-3 * y[m], gamma=0.4 if key == "kstar" else 0.8, series=key)
     return f["theory"].params["c"] if "theory" in f else math.nan
 
@@ -179,7 +193,7 @@ def memory(name, uniform_series):
                      "c_predicted_P": cu["P"] - 2.5 * math.log(a0 / a0u),
                      "c_predicted_kstar": cu["kstar"] - 2.5 * math.log(a0 / a0u)})
     out = {"uniform_c": cu, "seeds": rows}
-    print(f"  memory of the start (theory's c, t = 1e3..1e10): uniform c_P = {cu['P']:.3f}, "
+    print(f"  memory of the start (theory's c, t = 1e3..{uniform_series['t'][-1]:.0e}): uniform c_P = {cu['P']:.3f}, "
           f"c_kstar = {cu['kstar']:.3f}")
     for key in ("P", "kstar"):
         fit = np.array([r[f"c_{key}"] for r in rows])
@@ -203,13 +217,17 @@ def main():
     r = sub.add_parser("run")
     r.add_argument("--seeds", default="1:64")
     r.add_argument("--workers", type=int, default=2)
+    r.add_argument("--late", action="store_true", help="the study to t = 1e100")
     r.set_defaults(func=cmd_run)
     a = sub.add_parser("analyze")
     a.add_argument("--t-fit", type=float, default=1e3)
     a.add_argument("--sys-err", type=float, default=3e-3,
                    help="relative systematic error of each random-phase run at late times")
+    a.add_argument("--late", action="store_true", help="the study to t = 1e100")
     a.set_defaults(func=cmd_analyze)
     args = ap.parse_args()
+    if args.late:
+        use_late()
     args.func(args)
 
 
