@@ -6,7 +6,7 @@ Run from the repository root (the path makes sure this checkout's ``coarsen`` is
 solver limits BLAS to one thread itself):
 ``PYTHONPATH=. python analysis/similarity_convergence.py [--quick]`` prints tables 1-6 (no
 timed test); ``PYTHONPATH=. python analysis/similarity_convergence.py correction`` prints the
-refinement study of the first correction (table 7, ~15 min):
+refinement study of the first correction (table 7, ~15 min; ``--alphas 4,10`` for a subset):
 
 1. point impactor, truncation: the far-zone length L = far * xi_s and the wave-zone length
    (``waves`` wavelengths before the layer) varied at fixed resolution; for contrast the
@@ -195,6 +195,10 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
 
 if __name__ == "__main__":
     if "correction" in sys.argv:
-        correction_study()
+        if "--alphas" in sys.argv:
+            sel = sys.argv[sys.argv.index("--alphas") + 1]
+            correction_study(tuple(float(a) for a in sel.split(",")))
+        else:
+            correction_study()
     else:
         main(quick="--quick" in sys.argv)
