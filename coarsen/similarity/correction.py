@@ -20,10 +20,13 @@ with the known right-hand sides (from the leading order ``f0, H0``)
 
 The divergence form of ``q`` is the surface Laplace identity ``f_zz = -(1/xi)(xi f_xi)_xi``
 combined with the product rule; it needs only the first derivative of ``f0`` (which has a
-``(xi - xi_c0) log`` behaviour at the contact edge, where ``g0`` has a kink).
+``(xi - xi_c0) log`` behaviour at the contact edge, where ``g0`` has a kink), and that is computed
+without differentiation, by the first-mode ring kernel applied to ``g0'``
+(:func:`~.leading.radial_potential`).
 
 Contact: continuity of height and slope at ``r_c`` to order ``t`` gives ``H1(xi_c0) = 0`` (an
-input) and ``xi_c1 = H1'(xi_c0) / (1/alpha - H0''(xi_c0+))`` (an output); at the wavefront
+input) and ``xi_c1 = H1'(xi_c0) / (1/alpha - H0''(xi_c0+))`` (an output; ``H0''(xi_c0+)`` from
+(B4) at the contact point, :attr:`~.leading.LeadingFields.H0pp_c`); at the wavefront
 ``H0'(xi_m0) = 0`` and a Taylor step gives ``xi_m1 = -H1'(xi_m0) / H0''(xi_m0)``, so
 ``r_m = xi_m0 t^(1/2) + xi_m1 t``. Point impactor (``alpha = 0``): no contact disc; the body
 position is exactly ``w(0) = -t``, so ``H1(0) = 0`` and only ``xi_m1`` is defined.
@@ -428,7 +431,7 @@ def solve_correction(alpha: float, res: Resolution = Resolution(),
         raise SimilarityError(f"no wavefront found at leading order for alpha={alpha!r}")
     H1pm = float((grid.interp_matrix([xm]) @ H1p)[0])
     Hppm = float(lf.H0pp_at(xm)[0])
-    Hppc = float(lf.H0pp_at(lf.xc)[0])
+    Hppc = lf.H0pp_c if alpha > 0 else float(lf.H0pp_at(lf.xc)[0])
     xi_m1 = -H1pm / Hppm
     xi_c1 = b1 / (1.0 / alpha - Hppc) if alpha > 0 else float("nan")
     out = CorrectionResult(alpha=alpha, xi_c0=lf.xc, xi_m0=xm, xi_c1=float(xi_c1),

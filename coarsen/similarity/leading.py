@@ -5,7 +5,10 @@ grid and returns :class:`LeadingFields`: ``H0, H0', H0''``, the Neumann data
 ``g0 = H0 - xi H0'/2`` and its derivative, and the surface potential ``f0`` with ``f0_xi`` on
 the outer grid ``(xi_c0, L)`` and on the contact disc ``(0, xi_c0)``. ``f0`` is obtained from
 the Neumann data (disc ``-1``, outside ``g0``, multipole tail beyond ``L``) by the ring kernel,
-:func:`neumann_to_dirichlet`; derivatives are panel-wise spectral.
+:func:`neumann_to_dirichlet`; ``f0_xi`` without differentiating ``f0``: by the ring kernel of the
+first azimuthal mode applied to ``g0'`` (:func:`radial_potential`; ``g0`` is continuous at
+``xi_c0`` and at ``L``), and ``H0''(xi_c0+)`` from (B4) at the contact point itself (``H0pp_c``).
+The leading-order solve and its ``H0, H0', H0''`` at the nodes are untouched.
 
 Why a module of its own: the first correction (:mod:`.correction`, its forcing) and the
 impactor deceleration (:mod:`.deceleration`, the pressure on the disc) both need these fields;
@@ -27,7 +30,7 @@ from .surface import PanelGrid, disc_potential, panel_matrices, potential_matrix
 from .unit import ContactProblem
 
 __all__ = ["LeadingFields", "contact_panel", "kink_term", "leading_fields", "neumann_to_dirichlet",
-           "panel_diff"]
+           "panel_diff", "radial_potential"]
 
 
 def neumann_to_dirichlet(grid: PanelGrid, g_out, targets, xc: float, disc_g, dgrid: PanelGrid,
@@ -84,6 +87,9 @@ class LeadingFields:
     kink : float
         Jump ``J = g0'(xi_c0+) - g0'(xi_c0-)`` of the slope of the Neumann data at contact
         (0 for the point impactor).
+    H0pp_c : float
+        ``H0''(xi_c0+)`` from (B4) at the contact point (sphere; for the point impactor the
+        panel polynomial's value at 0).
     """
 
     result: SimilarityResult
@@ -108,6 +114,7 @@ class LeadingFields:
     H0_disc: np.ndarray = None
     M_out: np.ndarray = None
     kink: float = 0.0
+    H0pp_c: float = float("nan")
 
     @property
     def grid(self) -> PanelGrid:
@@ -161,22 +168,41 @@ def leading_fields(alpha: float, res: Resolution = Resolution(),
     out = LeadingFields(result=r, prob=prob, alpha=alpha, xc=xc, hc=hc, A3=float(A3),
                         A5=float(A5), x=x, H0=H, H0p=Hp, H0pp=s, g0=g0, g0p=g0p, f0=f0,
                         f0x=None, M_out=M_out)
-    out.f0x = out.D @ f0
+    # f0_xi by the first-mode map of g0' (no differentiation of a computed potential: on the
+    # graded contact panels that loses ~1e-5 of H0'' at xi_c0, and the panel derivative of
+    # f0 ~ u^2 log|u| is inexact there)
+    dtails = [(-pw * c, pw + 1.0) for c, pw in tails]
+    out.f0x = radial_potential(grid, g0p, x, dtails, prob.L)
+    # H0''(xi_c0+) from (B4) at the contact point itself: the panel polynomial of the solve's
+    # s, extrapolated to xi_c0, is off by ~1e-5 relative (s ~ u log u there) and moves with the
+    # grading; this one agrees to ~1e-8 across gradings 7..19
+    if alpha > 0:
+        f0c = neumann_to_dirichlet(grid, g0, [xc], xc, -1.0, dg, tails, prob.L)[0]
+        f0xc = radial_potential(grid, g0p, [xc], dtails, prob.L)[0]
+        out.H0pp_c = float(0.5 * xc * (f0c - xc * f0xc))
+    else:
+        out.H0pp_c = float((grid.interp_matrix([0.0]) @ s)[0])  # (not used)
     if xc > 0:
         y = dg.nodes
         f0d = neumann_to_dirichlet(grid, g0, y, xc, -1.0, dg, tails, prob.L)
         out.dgrid, out.y, out.f0_disc = dg, y, f0d
-        out.f0x_disc = dg.diff_matrix() @ f0d
+        out.f0x_disc = radial_potential(grid, g0p, y, dtails, prob.L)  # g0' = 0 on the disc
         out.H0_disc = -1.0 + y * y / (2 * alpha)
-        # the kink of g0 at contact makes f0 ~ -(J/2pi) u^2 log|u| (u = xi - xi_c0) on both
-        # sides; on the two panels that touch xi_c0 it is subtracted before differentiating
-        out.kink = float((grid.interp_matrix([xc]) @ g0p)[0])
-        for sl, xx, ff, DD, tgt in ((contact_panel(grid, "first"), x, f0, out.D, out.f0x),
-                                    (contact_panel(dg, "last"), y, f0d, None, out.f0x_disc)):
-            Dp = panel_diff(grid if tgt is out.f0x else dg, sl)
-            S, dS = kink_term(xx[sl] - xc, out.kink)
-            tgt[sl] = Dp @ (ff[sl] - S) + dS
+        # the kink of g0 at contact, J = g0'(xi_c0+) = (H0'(xi_c0) - xi_c0 H0''(xi_c0+)) / 2,
+        # makes f0_xi ~ -(J/pi) u log|u| (u = xi - xi_c0) on both sides
+        out.kink = float(0.5 * (xc * prob.mu - xc * out.H0pp_c))
     return out
+
+
+def radial_potential(grid: PanelGrid, dg_out, targets, dtails, L: float) -> np.ndarray:
+    """``d/dxi`` of the surface potential at ``targets``, from the derivative ``dg_out`` of
+    continuous Neumann data on ``grid`` (zero on the contact disc) and the derivatives of its
+    power tails beyond ``L`` (``(coefficient, power)`` pairs): the first-mode ring kernel
+    (:func:`~.surface.radial_ring_kernel`)."""
+    f = potential_matrix(grid, targets, radial=True) @ dg_out
+    for c, pw in dtails:
+        f = f + c * tail_potential(targets, L, pw, radial=True)
+    return f
 
 
 def contact_panel(grid: PanelGrid, which: str) -> slice:

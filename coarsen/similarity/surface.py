@@ -9,6 +9,8 @@ What: discretisations, on a line of composite Gauss-Legendre panels, of
   ``f(xi) = int_0^inf k(xi, rho) g(rho) d rho``,  ``k = 2 rho K(m) / (pi (xi + rho))``,
   ``m = 4 xi rho / (xi + rho)^2``, with ``K`` the complete elliptic integral of the first kind;
 * its closed forms for a uniformly moving disc and for power-law far-field tails;
+* the same map for the first azimuthal mode (:func:`radial_ring_kernel`): ``d/dxi`` of a surface
+  potential from the derivative of continuous Neumann data, with no numerical differentiation;
 * panel-wise spectral differentiation and cumulative (Volterra) integration.
 
 Why: reducing (B1)-(B3) to the surface ``zeta = 0`` turns the similarity problem into a 1-D
@@ -32,6 +34,7 @@ __all__ = [
     "PanelGrid",
     "panel_matrices",
     "ring_kernel",
+    "radial_ring_kernel",
     "potential_matrix",
     "disc_potential",
     "disc_potential_combo",
@@ -202,6 +205,59 @@ def _kernel_split(xi, rho):
     return A, B
 
 
+def radial_ring_kernel(xi, rho):
+    """Ring kernel of the first azimuthal mode, ``k1 = (2 rho / (pi s)) ((2 - m) K - 2 E) / m``.
+
+    ``s = xi + rho``, ``m = 4 xi rho / s^2``. If ``f = int k(xi, rho) g(rho) d rho`` (the
+    axisymmetric map of :func:`ring_kernel`) and ``g`` is continuous, then
+    ``df/dxi = int k1(xi, rho) g'(rho) d rho``: ``phi_r`` is the harmonic function of azimuthal
+    mode 1 whose normal derivative on ``zeta = 0`` is ``g'``. So the radial derivative of a surface
+    potential needs no differentiation of computed values (``k1 = (rho/2pi) int_0^2pi cos t /
+    |x - y| dt``).
+
+    Parameters
+    ----------
+    xi, rho : array_like
+        Target and source radii (broadcast), ``xi, rho >= 0``, ``xi + rho > 0``.
+    """
+    xi = np.asarray(xi, dtype=float)
+    rho = np.asarray(rho, dtype=float)
+    s = xi + rho
+    m = np.minimum(4.0 * xi * rho / (s * s), 1.0)  # (rounding can put it an ulp above 1)
+    m1 = ((xi - rho) / s) ** 2
+    out = np.empty(np.broadcast(xi, rho).shape)
+    m, m1, s, rho = np.broadcast_arrays(m, m1, s, rho)
+    lo = m < 0.6  # ((2 - m) K - 2 E) / m = (pi m / 16) 2F1(3/2, 3/2; 3; m): no cancellation
+    out[lo] = np.pi / 16.0 * m[lo] * special.hyp2f1(1.5, 1.5, 3.0, m[lo])
+    hi = ~lo
+    with np.errstate(divide="ignore"):
+        out[hi] = ((2.0 - m[hi]) * special.ellipkm1(m1[hi]) - 2.0 * special.ellipe(m[hi])) / m[hi]
+    return 2.0 * rho / (np.pi * s) * out
+
+
+def _radial_kernel_split(xi, rho):
+    """Smooth parts ``A, B`` with ``k1(xi, rho) = A + B log|xi - rho|`` (for rho ~ xi).
+
+    ``K(m) = S_K - K(m1) log(m1) / pi`` and ``E(m) = S_E - ((K(m1) - E(m1)) / pi) log(m1)``
+    (``m1 = 1 - m``, ``S_K, S_E`` analytic in ``m1``), ``log m1 = 2 log|xi - rho| - 2 log s``."""
+    s = xi + rho
+    m1 = ((xi - rho) / s) ** 2
+    m = 1.0 - m1  # = 4 xi rho / s^2, never above 1
+    c = 2.0 * rho / (np.pi * s)
+    Km1, Em1 = special.ellipk(m1), special.ellipe(m1)
+    cE = (Km1 - Em1) / np.pi
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lm = np.log(m1)
+        SK = special.ellipkm1(m1) + Km1 * lm / np.pi
+        SE = special.ellipe(m) + cE * lm
+    SK = np.where(m1 < 1e-300, LOG4, SK)
+    SE = np.where(m1 < 1e-300, 1.0, SE)
+    beta = (-(2.0 - m) * Km1 / np.pi + 2.0 * cE) / m  # coefficient of log m1
+    A = c * (((2.0 - m) * SK - 2.0 * SE) / m - 2.0 * beta * np.log(s))
+    B = 2.0 * c * beta
+    return A, B
+
+
 # ----------------------------------------------------------------------------------------------
 # Legendre log moments  M_k(x) = int_{-1}^{1} P_k(t) log|x - t| dt
 # ----------------------------------------------------------------------------------------------
@@ -268,7 +324,8 @@ def log_moments(x, kmax: int) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # potential matrix
 # ----------------------------------------------------------------------------------------------
-def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
+def potential_matrix(grid: PanelGrid, targets, near: float = 1.0,
+                     radial: bool = False) -> np.ndarray:
     """Matrix of the ring-kernel integral over the panels of ``grid``.
 
     ``(M g)_i ~ int_{grid} k(targets_i, rho) g(rho) d rho`` for ``g`` sampled at ``grid.nodes``.
@@ -281,6 +338,9 @@ def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
     near : float
         A panel is "near" a target closer than ``near`` panel lengths; near pairs use the
         log-split product rule, far pairs plain Gauss.
+    radial : bool
+        Use the first-mode kernel :func:`radial_ring_kernel` (``M g'`` is then ``d/dxi`` of the
+        axisymmetric potential of ``g``).
 
     Returns
     -------
@@ -290,7 +350,9 @@ def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
     p = grid.p
     xg, wg, _, _, Vinv = panel_matrices(p)
     rho = grid.nodes
-    M = grid.weights[None, :] * ring_kernel(targets[:, None], rho[None, :])
+    kernel, split = ((radial_ring_kernel, _radial_kernel_split) if radial
+                     else (ring_kernel, _kernel_split))
+    M = grid.weights[None, :] * kernel(targets[:, None], rho[None, :])
     # near pairs
     a, b = grid.breaks[:-1], grid.breaks[1:]
     h = b - a
@@ -303,7 +365,7 @@ def potential_matrix(grid: PanelGrid, targets, near: float = 1.0) -> np.ndarray:
         Lam = Mom @ Vinv  # (npair, p)
         idx = jj[:, None] * p + np.arange(p)[None, :]
         r = rho[idx]
-        A, B = _kernel_split(targets[ii][:, None], r)
+        A, B = split(targets[ii][:, None], r)
         hh = grid.half[jj][:, None]
         W = (hh * wg[None, :]) * (A + B * np.log(hh)) + hh * Lam * B
         M[ii[:, None], idx] = W
@@ -338,15 +400,16 @@ def _tail_rule(q: int = 12, levels: int = 24):
     return u, 0.5 * w
 
 
-def tail_potential(targets, L: float, power: float) -> np.ndarray:
+def tail_potential(targets, L: float, power: float, radial: bool = False) -> np.ndarray:
     """``int_L^inf k(xi, rho) rho^(-power) d rho`` for targets ``xi < L`` (power > 1).
 
-    Uses ``rho = L / u`` with a Gauss rule graded toward ``u = 1``.
+    Uses ``rho = L / u`` with a Gauss rule graded toward ``u = 1``. ``radial``: the first-mode
+    kernel :func:`radial_ring_kernel` instead.
     """
     targets = np.atleast_1d(np.asarray(targets, dtype=float))
     u, w = _tail_rule()
     rho = L / u
-    K = ring_kernel(targets[:, None], rho[None, :])
+    K = (radial_ring_kernel if radial else ring_kernel)(targets[:, None], rho[None, :])
     return L ** (1 - power) * (K * (u ** (power - 2) * w)[None, :]).sum(axis=1)
 
 
@@ -385,7 +448,7 @@ def log_density_potential(a: float, b: float, c: float, targets) -> np.ndarray:
     t, w = _graded_rule()  # graded toward t = +1
     sgn = 1.0 if c == b else -1.0
     rho = 0.5 * (a + b) + sgn * 0.5 * h * t
-    wr = 0.5 * h * w * np.log(np.abs(rho - c))
+    wr = 0.5 * h * w * np.log(0.5 * h * (1.0 - t))  # |rho - c|, without rounding rho onto c
     if c == b:
         near = (targets > a - h) & (targets < b)
     else:
