@@ -12,10 +12,16 @@ with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-sp
 
     python analysis/random_phase_study.py brute --seed 1 --corr 1 --dk 1600 [--t-end 300] [--h-omega 0.35]
     python analysis/random_phase_study.py remeshed --seed 1 --corr 1 [--set beta=20 --set taper=3 ...] [--tag NAME]
-    python analysis/random_phase_study.py compare [--ref-dk 6400] [--tags a,b,...]
-        k* (and running-mean P) of every remeshed run against the reference of the same start
-    python analysis/random_phase_study.py refs
-        convergence of the references in dk (and h) for every start that has several
+    python analysis/random_phase_study.py compare [--ref-dk 6400] [--tags a,b,...] [--p-window 0.1]
+        every remeshed run against the reference of the same start, relative errors at the check
+        times of: k* (argmax, series ``kstar``), the robust wavenumber (series ``kstar_robust``,
+        and ``coarsen.wavenumber.robust_wavenumber`` recomputed from both runs' stored spectra
+        without the caller's k*, so both sides are refined by the same spline) and P averaged
+        over the trailing window (t 10^-w, t] (w = --p-window decades, from P_integral); and the
+        reference's second lobe over its tallest (robust = argmax where it is below 0.75)
+    python analysis/random_phase_study.py refs [--p-window 0.1]
+        convergence of the references in dk (and h) for every start that has several (the same
+        quantities as compare)
     python analysis/random_phase_study.py late --seed 1 --corr 1 [--set t_first=32 ...]
         does the early error survive? k* t^(2/5) at 1e2 .. 1e10 of the default band against a
         variant (default: t_first = 32, exact to 2e-5 up to t = 30), relative differences
@@ -155,6 +161,47 @@ def errors(out, ref, times=CHECK_TIMES, key="kstar"):
     return res
 
 
+def robust_from_spectra(out, times=CHECK_TIMES):
+    """{t: robust wavenumber of the stored spectrum at t}, by coarsen.wavenumber alone (its own
+    spline-refined argmax, not the run's k*), so a reference and a remeshed run are measured the
+    same way."""
+    from coarsen.wavenumber import robust_wavenumber
+    return {tc: robust_wavenumber(out[f"k_{tc:g}"], out[f"a_{tc:g}"])
+            for tc in times if f"a_{tc:g}" in out}
+
+
+def second_lobe(out, times=CHECK_TIMES):
+    """{t: height of the second-tallest lobe of |a_k| over the tallest} of the stored spectra:
+    below 1 - BLEND (0.75) the robust wavenumber is k* itself."""
+    from coarsen.wavenumber import lobes
+    res = {}
+    for tc in times:
+        if f"a_{tc:g}" in out:
+            h = np.sort(lobes(out[f"k_{tc:g}"], out[f"a_{tc:g}"])[1])[::-1]
+            res[tc] = float(h[1] / h[0]) if h.size > 1 else 0.0
+    return res
+
+
+def window_P(out, tc, width):
+    """P averaged over the trailing window (tc 10^-width, tc], from P_integral at the outputs
+    nearest its ends (both runs share the output schedule, so the same window)."""
+    t, pi = out["t"], out["P_integral"]
+    i1 = int(np.argmin(np.abs(np.log(np.maximum(t, 1e-300)) - np.log(tc))))
+    i0 = int(np.argmin(np.abs(np.log(np.maximum(t, 1e-300)) - np.log(tc * 10.0 ** -width))))
+    return float((pi[i1] - pi[i0]) / (t[i1] - t[i0]))
+
+
+def all_errors(out, ref, p_window=0.1, times=CHECK_TIMES):
+    """{quantity: {t: relative error of out against ref}}: argmax k*, the robust wavenumber
+    (stored series and recomputed from the spectra) and the window-averaged P."""
+    res = {"kstar": errors(out, ref, times), "kr_series": errors(out, ref, times, key="kstar_robust")}
+    r_out, r_ref = robust_from_spectra(out, times), robust_from_spectra(ref, times)
+    res["kr_spectra"] = {tc: r_out[tc] / r_ref[tc] - 1 for tc in times if tc in r_out and tc in r_ref}
+    res[f"P_w{p_window:g}"] = {tc: window_P(out, tc, p_window) / window_P(ref, tc, p_window) - 1
+                               for tc in errors(out, ref, times)}
+    return res
+
+
 def refs_of(case):
     """{(dk, h_omega): path} of the brute-force references of a start."""
     res = {}
@@ -180,19 +227,18 @@ def cmd_refs(args):
     for case in cases:
         refs = refs_of(case)
         key, best = best_ref(case)
-        print(f"# {case}: k* against the reference dk = 1/{key[0]}, h omega = {key[1]:g}")
+        print(f"# {case}: relative differences from the reference dk = 1/{key[0]}, h omega = {key[1]:g}")
         for k in sorted(refs):
             if k == key:
                 continue
-            e = errors(load(refs[k]), best)
-            print(f"  dk 1/{k[0]:<6d} h {k[1]:<5g}" + "".join(f" | t={tc:g}: {x:+.1e}" for tc, x in e.items()))
+            for q, e in all_errors(load(refs[k]), best, args.p_window).items():
+                print(f"  dk 1/{k[0]:<6d} h {k[1]:<5g} {q:10s}" + "".join(f" | t={tc:g}: {x:+.1e}" for tc, x in e.items()))
 
 
 def cmd_compare(args):
     rows = {}
     for p in sorted(OUT.glob("rem_*.npz")):
-        case, tag = p.stem[4:].split("_", 2)[:2], p.stem[4:].split("_", 2)[2:]
-        case = "_".join(case) if not p.stem.startswith("rem_uniform") else "uniform"
+        case = "uniform" if p.stem.startswith("rem_uniform") else "_".join(p.stem[4:].split("_", 2)[:2])
         tag = p.stem[len("rem_" + case + "_"):]
         if args.tags and tag not in args.tags.split(","):
             continue
@@ -200,13 +246,17 @@ def cmd_compare(args):
         if ref is None:
             continue
         out = load(p)
-        e = errors(out, ref[1])
-        rows.setdefault(tag, {})[case] = (e, float(out["cpu"]), ref[0])
+        rows.setdefault(tag, {})[case] = (all_errors(out, ref[1], args.p_window), float(out["cpu"]), ref)
     for tag, cases in rows.items():
-        print(f"## {tag}")
-        for case, (e, cpu, rk) in sorted(cases.items()):
-            print(f"  {case:10s} (ref 1/{rk[0]}) " + " ".join(f"{tc:g}:{x:+.1e}" for tc, x in e.items())
-                  + f" | max {max(abs(x) for x in e.values()):.1e} | cpu {cpu:.1f}s")
+        print(f"## {tag}: relative errors against the reference (kr = robust wavenumber; "
+              f"P_w = P averaged over the trailing {args.p_window:g} decade)")
+        for case, (res, cpu, ref) in sorted(cases.items()):
+            rk = ref[0]
+            print(f"  {case} (ref dk 1/{rk[0]}, h omega {rk[1]:g}; cpu {cpu:.1f}s)")
+            print(f"    {'ref h2/h1':10s} " + " ".join(f"{tc:g}:{x:.3f}" for tc, x in second_lobe(ref[1]).items()))
+            for q, e in res.items():
+                print(f"    {q:10s} " + " ".join(f"{tc:g}:{x:+.1e}" for tc, x in e.items())
+                      + f" | max {max(abs(x) for x in e.values()):.1e}")
 
 
 def cmd_late(args):
@@ -254,8 +304,10 @@ def main(argv=None):
     c = sub.add_parser("compare")
     c.add_argument("--ref-dk", type=int, default=None)
     c.add_argument("--tags", default=None)
+    c.add_argument("--p-window", type=float, default=0.1, help="decades of the trailing P window")
     c.set_defaults(func=cmd_compare)
     r = sub.add_parser("refs")
+    r.add_argument("--p-window", type=float, default=0.1, help="decades of the trailing P window")
     r.set_defaults(func=cmd_refs)
     lt = sub.add_parser("late")
     lt.add_argument("--seed", type=int, default=1)
