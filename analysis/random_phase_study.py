@@ -171,13 +171,14 @@ def robust_from_spectra(out, times=CHECK_TIMES):
 
 
 def second_lobe(out, times=CHECK_TIMES):
-    """{t: height of the second-tallest lobe of |a_k| over the tallest} of the stored spectra:
-    below 1 - BLEND (0.75) the robust wavenumber is k* itself."""
+    """{t: height of the second-tallest lobe of |a_k| over the tallest} of the stored spectra
+    (0 when no other lobe reaches 0.4 of the tallest): below 1 - BLEND (0.75) the robust
+    wavenumber is k* itself."""
     from coarsen.wavenumber import lobes
     res = {}
     for tc in times:
-        if f"a_{tc:g}" in out:
-            h = np.sort(lobes(out[f"k_{tc:g}"], out[f"a_{tc:g}"])[1])[::-1]
+        if f"a_{tc:g}" in out:  # floor 0.4: the lobes that matter (all of them: slow)
+            h = np.sort(lobes(out[f"k_{tc:g}"], out[f"a_{tc:g}"], floor=0.4)[1])[::-1]
             res[tc] = float(h[1] / h[0]) if h.size > 1 else 0.0
     return res
 
