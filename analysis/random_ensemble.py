@@ -134,12 +134,12 @@ def cmd_analyze(args):
             # late-time law of the mean (and the uniform start's, for comparison)
             key = "P" if q == "P_mean_t45" else "kstar"
             sign = -1.0 if q == "P_mean_t45" else 1.0
-            m = t >= args.t_fit
+            m = (t >= args.t_fit) & (np.arange(t.size) % args.thin == 0)
             y = sign * st["mean"][m]
             sig = np.sqrt(st["sem"][m] ** 2 + (args.sys_err * y) ** 2)
             v = drift_test(t[m], y, sig, gamma=GAMMA[key])
             tu_q, yu = uni[q]
-            mu = tu_q >= args.t_fit
+            mu = (tu_q >= args.t_fit) & (np.arange(tu_q.size) % args.thin == 0)
             vu = drift_test(tu_q[mu], sign * yu[mu], 2e-4 * np.abs(yu[mu]), gamma=GAMMA[key])
             lp, lpu = v.fits["log_power"], vu.fits["log_power"]
             res[name]["fits"][q] = {"ensemble": {"best": v.best, "summary": v.summary,
@@ -156,7 +156,7 @@ def cmd_analyze(args):
             b = -np.polyfit(np.log(np.log(t[m])), np.log(rs), 1)[0]
             res[name]["spread_law"][q] = {"t_power": float(a), "lnt_power": float(b)}
             print(f"  spread: rel. std ~ t^(-{a:.3f}) ~ (ln t)^(-{b:.2f}) over t >= {args.t_fit:g}")
-        res[name]["memory"] = memory(name, u)
+        res[name]["memory"] = memory(name, u, args.thin)
     (OUT / "science.json").write_text(json.dumps(res, indent=1, default=float))
 
 
@@ -166,22 +166,22 @@ def start_amplitude(path):
     return float(abs(read_spectra(path)[-1]["a"][0]))
 
 
-def theory_c(t, y, key, t_min=1e3):
+def theory_c(t, y, key, t_min=1e3, thin=1):
     from coarsen.drift import fit_laws
-    m = (t >= t_min) & np.isfinite(y) & (y > 0)
+    m = (t >= t_min) & np.isfinite(y) & (y > 0) & (np.arange(t.size) % thin == 0)
     f = fit_laws(t[m], y[m], 1e-3 * y[m], gamma=0.4 if key == "kstar" else 0.8, series=key)
     return f["theory"].params["c"] if "theory" in f else math.nan
 
 
-def memory(name, uniform_series):
+def memory(name, uniform_series, thin=1):
     """Per seed: the theory's c from its run, and predicted from its a_0 (see the docstring)."""
     from coarsen.io.runfile import read_series
 
     def cs(s):
         t = s["t"]
         tm = np.concatenate(([t[0]], 0.5 * (t[1:] + t[:-1])))
-        return {"P": theory_c(tm, -s["P_mean"] * tm ** 0.8, "P"),
-                "kstar": theory_c(t, s["kstar"] * t ** 0.4, "kstar")}
+        return {"P": theory_c(tm, -s["P_mean"] * tm ** 0.8, "P", thin=thin),
+                "kstar": theory_c(t, s["kstar"] * t ** 0.4, "kstar", thin=thin)}
     cu = cs(uniform_series)
     a0u = start_amplitude(OUT / "uniform.h5")
     rows = []
@@ -224,10 +224,15 @@ def main():
     a.add_argument("--sys-err", type=float, default=3e-3,
                    help="relative systematic error of each random-phase run at late times")
     a.add_argument("--late", action="store_true", help="the study to t = 1e100")
+    a.add_argument("--thin", type=int, default=None,
+                   help="fit every THIN-th output (default 1; 5 with --late: 4 per decade, the "
+                        "fits of 2000 outputs take minutes each)")
     a.set_defaults(func=cmd_analyze)
     args = ap.parse_args()
     if args.late:
         use_late()
+    if getattr(args, "thin", 0) is None:
+        args.thin = 5 if args.late else 1
     args.func(args)
 
 
