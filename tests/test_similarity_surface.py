@@ -10,6 +10,7 @@ from coarsen.similarity.surface import (
     disc_potential_combo,
     log_moments,
     potential_matrix,
+    radial_ring_kernel,
     ring_kernel,
     tail_potential,
 )
@@ -24,6 +25,33 @@ def test_potential_matrix_matches_adaptive_quadrature():
         ref = integrate.quad(lambda r: ring_kernel(t, r) * g(r), 0, 6, points=[t], limit=400,
                              epsabs=1e-14, epsrel=1e-13)[0]
         assert val == pytest.approx(ref, abs=1e-11)
+
+
+@pytest.mark.filterwarnings("ignore::scipy.integrate.IntegrationWarning")  # the rho -> xi cases
+def test_radial_ring_kernel_is_the_first_mode_angle_integral():
+    """k1(xi, rho) = (rho / 2pi) int_0^2pi cos t / sqrt(xi^2 + rho^2 - 2 xi rho cos t) dt, on
+    both branches of its evaluation (m < 0.6 by the hypergeometric series, above by K and E)
+    and close to the log singularity rho -> xi."""
+    for xi, rho in ((0.3, 2.0), (1.0, 1.7), (1.0, 1.01), (2.0, 0.5), (1.0, 0.999), (0.05, 3.0)):
+        ref = rho / (2 * np.pi) * integrate.quad(
+            lambda t: np.cos(t) / np.sqrt(xi * xi + rho * rho - 2 * xi * rho * np.cos(t)),
+            0.0, 2 * np.pi, points=[np.pi], limit=400, epsabs=1e-15, epsrel=1e-13)[0]
+        assert radial_ring_kernel(xi, rho) == pytest.approx(ref, rel=1e-11, abs=1e-14), (xi, rho)
+
+
+def test_radial_potential_is_the_derivative_of_the_potential():
+    """The first-mode map applied to g' is d/dxi of the axisymmetric map applied to g (the
+    identity the first correction uses to get f0_xi without differentiation): the half-space
+    image f = (1 + xi^2)^(-1/2) of g = (1 + rho^2)^(-3/2), so df/dxi = -xi (1 + xi^2)^(-3/2)."""
+    L = 30.0
+    br = np.concatenate([[0.0], np.geomspace(1e-4, 0.25, 12), np.linspace(0.5, 4, 15),
+                         np.geomspace(4.5, L, 12)])
+    grid = PanelGrid(br, 16)
+    x = grid.nodes[5::7]
+    dg = -3.0 * grid.nodes * (1 + grid.nodes ** 2) ** -2.5
+    fx = potential_matrix(grid, x, radial=True) @ dg
+    fx += -3.0 * tail_potential(x, L, 4.0, radial=True)  # g' ~ -3 rho^-4 beyond L
+    assert np.max(np.abs(fx + x * (1 + x ** 2) ** -1.5)) < 3e-5  # the rho^-6 tail term
 
 
 def test_half_space_point_source_image():

@@ -29,7 +29,7 @@ from .solve import problem_of, solve
 from .surface import PanelGrid, disc_potential, panel_matrices, potential_matrix, tail_potential
 from .unit import ContactProblem
 
-__all__ = ["LeadingFields", "contact_panel", "kink_term", "leading_fields", "neumann_to_dirichlet",
+__all__ = ["LeadingFields", "contact_panel", "leading_fields", "neumann_to_dirichlet",
            "panel_diff", "radial_potential"]
 
 
@@ -215,13 +215,3 @@ def panel_diff(grid: PanelGrid, sl: slice) -> np.ndarray:
     """Spectral ``d/dxi`` on the single panel of node slice ``sl``."""
     _, _, Dref, _, _ = panel_matrices(grid.p)
     return Dref / grid.half[sl.start // grid.p]
-
-
-def kink_term(u, J: float):
-    """``S = -(J/2pi) u^2 log|u|`` and ``S'``: the non-smooth part of the surface potential of
-    Neumann data with a jump ``J`` in slope at ``u = 0`` (the ring kernel is
-    ``-(1/pi) log|xi - rho|`` plus smooth there)."""
-    u = np.asarray(u, dtype=float)
-    lg = np.log(np.abs(u))
-    c = -J / (2 * np.pi)
-    return c * u * u * lg, c * (2 * u * lg + u)
