@@ -263,11 +263,27 @@ def _run_on_dask(runs, scheduler: str) -> list[str]:
     return results
 
 
+def _finished_unreported(run) -> str:
+    """What a run did that a rebuilt pool finds finished although it was unfinished when the
+    sweep handed it to the pool that broke: it finished there, and the report of it was lost with
+    that pool (a worker's result still in the pipe when another worker died). 'resumed' if its
+    file was written by more than one process, else 'ran'."""
+    if isinstance(run, SimilarityRun):
+        return "ran"
+    from coarsen.io.runfile import load_latest
+
+    try:
+        record, _, _ = load_latest(Path(run.out))
+        return "resumed" if len(record.checkpoint.get("sessions", [0])) > 1 else "ran"
+    except Exception:  # unreadable now: say what the pool saw
+        return "skipped (finished)"
+
+
 def _run_on_pool(runs, workers: int) -> list[str]:
     from concurrent.futures.process import BrokenProcessPool
 
     results: list[str | None] = [None] * len(runs)
-    for _ in range(1 + POOL_RESTARTS):
+    for round_ in range(1 + POOL_RESTARTS):
         left = [i for i, r in enumerate(results) if r is None]
         if not left:
             break
@@ -278,5 +294,8 @@ def _run_on_pool(runs, workers: int) -> list[str]:
                     results[i] = fut.result()
                 except BrokenProcessPool:
                     pass  # a worker died: this run is started again in a new pool
+                else:
+                    if round_ > 0 and results[i] == "skipped (finished)":
+                        results[i] = _finished_unreported(runs[i])
     return [r if r is not None else "failed: its worker process died "
             f"{1 + POOL_RESTARTS} times" for r in results]
