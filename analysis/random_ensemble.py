@@ -72,6 +72,11 @@ def cmd_run(args):
         plot_summary(ens.summary_path, OUT / f"bands_{name}.png", reference=uni)
 
 
+def every(n, thin):
+    """Mask of every thin-th of n outputs (the fits' points; --thin)."""
+    return np.arange(n) % thin == 0
+
+
 def seeds_for(std, mean, rel=0.01):
     """Smallest n >= 2 with t_(0.975, n-1) std / sqrt(n) <= rel |mean|."""
     from scipy.stats import t as student
@@ -134,12 +139,12 @@ def cmd_analyze(args):
             # late-time law of the mean (and the uniform start's, for comparison)
             key = "P" if q == "P_mean_t45" else "kstar"
             sign = -1.0 if q == "P_mean_t45" else 1.0
-            m = (t >= args.t_fit) & (np.arange(t.size) % args.thin == 0)
+            m = (t >= args.t_fit) & every(t.size, args.thin)
             y = sign * st["mean"][m]
             sig = np.sqrt(st["sem"][m] ** 2 + (args.sys_err * y) ** 2)
             v = drift_test(t[m], y, sig, gamma=GAMMA[key])
             tu_q, yu = uni[q]
-            mu = (tu_q >= args.t_fit) & (np.arange(tu_q.size) % args.thin == 0)
+            mu = (tu_q >= args.t_fit) & every(tu_q.size, args.thin)
             vu = drift_test(tu_q[mu], sign * yu[mu], 2e-4 * np.abs(yu[mu]), gamma=GAMMA[key])
             lp, lpu = v.fits["log_power"], vu.fits["log_power"]
             res[name]["fits"][q] = {"ensemble": {"best": v.best, "summary": v.summary,
@@ -168,7 +173,7 @@ def start_amplitude(path):
 
 def theory_c(t, y, key, t_min=1e3, thin=1):
     from coarsen.drift import fit_laws
-    m = (t >= t_min) & np.isfinite(y) & (y > 0) & (np.arange(t.size) % thin == 0)
+    m = (t >= t_min) & np.isfinite(y) & (y > 0) & every(t.size, thin)
     f = fit_laws(t[m], y[m], 1e-3 * y[m], gamma=0.4 if key == "kstar" else 0.8, series=key)
     return f["theory"].params["c"] if "theory" in f else math.nan
 
@@ -231,7 +236,7 @@ def main():
     args = ap.parse_args()
     if args.late:
         use_late()
-    if getattr(args, "thin", 0) is None:
+    if getattr(args, "thin", 1) is None:  # analyze without --thin
         args.thin = 5 if args.late else 1
     args.func(args)
 

@@ -270,13 +270,14 @@ def _finished_unreported(run) -> str:
     file was written by more than one process, else 'ran'."""
     if isinstance(run, SimilarityRun):
         return "ran"
+    from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
 
     try:
         record, _, _ = load_latest(Path(run.out))
-        return "resumed" if len(record.checkpoint.get("sessions", [0])) > 1 else "ran"
-    except Exception:  # unreadable now: say what the pool saw
+    except (ckpt.CorruptFile, OSError):  # unreadable now: say what the pool saw
         return "skipped (finished)"
+    return "resumed" if len(record.checkpoint.get("sessions", [0])) > 1 else "ran"
 
 
 def _run_on_pool(runs, workers: int) -> list[str]:

@@ -249,8 +249,8 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     resumes them; the resumed file is schema 3 and keeps the old rows bit for bit. The
     fixed-grid file resumes to the same series and spectra as an uninterrupted run of the same
     config by this version, bit for bit under the libraries that wrote the fixtures (to
-    round-off under others: ``ROUNDOFF``). The remeshed one was made before the band's bottom followed the frozen modes and its target was
-    carried as a deficit (issue 13, a deliberate change of the numerics from the first remesh
+    round-off under others: ``ROUNDOFF``). The remeshed one was made before the band's bottom
+    followed the frozen modes and its target was carried as a deficit (issue 13, a deliberate change of the numerics from the first remesh
     on): its rows equal this version's to the first remesh, and the resumed run (its band state
     converted, ``remesh.target.migrate``) agrees with this version's uninterrupted run to 1e-4
     in k* and P_mean (measured 2e-6 and 3.2e-5), inside the remeshing's own error."""
