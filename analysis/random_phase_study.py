@@ -22,6 +22,9 @@ with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-sp
     python analysis/random_phase_study.py refs [--p-window 0.1]
         convergence of the references in dk (and h) for every start that has several (the same
         quantities as compare)
+    python analysis/random_phase_study.py indicator
+        the out-band check (coarsen.remesh.check): for every start with a reference, the
+        default band's max |projection| over its remeshes against its largest k* error
     python analysis/random_phase_study.py late --seed 1 --corr 1 [--set t_first=32 ...]
         does the early error survive? k* t^(2/5) at 1e2 .. 1e10 of the default band against a
         variant (default: t_first = 32, exact to 2e-5 up to t = 30), relative differences
@@ -99,6 +102,8 @@ def integrate(cfg, per_decade=100, spectra=True, callback=None):
     log = getattr(eng.remesher, "log", None)
     if log is not None:
         out["n_remesh"] = len(log)
+        out["remesh_t"] = np.array([i["t"] for i in log])
+        out["projection"] = np.array([i.get("projection", np.nan) for i in log])
     for tw, (k, a, v) in rows.spectra.items():
         out[f"k_{tw:g}"], out[f"a_{tw:g}"], out[f"v_{tw:g}"] = k, a, v
     return out
@@ -285,6 +290,34 @@ def cmd_late(args):
     path.write_text(json.dumps(allres, indent=1))
 
 
+def cmd_indicator(args):
+    """The out-band check (coarsen.remesh.check) against brute force: for every start with a
+    reference, the default band to the reference's t_end, its max |projection| over the remeshes
+    and its largest k* error at the check times; their ratio."""
+    from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
+
+    cases = sorted({"uniform" if p.stem.startswith("brute_uniform") else "_".join(p.stem.split("_")[1:3])
+                    for p in OUT.glob("brute_*.npz")})
+    ratios = []
+    for case in cases:
+        key, ref = best_ref(case)
+        kind = "uniform" if case == "uniform" else "random_phase"
+        seed, corr = (1, 1.0) if kind == "uniform" else (int(case.split("_")[0][1:]), float(case.split("_")[1][1:]))
+        t_end = float(ref["t"][-1])
+        out = integrate(config(seed, corr, t_end, remesh={}, kind=kind), spectra=False)
+        ind, when = outband_indicator([{"t": t, "projection": x} for t, x in zip(out["remesh_t"], out["projection"])])
+        err = errors(out, ref)
+        worst = max(abs(e) for tc, e in err.items() if tc >= 2)
+        flag = "flagged" if ind > OUTBAND_TOL else "not flagged"
+        if kind != "uniform":
+            ratios.append(worst / ind)
+        print(f"{case:8s} (ref dk 1/{key[0]}, t <= {t_end:g}): indicator {ind:.1e} (t = {when:.3g}, {flag}); "
+              f"max |k* error| at t >= 2: {worst:.1e} (ratio {worst / ind:.2f}); "
+              + " ".join(f"{tc:g}:{e:+.1e}" for tc, e in err.items()), flush=True)
+    if ratios:
+        print(f"random starts: error / indicator {min(ratios):.2f} .. {max(ratios):.2f} over {len(ratios)}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -310,6 +343,8 @@ def main(argv=None):
     r = sub.add_parser("refs")
     r.add_argument("--p-window", type=float, default=0.1, help="decades of the trailing P window")
     r.set_defaults(func=cmd_refs)
+    ind = sub.add_parser("indicator")
+    ind.set_defaults(func=cmd_indicator)
     lt = sub.add_parser("late")
     lt.add_argument("--seed", type=int, default=1)
     lt.add_argument("--corr", type=float, default=1.0)

@@ -183,7 +183,8 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
     from pathlib import Path
 
     from coarsen.config import load_config
-    from coarsen.ensemble import Ensemble, check_config, parse_seeds, plot_summary, run_ensemble
+    from coarsen.ensemble import (Ensemble, check_config, outband_warning, parse_seeds,
+                                  plot_summary, run_ensemble)
 
     seed_list = parse_seeds(seeds)
     if workers is not None and scheduler is not None:
@@ -199,6 +200,9 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
         counts[what] = counts.get(what, 0) + 1
     click.echo(f"{len(done)} seeds: " + ", ".join(f"{n} {w}" for w, n in counts.items())
                + f"; {ens.summary_path}: {summary}")
+    message = outband_warning(ens.summary_path)
+    if message is not None:
+        click.echo(f"coarsen: warning: {message}", err=True)
     if plot_png:
         plot_summary(ens.summary_path, plot_png)
         click.echo(f"wrote {plot_png}")

@@ -39,6 +39,7 @@ import numpy as np
 from coarsen import __version__
 from coarsen.config import RunConfig, parse_config
 from coarsen.errors import CoarsenError, ConfigError
+from coarsen.remesh.check import OUTBAND_TOL
 
 SCHEMA = "coarsen-ensemble/1"
 CONFIDENCE = 0.95
@@ -130,9 +131,11 @@ def _rows_at(t, t_nom):
 
 
 def collect(ens: Ensemble):
-    """(t, t_mid, {quantity: values[seed, time]}, {file: checksum}) from the finished run files:
-    each seed's own rows at the nominal output times t > 0 (its row times differ from them by
-    less than its step), compensated with the row's own time."""
+    """(t, t_mid, {quantity: values[seed, time]}, {file: checksum}, out-band indicator per seed)
+    from the finished run files: each seed's own rows at the nominal output times t > 0 (its
+    row times differ from them by less than its step), compensated with the row's own time; the
+    indicator is max |projection| of the seed's remeshes (``coarsen.remesh.check``; nan
+    without remeshes)."""
     import h5py
 
     from coarsen.io.runfile import read_series
@@ -142,9 +145,13 @@ def collect(ens: Ensemble):
     tm_nom = 0.5 * (t_nom[:-1] + t_nom[1:])
     vals = {q: [] for q in QUANTITIES}
     sums = {}
+    indicator = []
     for run in ens.runs():
         with h5py.File(run.out, "r") as f:
             sums[Path(run.out).name] = str(f.attrs.get("checksum", ""))
+            proj = (f["remesh"]["projection"][()] if "remesh" in f and "projection" in f["remesh"]
+                    else np.empty(0))
+        indicator.append(float(np.max(np.abs(proj))) if proj.size else math.nan)
         s = read_series(run.out)
         t = s["t"]
         pos = np.flatnonzero(t > 0)
@@ -158,7 +165,7 @@ def collect(ens: Ensemble):
             else:  # P_mean of row i is the mean over (t_(i-1), t_i], placed at its midpoint
                 r = rows[1:]
                 vals[q].append(s[series][r] * (0.5 * (t[r - 1] + t[r])) ** expo)
-    return t_nom, tm_nom, {q: np.array(v) for q, v in vals.items()}, sums
+    return t_nom, tm_nom, {q: np.array(v) for q, v in vals.items()}, sums, np.array(indicator)
 
 
 def bootstrap_ci(values: np.ndarray, level: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
@@ -218,7 +225,7 @@ def write_summary(ens: Ensemble, path=None) -> str:
     import h5py
 
     path = Path(path or ens.summary_path)
-    t, tm, vals, sums = collect(ens)
+    t, tm, vals, sums, indicator = collect(ens)
     if path.exists() and _checksums_of(path) == sums:
         return "summary up to date"
     base = json.loads(ens.cfg.canonical_json())
@@ -250,6 +257,12 @@ def write_summary(ens: Ensemble, path=None) -> str:
         sd.attrs["long_name"] = "initial.seed of each run"
         sd.attrs["units"] = "1"
         sd.make_scale("seed")
+        ds = f.create_dataset("outband_indicator", data=indicator)
+        ds.attrs["long_name"] = ("out-band indicator of each run: max |projection| of its remeshes "
+                                 f"(above {OUTBAND_TOL:g}: its k* may be off a brute-force run by "
+                                 "about this much; coarsen.remesh.check)")
+        ds.attrs["units"] = "1"
+        ds.dims[0].attach_scale(sd)
         for q, (series, expo, axis, long_name) in QUANTITIES.items():
             v = vals[q]
             g = f.create_group(q)
@@ -283,6 +296,8 @@ def read_summary(path) -> dict:
 
     with h5py.File(path, "r") as f:
         out = {"attrs": dict(f.attrs), "t": f["t"][()], "t_mid": f["t_mid"][()], "seed": f["seed"][()]}
+        if "outband_indicator" in f:  # summaries written before it have none
+            out["outband_indicator"] = f["outband_indicator"][()]
         for q in QUANTITIES:
             out[q] = {key: f[q][key][()] for key in f[q]}
     return out
@@ -327,6 +342,19 @@ def plot_summary(path, out_png, reference=None) -> None:
     fig.tight_layout()
     fig.savefig(out_png, dpi=130)
     plt.close(fig)
+
+
+def outband_warning(path, tol: float = OUTBAND_TOL) -> str | None:
+    """The warning for a summary whose seeds' out-band indicators exceed ``tol`` (or None)."""
+    summary = read_summary(path)
+    ind = summary.get("outband_indicator")
+    if ind is None or not np.any(ind > tol):
+        return None
+    worst = int(np.nanargmax(ind))
+    return (f"out-band indicator above {tol:g} in {int(np.sum(ind > tol))} of {ind.size} seeds "
+            f"(max {ind[worst]:.1e}, seed {int(summary['seed'][worst])}): their k* may be off a "
+            f"brute-force run by about that much (coarsen.remesh.check; README, 'Random initial "
+            f"wrinkles'); compare it with the spread between seeds before reading the mean")
 
 
 def run_ensemble(ens: Ensemble, workers=None, scheduler=None):

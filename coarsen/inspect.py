@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 from coarsen.errors import RunFileLocked
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import describe_holder, holder
 from coarsen.io.runfile import SCHEMA, checkpoint_time, load_latest
+from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
 
 
 def describe(path) -> str:
@@ -59,6 +61,12 @@ def describe(path) -> str:
         last = rec.remeshes[-1]
         lines.append(f"remeshes   {len(rec.remeshes)}, last at t = {last.get('t', float('nan')):.4g}"
                      + (f" (energy change {last['energy_change']:.1e})" if "energy_change" in last else ""))
+        value, when = outband_indicator(rec.remeshes)
+        if math.isfinite(value):
+            verdict = ("above the tolerance: the out-band was not exact for this start, k* may be "
+                       "off by about that much" if value > OUTBAND_TOL else "within the tolerance")
+            lines.append(f"out-band   indicator {value:.1e} (max |projection|, at t = {when:.4g}; "
+                         f"tolerance {OUTBAND_TOL:g}): {verdict}")
     ck = rec.checkpoint
     if ck is not None:
         tck = checkpoint_time(ck)

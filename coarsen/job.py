@@ -26,6 +26,7 @@ from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
+from coarsen.remesh.check import outband_warning
 from coarsen.schedule import output_times
 
 
@@ -130,7 +131,8 @@ def _stderr(message: str) -> None:
     print(message, file=sys.stderr)
 
 
-def _integrate(cfg, engine, state, path, record, start, progress, every, wall_offset=0.0):
+def _integrate(cfg, engine, state, path, record, start, progress, every, wall_offset=0.0,
+               warn=_stderr):
     times, spectra = schedule(cfg)
     recorder = RunRecorder(path, record, every=every, wall_offset=wall_offset, start=start)
     bar = ProgressBar(cfg.time.t0, cfg.time.t_end, log=engine.remeshing,
@@ -141,6 +143,9 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
                            progress=bar, start=start, remesher=engine.remesher)
     finally:
         bar.close()
+    message = outband_warning(record.remeshes)
+    if message is not None:
+        warn(f"coarsen: warning: {message}")
     return state
 
 
@@ -173,7 +178,8 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
                 if old.exists():
                     old.unlink()
         record = RunRecord(cfg.canonical_json(), cfg.hash())
-        return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every)
+        return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every,
+                          warn=warn)
 
 
 def _check_interval(seconds: float) -> None:
@@ -259,4 +265,4 @@ def _resume_locked(path, config, progress, checkpoint_every, warn):
     engine = Engine(cfg)
     state = engine.adopt(restore_state(c))
     return _integrate(cfg, engine, state, path, record, c["next_output"], progress,
-                      checkpoint_every, wall_offset=c["wall_seconds"])
+                      checkpoint_every, wall_offset=c["wall_seconds"], warn=warn)

@@ -126,6 +126,15 @@ class Run:
     def finished(self) -> bool:
         return self.status == "finished"
 
+    @property
+    def outband_indicator(self) -> float:
+        """max |projection| over the remeshes (nan for a fixed grid): above
+        ``coarsen.remesh.OUTBAND_TOL`` (1e-3) the out-band was not exact for this start and
+        k* may be off a brute-force run by about this much (``coarsen.remesh.check``)."""
+        from coarsen.remesh.check import outband_indicator
+
+        return outband_indicator(self._record.remeshes)[0]
+
     def __repr__(self) -> str:
         where = str(self.path) if self.path else "in memory"
         return (f"<coarsen.Run {where}: {self.status}, t = {self.t:.6g} of "

@@ -55,3 +55,70 @@ def test_remeshes_that_move_nothing_out_equal_brute_force():
         assert abs(r["t"] - b["t"]) < 1e-9 * r["t"]
         assert abs(r["kstar"] / b["kstar"] - 1) < 5e-5
         assert abs(r["P_mean"] / b["P_mean"] - 1) < 3e-3
+
+
+def _start(kind, seed, t_end=40.0, dk=0.005, remesh=None):
+    """The small set-up of ``_cfg`` for another start: random phases of ``seed`` or uniform."""
+    import json
+
+    d = json.loads(_cfg(dk, remesh).canonical_json())
+    d["time"]["t_end"] = t_end
+    if kind == "uniform":
+        d["initial"] = {"kind": "uniform", "k_cut": 6.0}
+    else:
+        d["initial"]["seed"] = seed
+    return parse_config(d)
+
+
+def test_outband_indicator_flags_the_rough_starts_whose_kstar_is_off():
+    """The out-band check (coarsen.remesh.check) against brute force (fixed grid dk = 1/2000) on
+    the small set-up to t = 40: random phases (seeds 1, 2) have max |projection| above
+    OUTBAND_TOL and a default band k* off brute force by more than the tolerance too, within a
+    factor 10 of the indicator (measured 5.6e-3 / 2.8e-3, 4.8e-3 / 9.2e-3); the uniform start
+    stays far below the tolerance (7.9e-5) and so does its error (2.9e-4)."""
+    from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
+
+    for kind, seed in (("random_phase", 1), ("random_phase", 2), ("uniform", None)):
+        band, log = _run(_start(kind, seed, remesh={}))
+        brute, _ = _run(_start(kind, seed, dk=1 / 2000))
+        err = max(abs(r["kstar"] / b["kstar"] - 1) for r, b in zip(band, brute) if r["t"] >= 2)
+        ind, _ = outband_indicator(log)
+        if kind == "uniform":
+            assert ind < 0.2 * OUTBAND_TOL and err < OUTBAND_TOL, (ind, err)
+        else:
+            assert ind > OUTBAND_TOL and err > OUTBAND_TOL, (seed, ind, err)
+            assert 0.1 < err / ind < 10, (seed, ind, err)
+
+
+def test_a_run_whose_outband_is_not_exact_says_so(tmp_path):
+    """coarsen run's end: one warning line for a rough start (none for the uniform one), the
+    same number in Run.outband_indicator, coarsen inspect and an ensemble's summary."""
+    from coarsen import open_run
+    from coarsen.ensemble import Ensemble, outband_warning, read_summary, run_ensemble
+    from coarsen.inspect import describe
+    from coarsen.job import run_to_file
+    from coarsen.remesh.check import OUTBAND_TOL
+
+    said = {}
+    for kind in ("random_phase", "uniform"):
+        lines = said[kind] = []
+        out = tmp_path / f"{kind}.h5"
+        run_to_file(_start(kind, 2, remesh={}), out, progress=False, warn=lines.append)
+        run = open_run(out)
+        ind = run.outband_indicator
+        assert ind == float(np.max(np.abs(run.remeshes["projection"].values)))
+        flagged = [x for x in lines if "out-band indicator" in x]
+        assert len(flagged) == (1 if ind > OUTBAND_TOL else 0)
+        assert f"indicator {ind:.1e}" in describe(out)
+    assert len(said["random_phase"]) == 1 and said["random_phase"][0].startswith("coarsen: warning:")
+    assert said["uniform"] == []
+    ens = Ensemble(_start("random_phase", 1, t_end=8.0, remesh={}), (1, 2), tmp_path / "ens")
+    run_ensemble(ens, workers=1)
+    s = read_summary(ens.summary_path)
+    per_run = [open_run(r.out).outband_indicator for r in ens.runs()]
+    assert np.array_equal(s["outband_indicator"], per_run)
+    message = outband_warning(ens.summary_path)
+    n_above = sum(x > OUTBAND_TOL for x in per_run)
+    assert (message is None) == (n_above == 0)
+    if message is not None:
+        assert f"in {n_above} of 2 seeds" in message

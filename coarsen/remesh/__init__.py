@@ -18,6 +18,8 @@ The method, one file per part (each says what and why):
     state.py      BandState; how a run starts and continues; total energy and refined k*
     remesher.py   Remesher: when to remesh (t doubles) and the treatments (adiabatic, frozen, plain)
     schedule.py   the source's own shrink-and-refine procedure (treatment "schedule"), for comparison
+    check.py      the out-band check: max |projection| of the remeshes as an error indicator,
+                  and the warning of a run whose out-band is not exact (a rough start)
     params.py     RemeshParams, the [remesh] table
     config.py     from_config: a Remesher for a run config
     study.py      run(): the remeshing study's driver (analysis/remesh_study.py)
@@ -39,6 +41,7 @@ replaces, and still is; run files name the state class ``coarsen.remesh:BandStat
 """
 
 from coarsen.remesh.band import VALID_FACTOR, band_nodes, band_top, smooth_step, taper
+from coarsen.remesh.check import OUTBAND_TOL, outband_indicator, outband_warning
 from coarsen.remesh.config import from_config
 from coarsen.remesh.outband import actions, energy_moments, moments, out_energy, share_exact
 from coarsen.remesh.params import FOLLOW, TREATMENTS, RemeshParams, params_from_config
@@ -54,7 +57,8 @@ __all__ = [
     # the public surface
     "Remesher", "from_config", "RemeshParams", "BandState", "run",
     # the parts of the method
-    "BAND_KERNELS", "MAX_T_END", "BandStepper", "EffectiveConstraint", "FOLLOW", "TREATMENTS", "VALID_FACTOR",
+    "BAND_KERNELS", "MAX_T_END", "BandStepper", "EffectiveConstraint", "FOLLOW", "OUTBAND_TOL",
+    "TREATMENTS", "VALID_FACTOR", "outband_indicator", "outband_warning",
     "actions", "band_nodes", "band_stages", "band_state_on", "band_top", "continued",
     "demod_interp", "energy_moments", "initial_band_state", "kstar_refined", "moments",
     "onto_rate", "out_energy", "params_from_config", "plain_interp", "share_exact",

@@ -1,0 +1,53 @@
+"""The out-band check: what a remeshed run's own remeshes say about the out-band's error.
+
+What. At each remesh the moved state is corrected onto the band's target of (A2) and onto its
+rate; the rate correction is logged as ``projection`` (the velocity change along the
+constraint force k^3 a, relative to the band's velocities; ``coarsen.remesh.remesher``). The
+indicator of a run is max |projection| over its remeshes (``outband_indicator``), and a run
+whose indicator exceeds ``OUTBAND_TOL`` says so (``outband_warning``: a line on stderr at the
+end of ``coarsen run`` / ``resume``, a line of ``coarsen inspect``, ``Run.outband_indicator``,
+a per-seed value in an ensemble's summary).
+
+Why it measures the out-band. The modes handed to the out-band keep their actions (the
+adiabatic out-band, ``coarsen.remesh.outband``) but not their coherent oscillation: what they
+carried of the rate of (A2) beyond its phase average is put onto the band by the projection.
+For a smooth start that part has dephased when the modes leave (uniform start, paper set-up:
+|projection| <= 1.6e-5 at every remesh to t = 300, k* within 1.3e-4 of brute force); a rough
+start keeps narrow, coherent lines in its high-k spectrum (random phases: |projection|
+3e-3 to 1.8e-2 at the first remeshes), and the remeshed k* is then off brute force by 0.3-2.2
+times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5, t <= 300 or 30;
+``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
+smaller set-up (k <= 6) the ratio ranged 0.06-2.
+"""
+
+from __future__ import annotations
+
+import math
+
+OUTBAND_TOL = 1e-3
+"""Above this max |projection| a run is told that its out-band is not exact (k* may be off by
+about the indicator; below it the measured k* errors were <= 1.3e-4 on the paper set-up)."""
+
+
+def outband_indicator(remeshes) -> tuple[float, float]:
+    """(max |projection|, the remesh time where it was reached) over a run's remesh log (a list
+    of info dicts, as in ``RunRecord.remeshes``); (nan, nan) without remeshes or projections
+    (a fixed grid; the source's schedule, which does not project)."""
+    best, when = math.nan, math.nan
+    for info in remeshes or ():
+        x = abs(float(info.get("projection", math.nan)))
+        if math.isfinite(x) and not x <= best:
+            best, when = x, float(info.get("t", math.nan))
+    return best, when
+
+
+def outband_warning(remeshes, tol: float = OUTBAND_TOL) -> str | None:
+    """The warning for a run whose indicator exceeds ``tol``, or None."""
+    value, when = outband_indicator(remeshes)
+    if not value > tol:
+        return None
+    return (f"the remesh at t = {when:.4g} had to correct the band's rate of (A2) by "
+            f"{value:.1e} (out-band indicator, above {tol:g}): the modes it moved out were "
+            f"still coherent (a rough start), which the adiabatic out-band does not follow; "
+            f"expect k* off a brute-force run by about that much (README, 'Random initial "
+            f"wrinkles')")
