@@ -27,6 +27,7 @@ from coarsen.io.lock import writer_lock
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.remesh.check import outband_warning
+from coarsen.resolution import fixed_grid_warning
 from coarsen.schedule import output_times
 
 
@@ -143,9 +144,10 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
                            progress=bar, start=start, remesher=engine.remesher)
     finally:
         bar.close()
-    message = outband_warning(record.remeshes)
-    if message is not None:
-        warn(f"coarsen: warning: {message}")
+    for message in (outband_warning(record.remeshes),
+                    None if engine.remeshing else fixed_grid_warning(state.grid.k, record.series)):
+        if message is not None:
+            warn(f"coarsen: warning: {message}")
     return state
 
 

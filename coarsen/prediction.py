@@ -21,7 +21,12 @@ import numpy as np
 
 from coarsen import problem, runner
 from coarsen.config import parse_config
+from coarsen.modes.grid import ModeGrid
 from coarsen.physical import Experiment, ParameterError
+from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
+
+WRINKLE_DK, WRINKLE_K_MAX = 1 / 400, 15.0
+"""The wrinkle engine's fixed grid (``wrinkle_kstar``): uniform dk on 0 < k <= k_max."""
 
 DEFAULT_TIMES_MS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 T0_SCAN = (0.01, 0.03, 0.1, 0.3, 1.0)
@@ -44,7 +49,7 @@ class _Keep:
         pass
 
 
-def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = 1 / 400, k_max: float = 15.0,
+def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = WRINKLE_DK, k_max: float = WRINKLE_K_MAX,
                   seed: int | None = None, correlation: float = 1.0, key: str = "kstar"):
     """k*(t~) of the n = 3/2 engine set-up at the wrinkle times ``t_tilde`` (> t0): uniform
     amplitude and consistent velocity, or with ``seed`` random phases of that correlation length
@@ -86,7 +91,7 @@ def check_ensemble_size(n) -> int:
 
 
 def wrinkle_ensemble(t_tilde, n: int, t0: float = 0.1, correlation: float = 1.0,
-                     dk: float = 1 / 400, k_max: float = 15.0) -> np.ndarray:
+                     dk: float = WRINKLE_DK, k_max: float = WRINKLE_K_MAX) -> np.ndarray:
     """Robust dominant wavenumber at the wrinkle times for seeds 1 .. n of random initial phases
     (``wrinkle_kstar`` with a seed): array (n, len(t_tilde))."""
     n = check_ensemble_size(n)
@@ -159,6 +164,15 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
     lim = sc.validity_limits(sim.xi_c if sim.xi_c > 0 else None)
     kstar, _ = wrinkle_kstar(tt, t0=t0)
     lam = sc.wavelength(kstar)
+    warnings = sc.warnings()
+    # the engine's fixed grid resolves the peak only so long (coarsen.resolution)
+    grid_k = ModeGrid.uniform(WRINKLE_DK, WRINKLE_K_MAX).k
+    phase = phase_step_at_kstar(grid_k, tt, kstar)
+    if np.any(phase > PHASE_TOL):
+        first = float(times_ms[np.flatnonzero(phase > PHASE_TOL)].min())
+        warnings.append(f"from {first:g} ms the wrinkle engine's fixed grid (dk = 1/400) no longer "
+                        f"resolves the peak (neighbour phase step at k* {phase.max():.2f} rad > "
+                        f"{PHASE_TOL:g}): wavelengths there are not reliable")
     r = r_frac * exp.R_f
     rows = []
     for i in range(times_ms.size):
@@ -175,6 +189,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
             "similarity_valid": bool(t[i] < 0.3 * lim.t_max),
             "kstar": float(kstar[i]), "wavelength_mm": float(lam[i] * 1e3),
             "n_wrinkles": float(2 * np.pi * r / lam[i]),
+            "kstar_resolved": bool(phase[i] <= PHASE_TOL),
         })
     ens = None
     if ensemble is not None:
@@ -191,7 +206,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
     return {
         "experiment": exp.as_dict(),
         "scales": sc.as_dict(),
-        "warnings": sc.warnings(),
+        "warnings": warnings,
         "similarity": {k: v for k, v in sim.summary().items() if k != "error_estimate"},
         "validity_ms": {"t_global_ms": float(lim.t_global * sc.time_scale * 1e3),
                         "t_contact_ms": (float(lim.t_contact * sc.time_scale * 1e3)

@@ -282,3 +282,34 @@ def test_continued_start_at_rest_has_frozen_modes_at_rest():
     # (the model's a0 carries the remeshes' scale corrections onto (A2), as the band does)
     assert abs(end.a[0] / end.res_a0 - 1) < 1e-3
     assert rows[-1]["kstar"] > 10 * end.grid.k[0]
+
+
+def test_uniform_fixed_grid_taken_too_far_says_so_before_kstar_leaves_the_law(tmp_path):
+    """coarsen.resolution: a flat start on k <= 3 at dk = 0.04 breaks down without failing (k* off
+    a dk = 0.0025 reference by > 1e-2 from t ~ 34); the run's warning (neighbour phase step at k*
+    past 0.3 rad) comes before that, and the reference itself, over the same span, stays below
+    the tolerance and is not warned."""
+    from coarsen.config import parse_config
+    from coarsen.io.runfile import read_series
+    from coarsen.job import run_to_file
+    from coarsen.resolution import PHASE_TOL
+
+    def run(dk, name):
+        cfg = parse_config({"grid": {"kind": "uniform", "dk": dk, "k_max": 3.0},
+                            "initial": {"kind": "uniform", "k_cut": 3.0},
+                            "time": {"t_end": 100.0}, "output": {"per_decade": 40}})
+        said = []
+        run_to_file(cfg, tmp_path / name, progress=False, warn=said.append)
+        return read_series(tmp_path / name), said
+
+    coarse, said_coarse = run(0.04, "coarse.h5")
+    fine, said_fine = run(0.0025, "fine.h5")
+    assert said_fine == []
+    assert len(said_coarse) == 1 and f"passed {PHASE_TOL:g} rad at t = " in said_coarse[0]
+    t_warn = float(said_coarse[0].split("rad at t = ")[1].split(" ")[0])
+    t = coarse["t"]
+    m = t > 1
+    off = np.abs(coarse["kstar"][m] / fine["kstar"][m] - 1)
+    assert np.allclose(t[m], fine["t"][m], rtol=1e-3)
+    t_off = float(t[m][np.flatnonzero(off > 1e-2)[0]])
+    assert t_warn < t_off < 100.0, (t_warn, t_off)

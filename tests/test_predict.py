@@ -91,3 +91,21 @@ def test_wrinkle_ensemble_is_its_seeds_and_its_bands_contain_them():
         assert lo <= r["wavelength_mm_mean"] <= hi
         q_lo, q_hi = r["wavelength_mm_range"]
         assert lam[:, i].min() <= q_lo <= q_hi <= lam[:, i].max()
+
+
+def test_wavelengths_past_the_engine_grids_resolution_are_flagged(monkeypatch):
+    """coarsen.resolution in predict: rows whose neighbour phase step at k* (dk = 1/400) passes
+    PHASE_TOL are marked kstar_resolved = False and a warning names the first such time; the
+    default times are all resolved (measured: 0.055 rad at 3 ms, 0.15 at 30 ms)."""
+    from coarsen import prediction
+    from coarsen.resolution import PHASE_TOL
+
+    p = prediction.predict(Experiment(), times_ms=(0.5, 3.0))
+    assert all(r["kstar_resolved"] for r in p["rows"]) and not any("resolves" in w for w in p["warnings"])
+    # a k* held at 1 (a stand-in for an engine result at late wrinkle times): the phase step
+    # 2.5 t~ / 400 passes PHASE_TOL at t~ = 48 PHASE_TOL
+    monkeypatch.setattr(prediction, "wrinkle_kstar", lambda tt, t0=0.1, **kw: (np.ones_like(tt), tt))
+    p = prediction.predict(Experiment(), times_ms=(0.5, 3.0, 30.0), t0_scan=())
+    flags = [r["kstar_resolved"] for r in p["rows"]]
+    assert flags == [2.5 * r["t_wrinkle"] / 400 <= PHASE_TOL for r in p["rows"]] == [True, True, False]
+    assert any(w.startswith("from 30 ms the wrinkle engine's fixed grid") for w in p["warnings"])
