@@ -241,3 +241,20 @@ def test_root_search_skips_a_resonance_of_the_discrete_problem():
     assert coarse.H_prime_0 == pytest.approx(coarse.xi_c / 150.0, rel=1e-6)  # slope condition
     assert 0.9 * 506 < coarse.retraction_wrap < 1.1 * 506
     assert abs(coarse.xi_c / (wagner_contact_constant() * math.sqrt(150.0)) - 1) < 1e-4
+
+
+def test_contact_problem_does_not_drift_with_nodes_per_panel():
+    """At a fixed contact radius, ``alpha(xi_c)`` is the same for p = 16 and p = 28 (alpha = 10,
+    1.2 panels per wavelength). With the panel-wise derivative in the absorbing layer and the
+    integrated (B4) row on the first node beyond it, p = 28 was off by 6.7e-7 (p = 32 by 7e-6),
+    and so was the first correction built on it."""
+    from coarsen.similarity.layout import count_panels
+    from coarsen.similarity.unit import ContactProblem, unit_for
+
+    xc = 5.5043294
+    al = []
+    for p in (16, 28):
+        res = Resolution(p=p, ppw=1.2)
+        al.append(1.0 / ContactProblem(xc, 0, res, unit=unit_for(xc, count_panels(1.05 * xc, res),
+                                                                  res)).mu)
+    assert al[1] == pytest.approx(al[0], rel=1e-9)

@@ -91,3 +91,26 @@ def test_log_moments(x):
         ref = integrate.quad(lambda t: P(t) * np.log(abs(x - t)), -1, 1,
                              points=[x] if abs(x) < 1 else None, limit=200)[0]
         assert M[k] == pytest.approx(ref, abs=1e-10)
+
+
+def test_upwind_diff_matrix_is_the_derivative_and_its_layer_blocks_are_well_conditioned():
+    """The absorbing layer's derivative (panels coupled from the right) is spectrally accurate on
+    smooth data, and ``I - c D`` with the layer's ``c = h ppw / (8 pi)`` (1.2 panels per
+    wavelength) is well conditioned on a panel at any p: the panel-wise derivative is nilpotent
+    and the same block had condition number 4e8 at p = 28 (the similarity solve drifted with p)."""
+    from coarsen.similarity.surface import panel_matrices
+    from numpy.polynomial import legendre as npleg
+
+    grid = PanelGrid(np.concatenate([[0.0], np.cumsum(np.linspace(0.2, 0.5, 9))]), 28)
+    x = grid.nodes
+    Du = grid.upwind_diff_matrix()
+    assert np.abs(Du @ np.sin(3 * x) - 3 * np.cos(3 * x)).max() < 1e-10
+    assert np.abs(Du @ np.exp(x) - grid.diff_matrix() @ np.exp(x)).max() < 1e-10
+    c = 1.2 / (8 * np.pi)  # c / half of a layer panel
+    for p in (16, 28, 32):
+        _, w, Dref, _, Vinv = panel_matrices(p)
+        eR = npleg.legvander(np.array([1.0]), p - 1)[0] @ Vinv
+        block = np.eye(p) - c * (Dref - np.outer(eR / w, eR))  # a panel block of Du
+        assert np.linalg.cond(block) < 100, p
+    _, _, Dref, _, _ = panel_matrices(28)
+    assert np.linalg.cond(np.eye(28) - c * Dref) > 1e7  # what the panel-wise one had

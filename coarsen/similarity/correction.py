@@ -61,7 +61,7 @@ from .farfield import local_wave_energy, oscillation_energy
 from .layout import Resolution
 from .leading import LeadingFields, contact_panel, leading_fields, panel_diff
 from .surface import log_density_potential, potential_matrix, tail_potential
-from .unit import sponge_ramp
+from .unit import layer_diff, sponge_ramp
 
 __all__ = [
     "CHECK_RESOLUTION",
@@ -352,7 +352,7 @@ def linear_solve(lf: LeadingFields, q_out, q_disc, R, m: float = 1.5, hc: float 
     rhs[:n] = x * P(f_known) - x * R
     if res.sponge > 0:
         ramp = sponge_ramp(x, prob.xs, prob.W)
-        A[:n, :n] -= (2.0 * res.sponge * ramp / x ** 3)[:, None] * D
+        A[:n, :n] -= (2.0 * res.sponge * ramp / x ** 3)[:, None] * layer_diff(grid)
     if xc > 0:
         # the Neumann data g jumps at contact by j = m hc - (xc/2) H'(xc) + [q] (the correction
         # moves the contact line), so f ~ -(j/pi) u log u (u = x - xc) and the panel derivative

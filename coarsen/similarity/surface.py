@@ -125,6 +125,30 @@ class PanelGrid:
             D[j * p:(j + 1) * p, j * p:(j + 1) * p] = Dref / self.half[j]
         return D
 
+    def upwind_diff_matrix(self) -> np.ndarray:
+        """d/dxi with the panels coupled from the right (discontinuous-Galerkin strong form,
+        upwind flux from the next panel): on panel j,
+        ``(D u)_i + (l_i(1) / w_i) (u_{j+1}(a_{j+1}) - u_j(b_j)) / half_j``, with ``l_i`` the
+        Lagrange basis and ``w_i`` the Gauss weights on [-1, 1]; the last panel has no neighbour.
+
+        For a smooth ``u`` it differs from :meth:`diff_matrix` by the (spectrally small) jumps
+        of the panel polynomials. Why: the block-diagonal derivative is nilpotent on each panel,
+        so a term ``u - c u'`` with ``c`` comparable to ``h / p^2`` has no well-posed panel-local
+        inverse (condition number ~1e2 at p = 12, 8e4 at 20, 4e8 at 28 for the absorbing layer's
+        ``c = h ppw / (8 pi)``); with the inflow value from the right neighbour (the direction in
+        which ``u - c u' = r`` is well posed, ``c > 0``) the local blocks have condition ~4-30."""
+        p = self.p
+        _, w, _, _, Vinv = panel_matrices(p)
+        eR = npleg.legvander(np.array([1.0]), p - 1)[0] @ Vinv  # l_i(1)
+        eL = npleg.legvander(np.array([-1.0]), p - 1)[0] @ Vinv  # l_i(-1)
+        D = self.diff_matrix()
+        lift = eR / w
+        for j in range(self.npanel - 1):
+            sl, nx = slice(j * p, (j + 1) * p), slice((j + 1) * p, (j + 2) * p)
+            D[sl, sl] -= np.outer(lift, eR) / self.half[j]
+            D[sl, nx] += np.outer(lift, eL) / self.half[j]
+        return D
+
     def cumint_matrix(self) -> np.ndarray:
         """Matrix ``C`` with ``(C u)_i = int_{a}^{xi_i} u``, spectrally accurate."""
         _, w, _, Iref, _ = panel_matrices(self.p)

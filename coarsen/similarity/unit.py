@@ -25,7 +25,13 @@ rules, cumulative integrals) once, and each trial ``xi_c`` only rescales and ref
 The absorbing layer beyond ``xi_s`` is a dashpot on the oscillatory part only: for the WKB waves
 ``g_osc = -g''/kappa^2 = (xi/2) s'/kappa^2`` (``kappa = xi^3/4``), so the damping term
 ``sigma xi g_osc``, ``sigma = gamma (xi/4) ramp``, becomes ``2 gamma ramp s' / xi^3``, negligible
-on the smooth part (relative ``(kappa xi)^-2``).
+on the smooth part (relative ``(kappa xi)^-2``). Its ``d/dxi`` couples the panels from the right
+(:func:`layer_diff`): the panel-wise spectral derivative is nilpotent on each panel, and
+``s - c s'`` with ``c`` a fixed fraction of the panel length has panel blocks of condition
+number ~1e2 (p = 12) to 4e8 (p = 28). That, and the integrated row of (B4) on a panel that still
+resolves the waves (:meth:`ContactProblem.first_far_node`), made the solve's numbers drift with
+p: at alpha = 10 (1.2 panels per wavelength) xi_c moved by 2e-8 at p = 20-24, 5e-7 at 28 and
+1.5e-6 at 32 against p = 12-16; with both fixed p = 16-32 agree to 4e-12.
 """
 
 from __future__ import annotations
@@ -36,7 +42,21 @@ from scipy import linalg
 from .layout import Resolution, disc_grid, make_breaks
 from .surface import PanelGrid, disc_potential, panel_matrices, potential_matrix, tail_potential
 
-__all__ = ["ContactProblem", "UnitKernels", "sponge_ramp", "unit_for"]
+__all__ = ["ContactProblem", "UnitKernels", "layer_diff", "sponge_ramp", "unit_for"]
+
+
+#: the absorbing layer's derivative couples the panels from the right (True) or is panel-wise
+LAYER_UPWIND = True
+#: the integrated (B4) row goes to the first panel beyond the layer at least this many local
+#: wavelengths long (:meth:`ContactProblem.first_far_node`): up to p = 32 fewer than two nodes
+#: per wavelength, so the waves are unresolved there
+FAR_ROW_WAVES = 16.0
+
+
+def layer_diff(grid: PanelGrid) -> np.ndarray:
+    """The derivative of the absorbing layer's dashpot term, ``d/dxi`` with the panels coupled
+    from the right (:meth:`~.surface.PanelGrid.upwind_diff_matrix`)."""
+    return grid.upwind_diff_matrix() if LAYER_UPWIND else grid.diff_matrix()
 
 
 def sponge_ramp(x, xs: float, W: float):
@@ -109,7 +129,7 @@ class UnitKernels:
         self.S = None
         if res.sponge > 0:  # coefficient 2 gamma ramp / u^3 times d/du (ramp fixed in u)
             ramp = sponge_ramp(u, us, uW)
-            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * grid.diff_matrix()
+            self.S = (2.0 * res.sponge * ramp / u ** 3)[:, None] * layer_diff(grid)
 
     def spec(self):
         """What rebuilds these kernels: ``(ubreaks, cu, us, uW, uL)``."""
@@ -229,9 +249,23 @@ class ContactProblem:
                                  check_finite=False)
 
     def first_far_node(self):
-        """Index of the first node beyond the absorbing layer (``None`` if there is none)."""
-        far = np.nonzero(self.grid.nodes > self.xs + self.W * (1 + 1e-9))[0]
-        return int(far[0]) if len(far) else None
+        """Index of the node whose (B4) row is replaced by its integral from infinity: the first
+        node of the first panel beyond the absorbing layer on which the waves are unresolved, at
+        least :data:`FAR_ROW_WAVES` local wavelengths ``8 pi / xi^3`` long (``None`` if there is
+        no such panel).
+
+        Why not simply the first node beyond the layer: there the panels still have about one
+        wavelength each, so with many nodes per panel the (B4) rows that remain on that panel
+        admit a local wave mode which the one integral row hardly constrains. Measured at
+        alpha = 10, 1.2 panels per wavelength, contact radius fixed: ``alpha(xi_c)`` over
+        p = 12-32 spreads by 7e-6 with that node (2.8e-5 with the upwind layer derivative), by
+        6e-11 with this one (upwind). Much farther out (a long smooth far zone before the row)
+        the null space ``f = c xi`` is excited again (row beyond xi = 15: 1e-5)."""
+        g = self.grid
+        a, h = g.breaks[:-1], np.diff(g.breaks)
+        beyond = a >= self.xs + self.W * (1 - 1e-9)
+        ok = np.nonzero(beyond & (h * np.where(beyond, a, 1.0) ** 3 >= FAR_ROW_WAVES * 8 * np.pi))[0]
+        return int(ok[0]) * g.p if len(ok) else None
 
     @property
     def C(self):
