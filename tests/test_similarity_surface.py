@@ -93,6 +93,17 @@ def test_log_moments(x):
         assert M[k] == pytest.approx(ref, abs=1e-10)
 
 
+def test_log_moments_at_a_panel_end_exact_to_high_degree():
+    """At x = +-1 (the contact point is a panel end) the moments have closed forms; the graded
+    rule left 7e-11 there. Up to degree 27 (p = 28), and continuous from outside."""
+    M = log_moments([1.0, -1.0, 1.0 + 1e-6], 28)
+    k = np.arange(1, 28)
+    ref = np.concatenate([[2 * np.log(2) - 2], -2.0 / (k * (k + 1.0))])
+    assert np.abs(M[0] - ref).max() < 1e-15
+    assert np.abs(M[1] - ref * (-1.0) ** np.arange(28)).max() < 1e-15
+    assert np.abs(M[2] - ref).max() < 1e-4  # M_k(1 + e) - M_k(1) = O(e log e)
+
+
 def test_upwind_diff_matrix_is_the_derivative_and_its_layer_blocks_are_well_conditioned():
     """The absorbing layer's derivative (panels coupled from the right) is spectrally accurate on
     smooth data, and ``I - c D`` with the layer's ``c = h ppw / (8 pi)`` (1.2 panels per

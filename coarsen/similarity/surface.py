@@ -300,8 +300,9 @@ def _graded_rule(q: int = 16, levels: int = 26):
 def log_moments(x, kmax: int) -> np.ndarray:
     """Legendre moments of the logarithm, ``M_k(x) = int_{-1}^1 P_k(t) log|x - t| dt``.
 
-    Exact recurrence (via Legendre functions of the second kind) for ``|x| < 1``; a dyadically
-    graded Gauss rule toward the nearest end point for ``|x| >= 1``.
+    Exact recurrence (via Legendre functions of the second kind) for ``|x| < 1``, closed forms at
+    ``x = +-1`` (a panel end: the contact point; the graded rule left 7e-11 there), a dyadically
+    graded Gauss rule toward the nearest end point for ``|x| > 1``.
 
     Parameters
     ----------
@@ -330,7 +331,12 @@ def log_moments(x, kmax: int) -> np.ndarray:
         for k in range(1, kmax):
             Mi[:, k] = 2.0 * (Q[:, k + 1] - Q[:, k - 1]) / (2 * k + 1)
         M[inside] = Mi
-    out = ~inside
+    ends = np.abs(x) == 1.0  # M_0(1) = 2 log 2 - 2, M_k(1) = -2 / (k (k + 1)); M_k(-1) = (-1)^k M_k(1)
+    if np.any(ends):
+        k = np.arange(1, kmax)
+        M1 = np.concatenate([[2.0 * np.log(2.0) - 2.0], -2.0 / (k * (k + 1.0))])[:kmax]
+        M[ends] = np.where(x[ends, None] > 0, M1[None, :], M1[None, :] * (-1.0) ** np.arange(kmax))
+    out = ~inside & ~ends
     if np.any(out):
         xo = x[out]
         t, w = _graded_rule()
