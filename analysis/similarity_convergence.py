@@ -145,19 +145,23 @@ OLD_LAYOUT = {0.0: {"xi_m1": 0.049254954276153215},
               1.0: {"xi_c1": -0.2878235821374401, "xi_m1": 0.09664906263741957},
               4.0: {"xi_c1": -0.20660199384101202, "xi_m1": -0.05775444787904461},
               10.0: {"xi_c1": -0.11716357692115854, "xi_m1": -0.09405207516059332}}
+#: the refined set-ups all have 13 contact levels (10 in the leading order's default): once the
+#: leading order stopped drifting with p (the absorbing layer's upwind derivative), grade 10 was
+#: the outlier, grade 10 -> 13 moving xi_c1 by 1.4e-5 relative at alpha = 10 (1.6e-6 at 4),
+#: 13 -> 16 by 9e-8 (2e-7); the more graded set-up has 16
 CORRECTION_SETUPS = {
     "default": {},
-    "p20 ppw1.2": dict(p=20, ppw=1.2),
-    "p24 ppw1.6": dict(p=24, ppw=1.6),
-    "p20 ppw1.2 grade13": dict(p=20, ppw=1.2, grade=13),
-    "p20 ppw1.2 long": dict(p=20, ppw=1.2, waves=55, sponge_waves=40, far=6.5),
-    "p20 ppw1.2 waves80": dict(p=20, ppw=1.2, waves=80),
+    "p20 ppw1.2 g13": dict(p=20, ppw=1.2, grade=13),
+    "p24 ppw1.6 g13": dict(p=24, ppw=1.6, grade=13),
+    "p20 ppw1.2 g16": dict(p=20, ppw=1.2, grade=16),
+    "p20 ppw1.2 g13 long": dict(p=20, ppw=1.2, grade=13, waves=55, sponge_waves=40, far=6.5),
+    "p20 ppw1.2 g13 waves80": dict(p=20, ppw=1.2, grade=13, waves=80),
 }
 
 
 def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
     """Table 7 (see the module docstring)."""
-    from coarsen.similarity.correction import correction_fields
+    from coarsen.similarity.correction import correction_fields, correction_resolution
     from coarsen.similarity.deceleration import bracket_routes
 
     keys = ("xi_c1", "xi_m1", "H1_prime_c", "B")
@@ -183,6 +187,14 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
             spread = max(xs) - min(xs)
             dig = -math.log10(max(spread, 1e-16) / abs(mid))
             dflt = -math.log10(max(abs(vals["default"][k] - mid), 1e-16) / abs(mid))
+            cres = correction_resolution(a)
+            cname = next((n for n, kw in CORRECTION_SETUPS.items() if Resolution(**kw) == cres),
+                         None)
+            if cname is not None and cname != "default":
+                cd = -math.log10(max(abs(vals[cname][k] - mid), 1e-16) / abs(mid))
+                dflt_txt = f"; correction_resolution ({cname}) {cd:.1f} digits"
+            else:
+                dflt_txt = ""
             old = OLD_LAYOUT.get(a, {}).get(k)
             txt = ""
             if old is not None:
@@ -190,7 +202,7 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
                 txt = (f"; earlier layout {old:+.9f}: {od:.1f} digits "
                        f"(gained {min(dig, dflt) - od:+.1f})")
             print(f"   alpha={a:<5g} {k:10s} refined {mid:+.9f} +- {spread / 2:.1e} ({dig:.1f} "
-                  f"digits); default set-up {dflt:.1f} digits{txt}", flush=True)
+                  f"digits); default set-up {dflt:.1f} digits{dflt_txt}{txt}", flush=True)
 
 
 if __name__ == "__main__":

@@ -82,14 +82,16 @@ __all__ = [
 CHECK_RESOLUTION = Resolution(p=20, ppw=0.9, grade=13, waves=55.0, sponge_waves=40.0, far=6.5)
 #: above this alpha the correction needs more resolution in the wave zone than the leading order
 #: (its forcing holds products of the waves, at twice their wavenumber): p = 16, 0.8 panels per
-#: wavelength leave 1e-4 (alpha = 4) to 7e-4 (alpha = 10) where p = 20, 1.2 leave <= 3e-5
+#: wavelength leave 1e-4 (alpha = 4) to 6e-4 (alpha = 10) where p = 20, 1.2 leave <= 7e-6; and
+#: three more geometric levels toward the contact point: grade 10 -> 13 moves xi_c1 by 1.6e-6
+#: (alpha = 4) and 1.4e-5 (alpha = 10) relative, 13 -> 16 by 2e-7 and 9e-8
 FINE_ABOVE = 2.0
 
 
 def correction_resolution(alpha: float) -> Resolution:
     """The set-up :func:`~.summary.correction_summary` uses: the leading order's default up to
-    :data:`FINE_ABOVE`, ``p = 20`` and 1.2 panels per wavelength above."""
-    return Resolution() if alpha <= FINE_ABOVE else Resolution(p=20, ppw=1.2)
+    :data:`FINE_ABOVE`, ``p = 20``, 1.2 panels per wavelength and 13 contact levels above."""
+    return Resolution() if alpha <= FINE_ABOVE else Resolution(p=20, ppw=1.2, grade=13)
 
 
 def check_resolution(alpha: float) -> Resolution:
@@ -97,7 +99,7 @@ def check_resolution(alpha: float) -> Resolution:
     convergence check."""
     if alpha <= FINE_ABOVE:
         return CHECK_RESOLUTION
-    return Resolution(p=24, ppw=1.4, grade=12, waves=55.0, sponge_waves=40.0, far=6.5)
+    return Resolution(p=24, ppw=1.4, grade=16, waves=55.0, sponge_waves=40.0, far=6.5)
 
 
 @dataclass
