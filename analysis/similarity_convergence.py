@@ -77,8 +77,9 @@ def main(quick=False):
     ref = runs[-2][2]
     for p, q, r in runs:
         _row(f"p={p} ppw={q}", r, ref)
-    print("   reference p=20 ppw=1.0; p=24 differs from all the others by ~2e-7 in R and")
-    print("   ~1e-7 in H'(0) while p=12..20 agree to ~1e-8 (not investigated)")
+    print("   reference p=20 ppw=1.0; p=16..24 agree to ~1e-11 (before the absorbing layer's")
+    print("   upwind derivative and the far row on a long panel, commit 058fe27, p=24 was off by")
+    print("   3e-7 in R and 1.4e-7 in H'(0))")
 
     print("\n3. large alpha: two resolutions x two truncations (columns xi_c, xi_m, R_wrap)")
     fine, long_ = dict(p=20, ppw=0.9), dict(waves=55, sponge_waves=40, far=6.5)
