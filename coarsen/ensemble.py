@@ -39,7 +39,7 @@ import numpy as np
 from coarsen import __version__
 from coarsen.config import RunConfig, parse_config
 from coarsen.errors import CoarsenError, ConfigError
-from coarsen.remesh.check import OUTBAND_TOL
+from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
 
 SCHEMA = "coarsen-ensemble/1"
 CONFIDENCE = 0.95
@@ -149,9 +149,10 @@ def collect(ens: Ensemble):
     for run in ens.runs():
         with h5py.File(run.out, "r") as f:
             sums[Path(run.out).name] = str(f.attrs.get("checksum", ""))
-            proj = (f["remesh"]["projection"][()] if "remesh" in f and "projection" in f["remesh"]
-                    else np.empty(0))
-        indicator.append(float(np.max(np.abs(proj))) if proj.size else math.nan)
+            rem = f["remesh"] if "remesh" in f else {}
+            log = ([{"t": t, "projection": x} for t, x in zip(rem["t"][()], rem["projection"][()])]
+                   if "projection" in rem else [])
+        indicator.append(outband_indicator(log)[0])
         s = read_series(run.out)
         t = s["t"]
         pos = np.flatnonzero(t > 0)
