@@ -4,6 +4,7 @@ to the transfer's accuracy, so what the default band gets wrong for rough spectr
 out-band, not the transfer (README "Random initial wrinkles", analysis/random_phase_study.py)."""
 
 import numpy as np
+import pytest
 
 from coarsen import runner
 from coarsen.config import parse_config
@@ -122,3 +123,27 @@ def test_a_run_whose_outband_is_not_exact_says_so(tmp_path):
     assert (message is None) == (n_above == 0)
     if message is not None:
         assert f"in {n_above} of 2 seeds" in message
+
+
+def test_outband_check_flags_a_band_top_close_to_kstar():
+    """The other way an out-band goes wrong: a uniform start on k <= 3, whose band top is capped
+    at k_cut = 3 (~3 k* at the first remesh; n_moments = 80 so that the out-band's series
+    converges there), is flagged (measured 1.7e-2) and its k* is off a fixed grid dk = 1/1600 by
+    more than the tolerance (0.5-1.7% at t = 3-1000); with the default n_moments the same run
+    stops at its first remesh with a message that names the setting."""
+    import json
+
+    from coarsen.errors import NumericalFailure
+    from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
+
+    def cfg(dk, remesh=None):
+        d = json.loads(_start("uniform", None, t_end=100.0, dk=dk, remesh=remesh).canonical_json())
+        d["grid"]["k_max"] = d["initial"]["k_cut"] = 3.0
+        return parse_config(d)
+
+    band, log = _run(cfg(0.0025, {"n_moments": 80}))
+    brute, _ = _run(cfg(1 / 1600))
+    err = max(abs(r["kstar"] / b["kstar"] - 1) for r, b in zip(band, brute) if r["t"] >= 3)
+    assert outband_indicator(log)[0] > 10 * OUTBAND_TOL and err > OUTBAND_TOL, (log, err)
+    with pytest.raises(NumericalFailure, match="raise remesh.n_moments, now 24"):
+        _run(cfg(0.0025, {}))

@@ -17,7 +17,10 @@ start keeps narrow, coherent lines in its high-k spectrum (random phases: |proje
 3e-3 to 1.8e-2 at the first remeshes), and the remeshed k* is then off brute force by 0.3-2.2
 times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5, t <= 300 or 30;
 ``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
-smaller set-up (k <= 6) the ratio ranged 0.06-2.
+smaller set-up (k <= 6) the ratio ranged 0.06-2. It sees the other way an out-band goes wrong
+too: a uniform start on k <= 3, whose band top is capped at k_cut = 3, within 3 k* (with
+``n_moments = 80`` so that its series converges) has indicator 1.7e-2, and its k* is off
+brute force (dk = 1/1600) by 0.5-1.7% at t = 3-1000.
 """
 
 from __future__ import annotations
@@ -48,6 +51,7 @@ def outband_warning(remeshes, tol: float = OUTBAND_TOL) -> str | None:
         return None
     return (f"the remesh at t = {when:.4g} had to correct the band's rate of (A2) by "
             f"{value:.1e} (out-band indicator, above {tol:g}): the modes it moved out were "
-            f"still coherent (a rough start), which the adiabatic out-band does not follow; "
+            f"still coherent (a rough start, or a band top close to k*), which the adiabatic "
+            f"out-band does not follow; "
             f"expect k* off a brute-force run by about that much (README, 'Random initial "
             f"wrinkles')")

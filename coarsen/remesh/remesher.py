@@ -303,7 +303,12 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
         s_series = float(ob.share(dmom, Pref / scale)[0])
         if abs(s_series - S_mean_moved) > 1e-10 * max(S_mean_moved, 1e-300):
             raise NumericalFailure(f"out-band P-series not converged at t = {t:.6g}: "
-                                   f"{s_series:.16g} vs {S_mean_moved:.16g}")
+                                   f"{s_series:.16g} vs {S_mean_moved:.16g} (the modes leaving "
+                                   f"the band reach k^2 = {float(np.min(k_old[sel])) ** 2:.3g} "
+                                   f"against P = {Pref:.3g}; raise remesh.n_moments, now "
+                                   f"{p.n_moments}, or the band top K = {K:.3g}"
+                                   + (", capped by the spectrum's k_cut" if K >= p.k_cut * (1 - 1e-9) else "")
+                                   + f"; k* = {kstar:.3g})")
         moved0 = float(dmom[0])
         dmom[0] = 0.0
         smom = rescaled_moments(state.smom, state.mom_scale, scale, p.n_moments) + dmom
