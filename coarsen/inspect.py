@@ -6,27 +6,21 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
-
 from coarsen.errors import RunFileLocked
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import describe_holder, holder
 from coarsen.io.runfile import SCHEMA, checkpoint_time, load_latest
 from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
-from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
+from coarsen.resolution import PHASE_TOL, largest_phase_step
 
 
 def _phase_line(cfg: dict, s: dict) -> str:
     """The fixed grid's neighbour phase step at k* (coarsen.resolution), largest so far."""
     from coarsen.config import parse_config
-    from coarsen.problem import build_grid
 
-    grid = build_grid(parse_config(cfg))
-    t, ks = np.asarray(s["t"], float), np.asarray(s["kstar"], float)
-    ok = (t > 0) & np.isfinite(ks) & (ks > 0)
-    if not np.any(ok):
+    ph = largest_phase_step(parse_config(cfg), s)
+    if not math.isfinite(ph):
         return "resolution no output yet"
-    ph = float(np.max(phase_step_at_kstar(grid.k, t[ok], ks[ok])))
     verdict = ("above the tolerance: the grid may no longer resolve the peak (k* errors > 1e-2 "
                "were measured from 0.43 on)" if ph > PHASE_TOL else "within the tolerance")
     return (f"resolution neighbour phase step at k* {ph:.2f} rad (largest; tolerance "

@@ -37,20 +37,34 @@ def phase_step_at_kstar(grid_k: np.ndarray, t: np.ndarray, kstar: np.ndarray) ->
     return 2.5 * ks ** 1.5 * np.asarray(t, float) * np.interp(ks, mid, dk)
 
 
-def fixed_grid_warning(grid_k, series: dict, tol: float = PHASE_TOL) -> str | None:
-    """The warning for a fixed-grid run whose phase step at k* passed ``tol`` (or None):
-    ``series`` has "t" and "kstar" (a run file's series)."""
+def _series_phase(grid_k, series: dict):
+    """(t, k*, phase step) over the rows of a series ("t", "kstar") with t > 0 and a k*."""
     t = np.asarray(series.get("t", ()), float)
     ks = np.asarray(series.get("kstar", ()), float)
     ok = (t > 0) & np.isfinite(ks) & (ks > 0)
-    if not np.any(ok):
-        return None
-    ph = phase_step_at_kstar(grid_k, t[ok], ks[ok])
+    return t[ok], ks[ok], phase_step_at_kstar(grid_k, t[ok], ks[ok])
+
+
+def largest_phase_step(cfg, series: dict) -> float:
+    """The largest phase step at k* of a fixed-grid run of ``cfg`` (a RunConfig) over
+    ``series``; nan for a remeshed run or before the first output."""
+    from coarsen.problem import build_grid
+
+    if cfg.remesh is not None and cfg.remesh.enabled:
+        return float("nan")
+    ph = _series_phase(build_grid(cfg).k, series)[2]
+    return float(ph.max()) if ph.size else float("nan")
+
+
+def fixed_grid_warning(grid_k, series: dict, tol: float = PHASE_TOL) -> str | None:
+    """The warning for a fixed-grid run whose phase step at k* passed ``tol`` (or None):
+    ``series`` has "t" and "kstar" (a run file's series)."""
+    t, ks, ph = _series_phase(grid_k, series)
     over = np.flatnonzero(ph > tol)
     if over.size == 0:
         return None
     i = over[0]
-    return (f"the fixed grid's neighbour phase step at k* passed {tol:g} rad at t = {t[ok][i]:.4g} "
-            f"(k* = {ks[ok][i]:.4g}; {ph.max():.2f} rad by the end): k* errors above 1e-2 were "
+    return (f"the fixed grid's neighbour phase step at k* passed {tol:g} rad at t = {t[i]:.4g} "
+            f"(k* = {ks[i]:.4g}; {ph.max():.2f} rad by the end): k* errors above 1e-2 were "
             f"measured from 0.43-0.75 rad on, and nothing else in the run fails; refine the grid "
             f"or remesh (coarsen.resolution; README, 'Guards')")

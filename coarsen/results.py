@@ -135,6 +135,16 @@ class Run:
 
         return outband_indicator(self._record.remeshes)[0]
 
+    @property
+    def kstar_phase_step(self) -> float:
+        """The largest neighbour phase step at k*, 2.5 k*^1.5 t dk (rad), of a fixed-grid run
+        (nan for a remeshed one): above ``coarsen.resolution.PHASE_TOL`` (0.3) the grid may no
+        longer resolve the peak (``coarsen.resolution``)."""
+        from coarsen.resolution import largest_phase_step
+
+        return largest_phase_step(self.config, {"t": self.series["t"].values,
+                                                "kstar": self.series["kstar"].values})
+
     def __repr__(self) -> str:
         where = str(self.path) if self.path else "in memory"
         return (f"<coarsen.Run {where}: {self.status}, t = {self.t:.6g} of "

@@ -305,6 +305,12 @@ def test_uniform_fixed_grid_taken_too_far_says_so_before_kstar_leaves_the_law(tm
     coarse, said_coarse = run(0.04, "coarse.h5")
     fine, said_fine = run(0.0025, "fine.h5")
     assert said_fine == []
+    from coarsen import open_run
+    from coarsen.inspect import describe
+
+    for name, over in (("coarse.h5", True), ("fine.h5", False)):  # the file says the same
+        ph = open_run(tmp_path / name).kstar_phase_step
+        assert (ph > PHASE_TOL) == over and f"phase step at k* {ph:.2f} rad" in describe(tmp_path / name)
     assert len(said_coarse) == 1 and f"passed {PHASE_TOL:g} rad at t = " in said_coarse[0]
     t_warn = float(said_coarse[0].split("rad at t = ")[1].split(" ")[0])
     t = coarse["t"]
