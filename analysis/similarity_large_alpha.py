@@ -2,7 +2,7 @@
 
 Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is used)::
 
-    PYTHONPATH=. python analysis/similarity_large_alpha.py collect   # full solves, ~4 min
+    PYTHONPATH=. python analysis/similarity_large_alpha.py collect   # full solves, ~1.5 min
     PYTHONPATH=. python analysis/similarity_large_alpha.py fit       # constants and table
     PYTHONPATH=. python analysis/similarity_large_alpha.py scan      # the full solve's range
 
@@ -40,8 +40,9 @@ from coarsen.similarity import large_alpha as la
 
 OUT = Path("study_out/large_alpha")
 FIT_ALPHAS = (20.0, 30.0, 50.0, 70.0, 100.0, 140.0, 200.0, 280.0, 400.0)
-#: not in the fit, but in the floor of the error estimate (at alpha = 150 both full set-ups sit
-#: 1.5e-7 off the smooth trend in xi_c, a resonance of the discrete problem nearby)
+#: not in the fit, but in the floor of the error estimate (before commit 058fe27 both full
+#: set-ups sat 1.5e-7 off the smooth trend in xi_c here, a resonance of the discrete problem
+#: nearby; since, 1.7e-9 from the asymptotics, like its neighbours)
 EXTRA = (150.0,)
 #: neither in the fit nor in the floor: the test's comparison points
 HELD_OUT = (170.0, 250.0)
