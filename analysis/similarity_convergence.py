@@ -77,7 +77,7 @@ def main(quick=False):
     ref = runs[-2][2]
     for p, q, r in runs:
         _row(f"p={p} ppw={q}", r, ref)
-    print("   reference p=20 ppw=1.0; p=16..24 agree to ~1e-11 (before the absorbing layer's")
+    print("   reference p=20 ppw=1.0; p=16..24 (ppw >= 0.8) agree to <= 1e-10 (before the layer's")
     print("   upwind derivative and the far row on a long panel, commit 058fe27, p=24 was off by")
     print("   3e-7 in R and 1.4e-7 in H'(0))")
 

@@ -19,9 +19,9 @@ How (one idea per module):
 * :mod:`.farfield`: the waves' energy that the absorbing layer removes, restored in the
   retraction integral; :mod:`.result`: the outputs read off the solution.
 
-Cost and accuracy (2-core machine, one BLAS thread): 0.3-0.8 s of CPU per alpha over 0.01..100;
-``xi_c``, ``xi_m`` to ~1e-7 and ``R`` to ~3e-6 against finer and longer set-ups
-(``analysis/similarity_convergence.py``).
+Cost and accuracy (2-core machine, one BLAS thread): 0.8-1.7 s of CPU per alpha over 0.01..100;
+``xi_c``, ``xi_m`` to ~2e-8 and ``R`` to ~2e-7 (2e-6 at alpha = 20) against finer and longer
+set-ups (``analysis/similarity_convergence.py``, ``analysis/similarity_large_alpha.py collect``).
 """
 
 from __future__ import annotations
@@ -47,8 +47,9 @@ __all__ = [
 
 #: largest alpha of the full solve in :func:`solve`. Validated by
 #: ``analysis/similarity_large_alpha.py scan`` (48 alphas, 1e-3..200): every relative error
-#: estimate of the core quantities <= 2.5e-5 (of A3 <= 8.4e-5); beyond, :mod:`.large_alpha`
-#: (which agrees with the full solve to within both error estimates from alpha = 20 to 400)
+#: estimate of the core quantities <= 9.2e-6 (of A3 <= 1.9e-6); beyond, :mod:`.large_alpha`
+#: (which agrees with the full solve to within both error estimates from alpha = 30 to 400; at
+#: 20, R by 2.0e-5 against 1.9e-5)
 FULL_SOLVE_MAX = 200.0
 
 
