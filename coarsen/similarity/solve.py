@@ -19,7 +19,9 @@ How (one idea per module):
 * :mod:`.farfield`: the waves' energy that the absorbing layer removes, restored in the
   retraction integral; :mod:`.result`: the outputs read off the solution.
 
-Cost and accuracy (2-core machine, one BLAS thread): 0.8-1.7 s of CPU per alpha over 0.01..100;
+Cost and accuracy (2-core machine, one BLAS thread): 0.8-1.7 s of CPU per alpha over 0.01..100
+(the layer fix of 058fe27 left it unchanged: 8.5-9.1 CPU-s for alpha = 0.01..100 before and
+after, interleaved; the 0.3-0.8 s measured earlier was a less loaded machine);
 ``xi_c``, ``xi_m`` to ~2e-8 and ``R`` to ~2e-7 (2e-6 at alpha = 20) against finer and longer
 set-ups (``analysis/similarity_convergence.py``, ``analysis/similarity_large_alpha.py collect``).
 """
