@@ -98,10 +98,13 @@ def test_wavelengths_past_the_engine_grids_resolution_are_flagged(monkeypatch):
     PHASE_TOL are marked kstar_resolved = False and a warning names the first such time; the
     default times are all resolved (measured: 0.055 rad at 3 ms, 0.15 at 30 ms)."""
     from coarsen import prediction
-    from coarsen.resolution import PHASE_TOL
+    from coarsen.modes.grid import ModeGrid
+    from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
 
-    p = prediction.predict(Experiment(), times_ms=(0.5, 3.0))
-    assert all(r["kstar_resolved"] for r in p["rows"]) and not any("resolves" in w for w in p["warnings"])
+    tt = Experiment().scales().seconds_to_wrinkle_time(np.array(prediction.DEFAULT_TIMES_MS) * 1e-3)
+    k, _ = wrinkle_kstar(tt)  # what predict runs at its default times
+    grid = ModeGrid.uniform(prediction.WRINKLE_DK, prediction.WRINKLE_K_MAX)
+    assert np.max(phase_step_at_kstar(grid.k, tt, k)) <= PHASE_TOL
     # a k* held at 1 (a stand-in for an engine result at late wrinkle times): the phase step
     # 2.5 t~ / 400 passes PHASE_TOL at t~ = 48 PHASE_TOL
     monkeypatch.setattr(prediction, "wrinkle_kstar", lambda tt, t0=0.1, **kw: (np.ones_like(tt), tt))
