@@ -22,6 +22,10 @@ with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-sp
     python analysis/random_phase_study.py refs [--p-window 0.1]
         convergence of the references in dk (and h) for every start that has several (the same
         quantities as compare)
+    python analysis/random_phase_study.py lines [--seed 2 --corr 1 --t0 3 --t1 5 --dt 5e-4 --dk 800]
+        P's fluctuation spectrum in a brute force: rms, power per frequency band, sharpest lines
+    python analysis/random_phase_study.py slab [--seed 2 --corr 1 --K 10.688 --t-end 10 --dk 800]
+        the modes above K in a brute force: summed action and share of (A2) over time
     python analysis/random_phase_study.py indicator
         the out-band check (coarsen.remesh.check): for every start with a reference, the
         default band's max |projection| over its remeshes against its largest k* error
@@ -318,6 +322,107 @@ def cmd_indicator(args):
         print(f"random starts: error / indicator {min(ratios):.2f} .. {max(ratios):.2f} over {len(ratios)}")
 
 
+def _brute_outputs(seed, corr, kind, t_end, dk, times, record):
+    """A brute-force run (h omega 0.175) with outputs at ``times``; ``record(state, row)`` at each."""
+    from coarsen import runner
+    from coarsen.job import Engine
+
+    cfg = config(seed, corr, t_end, dk=dk, h_omega=0.175, kind=kind)
+    eng = Engine(cfg)
+
+    class Hook:
+        def on_output(self, state, row, spectrum):
+            record(state, row)
+
+        def after_output(self, *a):
+            pass
+
+        on_failure = on_finish = after_output
+
+    runner.run(eng.initial_state(), eng.constraint, np.asarray(times), [False] * len(times),
+               handlers=[Hook()], stepper_factory=eng.stepper_factory)
+
+
+def cmd_lines(args):
+    """P's fluctuation spectrum over (t0, t1): rms, the share of its power per frequency band
+    (with the k whose 2 omega it is) and its sharpest lines; a brute force on dk = 1/DK."""
+    rec = []
+    times = np.concatenate(([0.0, 0.5 * args.t0], np.arange(args.t0, args.t1 + 1e-12, args.dt)))
+    _brute_outputs(args.seed, args.corr, args.kind, args.t1, args.dk, times,
+                   lambda st, row: rec.append((st.t, row["P"])))
+    r = np.array(rec)
+    r = r[r[:, 0] >= args.t0 - 1e-9]
+    t, P = r[:, 0], r[:, 1]
+    dP = P - np.polyval(np.polyfit(t, P, 2), t)
+    F = np.abs(np.fft.rfft(dP * np.hanning(t.size))) ** 2
+    nu = 2 * np.pi * np.fft.rfftfreq(t.size, d=float(np.median(np.diff(t))))
+    print(f"{case_name(args.seed, args.corr, args.kind)}, t = {args.t0:g}-{args.t1:g}: P mean "
+          f"{P.mean():+.3f}, fluctuation rms {dP.std():.3f}")
+    edges = [0, 2, 5, 10, 20, 50, 100, 200, 400, 800, 1600, 3200]
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        m = (nu >= lo) & (nu < hi)
+        print(f"  nu in [{lo}, {hi}) (2 omega of k in [{(lo / 2) ** 0.4:.2f}, {(hi / 2) ** 0.4:.2f})):"
+              f" {F[m].sum() / F.sum():.3f} of the power")
+    seen = []
+    for i in np.argsort(F)[::-1]:
+        if all(abs(nu[i] - x) > 3 for x in seen):
+            seen.append(nu[i])
+        if len(seen) >= 8:
+            break
+    print("  sharpest lines nu (k with 2 omega = nu): "
+          + " ".join(f"{x:.1f} ({(x / 2) ** 0.4:.3f})" for x in seen))
+    ref = best_ref(case_name(args.seed, args.corr, args.kind))
+    if ref is None or args.kind == "uniform":
+        return
+    # the modes of the lines in the reference's stored spectra: action over the start's a_0^2,
+    # against its median over 3 < k < 12 (the start is at rest: J0 ~ omega a_0^2 / 2)
+    from coarsen.modes.initial import random_phase
+    d = ref[1]
+    for tc in CHECK_TIMES:
+        if f"k_{tc:g}" not in d:
+            continue
+        k, a, v = d[f"k_{tc:g}"], d[f"a_{tc:g}"], d[f"v_{tc:g}"]
+        om = np.sqrt(np.maximum(k ** 5 + at(d["t"], d["P_mean"], tc) * k ** 3, 1e-300))
+        a0 = random_phase(type("Nodes", (), {"k": k, "size": k.size})(), 15.0, args.seed, 1.0, args.corr)[0]
+        ratio = (v ** 2 + om ** 2 * a ** 2) / (om * np.maximum(a0 ** 2, 1e-300) * k ** 2.5)
+        med = np.median(ratio[(k > 3) & (k < 12)])
+        parts = []
+        for x in seen:
+            k0 = (x / 2) ** 0.4
+            if k0 > 3:
+                near = np.abs(k - k0) < 0.05
+                parts.append(f"k = {k0:.2f}: {ratio[near].max() / med:.1f}x")
+        print(f"  t = {tc:g} (reference dk = 1/{ref[0][0]}): largest action / start near the lines, "
+              "over its median: " + ", ".join(parts))
+
+
+def cmd_slab(args):
+    """The modes above K in a brute force: their summed action (adiabatic invariant) and share of
+    (A2), instantaneous and phase-averaged, over windows of t (from t = 1.9 to t_end)."""
+    rec = []
+
+    def record(st, row):
+        k, a, v = st.grid.k, st.a, st.v
+        w = st.grid.w
+        m = k >= args.K
+        om = np.sqrt(np.maximum(k[m] ** 5 + row["P_mean"] * k[m] ** 3, 1e-300))
+        J = (v[m] ** 2 + om ** 2 * a[m] ** 2) / (2 * om)
+        rec.append((st.t, np.sum(w[m] * k[m] ** 2 * a[m] ** 2), np.sum(w[m] * k[m] ** 2 * J / om),
+                    np.sum(w[m] * J), np.sum(w * k ** 2 * a ** 2)))
+
+    from coarsen.schedule import log_times
+    times = np.unique(np.concatenate(([0.0], log_times(0.01, args.t_end, 2000))))
+    _brute_outputs(args.seed, args.corr, args.kind, args.t_end, args.dk, times, record)
+    r = np.array(rec)
+    print(f"{case_name(args.seed, args.corr, args.kind)}: modes k >= {args.K:g} (brute force dk = 1/{args.dk})")
+    for lo in (1.9, 2.9, 4.5, 9.0):
+        q = (r[:, 0] >= lo) & (r[:, 0] <= lo * 1.1 + 0.1)
+        if np.any(q):
+            inst, ad, J, C = r[q, 1], r[q, 2], r[q, 3], r[q, 4].mean()
+            print(f"  t in [{lo:g}, {lo * 1.1 + 0.1:.3g}]: share {inst.mean() / C:.5f} (rms {inst.std() / C:.1e}),"
+                  f" phase-averaged {ad.mean() / C:.5f}; sum of actions {J.mean():.6g} (rms {J.std() / J.mean():.1e})")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -343,6 +448,20 @@ def main(argv=None):
     r = sub.add_parser("refs")
     r.add_argument("--p-window", type=float, default=0.1, help="decades of the trailing P window")
     r.set_defaults(func=cmd_refs)
+    ln = sub.add_parser("lines")
+    for name, val in (("--seed", 2), ("--dk", 800)):
+        ln.add_argument(name, type=int, default=val)
+    for name, val in (("--corr", 1.0), ("--t0", 3.0), ("--t1", 5.0), ("--dt", 5e-4)):
+        ln.add_argument(name, type=float, default=val)
+    ln.add_argument("--kind", default="random_phase", choices=("random_phase", "uniform"))
+    ln.set_defaults(func=cmd_lines)
+    sl = sub.add_parser("slab")
+    for name, val in (("--seed", 2), ("--dk", 800)):
+        sl.add_argument(name, type=int, default=val)
+    for name, val in (("--corr", 1.0), ("--K", 10.688), ("--t-end", 10.0)):
+        sl.add_argument(name, type=float, default=val)
+    sl.add_argument("--kind", default="random_phase", choices=("random_phase", "uniform"))
+    sl.set_defaults(func=cmd_slab)
     ind = sub.add_parser("indicator")
     ind.set_defaults(func=cmd_indicator)
     lt = sub.add_parser("late")
