@@ -4,6 +4,7 @@ Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is
 
     PYTHONPATH=. python analysis/similarity_large_alpha.py collect   # full solves, ~1.5 min
     PYTHONPATH=. python analysis/similarity_large_alpha.py fit       # constants and table
+    PYTHONPATH=. python analysis/similarity_large_alpha.py orders    # the forms' orders checked
     PYTHONPATH=. python analysis/similarity_large_alpha.py scan      # the full solve's range
 
 ``collect`` solves the full problem (``solve_sphere``) at alpha = 20..400 (the fit set), 150
@@ -18,6 +19,12 @@ by the data's own accuracy (``|fine - base|``), prints the ``COEFFICIENTS`` lite
 module holds, and the agreement table: for every alpha, the relative difference between the full
 solve and the asymptotics (with the module's constants), the asymptotics' own error estimate and
 the full solve's (``|fine - base|``).
+
+``orders`` checks the orders of the forms (``docs/similarity_large_alpha.md``, section 3): the
+same weighted fit with the terms the forms leave out set free (``ORDERS``: a constant, and a
+``1/alpha`` term in ``R_noslip / xi_c^3``), on both models of ``BASES``; it prints the constant
+against its derived limit (``1/(6 pi)``, ``1``) and the ``1/alpha`` coefficient, with 1-sigma
+errors (scaled by ``chi2/dof``; unscaled in brackets).
 
 ``scan`` runs ``solve(alpha, estimate_error=True)`` (what ``coarsen similarity`` does) on 48
 log-spaced alphas from 1e-3 to ``FULL_SOLVE_MAX`` and 12 from there to 1e6 and prints each
@@ -85,22 +92,37 @@ def _targets(a, r):
             "a3": la.A3_WAGNER ** -1 * r["tail_A3"] / xc ** 3 - 1}
 
 
-def fit(data):
+def _fit_targets(data):
+    """alphas, the fit-set mask and, per fitted quantity, its ``fine`` values and their
+    accuracy ``|fine - base|`` (the fit's data and weights)."""
     alphas = np.array([float(a) for a in data])
     sel = np.isin(alphas, FIT_ALPHAS)
     fine = [_targets(a, data[f"{a:g}"]["fine"]) for a in alphas]
     base = [_targets(a, data[f"{a:g}"]["base"]) for a in alphas]
+    ys = {}
+    for q in la.BASES:
+        y = np.array([f[q] for f in fine])
+        ys[q] = (y, np.abs(y - np.array([b[q] for b in base])))
+    return alphas, sel, ys
+
+
+def _wls(alphas, sel, y, dy, names):
+    """Weighted least squares of ``y`` on the basis ``names`` over ``sel``, weights
+    ``1 / |fine - base|``: the coefficients and the weighted system ``(A, b)``."""
+    wgt = 1.0 / np.maximum(dy, 1e-9 * np.abs(y).max())
+    V = np.array([[la.basis(n, a) for n in names] for a in alphas])
+    A, b = V[sel] * wgt[sel, None], y[sel] * wgt[sel]
+    c, *_ = np.linalg.lstsq(A, b, rcond=None)
+    return c, A, b
+
+
+def fit(data):
+    alphas, sel, ys = _fit_targets(data)
     coef = {}
     for q, models in la.BASES.items():
-        y = np.array([f[q] for f in fine])
-        dy = np.abs(y - np.array([b[q] for b in base]))
-        wgt = 1.0 / np.maximum(dy, 1e-9 * np.abs(y).max())
-        out = []
-        for names in models:
-            V = np.array([[la.basis(n, a) for n in names] for a in alphas])
-            c, *_ = np.linalg.lstsq(V[sel] * wgt[sel, None], y[sel] * wgt[sel], rcond=None)
-            out.append(tuple(float(v) for v in c))
-        coef[q] = tuple(out)
+        y, dy = ys[q]
+        coef[q] = tuple(tuple(float(v) for v in _wls(alphas, sel, y, dy, names)[0])
+                        for names in models)
     la.COEFFICIENTS = dict(coef, floor={})
     floor = {}
     for k in KEYS:
@@ -114,6 +136,47 @@ def fit(data):
         floor[k] = float(f"{worst:.2g}")
     coef["floor"] = floor
     return coef
+
+
+#: the order checks: each fitted correction model of ``large_alpha.BASES`` (primary,
+#: alternative) with the terms its form leaves out set free, ``"1"`` (the derived limit) and,
+#: for ``R_noslip / xi_c^3``, ``"1/a"`` (the order the form says is absent)
+ORDERS = {"rho": ("1", "1/a"), "a3": ("1",)}
+LIMITS = {"rho": ("R_noslip / xi_c^3", "1/(6 pi)", la.RHO_WAGNER),
+          "a3": ("15 pi A3 / (4 xi_c^3)", "1", 1.0)}
+
+
+def orders(data):
+    """Fit ``c + d / alpha + (BASES' correction terms)`` to ``fine`` on the fit set, weights as
+    in :func:`fit`, and print ``c`` against its derived limit and ``d`` against zero, each with
+    its 1-sigma error: from the covariance ``(A^T A)^-1`` scaled by ``chi2 / dof`` (the
+    residuals' scatter), and, in brackets, unscaled (the weights' ``|fine - base|`` taken as the
+    points' standard errors)."""
+    alphas, sel, ys = _fit_targets(data)
+    print(f"fit set alpha = {', '.join(f'{a:g}' for a in FIT_ALPHAS)} ({sel.sum()} points), "
+          f"fine values, weights 1/|fine - base|")
+    for q, free in ORDERS.items():
+        label, lim_txt, lim = LIMITS[q]
+        y, dy = ys[q]            # the fit's target: label - lim
+        for which, terms in zip(("primary", "alternative"), la.BASES[q]):
+            names = free + terms
+            c, A, b = _wls(alphas, sel, y, dy, names)
+            dof = A.shape[0] - A.shape[1]
+            chi2 = float(np.sum((b - A @ c) ** 2))
+            cov0 = np.linalg.inv(A.T @ A)
+            err = np.sqrt(np.diag(cov0) * chi2 / dof)
+            err0 = np.sqrt(np.diag(cov0))
+            print(f"\n{label} = " + " + ".join(f"[{n}]" for n in names)
+                  + f"  ({which} model + free {', '.join(free)}; chi2/dof = {chi2 / dof:.3g}, "
+                  f"dof = {dof})")
+            print(f"  constant c = {lim + c[0]:.10f} +- {err[0]:.1e} [{err0[0]:.1e}]  "
+                  f"c - {lim_txt} = {c[0]:+.2e}  ({c[0] / err[0]:+.1f} sigma)")
+            if "1/a" in names:
+                i = names.index("1/a")
+                print(f"  1/alpha coefficient d = {c[i]:+.2e} +- {err[i]:.1e} [{err0[i]:.1e}]"
+                      f"  ({c[i] / err[i]:+.1f} sigma)")
+            print("  all: " + ", ".join(f"{n}: {v:+.6g} +- {e:.1e}"
+                                        for n, v, e in zip(names, c, err)))
 
 
 def format_coefficients(coef) -> str:
@@ -183,6 +246,9 @@ def main(argv):
         scan()
         return
     data = json.loads((OUT / "data.json").read_text())
+    if cmd == "orders":
+        orders(data)
+        return
     coef = fit(data)
     print(format_coefficients(coef))
     la.COEFFICIENTS = coef
