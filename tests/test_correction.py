@@ -82,8 +82,9 @@ def test_general_m_assembly_reproduces_leading_order(alpha, sphere):
     dH = np.max(np.abs(H - lf.H0))
     assert dH < 1e-9
     # A3 is read off the far tail, where H ~ A3 xi^-3 for xi up to L: H equal to dH lets A3
-    # differ by up to ~dH L^3 (measured at alpha = 1.408: dH = 1.1e-10, |B3 - A3| = 1.9e-7,
-    # dH L^3 = 6.6e-6; an earlier NumPy/OpenBLAS gave < 1e-8 for both)
+    # differ by up to ~dH L^3 (measured at alpha = 1.408: dH = 2.0e-11, |B3 - A3| = 2.0e-8,
+    # dH L^3 = 1.3e-6 since the layer fix 058fe27; before it 1.1e-10, 1.9e-7, 6.6e-6; an earlier
+    # NumPy/OpenBLAS gave < 1e-8 for both)
     assert abs(B3 - lf.A3) < max(1e-8, dH * lf.result.L ** 3)
 
 
