@@ -32,6 +32,7 @@ Flop count of one fused mode-step (``rattle._step_sums`` with the pending update
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -62,7 +63,8 @@ def _band(kern, *stages):
 
     def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
         target[0], target[1], target[5] = c0, n, 20 * h
-        kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, P_start, smom,
+        kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, math.nan, math.nan,
+             P_start, smom,
              *stages, out9)
         out[0] = out9[0]
     return advance

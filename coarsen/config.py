@@ -179,9 +179,6 @@ class RunConfig(BaseModel):
     def _consistent(self):
         if self.time.t_end <= self.time.t0:
             raise ValueError(f"time.t_end = {self.time.t_end} must be > time.t0 = {self.time.t0}")
-        if self.remeshing and self.output.per_decade < 4:
-            raise ValueError(f"output.per_decade = {self.output.per_decade}: remeshing is decided "
-                             "at outputs and needs at least 4 per decade")
         if self.constraint.n > 0 and self.time.t0 <= 0:
             raise ValueError(f"time.t0 = {self.time.t0}: with constraint.n = {self.constraint.n} "
                              "C(t0) = 0 would force a = 0; start at t0 > 0")

@@ -57,12 +57,12 @@ class RunRecorder:
                                         "k": state.grid.k.copy(), "a": state.a.copy(),
                                         "v": state.v.copy()})
 
-    def after_output(self, state, index, remeshed):
+    def after_output(self, state, index, remeshes):
         self.outputs += 1
         self.next_output = index + 1
         ckpt.crash_hook("output", self.outputs)  # test hook (no-op unless set)
-        if remeshed is not None:
-            self.record.remeshes.append({k: float(v) for k, v in remeshed.items()
+        for info in remeshes:
+            self.record.remeshes.append({k: float(v) for k, v in info.items()
                                          if isinstance(v, (int, float, np.floating, np.integer))})
         now = time.monotonic()
         if now - self.last_write >= self.every or index == 0:

@@ -3,11 +3,15 @@ output handlers. The loop knows nothing of files; handlers (``coarsen.io``) do t
 
 Two contracts, one per seam, are all the loop relies on:
 
-* ``Remesher``: what the grid a run is on offers the loop, at every output: its energy and k*
-  estimators, whether energy is to be checked, whether to move to a new grid and the move, and
-  the stepper for each grid. ``FixedGrid`` implements it trivially (never due; the engine's
-  RATTLE step); ``coarsen.remesh.Remesher`` is the remeshing band. The loop calls the same
-  methods on either, in the same order, and never asks what a remesher has.
+* ``Remesher``: what the grid a run is on offers the loop: its energy and k* estimators (at
+  every output), whether energy is to be checked, when it next moves to a new grid and the
+  move, and the stepper for each grid. ``FixedGrid`` implements it trivially (never; the
+  engine's RATTLE step); ``coarsen.remesh.Remesher`` is the remeshing band. The loop calls the
+  same methods on either, in the same order, and never asks what a remesher has.
+
+  The remesher owns its times: the loop steps to the remesh time it names, wherever the
+  outputs are, so a run's trajectory does not depend on its output schedule (only the rows
+  do). A remesh that falls on an output's step comes after that output's row.
 * ``Handler``: where the rows go (``coarsen.recorder.RunRecorder`` writes the run file).
 
 A numerical failure stops the loop: handlers get ``on_failure`` with the message, so what was
@@ -16,6 +20,7 @@ written stays on disk, and the ``NumericalFailure`` propagates to the caller.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 from coarsen import diagnostics, wavenumber
@@ -35,10 +40,11 @@ rounding level, ~1e-15; a larger value means the state is corrupt)."""
 
 
 class Handler(Protocol):
-    """Output handler: gets each row, then (after any remesh) a chance to checkpoint."""
+    """Output handler: gets each row, then a chance to checkpoint, with the info of every
+    remesh since the previous output (``remeshes``: a list, oldest first, often empty)."""
 
     def on_output(self, state: ModeState, row: dict, spectrum: bool) -> None: ...
-    def after_output(self, state: ModeState, index: int, remeshed: dict | None) -> None: ...
+    def after_output(self, state: ModeState, index: int, remeshes: list[dict]) -> None: ...
     def on_failure(self, state: ModeState, message: str) -> None: ...
     def on_finish(self, state: ModeState) -> None: ...
 
@@ -55,18 +61,24 @@ class Stepper(Protocol):
 class Remesher(Protocol):
     """What the grid of a run gives the run loop (a fixed grid or a remeshing band).
 
-    At each output the loop calls, in this order: ``energy`` and ``kstar`` (for the row),
-    ``conserves_energy`` (whether the energy balance is checked), then, unless it is the last
-    output, ``due``, and if due ``remesh`` followed by ``stepper_factory`` for the new grid.
-    ``stepper_factory`` is also called once at the start.
+    Before each stretch of steps the loop calls ``next_remesh``; if that time comes before the
+    next output (and before the last), it steps there, calls ``remesh`` and then
+    ``stepper_factory`` for the new grid, and asks again. At each output it calls, in this
+    order: ``energy`` and ``kstar`` (for the row), ``conserves_energy`` (whether the energy
+    balance is checked), then, if the remesh time falls on this output's step and it is not the
+    last output, ``remesh`` and ``stepper_factory``. ``stepper_factory`` is also called once at
+    the start.
     """
 
     conserves_energy: bool
     """Whether the loop stops the run when the energy balance fails (``ENERGY_TOLERANCE``);
     False for a procedure that drops energy by design."""
 
-    def due(self, state: ModeState, row: dict) -> bool:
-        """Whether to move to a new grid after this output (``row`` is its diagnostics)."""
+    def next_remesh(self, state: ModeState) -> float:
+        """The time of the next move to a new grid, after ``state.t`` (math.inf: none). The
+        loop rounds it to the step grid like an output time; it must depend on the state only
+        (not on the outputs), so that a run resumed from a checkpoint remeshes where the
+        uninterrupted run did."""
         ...
 
     def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
@@ -88,7 +100,7 @@ class Remesher(Protocol):
 
 
 class FixedGrid:
-    """The grid a run starts on, kept for the whole run: never due, the energy and k* of
+    """The grid a run starts on, kept for the whole run: never remeshed, the energy and k* of
     ``coarsen.diagnostics`` (energy against ``state.energy0``, k* by the three-point parabola)
     and ``stepper`` (the engine's RATTLE step) on it.
 
@@ -103,11 +115,11 @@ class FixedGrid:
     def __init__(self, stepper=RattleStepper):
         self.stepper = stepper
 
-    def due(self, state: ModeState, row: dict) -> bool:
-        return False
+    def next_remesh(self, state: ModeState) -> float:
+        return math.inf
 
     def remesh(self, state: ModeState, constraint: Constraint) -> tuple[ModeState, dict]:
-        raise RuntimeError("a fixed grid is never remeshed (FixedGrid.due is always False)")
+        raise RuntimeError("a fixed grid is never remeshed (FixedGrid.next_remesh is inf)")
 
     @staticmethod
     def energy(state: ModeState) -> tuple[float, float]:
@@ -162,12 +174,35 @@ def steps_to(state: ModeState, t_target: float) -> int:
     return max(0, int(round((t_target - state.t_start) / state.h)) - state.step)
 
 
+def remeshes_before(state: ModeState, t_target: float, t_final: float, stepper, remesher: Remesher,
+                    constraint: Constraint, make_stepper, infos: list):
+    """Step to, and do, every remesh that the remesher times before the step of ``t_target``
+    (none at or after ``t_final``, the last output), appending their infos to ``infos``.
+    Returns (state, stepper, n, at_output): the state and stepper after them, the steps left to
+    ``t_target``, and whether a remesh falls on that step (to be done after its output)."""
+    n = steps_to(state, t_target)
+    while True:
+        t_remesh = remesher.next_remesh(state)
+        m = steps_to(state, t_remesh) if t_remesh < t_final else None
+        if m is None or m > n:
+            return state, stepper, n, False
+        if m == n:
+            return state, stepper, n, True
+        stepper.advance(state, m)
+        state, info = remesher.remesh(state, constraint)
+        infos.append(info)
+        stepper = make_stepper(state.grid, constraint)
+        n = steps_to(state, t_target)
+
+
 def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
         remesher: Remesher | None = None, stepper_factory=None, start: int = 0) -> ModeState:
     """Advance ``state`` through the output times ``times[start:]`` (each rounded to the step
-    grid of the current segment), writing a row at each and a spectrum where flagged. After each
-    output the remesher may move the state to a new grid; then handlers may checkpoint, so a
-    checkpoint taken after output i resumes exactly with ``start = i + 1``.
+    grid of the current segment), writing a row at each and a spectrum where flagged. The
+    remesher moves the state to a new grid at the times it names (``Remesher.next_remesh``),
+    between outputs or right after one, never after the last; then, after each output, handlers
+    may checkpoint, so a checkpoint taken after output i resumes exactly with
+    ``start = i + 1``.
 
     ``remesher`` is the grid's side of the loop (``Remesher``; default a ``FixedGrid``);
     ``stepper_factory``, if given, replaces its stepper (an instrumented or variant step)."""
@@ -175,11 +210,14 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     make_stepper = remesher.stepper_factory if stepper_factory is None else stepper_factory
     stepper = make_stepper(state.grid, constraint)
     last = (state.t, state.P_integral)
+    t_last_output = times[-1] if len(times) else -math.inf
+    infos: list[dict] = []
     try:
         for i in range(start, len(times)):
             t_target, spectrum = times[i], spectra[i]
-            n = steps_to(state, t_target)
-            if n == 0 and i > 0:
+            state, stepper, n, remesh_after = remeshes_before(
+                state, t_target, t_last_output, stepper, remesher, constraint, make_stepper, infos)
+            if n == 0 and i > 0 and not infos:
                 continue  # two output times on the same step: one row
             stepper.advance(state, n)
             row = diagnose(state, constraint, last, remesher)
@@ -197,12 +235,13 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 hnd.on_output(state, row, spectrum)
             if progress is not None:
                 progress(state, row)
-            info = None
-            if i < len(times) - 1 and remesher.due(state, row):
+            if remesh_after and i < len(times) - 1:
                 state, info = remesher.remesh(state, constraint)
+                infos.append(info)
                 stepper = make_stepper(state.grid, constraint)
             for hnd in handlers:
-                hnd.after_output(state, i, info)
+                hnd.after_output(state, i, infos)
+            infos = []
     except NumericalFailure as exc:
         for hnd in handlers:
             hnd.on_failure(state, str(exc))

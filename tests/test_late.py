@@ -124,8 +124,10 @@ def test_frozen_modes_below_the_band_are_the_evolved_modes():
     first = np.abs(k[sel][frozen] ** 3 * moving.res_I2)
     assert np.all(np.abs(a / a[0] - af / af[0]) <= 1e-2 * first + 1e-12)
     assert moving.t * np.max(np.abs(v / a[0] - vf / af[0])) < 1e-6
-    # the two runs' k* agree (the bottom treatment does not move the peak)
-    assert rows2[-1]["kstar"] == pytest.approx(rows[-1]["kstar"], rel=2e-5)
+    # the two runs' k* agree (the bottom treatment does not move the peak) to their remeshes'
+    # own differences: measured 2.7e-5 (with remeshes at outputs, as before the remesh clock:
+    # -1.9e-5 with 8 outputs per decade, +2.7e-5 with 20)
+    assert rows2[-1]["kstar"] == pytest.approx(rows[-1]["kstar"], rel=5e-5)
 
 
 def test_reservoir_at_the_start_is_the_first_band():

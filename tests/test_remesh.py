@@ -327,8 +327,8 @@ def test_remeshed_random_phase_run_matches_brute_force():
 
 def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
     """initial.kind = "continue": continuing a remeshed run from its final state under the same
-    law follows the uninterrupted run (to the remeshing's own sensitivity: the outputs, where
-    remeshes are decided, differ), and under c0 = 4 (C four times larger) gives the same k* and
+    law follows the uninterrupted run (to the remeshing's own sensitivity: the continued run
+    starts a band of its own at t0, so its remeshes differ), and under c0 = 4 (C four times larger) gives the same k* and
     P to rounding, with amplitudes doubled (the mode equations are linear)."""
     from coarsen.io.runfile import read_series, read_spectra
     from coarsen.job import run_to_file
@@ -357,7 +357,7 @@ def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
 
 
 def test_remesh_is_due_within_one_step_of_the_mark():
-    """An output that the step grid puts just short of growth * t_last still remeshes (else the
+    """A time that the step grid puts just short of growth * t_last still remeshes (else the
     band would be asked past the time its spacing was designed for)."""
     p = _small_params()
     st, _ = _state_at(p, 1.5)
@@ -366,3 +366,21 @@ def test_remesh_is_due_within_one_step_of_the_mark():
     assert rem.due(st)
     st.t_last = st.t / p.growth + 1.5 * st.h / p.growth  # 1.5 steps after now: not yet
     assert not rem.due(st)
+
+
+def test_next_remesh_is_the_first_due_time_of_the_remesh_clock():
+    """The band names its own remesh times: the first tick 10^(j / ticks_per_decade) after now
+    that is due (t >= growth * t_last, t >= t_first), whatever the outputs; the default clock
+    (20 ticks) puts growth 2 at every 7th tick, 10^(0.35), a coarser one further."""
+    st, _ = _state_at(_small_params(), 1.5)
+    for ticks, t_last, want in ((20, 1.0, 10 ** (7 / 20)), (20, 1.2, 10 ** (8 / 20)),
+                                (1, 1.0, 10.0), (20, 0.0, 10 ** (4 / 20))):
+        rem = R.Remesher(_small_params(ticks_per_decade=ticks, t_first=1.5))
+        st.t_last = t_last
+        got = rem.next_remesh(st)
+        assert got == pytest.approx(want, rel=1e-14), (ticks, t_last)
+        n = round((got - st.t_start) / st.h)
+        assert n > st.step and rem.due(st, st.t_start + n * st.h)
+    for bad in (0, 2.5, True, 1001):
+        with pytest.raises(ValueError, match="ticks_per_decade"):
+            _small_params(ticks_per_decade=bad)

@@ -15,8 +15,8 @@ from coarsen.modes.grid import ModeGrid
 from coarsen.schedule import output_times
 from coarsen.stepper import initial_state, step_size
 
-METHODS = ("due", "remesh", "energy", "kstar", "stepper_factory")
-PER_OUTPUT = ["energy", "kstar", "conserves_energy", "due"]
+METHODS = ("next_remesh", "remesh", "energy", "kstar", "stepper_factory")
+PER_OUTPUT = ["next_remesh", "energy", "kstar", "conserves_energy"]
 
 
 class Recording:
@@ -30,9 +30,9 @@ class Recording:
         self.calls.append("conserves_energy")
         return self.inner.conserves_energy
 
-    def due(self, state, row):
-        self.calls.append("due")
-        return self.inner.due(state, row)
+    def next_remesh(self, state):
+        self.calls.append("next_remesh")
+        return self.inner.next_remesh(state)
 
     def remesh(self, state, constraint):
         self.calls.append("remesh")
@@ -55,7 +55,7 @@ class Rows(list):
     def on_output(self, state, row, spectrum):
         self.append(row)
 
-    def after_output(self, state, index, remeshed):
+    def after_output(self, state, index, remeshes):
         pass
 
     def on_failure(self, state, message):
@@ -85,10 +85,10 @@ def _band():
     return remesh.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0})
 
 
-def _band_run(wrap):
+def _band_run(wrap, per_decade=7):
     rem = _band()
     state = rem.initial_state(0.0, "rest")
-    times, spectra = output_times(0.0, 12.0, 0.01, 20, 0)
+    times, spectra = output_times(0.0, 12.0, 0.01, per_decade, 0)
     rows = Rows()
     used = wrap(rem)
     state = runner.run(state, rem.constraint, times, spectra, handlers=[rows], remesher=used)
@@ -104,7 +104,7 @@ def test_fixed_grid_and_band_satisfy_the_protocol():
             want = list(inspect.signature(getattr(runner.Remesher, name)).parameters)[1:]
             have = list(inspect.signature(getattr(impl, name)).parameters)
             assert have == want, (type(impl).__name__, name)
-    assert not runner.FixedGrid().due(None, {})
+    assert runner.FixedGrid().next_remesh(None) == float("inf")
     with pytest.raises(RuntimeError):
         runner.FixedGrid().remesh(None, None)
 
@@ -118,16 +118,18 @@ def _same_rows(a, b):
 
 
 def test_runner_drives_fixed_grid_and_band_through_the_same_calls():
-    """The loop calls, for either grid, stepper_factory once and then at each output energy,
-    kstar, conserves_energy and (but at the last) due, plus remesh and a new stepper_factory
-    when due; through the recording wrapper the rows and the final state are bit-identical to
-    the plain run (the fixed grid's plain run: no remesher given, the default)."""
+    """The loop calls, for either grid, stepper_factory once and then before each output
+    next_remesh, energy, kstar and conserves_energy, plus remesh and a new stepper_factory at
+    every remesh (between outputs: after a next_remesh, which is asked again; on an output's
+    step: after its row); through the recording wrapper the rows and the final state are
+    bit-identical to the plain run (the fixed grid's plain run: no remesher given, the
+    default)."""
     plain_rows, plain_state = _fixed_grid_run(None)
     rec = Recording(runner.FixedGrid())
     rows, state = _fixed_grid_run(rec)
     _same_rows(rows, plain_rows)
     assert np.array_equal(state.a, plain_state.a) and np.array_equal(state.v, plain_state.v)
-    assert rec.calls == ["stepper_factory"] + PER_OUTPUT * (len(rows) - 1) + PER_OUTPUT[:-1]
+    assert rec.calls == ["stepper_factory"] + PER_OUTPUT * len(rows)
 
     plain_rows, plain_state, rem = _band_run(lambda r: r)
     band_rows, band_state, brec = _band_run(Recording)
@@ -139,5 +141,36 @@ def test_runner_drives_fixed_grid_and_band_through_the_same_calls():
     # every remesh is followed by a stepper for the new grid; without them, the fixed grid's calls
     calls = " ".join(brec.calls)
     assert calls.count("remesh stepper_factory") == n_remesh
+    between = calls.count("next_remesh remesh stepper_factory next_remesh")
+    after_row = calls.count("conserves_energy remesh stepper_factory")
+    assert between >= 1 and after_row >= 1 and between + after_row == n_remesh  # both kinds
+    calls = calls.replace("next_remesh remesh stepper_factory ", "")
     calls = calls.replace(" remesh stepper_factory", "").split()
-    assert calls == ["stepper_factory"] + PER_OUTPUT * (len(band_rows) - 1) + PER_OUTPUT[:-1]
+    assert calls == ["stepper_factory"] + PER_OUTPUT * len(band_rows)
+
+
+def test_the_output_schedule_does_not_move_a_remesh():
+    """The band remeshes at its own times and a run cut into more calls is the same run: with
+    7, 20 and 50 outputs per decade the remeshes come at the same steps (times equal to 1e-13)
+    and every output time the runs share has the same t, k*, energy and int P to 1e-12 and P to
+    1e-9 (rounding: P is the difference of the sums that make it). Before the remesher owned
+    its times the first remesh came at the first output past 2 t_last (2.24 or 2.68 here); and
+    before the band kernel carried its last multiplier across calls, k* differed by 4e-7."""
+    runs = {pd: _band_run(lambda r: r, per_decade=pd) for pd in (7, 20, 50)}
+    logs = {pd: rem.log for pd, (_, _, rem) in runs.items()}
+    assert len(logs[20]) >= 3
+    for pd in (7, 50):
+        assert [x["n_modes"] for x in logs[pd]] == [x["n_modes"] for x in logs[20]]
+        assert np.allclose([x["t"] for x in logs[pd]], [x["t"] for x in logs[20]], rtol=1e-13, atol=0)
+    for a, b, shared in ((7, 20, 6), (20, 50, 25), (7, 50, 6)):
+        pairs = [(x, y) for x in runs[a][0] for y in runs[b][0]
+                 if abs(x["t"] - y["t"]) <= 1e-12 * max(y["t"], 1.0)]
+        assert len(pairs) >= shared and pairs[-1][1]["t"] == pytest.approx(12.0, rel=1e-3)
+        for x, y in pairs:
+            t = y["t"]
+            for key, rtol in (("t", 1e-13), ("kstar", 1e-12), ("energy", 1e-12),
+                              ("P_integral", 1e-12), ("P", 1e-9)):
+                assert x[key] == pytest.approx(y[key], rel=rtol, abs=0), (a, b, t, key)
+    fa, fb = runs[7][1], runs[50][1]
+    scale = np.abs(fb.a).max()
+    assert np.allclose(fa.a, fb.a, rtol=0, atol=1e-11 * scale)

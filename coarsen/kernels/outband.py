@@ -24,8 +24,9 @@ without an out-band it is ``trig.advance`` step for step.
 
 out = [status, steps done, P at the end, L of the last step, work int (P/2) C_band' dt,
        discriminant (on failure), t of failure, Pbar at the end, int P dt,
-       int (int P dt') dt] (the integrals over the call, from its start; the double one drives
-       the frozen modes below the band, ``coarsen.remesh.reservoir``)
+       int (int P dt') dt, M of the last step, C_band' at the last step] (the integrals over
+       the call, from its start; the double one drives the frozen modes below the band,
+       ``coarsen.remesh.reservoir``; the last two are what the next call continues from)
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from coarsen.kernels.trig import _multipliers as _trig_multipliers
 from coarsen.kernels.trig import _pass2 as _trig_pass2
 from coarsen.kernels.trig import _update as _trig_update
 
-N_OUT = 10
+N_OUT = 12
 
 CACHE = CACHE_ENTRY
 """Not cached on disk (see ``rattle.CACHE_ENTRY``): loaded from numba's cache these kernels give
@@ -111,21 +112,29 @@ def _report(out, status, done, P, lam, work, Pbar, P_int, P_int2):
 
 
 @nb.njit(cache=CACHE)
-def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, Pbar_start, smom,
-                 out):
+def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start, Cp_start,
+                 Pbar_start, smom, out):
     """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
 
     Same fused single pass and look-ahead as ``rattle.advance``: P at a step time is reported
     as (M_{s-1} + L_s)/2. The filter Pbar is driven by the velocity multiplier M of the last
-    step (its O(h) bias is far below the filter's own lag tau)."""
+    step (its O(h) bias is far below the filter's own lag tau).
+
+    A call continues the previous one exactly when given what it left: ``M_start`` = out[10]
+    (M of the last step, which drives the filter) and ``Cp_start`` = out[11] (the target's rate
+    at the last step, for the work integral); a run cut into calls is then the uninterrupted
+    run to rounding. NaN for either (a first call): P_start, and C_band' from P_start."""
     sums = np.empty(9)
     lam = 0.0
-    mu = P_start
+    mu = M_start if M_start == M_start else P_start
     P_prev = P_start
     Pbar = Pbar_start
     tau = target[5]
     relax = 1.0 - math.exp(-h / tau) if tau > 0.0 else 1.0
-    Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
+    if Cp_start == Cp_start:
+        Cp_prev = Cp_start
+    else:
+        Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
     Cp_cur = Cp_prev
     work = 0.0
     P_int = 0.0
@@ -160,6 +169,8 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, Pbar
         Pbar = Pbar_next
         Cp_cur = Cp
     _report(out, status, done, P_prev, lam, work, Pbar, P_int, P_int2)
+    out[10] = mu
+    out[11] = Cp_prev
 
 
 TRIG_ONE = np.array([1.0])
@@ -193,8 +204,8 @@ def _stage_sets(k3, k5, q5, h, gam):
 
 
 @nb.njit(cache=CACHE)
-def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, Pbar_start,
-                      smom, gam, out):
+def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start,
+                      Cp_start, Pbar_start, smom, gam, out):
     """``nsteps`` steps of the band, each a symmetric composition (stage fractions ``gam``) of
     the trigonometric RATTLE step of ``coarsen.kernels.trig``, with target C - S(Pbar), in place.
 
@@ -208,8 +219,9 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
 
     The contract and ``out`` are those of ``advance_band``: on failure the state is left at the
     last whole step. P in out[2] is the last step's mean kick sum_i gam_i M_i (for one stage:
-    M of the last step; as it drives the filter, a run cut into calls is the uninterrupted run
-    for one stage)."""
+    M of the last step); out[10] is the last stage's M, out[11] its target rate, which, given
+    back as ``M_start``, ``Cp_start``, make a run cut into calls the uninterrupted run to
+    rounding for any composition (NaN: P_start, and C_band' from it)."""
     ns = gam.size
     cset, which = _stage_sets(k3, k5, q5, h, gam)
     relax = np.empty(ns)
@@ -220,13 +232,17 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
     v_keep = np.empty_like(v) if ns > 1 else v[:0]
     sums = np.empty(9)
     lam = 0.0
-    mu = P_start  # the kick strength (P_ref = 0) drives the filter like RATTLE's M
+    # the kick strength (P_ref = 0) drives the filter like RATTLE's M
+    mu = M_start if M_start == M_start else P_start
     prev = 0
     pending = False
-    P_prev = P_start
+    P_prev = mu
     P_step = P_start
     Pbar = Pbar_start
-    Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
+    if Cp_start == Cp_start:
+        Cp_prev = Cp_start
+    else:
+        Cp_prev = _target(t_start, target, smom, Pbar, P_start)[1]
     work = 0.0
     P_int = 0.0
     P_int2 = 0.0
@@ -277,3 +293,5 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
         c = cset[prev]
         _trig_update(a, v, c[0], c[1], c[2], c[3], c[4], c[5], lam, mu)
     _report(out, status, done, P_step, lam, work, Pbar, P_int, P_int2)
+    out[10] = mu
+    out[11] = Cp_prev

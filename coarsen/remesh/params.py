@@ -26,7 +26,9 @@ class RemeshParams:
     """How the band is laid out, moved and stepped (keys of the [remesh] table).
 
     The band top K is beta k* at the first remesh and then follows ``follow``; the window runs
-    from K / taper to K; a remesh is due when t >= growth * t_last (not before t_first); nodes
+    from K / taper to K; a remesh is due when t >= growth * t_last (not before t_first), and
+    happens at the first time of the remesh clock 10^(j / ticks_per_decade) where it is due (the
+    band's own times: outputs never move them); nodes
     keep the neighbour phase step below ``phase`` up to growth * t, with ``ppd`` geometric nodes
     per decade down to the bottom and spacing at most dk_max. The bottom is k_min on the first
     band; then ``bottom = "frozen"`` puts it where the modes below are still their initial
@@ -43,6 +45,7 @@ class RemeshParams:
     beta_min: float = 4.0     # "similarity": K never below beta_min k* (then it follows k*)
     taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
     growth: float = 2.0       # remesh when t >= growth * t_last
+    ticks_per_decade: int = 20  # ... at the first time 10^(j / ticks_per_decade) where that holds
     phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
     ppd: float = 200.0        # geometric nodes per decade at low k (sets the k* resolution: 1.1% of k*)
     k_min: float = 1e-7       # lowest node of the first band ("fixed": of every band)
@@ -72,6 +75,10 @@ class RemeshParams:
                      "t_first"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"remesh.{name} = {getattr(self, name)!r} must be > 0")
+        if isinstance(self.ticks_per_decade, bool) or not isinstance(self.ticks_per_decade, int) \
+                or not 1 <= self.ticks_per_decade <= 1000:
+            raise ValueError(f"remesh.ticks_per_decade = {self.ticks_per_decade!r} must be an "
+                             "integer in 1..1000")
         if self.taper <= 1 or self.growth <= 1:
             raise ValueError("remesh.taper and remesh.growth must be > 1")
 

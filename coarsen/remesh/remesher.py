@@ -2,7 +2,11 @@
 
 * Rule (``Remesher.due``): remesh when t >= growth * t_last (and t >= t_first). Between remeshes
   the phase step grows from phase / growth to phase. The source's schedule has its own rule
-  (once per decade, ``coarsen.remesh.schedule``).
+  (once per decade, ``coarsen.remesh.schedule``). When (``Remesher.next_remesh``): at the first
+  time of the remesh clock 10^(j / ticks_per_decade) where the rule holds; the clock is the
+  band's own, so the output schedule never moves a remesh. With the defaults (growth 2, 20 ticks
+  per decade, t_first 2) the remeshes fall every 7 ticks, at 10^(0.35 m) (growth 2.24 in
+  effect), and on the outputs of every config with ``per_decade = 20``.
 * A move (``Remesher.remesh``) lays out the new band (``coarsen.remesh.band``), moves the modes
   onto it (``coarsen.remesh.transfer``), hands what leaves to the out-band
   (``coarsen.remesh.outband``) and makes the result satisfy the band's target of (A2) and its
@@ -21,7 +25,7 @@
   ``energy_change``, the residuals of (A2) and its rate, the scale and projection corrections,
   the share moved, the wall time.
 * What the run loop asks of it (the protocol ``coarsen.runner.Remesher``, which a fixed grid's
-  ``runner.FixedGrid`` implements too): ``due``, ``remesh``, ``energy`` (band plus out-band),
+  ``runner.FixedGrid`` implements too): ``next_remesh``, ``remesh``, ``energy`` (band plus out-band),
   ``kstar`` (spline-refined on the non-uniform nodes), ``conserves_energy`` (False for the
   source's schedule) and ``stepper_factory`` (the band's kernel).
 """
@@ -52,8 +56,14 @@ from coarsen.remesh.transfer import demod_interp, onto_rate
 
 
 
+def remesh_clock(j: int, ticks_per_decade: int) -> float:
+    """Tick j of the remesh clock, 10^(j / ticks_per_decade) (the output schedule's lattice,
+    ``coarsen.schedule.log_times``, for the same count per decade)."""
+    return 10.0 ** (j / ticks_per_decade)
+
+
 class Remesher:
-    """A band that follows k*: ``due(state, row)`` and ``remesh(state, constraint) ->
+    """A band that follows k*: ``next_remesh(state)`` and ``remesh(state, constraint) ->
     (new_state, info)``, with the band's energy, k* and stepper: a ``coarsen.runner.Remesher``.
 
     Parameters
@@ -130,15 +140,39 @@ class Remesher:
         return kstar_refined(state.grid.k, state.a)
 
     # the rule ------------------------------------------------------------------------------
-    def due(self, state: BandState, row=None) -> bool:
-        """Whether to remesh now: t has grown by ``growth`` since the last remesh (and is past
-        ``t_first``), or, for the source's schedule, entered a new decade."""
+    def due(self, state: BandState, t: float | None = None) -> bool:
+        """Whether a remesh is due at time t (default: now): t has grown by ``growth`` since the
+        last remesh (and is past ``t_first``), or, for the source's schedule, entered a new
+        decade."""
         p = self.params
-        t = state.t
+        t = state.t if t is None else t
         if p.treatment == "schedule":
             return schedule.due(t, state.t_last)
-        # one step of slack: an output rounded to the step grid may land just short of the mark
+        # one step of slack: a time rounded to the step grid may land just short of the mark
         return t >= p.t_first and t >= p.growth * state.t_last - state.h
+
+    def next_remesh(self, state: BandState) -> float:
+        """The next remesh: the first time of the remesh clock (``remesh_clock``) after the
+        current step that is ``due`` once rounded to the step grid. It depends on the state
+        alone, so outputs never move a remesh, and a resumed run remeshes where the
+        uninterrupted one did."""
+        p = self.params
+        h, t0, step = state.h, state.t_start, state.step
+        if p.treatment == "schedule":
+            floor = 10.0 * (1 - 1e-12)
+        else:
+            floor = max(p.t_first, p.growth * state.t_last - state.h)
+        j = math.floor(p.ticks_per_decade * math.log10(max(state.t, floor, 1e-300))) - 1
+        for _ in range(100 * p.ticks_per_decade):
+            tick = remesh_clock(j, p.ticks_per_decade)
+            j += 1
+            n = round((tick - t0) / h)
+            if n <= step:
+                continue
+            if self.due(state, t0 + n * h):
+                return tick
+        raise NumericalFailure(f"no remesh due within 100 decades of t = {state.t:.6g} "
+                               f"(remesh.growth = {p.growth:g})")
 
     # the move ------------------------------------------------------------------------------
     def remesh(self, state: BandState, constraint) -> tuple[BandState, dict]:

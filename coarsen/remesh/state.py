@@ -49,6 +49,8 @@ class BandState(ModeState):
     smom: np.ndarray = field(default_factory=lambda: np.zeros(1))
     Pbar: float = 0.0
     tau: float = 0.0
+    M_last: float = math.nan       # the band kernel's last M and target rate (continue a call
+    Cp_last: float = math.nan      #   exactly; NaN on a new band: from P)
     K: float = 0.0                 # band top (f(K) = 0)
     t_last: float = 0.0            # time of the last remesh
     out_k: np.ndarray = field(default_factory=lambda: np.zeros(0))   # last slab moved out
@@ -103,6 +105,8 @@ def similarity_image(state: BandState, s: float) -> BandState:
     st.h *= s
     st.P *= lP
     st.Pbar *= lP
+    st.M_last *= lP
+    st.Cp_last /= s  # C_band' (work ~ int P C' dt scales like an energy)
     st.tau *= s
     st.K *= lk
     st.t_last *= s

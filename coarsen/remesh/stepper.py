@@ -86,8 +86,8 @@ class BandStepper:
         if state.t_design > 0 and t_to > VALID_FACTOR * state.t_design:
             raise NumericalFailure(
                 f"band grid designed up to t = {state.t_design:.4g} asked to reach t = {t_to:.4g}: "
-                "outputs (where the remesher is asked) must be at least every factor "
-                f"{VALID_FACTOR:g} in t beyond the remesh growth factor")
+                f"remeshes must come at least every factor {VALID_FACTOR:g} in t beyond the "
+                "remesh growth factor (remesh.growth, remesh.ticks_per_decade)")
         if not self._checked:
             migrate(state, self.constraint)  # a state made by hand or read from an old file
             self._check_magnitudes(state)
@@ -98,7 +98,7 @@ class BandStepper:
         tg[0], tg[1] = self.constraint.c0, self.constraint.n
         tg[2], tg[3], tg[4], tg[5] = state.deficit, state.t_ref, state.mom_scale, state.tau
         args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
-                tg, state.P, state.Pbar, state.smom)
+                tg, state.P, state.M_last, state.Cp_last, state.Pbar, state.smom)
         if self.stages is None:
             ob.advance_band(*args, out)
         else:
@@ -109,6 +109,7 @@ class BandStepper:
         if done > 0:
             state.P = float(out[2])
             state.Pbar = float(out[7])
+            state.M_last, state.Cp_last = float(out[10]), float(out[11])
             state.work += float(out[4])
             state.P_integral += float(out[8])
             reservoir.advance(state, done * state.h, float(out[8]), float(out[9]))

@@ -1,8 +1,9 @@
 """The remeshing study's driver: the paper set-up with remeshing, outside the run loop and
 without files (analysis/remesh_study.py; the tests' brute-force comparisons).
 
-It steps a band from output to output itself, records a row at each and remeshes when due,
-with the same Remesher, stepper and target as a ``coarsen run``; rows also carry the wall and
+It steps a band from output to output itself, records a row at each and remeshes at the
+band's own times (``Remesher.next_remesh``, between outputs or right after one, as the run
+loop does), with the same Remesher, stepper and target as a ``coarsen run``; rows also carry the wall and
 process (CPU) time, so the study can measure cost per decade.
 """
 
@@ -18,6 +19,7 @@ from coarsen.remesh.params import RemeshParams
 from coarsen.remesh.remesher import Remesher
 from coarsen.remesh.state import initial_band_state, kstar_refined, total_energy
 from coarsen.remesh.stepper import BandStepper, EffectiveConstraint
+from coarsen.runner import remeshes_before
 
 
 def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = None,
@@ -40,8 +42,12 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
     rows = []
     spectra = {}
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    for tt in ts:
-        nst = max(0, int(round((tt - state.t_start) / state.h)) - state.step)
+    def make_stepper(grid, con):
+        return BandStepper(grid, con, params.kernel)
+
+    for i, tt in enumerate(ts):
+        state, stepper, nst, remesh_after = remeshes_before(state, tt, ts[-1], stepper, rem,
+                                                            constraint, make_stepper, [])
         stepper.advance(state, nst)
         eff.bind(state)
         res = diagnostics.constraint_residual(state.grid, state.a, eff.value(state.t)) * \
@@ -55,7 +61,7 @@ def run(params: RemeshParams, t_end: float, n: float = 0.0, t0: float | None = N
                 spectra[ts_] = (state.grid.k.copy(), state.a.copy(), state.v.copy())
         if callback is not None:
             callback(state, rows[-1])
-        if rem.due(state):
+        if remesh_after and i < len(ts) - 1:
             state, info = rem.remesh(state, constraint)
             stepper = BandStepper(state.grid, constraint, params.kernel)
     r = np.array(rows)
