@@ -139,8 +139,8 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
     import math
 
     from coarsen.config import parse_config
-    from coarsen.job import schedule_warnings
-    from coarsen.sweep import SweepRun, load_sweep, run_sweep
+    from coarsen.job import file_warnings, schedule_warnings
+    from coarsen.sweep import SWEEP_DONE, SweepRun, load_sweep, run_sweep
 
     every = checkpoint_every
     if every is not None and not (every > 0 and math.isfinite(every)):
@@ -157,10 +157,18 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
         if isinstance(r, SweepRun):
             for w in schedule_warnings(parse_config(json.loads(r.config_json))):
                 click.echo(f"coarsen: warning: run {r.name}: {w}", err=True)
-    failed = 0
+    failed = warned = 0
     for run_, what in run_sweep(runs, workers=workers or file_workers, scheduler=scheduler):
         click.echo(f"{run_.name:30s} {what}")
         failed += what.startswith(("failed", "refused", "locked"))
+        if isinstance(run_, SweepRun) and what in SWEEP_DONE:
+            said = file_warnings(run_.out)
+            warned += bool(said)
+            for w in said:
+                click.echo(f"{'':30s} warning: {w}")
+    if warned:
+        click.echo(f"coarsen: warning: {warned} of {len(runs)} runs carry a warning about their "
+                   "accuracy (under their lines above)", err=True)
     if failed:
         raise CoarsenError(f"{failed} of {len(runs)} runs did not finish")
 

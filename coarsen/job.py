@@ -144,11 +144,27 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
                            progress=bar, start=start, remesher=engine.remesher)
     finally:
         bar.close()
-    for message in (outband_warning(record.remeshes),
-                    None if engine.remeshing else fixed_grid_warning(state.grid.k, record.series)):
-        if message is not None:
-            warn(f"coarsen: warning: {message}")
+    for message in end_warnings(engine.remeshing, record.remeshes, state.grid.k, record.series):
+        warn(f"coarsen: warning: {message}")
     return state
+
+
+def end_warnings(remeshing: bool, remeshes, grid_k, series) -> list[str]:
+    """What a finished (or stopped) run says about its own accuracy: the out-band check of a
+    remeshed run (``coarsen.remesh.check``), the resolution of a fixed grid
+    (``coarsen.resolution``). ``coarsen run`` / ``resume`` print them at the end, a sweep under
+    each run's report line."""
+    found = [outband_warning(remeshes)] if remeshing else [fixed_grid_warning(grid_k, series)]
+    return [m for m in found if m is not None]
+
+
+def file_warnings(path) -> list[str]:
+    """``end_warnings`` of the run in a run file, as written (its newest valid state)."""
+    record, source, _ = load_latest(Path(path))
+    cfg = stored_config(record, source)
+    ckpt_state = record.checkpoint or {}
+    grid_k = ckpt_state["k"] if "k" in ckpt_state else problem.build_grid(cfg).k
+    return end_warnings(cfg.remeshing, record.remeshes, grid_k, record.series)
 
 
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,

@@ -190,6 +190,10 @@ def run_similarity(run: SimilarityRun) -> str:
     return "ran"
 
 
+SWEEP_DONE = ("ran", "resumed", "skipped (finished)")
+"""What ``run_one`` returns for a run whose file is finished (any other answer: not finished)."""
+
+
 def run_one(run) -> str:
     """Bring one run file to 'finished': run, resume or skip. Returns what was done."""
     if isinstance(run, SimilarityRun):

@@ -73,6 +73,35 @@ def test_unfinished_run_is_resumed_by_the_sweep(tmp_path):
     same_content(runs[0].out, ref)
 
 
+def test_sweep_report_carries_each_runs_accuracy_warning_also_when_skipped(tmp_path):
+    """A sweep prints, under a run's line, the warnings its file carries (here a fixed grid
+    taken past its resolution, coarsen.resolution: the same line as ``coarsen run``'s) and
+    counts the warned runs on stderr; a re-run, which skips the finished files, says the same;
+    the run on a grid fine enough gets none."""
+    from coarsen.job import file_warnings
+
+    (tmp_path / "flat.toml").write_text(
+        '[grid]\nkind = "uniform"\ndk = 0.01\nk_max = 3.0\n[initial]\nkind = "uniform"\nk_cut = 3.0\n'
+        '[time]\nt_end = 60.0\n[output]\nper_decade = 10\n')
+    p = tmp_path / "grids.toml"
+    p.write_text('base = "flat.toml"\nout_dir = "grids"\nworkers = 1\n'
+                 '[[run]]\nname = "coarse"\n"grid.dk" = 0.04\n'
+                 '[[run]]\nname = "fine"\n"grid.dk" = 0.01\n')
+    for attempt in ("ran", "skipped (finished)"):
+        res = CliRunner().invoke(main, ["sweep", str(p)])
+        assert res.exit_code == 0, res.output
+        lines = res.stdout.splitlines()
+        coarse = lines.index(next(x for x in lines if x.startswith("coarse ")))
+        assert lines[coarse].split()[1:] == attempt.split()
+        said = file_warnings(tmp_path / "grids" / "coarse.h5")
+        assert len(said) == 1 and "phase step at k* passed 0.3 rad" in said[0]
+        assert lines[coarse + 1].split() == ["warning:"] + said[0].split()
+        fine = lines.index(next(x for x in lines if x.startswith("fine ")))
+        assert fine == len(lines) - 1 or not lines[fine + 1].strip().startswith("warning:")
+        assert file_warnings(tmp_path / "grids" / "fine.h5") == []
+        assert "1 of 2 runs carry a warning" in res.stderr
+
+
 def test_bad_sweep_is_refused_before_any_work(tmp_path):
     p = sweep_file(tmp_path, "bad", extra='[[run]]\nname = "x"\n"grid.dk" = -1.0\n')
     with pytest.raises(ConfigError, match=r"run 'x': config: grid.dk = -1.0"):
