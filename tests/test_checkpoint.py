@@ -250,6 +250,25 @@ def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
                 assert np.array_equal(fa["remesh"][key][()], fb["remesh"][key][()]), key
 
 
+def test_remeshed_run_with_remeshes_between_outputs_killed_and_resumed_is_bit_for_bit(tmp_path):
+    """Two outputs per decade, a remesh every factor 1.5 in t: most remeshes fall between
+    outputs (the band's own times), none is checkpointed on its own, and a run killed at an
+    output and resumed still remeshes at the same steps and writes the same file."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(REMESH.format(dk=0.01, t_end=10.0).replace("per_decade = 20", "per_decade = 2"))
+    ref = tmp_path / "ref.h5"
+    assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
+    with h5py.File(ref, "r") as f:
+        t_remesh, t_out = f["remesh/t"][()], f["series/t"][()]
+    between = [t for t in t_remesh if np.min(np.abs(t_out - t)) > 1e-9 * t]
+    assert len(t_remesh) >= 8 and len(between) >= 6 and len(t_out) <= 8
+    out = kill_at_output_then_resume(cfg, tmp_path / "run.h5", 3, ref)
+    with h5py.File(out, "r") as fa, h5py.File(ref, "r") as fb:
+        for key in fb["remesh"]:
+            if key != "wall":
+                assert np.array_equal(fa["remesh"][key][()], fb["remesh"][key][()]), key
+
+
 CONTINUED = """
 [grid]
 kind = "uniform"

@@ -371,16 +371,18 @@ def test_remesh_is_due_within_one_step_of_the_mark():
 def test_next_remesh_is_the_first_due_time_of_the_remesh_clock():
     """The band names its own remesh times: the first tick 10^(j / ticks_per_decade) after now
     that is due (t >= growth * t_last, t >= t_first), whatever the outputs; the default clock
-    (20 ticks) puts growth 2 at every 7th tick, 10^(0.35), a coarser one further."""
+    (20 ticks) puts growth 2 at every 7th tick, 10^(0.35), a coarser one further; a clock too
+    coarse for the band's design time (a remesh up to 10^(1/ticks) after it, at most 1.6) or
+    not an integer is refused, naming the key."""
     st, _ = _state_at(_small_params(), 1.5)
     for ticks, t_last, want in ((20, 1.0, 10 ** (7 / 20)), (20, 1.2, 10 ** (8 / 20)),
-                                (1, 1.0, 10.0), (20, 0.0, 10 ** (4 / 20))):
+                                (5, 1.0, 10 ** (2 / 5)), (20, 0.0, 10 ** (4 / 20))):
         rem = R.Remesher(_small_params(ticks_per_decade=ticks, t_first=1.5))
         st.t_last = t_last
         got = rem.next_remesh(st)
         assert got == pytest.approx(want, rel=1e-14), (ticks, t_last)
         n = round((got - st.t_start) / st.h)
         assert n > st.step and rem.due(st, st.t_start + n * st.h)
-    for bad in (0, 2.5, True, 1001):
+    for bad in (0, 4, 2.5, True, 1001):
         with pytest.raises(ValueError, match="ticks_per_decade"):
             _small_params(ticks_per_decade=bad)

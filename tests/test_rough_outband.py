@@ -75,8 +75,8 @@ def test_outband_indicator_flags_the_rough_starts_whose_kstar_is_off():
     """The out-band check (coarsen.remesh.check) against brute force (fixed grid dk = 1/2000) on
     the small set-up to t = 40: random phases (seeds 1, 2) have max |projection| above
     OUTBAND_TOL and a default band k* off brute force by more than the tolerance too, within a
-    factor 10 of the indicator (measured 5.6e-3 / 2.8e-3, 4.8e-3 / 9.2e-3); the uniform start
-    stays far below the tolerance (7.9e-5) and so does its error (2.9e-4)."""
+    factor 10 of the indicator (measured 6.1e-3 / 8.6e-3, 6.1e-3 / 1.3e-2); the uniform start
+    stays far below the tolerance (1.8e-4) and so does its error (2.1e-4)."""
     from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
 
     for kind, seed in (("random_phase", 1), ("random_phase", 2), ("uniform", None)):

@@ -29,7 +29,7 @@ Interface. ``from_config(cfg, table) -> Remesher`` (``table`` = the [remesh] tab
 geometric low-k tail down to k_min is needed from t = 0: k*(1e10) ~ 2.5e-4 lies below the
 paper's first node 1/400); pass ``Remesher.constraint`` (the band's target C - S(Pbar), rebound
 at every remesh) and the Remesher itself to ``runner.run``: it is what the run loop asks of
-the grid (``coarsen.runner.Remesher``: due, remesh, energy, kstar, conserves_energy,
+the grid (``coarsen.runner.Remesher``: next_remesh, remesh, energy, kstar, conserves_energy,
 stepper_factory), as a fixed grid's ``runner.FixedGrid`` is. ``run(params, t_end, ...)`` is the
 driver of the study. Energy: the runner's
 band-level balance is kept continuous across remeshes; the physical check is

@@ -12,12 +12,13 @@ Why it measures the out-band. The modes handed to the out-band keep their action
 adiabatic out-band, ``coarsen.remesh.outband``) but not their coherent oscillation: what they
 carried of the rate of (A2) beyond its phase average is put onto the band by the projection.
 For a smooth start that part has dephased when the modes leave (uniform start, paper set-up:
-|projection| <= 1.6e-5 at every remesh to t = 300, k* within 1.3e-4 of brute force); a rough
+|projection| <= 1.7e-5 at every remesh to t = 300, k* within 1.2e-4 of brute force); a rough
 start keeps narrow, coherent lines in its high-k spectrum (random phases: |projection|
-3e-3 to 1.8e-2 at the first remeshes), and the remeshed k* is then off brute force by 0.3-2.2
-times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5, t <= 300 or 30;
-``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
-smaller set-up (k <= 6) the ratio ranged 0.06-2. It sees the other way an out-band goes wrong
+2.7e-3 to 1.1e-2 at the first remeshes), and the remeshed k* is then off brute force by
+0.12-2.6 times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5,
+t <= 300 or 30; ``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
+smaller set-up (k <= 6) it was 0.49-0.71 for seeds 1, 2 (0.06-2 over seeds 1-4 with the remeshes
+at outputs, before the remesh clock). It sees the other way an out-band goes wrong
 too: a uniform start on k <= 3, whose band top is capped at k_cut = 3, within 3 k* (with
 ``n_moments = 80`` so that its series converges) has indicator 1.7e-2, and its k* is off
 brute force (dk = 1/1600) by 0.5-1.7% at t = 3-1000.
@@ -29,7 +30,7 @@ import math
 
 OUTBAND_TOL = 1e-3
 """Above this max |projection| a run is told that its out-band is not exact (k* may be off by
-about the indicator; below it the measured k* errors were <= 1.3e-4 on the paper set-up)."""
+about the indicator; below it the measured k* errors were <= 1.2e-4 on the paper set-up)."""
 
 
 def outband_indicator(remeshes) -> tuple[float, float]:

@@ -45,7 +45,7 @@ class RemeshParams:
     beta_min: float = 4.0     # "similarity": K never below beta_min k* (then it follows k*)
     taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
     growth: float = 2.0       # remesh when t >= growth * t_last
-    ticks_per_decade: int = 20  # ... at the first time 10^(j / ticks_per_decade) where that holds
+    ticks_per_decade: int = 20  # ... at the first time 10^(j / ticks_per_decade) where that holds (>= 5)
     phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
     ppd: float = 200.0        # geometric nodes per decade at low k (sets the k* resolution: 1.1% of k*)
     k_min: float = 1e-7       # lowest node of the first band ("fixed": of every band)
@@ -76,9 +76,10 @@ class RemeshParams:
             if not getattr(self, name) > 0:
                 raise ValueError(f"remesh.{name} = {getattr(self, name)!r} must be > 0")
         if isinstance(self.ticks_per_decade, bool) or not isinstance(self.ticks_per_decade, int) \
-                or not 1 <= self.ticks_per_decade <= 1000:
+                or not 5 <= self.ticks_per_decade <= 1000:
             raise ValueError(f"remesh.ticks_per_decade = {self.ticks_per_decade!r} must be an "
-                             "integer in 1..1000")
+                             "integer in 5..1000 (a remesh comes up to 10^(1/ticks) after the "
+                             "time its band was designed for, at most 1.6)")
         if self.taper <= 1 or self.growth <= 1:
             raise ValueError("remesh.taper and remesh.growth must be > 1")
 

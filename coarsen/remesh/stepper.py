@@ -11,7 +11,8 @@
   analysis/remesh_study.py late, variants "trig band ..."). Both kernels are numba code in
   ``coarsen/kernels/outband.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
-  beyond ``VALID_FACTOR`` times that (outputs, where remeshes are decided, were too sparse).
+  beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
+  the design time, which ``RemeshParams`` keeps below it: a guard, not a rule).
 * Magnitudes: in the physical variables the band's smallest coefficient w k^5 falls like
   t^(-12/5) (1e-255 at t = 1e100); a grid whose smallest coefficient is below ``TINY`` (or whose
   amplitudes exceed ``HUGE``) is refused before a step is taken, so a run that would under- or
