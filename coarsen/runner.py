@@ -30,9 +30,16 @@ from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import ModeState, RattleStepper
 
 ENERGY_TOLERANCE = 0.1
-"""Relative energy-balance residual above which a run is stopped: RATTLE keeps it at
-O((h omega_max)^2) (2e-3 at the default step); a step beyond the stability region can give
-garbage that still meets the constraint (measured on the n = 3/2 set-up at h omega_max = 2)."""
+"""Energy-balance residual above which a run is stopped, relative to max(E0, E) (a row's
+``energy_balance``). RATTLE keeps it at O((h omega_max)^2) (2e-3 at the default step); a step
+beyond the stability region can give garbage that still meets the constraint. The stored series
+``energy_balance_residual`` is relative to E0: the same for n = 0, but for n > 0 E grows with C
+(650x from t = 0.1 to 3000 on the experiment set-up, n = 3/2), and relative to E0 the residual
+grows with it at a fixed accuracy (it stopped that run at t = 3548 at 0.12, 1.9e-4 of E).
+It guards the energy, not P: on the n = 3/2 set-up at h omega_max = 1.99 (dk = 0.05,
+tests/data) the residual stays at 0.4-2% of E to t = 8 while P is 20-40% off the default
+step's from t = 1 (k* within 1e-3), and the run stops at t = 9.5 (no real multiplier); P's
+accuracy is the step's (README, "Work-precision")."""
 
 DRIFT_TOLERANCE = 1e-9
 """Relative constraint residual above which a run is stopped as drifting (RATTLE keeps it at
@@ -87,7 +94,8 @@ class Remesher(Protocol):
         ...
 
     def energy(self, state: ModeState) -> tuple[float, float]:
-        """(E now, E at the start) for the energy balance (E - E0 + work) / |E0|."""
+        """(E now, E at the start) for the energy balance (a row's ``energy_balance`` and
+        ``energy_balance_residual``)."""
         ...
 
     def kstar(self, state: ModeState) -> float:
@@ -162,6 +170,9 @@ def diagnose(state: ModeState, constraint: Constraint, last=None,
         "kstar_robust": wavenumber.robust_wavenumber(g.k, a, kstar=kstar),
         "energy": E,
         "energy_balance_residual": (E - E0 + state.work) / abs(E0),
+        # what ENERGY_TOLERANCE bounds: relative to the energies balanced, not to E0 alone
+        # (equal for n = 0; for n > 0 E grows with C, and so would a residual relative to E0)
+        "energy_balance": (E - E0 + state.work) / max(abs(E0), abs(E)),
         "constraint_residual": diagnostics.constraint_residual(g, a, C),
         "constraint_rate_residual": diagnostics.constraint_rate_residual(g, a, v, rate),
         "n_modes": g.size,
@@ -226,10 +237,11 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 raise NumericalFailure(
                     f"constraint drifted at t = {state.t:.10g}: relative residual "
                     f"{row['constraint_residual']:.3e} > {DRIFT_TOLERANCE:g}")
-            if remesher.conserves_energy and not abs(row["energy_balance_residual"]) <= ENERGY_TOLERANCE:
+            balance = row["energy_balance"]
+            if remesher.conserves_energy and not abs(balance) <= ENERGY_TOLERANCE:
                 raise NumericalFailure(
-                    f"energy balance violated at t = {state.t:.10g}: relative residual "
-                    f"{row['energy_balance_residual']:.3e} (tolerance {ENERGY_TOLERANCE:g}); "
+                    f"energy balance violated at t = {state.t:.10g}: residual "
+                    f"{balance:.3e} of the energy (tolerance {ENERGY_TOLERANCE:g}); "
                     f"the step h = {state.h:.3e} is outside the method's stability region")
             for hnd in handlers:
                 hnd.on_output(state, row, spectrum)

@@ -386,3 +386,25 @@ def test_next_remesh_is_the_first_due_time_of_the_remesh_clock():
     for bad in (0, 4, 2.5, True, 1001):
         with pytest.raises(ValueError, match="ticks_per_decade"):
             _small_params(ticks_per_decade=bad)
+
+
+def test_energy_balance_is_relative_to_the_energies_it_balances(tmp_path):
+    """n = 3/2 (the experiment set-up, runs/experiment_remeshed.toml) taken to t = 1e4: E grows
+    ~1000x with C; the energy balance relative to max(E0, E), which the run loop bounds, stays
+    at the method's accuracy to the end (2e-3 at the first outputs, the step's O((h omega)^2),
+    below 1e-3 after t = 10), while the stored residual, relative to E0, passes the stopping
+    tolerance 0.1 (bounding that one stopped this run at t = 3548, with 1.9e-4 of E)."""
+    from pathlib import Path
+
+    import coarsen
+    from coarsen import runner
+
+    cfg = Path(__file__).resolve().parents[1] / "runs" / "experiment_remeshed.toml"
+    run = coarsen.run(cfg, t_end=1e4, progress=False)
+    s = run.series
+    t, E, res = (np.asarray(s[key]) for key in ("t", "energy", "energy_balance_residual"))
+    assert run.status == "finished" and t[-1] == pytest.approx(1e4, rel=1e-3)
+    assert E[-1] / E[0] > 500
+    balance = res * abs(E[0]) / np.maximum(np.abs(E), abs(E[0]))
+    assert np.max(np.abs(balance)) < 3e-3 and np.max(np.abs(balance[t > 10])) < 1e-3
+    assert np.max(np.abs(res)) > runner.ENERGY_TOLERANCE
