@@ -147,3 +147,29 @@ def test_outband_check_flags_a_band_top_close_to_kstar():
     assert outband_indicator(log)[0] > 10 * OUTBAND_TOL and err > OUTBAND_TOL, (log, err)
     with pytest.raises(NumericalFailure, match="raise remesh.n_moments, now 24"):
         _run(cfg(0.0025, {}))
+
+
+def test_a_band_whose_top_is_the_spectrums_own_top_hands_nothing_out():
+    """A flat start on k <= 3: beta k* is above the spectrum's top, so the band top stays at
+    k_cut = 3 until t ~ 35. A top that does not move hands nothing out (before, every remesh
+    tapered the same window [1.5, 3] again, moving (1 - f^2) of it out each time: indicator
+    1.7e-2, k* off brute force by 0.5-1.7% at t = 3-1000); the run now matches a brute force
+    (dk = 1/3200, h omega 0.1) to 1e-4 where it holds its top, and is not flagged."""
+    from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
+
+    def cfg(dk, remesh=None, h_omega=0.35):
+        data = {"grid": {"kind": "uniform", "dk": dk, "k_max": 3.0},
+                "initial": {"kind": "uniform", "k_cut": 3.0},
+                "time": {"t0": 0.0, "t_end": 30.0, "h_omega": h_omega},
+                "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 0}}
+        if remesh is not None:
+            data["remesh"] = remesh
+        return parse_config(data)
+
+    band, log = _run(cfg(0.0025, remesh={}))
+    brute, _ = _run(cfg(1 / 3200, h_omega=0.1))
+    assert len(log) >= 3 and all(x["K"] == pytest.approx(3.0) for x in log)
+    ind, _ = outband_indicator(log)
+    assert ind < 0.2 * OUTBAND_TOL and all(x["share_out"] < 1e-12 for x in log)
+    err = max(abs(r["kstar"] / b["kstar"] - 1) for r, b in zip(band, brute) if r["t"] >= 2)
+    assert err < 1e-4, err

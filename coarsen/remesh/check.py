@@ -18,10 +18,10 @@ start keeps narrow, coherent lines in its high-k spectrum (random phases: |proje
 0.12-2.6 times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5,
 t <= 300 or 30; ``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
 smaller set-up (k <= 6) it was 0.49-0.71 for seeds 1, 2 (0.06-2 over seeds 1-4 with the remeshes
-at outputs, before the remesh clock). It sees the other way an out-band goes wrong
-too: a uniform start on k <= 3, whose band top is capped at k_cut = 3, within 3 k* (with
-``n_moments = 80`` so that its series converges) has indicator 1.7e-2, and its k* is off
-brute force (dk = 1/1600) by 0.5-1.7% at t = 3-1000.
+at outputs, before the remesh clock). It saw the other way an out-band went wrong too, fixed
+since (a top that does not move hands nothing out, ``remesher._tapered``): a uniform start on
+k <= 3, whose band top stayed at k_cut = 3, within 3 k*, had indicator 1.7e-2 and k* 0.5-1.7%
+off brute force at t = 3-1000; now 1.4e-4 and 9.7e-5.
 """
 
 from __future__ import annotations

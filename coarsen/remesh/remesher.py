@@ -316,11 +316,15 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
     k_old, a_old, v_old = g_old.k, state.a, state.v
     K, kappa_top = band_top(p, state, kstar, t)
     nodes, a_n, v_n, res = _new_nodes(p, state, t, K, start)
-    f_n = taper(nodes, K, p.taper)
+    # a top that has not moved (capped by the band's previous top: a spectrum whose own top is
+    # within beta k*) hands nothing out: the band already carries whatever taper a remesh at this
+    # K applied, and tapering again would move (1 - f^2) of the same window out at every remesh
+    held = K >= state.K * (1 - 1e-12)
+    f_n = np.ones_like(nodes) if held else taper(nodes, K, p.taper)
     a_n *= f_n
     v_n *= f_n
     # what leaves: (1 - f^2) of every old mode's action, on the old grid
-    f_o = taper(k_old, K, p.taper)
+    f_o = np.ones_like(k_old) if held else taper(k_old, K, p.taper)
     frac = 1.0 - f_o ** 2
     sel = frac > 0
     Pref = state.Pbar
