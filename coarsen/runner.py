@@ -36,10 +36,11 @@ beyond the stability region can give garbage that still meets the constraint. Th
 ``energy_balance_residual`` is relative to E0: the same for n = 0, but for n > 0 E grows with C
 (650x from t = 0.1 to 3000 on the experiment set-up, n = 3/2), and relative to E0 the residual
 grows with it at a fixed accuracy (it stopped that run at t = 3548 at 0.12, 1.9e-4 of E).
-It guards the energy, not P: on the n = 3/2 set-up at h omega_max = 1.99 (dk = 0.05,
-tests/data) the residual stays at 0.4-2% of E to t = 8 while P is 20-40% off the default
-step's from t = 1 (k* within 1e-3), and the run stops at t = 9.5 (no real multiplier); P's
-accuracy is the step's (README, "Work-precision")."""
+On the n = 3/2 set-up at h omega_max = 1.99 (dk = 0.05, tests/data) the residual stays at
+0.4-2% of E to t = 8, k* within 1e-3 of the default step's, and the run stops at t = 9.5 (no
+real multiplier); relative to E0 it had stopped it at t = 3.2, by the accident of E's growth.
+(Its instantaneous P there is 20-40% off the default step's, and the default step's is itself
+up to 46% off h omega 0.05 on this coarse grid: read P_mean, README "Work-precision".)"""
 
 DRIFT_TOLERANCE = 1e-9
 """Relative constraint residual above which a run is stopped as drifting (RATTLE keeps it at

@@ -125,28 +125,20 @@ def test_a_run_whose_outband_is_not_exact_says_so(tmp_path):
         assert f"in {n_above} of 2 seeds" in message
 
 
-def test_outband_check_flags_a_band_top_close_to_kstar():
-    """The other way an out-band goes wrong: a uniform start on k <= 3, whose band top is capped
-    at k_cut = 3 (~3 k* at the first remesh; n_moments = 80 so that the out-band's series
-    converges there), is flagged (measured 1.7e-2) and its k* is off a fixed grid dk = 1/1600 by
-    more than the tolerance (0.5-1.7% at t = 3-1000); with the default n_moments the same run
-    stops at its first remesh with a message that names the setting."""
-    import json
-
+def test_an_out_band_series_too_short_stops_the_run_naming_the_setting():
+    """The out-band's P-series is checked against the direct sum at every remesh: too few terms
+    for the modes leaving (k^2 = 8 against P = -0.22 at t = 11.2 on the small uniform set-up:
+    4 terms are 4e-9 short) stop the run with a message that names remesh.n_moments and the band
+    top; the default 24 runs. (Before a held top stopped re-tapering its window, the k <= 3 flat
+    start tripped this with the default, and with n_moments = 80 was flagged by the out-band
+    check at 1.7e-2: test_a_band_whose_top_is_the_spectrums_own_top_hands_nothing_out.)"""
     from coarsen.errors import NumericalFailure
-    from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
 
-    def cfg(dk, remesh=None):
-        d = json.loads(_start("uniform", None, t_end=100.0, dk=dk, remesh=remesh).canonical_json())
-        d["grid"]["k_max"] = d["initial"]["k_cut"] = 3.0
-        return parse_config(d)
-
-    band, log = _run(cfg(0.0025, {"n_moments": 80}))
-    brute, _ = _run(cfg(1 / 1600))
-    err = max(abs(r["kstar"] / b["kstar"] - 1) for r, b in zip(band, brute) if r["t"] >= 3)
-    assert outband_indicator(log)[0] > 10 * OUTBAND_TOL and err > OUTBAND_TOL, (log, err)
-    with pytest.raises(NumericalFailure, match="raise remesh.n_moments, now 24"):
-        _run(cfg(0.0025, {}))
+    with pytest.raises(NumericalFailure, match=r"raise remesh.n_moments, now 4, or the band top K = "):
+        _run(_start("uniform", None, t_end=12.0, remesh={"n_moments": 4}))
+    rows, log = _run(_start("uniform", None, t_end=12.0, remesh={}))
+    assert rows[-1]["t"] == pytest.approx(12.0, rel=1e-3)
+    assert len(log) >= 3, len(log)
 
 
 def test_a_band_whose_top_is_the_spectrums_own_top_hands_nothing_out():
