@@ -234,24 +234,8 @@ def test_file_from_before_a_new_series_still_resumes(tmp_path, reference):
 
 
 def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
-    """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole."""
-    cfg = tmp_path / "c.toml"
-    cfg.write_text(REMESH.format(dk=0.01, t_end=10.0))
-    ref = tmp_path / "ref.h5"
-    assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
-    with h5py.File(ref, "r") as f:
-        n_remesh = f["remesh/t"].shape[0]
-        assert n_remesh >= 5
-        assert f["checkpoint"].attrs["state_class"].endswith(":BandState")
-    out = kill_at_output_then_resume(cfg, tmp_path / "run.h5", 30, ref)
-    with h5py.File(out, "r") as fa, h5py.File(ref, "r") as fb:
-        for key in fb["remesh"]:
-            if key != "wall":
-                assert np.array_equal(fa["remesh"][key][()], fb["remesh"][key][()]), key
-
-
-def test_remeshed_run_with_remeshes_between_outputs_killed_and_resumed_is_bit_for_bit(tmp_path):
-    """Two outputs per decade, a remesh every factor 1.5 in t: most remeshes fall between
+    """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole.
+    Two outputs per decade and a remesh every factor 1.5 in t: most remeshes fall between
     outputs (the band's own times), none is checkpointed on its own, and a run killed at an
     output and resumed still remeshes at the same steps and writes the same file."""
     cfg = tmp_path / "c.toml"
@@ -260,6 +244,7 @@ def test_remeshed_run_with_remeshes_between_outputs_killed_and_resumed_is_bit_fo
     assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
     with h5py.File(ref, "r") as f:
         t_remesh, t_out = f["remesh/t"][()], f["series/t"][()]
+        assert f["checkpoint"].attrs["state_class"].endswith(":BandState")
     between = [t for t in t_remesh if np.min(np.abs(t_out - t)) > 1e-9 * t]
     assert len(t_remesh) >= 8 and len(between) >= 6 and len(t_out) <= 8
     out = kill_at_output_then_resume(cfg, tmp_path / "run.h5", 3, ref)
