@@ -43,7 +43,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen.kernels import outband, rattle, trig  # noqa: E402
+from coarsen.kernels import compiled, outband, rattle, trig  # noqa: E402
 from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
 from coarsen.modes import initial  # noqa: E402
 from coarsen.modes.constraint import Constraint  # noqa: E402
@@ -198,6 +198,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     print(f"NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS')}, numba {nb.__version__}")
+    # the engine's entry points run the cached object code, as in a run (the variants compile)
+    compiled.ready(*[compiled.dispatcher(n) for n in compiled.ENTRY_POINTS])
     rows, bounds = bench(sizes, args.repeats, args.target)
     # the bounds are best-case rates: take the best round (the medians are printed too)
     triad_gbs = max(bounds["triad"])

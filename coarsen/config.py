@@ -32,7 +32,7 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coarsen.errors import ConfigError
-from coarsen.kernels.rattle import DEFAULT_H_OMEGA, MAX_H_OMEGA
+from coarsen.kernels.steps import DEFAULT_H_OMEGA, MAX_H_OMEGA
 
 if sys.version_info >= (3, 11):
     import tomllib

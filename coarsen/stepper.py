@@ -15,7 +15,7 @@ import numpy as np
 
 from coarsen import diagnostics
 from coarsen.errors import NumericalFailure
-from coarsen.kernels import rattle
+from coarsen.kernels import compiled, rattle
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeArrays, ModeGrid
 
@@ -53,6 +53,7 @@ class RattleStepper:
         self.grid = grid
         self.constraint = constraint
         self.coef = ModeArrays.of(grid)
+        compiled.ready(kernel)
         self.kernel = kernel
         self._out = np.zeros(rattle.N_OUT)
 

@@ -40,11 +40,9 @@ cubic spline through 2 ``half`` + 1 nodes, as ``coarsen.remesh.kstar_refined``).
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import peak_prominences
 
 BLEND = 0.25
 """Lobes within this fraction of the tallest lobe's height share the weight (S(0) at 0.75 h_max
@@ -63,6 +61,23 @@ def _smooth_step(x: np.ndarray) -> np.ndarray:
     a = np.exp(-1.0 / x[inner])
     b = np.exp(-1.0 / (1.0 - x[inner]))
     out[inner] = a / (a + b)
+    return out
+
+
+def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+    """The topographic prominence of each peak index of x: its height above the higher of the
+    two lowest points between it and the nearest strictly higher point on either side (or the
+    end of x). The definition and the float operations of ``scipy.signal.peak_prominences``
+    (without its window), here so that a run does not import scipy.signal."""
+    x = np.asarray(x, float)
+    out = np.empty(len(peaks))
+    for j, p in enumerate(peaks):
+        h = x[p]
+        higher = np.flatnonzero(x[:p] > h)
+        left = x[(higher[-1] + 1 if higher.size else 0):p + 1].min()
+        higher = np.flatnonzero(x[p:] > h)
+        right = x[p:(p + higher[0] if higher.size else x.size)].min()
+        out[j] = h - max(left, right)
     return out
 
 
@@ -92,9 +107,7 @@ def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
     if idx.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     base = np.concatenate(([0.0], amp, [0.0]))  # the ends are a dip to zero
-    with warnings.catch_warnings():  # a plateau's first node has prominence 0: weight 0, as meant
-        warnings.simplefilter("ignore")
-        prom = peak_prominences(base, idx + 1)[0]
+    prom = prominences(base, idx + 1)  # a plateau's first node has prominence 0: weight 0
     pos = np.empty(idx.size)
     height = np.empty(idx.size)
     for j, i in enumerate(idx):

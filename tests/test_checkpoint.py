@@ -62,9 +62,11 @@ def assert_same_run(a, b):
 
 
 def make_reference(tmp_path_factory):
-    """The uninterrupted run, made by a process that compiles every kernel itself (an empty
-    numba cache, as on the first run after an install); the runs it is compared with load the
-    cache it left. Numba's cached code can differ from the code it ran (rattle.CACHE_ENTRY).
+    """The uninterrupted run, made by a process that starts on an empty numba cache (as on the
+    first run after an install: a child process compiles the kernels, this one loads them); the
+    runs it is compared with load the cache it left. Numba's cached object code can differ from
+    code compiled and run in one process, which is why no engine process runs code it compiled
+    itself (coarsen.kernels.compiled).
     The ``reference`` fixture (conftest.py, one per test session) returns (config, file)."""
     d = tmp_path_factory.mktemp("ref")
     cfg = d / "c.toml"
@@ -94,19 +96,28 @@ def test_kill_then_resume_is_bit_for_bit(tmp_path, reference, hook):
     assert proc.returncode == 0 and "already finished" in proc.stdout
 
 
+def _start_run(cfg, out):
+    """A ``coarsen run`` process and the time its run file appeared (its start-up, imports and
+    loading the kernels, comes before that and is not part of the run)."""
+    p = subprocess.Popen([sys.executable, "-m", "coarsen", "run", str(cfg), "--out", str(out),
+                          "--checkpoint-every", "0.05"], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    while not out.exists() and p.poll() is None:
+        time.sleep(0.005)
+    return p, time.perf_counter()
+
+
 def test_sigkill_at_a_random_moment_then_resume(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text(CONFIG.format(dk=0.005, t_end=60.0))
     ref = tmp_path / "ref.h5"
-    t0 = time.perf_counter()
-    assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
-    wall = time.perf_counter() - t0
+    p, t0 = _start_run(cfg, ref)
+    assert p.wait() == 0
+    wall = time.perf_counter() - t0  # from the first checkpoint to the end
     out = tmp_path / "run.h5"
     rng = np.random.default_rng(int(time.time()))
-    delay = rng.uniform(0.5, 0.9) * wall
-    p = subprocess.Popen([sys.executable, "-m", "coarsen", "run", str(cfg), "--out", str(out),
-                          "--checkpoint-every", "0.05"], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.DEVNULL)
+    delay = rng.uniform(0.1, 0.9) * wall
+    p, _ = _start_run(cfg, out)
     time.sleep(delay)
     p.send_signal(signal.SIGKILL)
     p.wait()

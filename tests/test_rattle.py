@@ -35,9 +35,16 @@ def test_constraint_residual_at_every_output(n, t0, velocity):
 
 def test_energy_bounded_over_1e5_steps_and_second_order():
     """n = 0: the energy error oscillates without secular growth over 1e5 steps, and its
-    time average falls by ~4 when h halves (same physical time, twice the steps)."""
+    time average falls like h^2 (same physical time, twice the steps at each halving).
+
+    The 40-mode system is chaotic: runs at different h, or the same run with the last bits of
+    a sum changed, decorrelate after ~1e4 steps, so the long-time mean error at one pair of
+    steps is a statistic (its ratio ranges over 2.7-4.9 between such variants); the order is
+    fitted over three steps, which a first-order (slope 1) or fourth-order method fails."""
     means = []
-    for h_omega, chunk in ((0.4, 1000), (0.2, 2000)):
+    steps = (0.4, 0.2, 0.1)
+    for h_omega in steps:
+        chunk = int(round(400 / h_omega))
         state, c = make_state(dk=0.1, k_max=4.0, h_omega=h_omega)
         stepper = RattleStepper(state.grid, c)
         E0 = state.energy0
@@ -51,8 +58,8 @@ def test_energy_bounded_over_1e5_steps_and_second_order():
         # (a secular drift would double it); fluctuations are O(1) either way
         assert err[50:].mean() < 1.5 * err[:50].mean(), err
         means.append(err.mean())
-    ratio = means[0] / means[1]
-    assert 3.2 < ratio < 4.8, ratio
+    order = np.polyfit(np.log(steps), np.log(means), 1)[0]
+    assert 1.6 < order < 2.4, (order, means)
 
 
 def test_second_order_global_convergence_of_spectrum():

@@ -145,10 +145,13 @@ def _band_with_outband(kernel):
 @pytest.mark.parametrize("kernel", ["rattle", "trig"])
 def test_band_kernels_keep_band_target_and_resume_exactly(kernel):
     """Both band kernels keep (A2) of the band, C - S(Pbar), to rounding with an out-band. Two
-    calls give the uninterrupted run: bit for bit for "trig" (its P at a call's end is the M
-    that drives the next step), to 1e-7 for "rattle" (its reported P, (M + L) / 2, an O(h^2)
-    estimate, seeds the next call's look-ahead and filter; measured 3e-8). A resumed run is
-    still bit-identical: the runner cuts it into the same calls (tests/test_checkpoint.py)."""
+    calls give the uninterrupted run: to rounding for "trig" (its P at a call's end is the M
+    that drives the next step; the first pass of a call runs the loop without a pending update,
+    which the compiler vectorises apart from the loop with one, so its sums may round
+    differently: 4e-15 in a, 5e-12 in P measured on the cached kernels), to 1e-7 for "rattle"
+    (its reported P, (M + L) / 2, an O(h^2) estimate, seeds the next call's look-ahead and
+    filter; measured 3e-8). A resumed run is still bit-identical: the runner cuts it into the
+    same calls and every process runs the same code (tests/test_checkpoint.py)."""
     st, c = _band_with_outband(kernel)
     st2 = dataclasses.replace(st, a=st.a.copy(), v=st.v.copy())
     R.BandStepper(st.grid, c, kernel).advance(st, 700)
@@ -156,8 +159,10 @@ def test_band_kernels_keep_band_target_and_resume_exactly(kernel):
     stp.advance(st2, 300)
     stp.advance(st2, 400)
     if kernel == "trig":
-        assert np.array_equal(st.a, st2.a) and np.array_equal(st.v, st2.v)
-        assert (st.P, st.Pbar) == (st2.P, st2.Pbar)
+        assert np.allclose(st.a, st2.a, rtol=0, atol=1e-13 * np.abs(st.a).max())
+        assert np.allclose(st.v, st2.v, rtol=0, atol=1e-12 * np.abs(st.v).max())
+        assert st2.P == pytest.approx(st.P, rel=1e-10)
+        assert st2.Pbar == pytest.approx(st.Pbar, rel=1e-13)
         assert st2.P_integral == pytest.approx(st.P_integral, rel=1e-14)  # a sum cut in two
     else:
         assert np.allclose(st.a, st2.a, rtol=0, atol=1e-7 * np.abs(st.a).max())

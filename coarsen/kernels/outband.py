@@ -36,7 +36,7 @@ import math
 import numba as nb
 import numpy as np
 
-from coarsen.kernels.rattle import CACHE_ENTRY, OK
+from coarsen.kernels.rattle import OK
 from coarsen.kernels.rattle import _multipliers  # the same closed-form multipliers
 from coarsen.kernels.rattle import _step_sums as _sums  # the same fused pass
 from coarsen.kernels.trig import _coefficients as _trig_coefficients
@@ -46,15 +46,9 @@ from coarsen.kernels.trig import _update as _trig_update
 
 N_OUT = 12
 
-CACHE = CACHE_ENTRY
-"""Not cached on disk (see ``rattle.CACHE_ENTRY``): loaded from numba's cache these kernels give
-results that differ (~1e-8 in P after a few remeshes) from the same kernels compiled in the
-process, which would break bit-for-bit resume of a run that compiled them itself. Compiling
-takes ~2 s."""
 
-
-@nb.njit(cache=CACHE)
-def share(smom, P):
+@nb.njit
+def _share(smom, P):
     """S(P) = sum_m s_m P^m and dS/dP (Horner)."""
     m = smom.size
     s = 0.0
@@ -65,9 +59,12 @@ def share(smom, P):
     return s, d
 
 
+share = _share.py_func
+"""``_share`` for callers in Python: the same float64 operations in the same order (the kernels
+use no fastmath here), so the same bits, without a compiled entry point to load."""
 
 
-@nb.njit(cache=CACHE)
+@nb.njit
 def _target(t, target, smom, Pbar, Pin):
     """C_band(t) = D + c0 (t^n - t_ref^n) - dS(Pbar) and its rate C'(t) - S'(Pbar) (Pin - Pbar) / tau.
 
@@ -86,7 +83,7 @@ def _target(t, target, smom, Pbar, Pin):
     else:
         C += c0 * (t ** n - target[3] ** n)
         Cp = n * c0 * t ** (n - 1.0)
-    S0, S1 = share(smom, Pbar / scale)
+    S0, S1 = _share(smom, Pbar / scale)
     C -= S0
     if tau > 0.0:
         Cp -= S1 / scale * (Pin - Pbar) / tau
@@ -97,7 +94,7 @@ TARGET_FIELDS = ("c0", "n", "deficit", "t_ref", "scale", "tau")
 """The layout of the band kernels' ``target`` array (see ``_target``)."""
 
 
-@nb.njit(cache=CACHE, inline="always")
+@nb.njit(inline="always")
 def _report(out, status, done, P, lam, work, Pbar, P_int, P_int2):
     """The band kernels' ``out`` (the layout in the module docstring; out[5], out[6] are
     written where a step fails)."""
@@ -111,7 +108,7 @@ def _report(out, status, done, P, lam, work, Pbar, P_int, P_int2):
     out[9] = P_int2
 
 
-@nb.njit(cache=CACHE)
+@nb.njit(cache=True)
 def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start, Cp_start,
                  Pbar_start, smom, out):
     """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
@@ -177,7 +174,7 @@ TRIG_ONE = np.array([1.0])
 """A single stage: the 2nd-order impulse-type trigonometric step itself."""
 
 
-@nb.njit(cache=CACHE)
+@nb.njit
 def _stage_sets(k3, k5, q5, h, gam):
     """Trigonometric coefficients (rows cs, sn, ws, c1, f1, kk, r5 of ``trig._coefficients``) of
     each distinct stage length gam_i h, and the set each stage uses."""
@@ -203,7 +200,7 @@ def _stage_sets(k3, k5, q5, h, gam):
     return cset, which
 
 
-@nb.njit(cache=CACHE)
+@nb.njit(cache=True)
 def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start,
                       Cp_start, Pbar_start, smom, gam, out):
     """``nsteps`` steps of the band, each a symmetric composition (stage fractions ``gam``) of

@@ -39,34 +39,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-DEFAULT_H_OMEGA = 0.35
-"""Default h * omega_max: phase error of the stiffest mode ~ 0.5% per period, stable (< 2);
-measured to give k*(10) to ~1e-4 on the paper set-up (analysis/work_precision.py)."""
-
-MAX_H_OMEGA = 2.0
-"""Linear stability limit of Stoermer-Verlet for the stiffest mode. The constrained system is
-less forgiving: the measured largest stable h omega_max is 1.55-1.74 for 1e3-1e4 modes and
-0.5-1.1 for 10-100 modes (analysis/stability_map.py); beyond it a step fails with no real
-multiplier, or (n = 3/2) gives wrong results that the runner's energy-balance check stops."""
+from coarsen.kernels.steps import DEFAULT_H_OMEGA, MAX_H_OMEGA  # noqa: F401  (re-exported)
 
 OK, NO_REAL_ROOT, NOT_FINITE = 0, 1, 2
 N_OUT = 8  # out = [status, steps_done, P, L, work, discriminant, t_fail, int P dt]
 
 _FM = {"reassoc", "contract", "nsz"}  # vectorise the sums; keep NaN/Inf semantics for checks
 
-CACHE_ENTRY = False
-"""Whether kernels called from Python (``advance``, the band kernels) are cached on disk by
-numba. They are not: with ``reassoc`` the compiler may vectorise the sums of a kernel's inlined
-callees differently in the machine code it runs and in the object code it caches, so a process
-that compiled ``advance`` itself and one that loaded it from numba's cache differ in the last bits
-of P after a few steps (measured: fresh vs cached ``advance``, 1e-9 in P by t = 10 on the
-n = 3/2 set-up). That breaks bit-for-bit resume of a run killed before the cache existed.
-Compiled in every process, the code is the same in every process. Callees (the fused pass, the
-multipliers) stay cached: only the entry point's own compile decides the code it runs.
-Compiling the entry points costs ~0.5-1 s per process."""
-
-
-@nb.njit(fastmath=_FM, cache=True, inline="always")
+@nb.njit(fastmath=_FM, inline="always")
 def _targets(t, c0, n):
     if n == 0.0:
         return c0, 0.0
@@ -96,7 +76,7 @@ def store(acc, sums):
         sums[i] = acc[i]
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
     """One pass: optionally finish the pending step, then the nine sums of the next one."""
     g = 0.5 * h * h
@@ -123,7 +103,7 @@ def _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, pending, sums):
     store(acc, sums)
 
 
-@nb.njit(cache=True)
+@nb.njit
 def _multipliers(sums, h, C, Cp, out):
     """Closed-form L (quadratic, bounded root) and M (linear) from the nine sums."""
     A = sums[0]
@@ -145,7 +125,7 @@ def _multipliers(sums, h, C, Cp, out):
     return OK, lam, mu
 
 
-@nb.njit(cache=CACHE_ENTRY)
+@nb.njit(cache=True)
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Take ``nsteps`` RATTLE steps of size h from t_start, in place (fused single-pass form).
 
@@ -195,7 +175,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     out[7] = P_int
 
 
-@nb.njit(fastmath=_FM, cache=CACHE_ENTRY)
+@nb.njit(fastmath=_FM, cache=True)
 def advance_plain(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Same contract as ``advance``; three passes per step, as one would first write it.
     (Reference only: on a non-finite velocity multiplier the arrays are left mid-step.)"""

@@ -50,7 +50,7 @@ import numba as nb
 import numpy as np
 
 from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT  # noqa: F401
-from coarsen.kernels.rattle import CACHE_ENTRY, ZERO_SUMS, accumulate, store
+from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
 
 _FM = {"reassoc", "contract", "nsz"}
 
@@ -60,14 +60,14 @@ REFRESH = 64
 PSI_NONE, PSI_SINC2 = 0, 1
 
 
-@nb.njit(fastmath=_FM, cache=True, inline="always")
+@nb.njit(fastmath=_FM, inline="always")
 def _targets(t, c0, n):
     if n == 0.0:
         return c0, 0.0
     return c0 * t ** n, n * c0 * t ** (n - 1.0)
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _coefficients(k3, k5, q5, h, p_ref, filt, cs, sn, ws, c1, f1, kk, r5):
     """Per-mode coefficients of one step: the exact flow of a'' = -(k^5 + p_ref k^3) a over h,
     the kick directions and the weights of the velocity equation."""
@@ -105,7 +105,7 @@ def _coefficients(k3, k5, q5, h, p_ref, filt, cs, sn, ws, c1, f1, kk, r5):
         r5[j] = q5[j] * psi
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _update(a, v, cs, sn, ws, c1, f1, kk, lam, mu):
     for j in range(a.size):
         aj = a[j]
@@ -115,7 +115,7 @@ def _update(a, v, cs, sn, ws, c1, f1, kk, lam, mu):
         v[j] = cs[j] * vj - ws[j] * aj - lam * f1[j] * aj - mu * kk[j] * an
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _step_sums(a, v, cs, sn, ws, c1, f1, kk, q2, r5, lam, mu, pending, sums):
     """One pass: finish the pending step (multipliers lam, mu) and take the nine sums."""
     acc = ZERO_SUMS
@@ -136,7 +136,7 @@ def _step_sums(a, v, cs, sn, ws, c1, f1, kk, q2, r5, lam, mu, pending, sums):
     store(acc, sums)
 
 
-@nb.njit(cache=True)
+@nb.njit
 def _multipliers(sums, h, C, Cp, out):
     """Bounded root L of the quadratic and M of the linear equation (as in ``rattle``); here
     they are the kick strengths relative to P_ref."""
@@ -160,7 +160,7 @@ def _multipliers(sums, h, C, Cp, out):
     return OK, lam, mu
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
     """P = (sum q2 v^2 - sum w k^7 a^2 - C''/2) / sum w k^5 a^2 (diagnostics.multiplier_index_reduced)."""
     s_vv = 0.0
@@ -177,7 +177,7 @@ def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
     return (s_vv - s_7 - 0.5 * cpp) / s_5
 
 
-@nb.njit(cache=True)
+@nb.njit
 def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, refresh):
     N = a.size
     cs = np.empty(N)
@@ -232,13 +232,13 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
     out[4] = work
 
 
-@nb.njit(cache=CACHE_ENTRY)
+@nb.njit(cache=True)
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Impulse-type trigonometric RATTLE (P_ref = 0, no filter); contract of ``rattle.advance``."""
     _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, 0)
 
 
-@nb.njit(fastmath=_FM, cache=True)
+@nb.njit(fastmath=_FM)
 def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
     """As ``_step_sums`` with the pending substep's coefficients ``cp`` and the next one's ``cn``
     (rows cs, sn, ws, c1, f1, kk, r5)."""
@@ -260,7 +260,7 @@ def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
     store(acc, sums)
 
 
-@nb.njit(cache=True)
+@nb.njit
 def _coef_set(k3, k5, q5, h):
     N = k3.size
     cset = np.empty((7, N))
@@ -269,7 +269,7 @@ def _coef_set(k3, k5, q5, h):
     return cset
 
 
-@nb.njit(cache=CACHE_ENTRY)
+@nb.njit(cache=True)
 def advance_composed(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Suzuki's 5-stage 4th-order composition of the impulse-type step (``advance``): g = (p, p,
     1 - 4p, p, p), p = 1 / (4 - 4^(1/3)); contract of ``rattle.advance``. The free oscillators

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from coarsen.errors import NumericalFailure
+from coarsen.kernels import compiled
 from coarsen.kernels import outband as ob
 from coarsen.kernels import rattle
 from coarsen.modes.constraint import Constraint
@@ -61,6 +62,8 @@ class BandStepper:
 
     def __init__(self, grid: ModeGrid, constraint: Constraint, kernel: str = "rattle"):
         self.stages = band_stages(kernel)
+        self._kernel = ob.advance_band if self.stages is None else ob.advance_band_trig
+        compiled.ready(self._kernel)
         self.grid = grid
         self.constraint = base_constraint(constraint)
         self.coef = ModeArrays.of(grid)
@@ -101,9 +104,9 @@ class BandStepper:
         args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
                 tg, state.P, state.M_last, state.Cp_last, state.Pbar, state.smom)
         if self.stages is None:
-            ob.advance_band(*args, out)
+            self._kernel(*args, out)
         else:
-            ob.advance_band_trig(*args, self.stages, out)
+            self._kernel(*args, self.stages, out)
         done = int(out[1])
         state.step += done
         state.mode_steps += float(done) * self.grid.size

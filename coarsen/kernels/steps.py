@@ -1,0 +1,17 @@
+"""The step-size bounds of the kernels, importable without numba (the config schema needs them
+before any kernel is loaded).
+
+The free modes are oscillators of frequency omega_k, the stiffest omega_max ~ k_max^(5/2), and
+a config gives the step as h omega_max. Stoermer-Verlet (RATTLE's unconstrained core) is
+linearly stable for h omega < 2 with a phase error of about (h omega)^2 / 24 per period.
+"""
+
+DEFAULT_H_OMEGA = 0.35
+"""Default h * omega_max: a phase error of the stiffest mode of about 0.5% per period, well
+inside the stability limit (its accuracy on the study's set-ups: analysis/work_precision.py)."""
+
+MAX_H_OMEGA = 2.0
+"""Linear stability limit of Stoermer-Verlet for the stiffest mode. The constrained system is
+less forgiving (analysis/stability_map.py maps where it fails): beyond its own limit a step
+fails with no real multiplier, or (n = 3/2) gives wrong results that the runner's
+energy-balance check stops."""
