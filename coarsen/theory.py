@@ -41,13 +41,47 @@ AIRY = 0.4 * AIRY_ZERO * 0.8 ** (-1.0 / 3.0)
 """Turning-point shift: ln(kappa_pk / sqrt p) = AIRY p^(-5/6) (= 0.43898...)."""
 
 C2 = 0.625
-"""Coefficient of ln p in Gamma(p): 5/8 (fitted to ``growth`` on p = 20 ... 500 with the two
-terms below: 0.62510; tests/test_theory.py)."""
+"""Coefficient of ln p in Gamma(p): 5/8, from the Bessel -> WKB -> Airy matching (the Bessel
+prefactor gives p^(5/12), the Airy scale of the turning point p^(5/24))."""
 
-C3, C4, C5 = 1.06879, 0.21988, 0.0832
-"""Gamma(p) = C1 p^(5/4) + C2 ln p + C3 + C4 p^(-5/6) + C5 p^(-5/3) + ...: C3..C5 fitted with
-C2 = 5/8 to ``growth`` on p = 20 ... 500 (largest residual 2.6e-5; with C2 free the fit gives
-C2 = 0.62510)."""
+AIRY_MAX = float(special.airy(-AIRY_ZERO)[0])
+"""Ai(a'_1): the largest value of Ai, reached at its first stationary point."""
+
+C3 = math.log(float(special.gamma(1.0 / 6.0)) * (5.0 / 6.0) ** (1.0 / 3.0)
+              * 1.25 ** (1.0 / 6.0) * AIRY_MAX)
+"""Constant of Gamma(p), in closed form: ln[Gamma(1/6) (5/6)^(1/3) (5/4)^(1/6) Ai(a'_1)]. The
+regular Bessel solution's growth e^x / sqrt(2 pi x) (times Gamma(1/6) (x/2)^(5/6)), matched to
+the WKB solution and on to Ai at the turning point, whose maximum is Ai(a'_1)."""
+
+C4 = 0.18 * 1.25 ** (1.0 / 3.0) * AIRY_ZERO
+"""Coefficient of p^(-5/6) (the Airy scale squared): (9/50) (5/4)^(1/3) |a'_1|, from the
+Langer form (Z/f)^(1/4) Ai(lambda^(2/3) Z) at its maximum: d ln (Z/f)^(1/4) / dZ at the turning
+point times a'_1 (f = u^(-4/5) - 1, lambda = p^(5/4), u = t / p^(5/4) at k = 1)."""
+
+C45 = 1.25 * (0.18 * float(special.beta(-0.75, -0.5)) - 0.1 * float(special.beta(-0.75, -1.5)))
+"""Coefficient of p^(-5/4) = 1/lambda: the second-order WKB term, the finite part of
+int_0^1 [f''/(8 f^(3/2)) - 5 f'^2/(32 f^(5/2))] du = (5/4) [(9/50) B(-3/4, -1/2) - (1/10) B(-3/4, -3/2)]
+(the Betas analytically continued; their endpoint singularities are what the Bessel zone's 1/x
+and the Airy function's 1/zeta corrections match)."""
+
+_B1 = 1.25 ** (1.0 / 3.0)
+_B2 = -0.045 * 10.0 ** (2.0 / 3.0)
+_G1 = -0.18 * _B1
+_G2 = -0.18 * _B2 - 1611.0 / 17500.0 * _B1 ** 2
+BESSEL_ZONE = -0.178677
+"""The Bessel zone's share of the p^(-5/3) = lambda^(-4/3) term: in the inner variable
+xi = u lambda^(5/3) the mode obeys a'' = (xi^(-4/5) - lambda^(-4/3)) a; the first correction
+a1 / a0 = r(xi) = -int_0^xi a0^(-2) int_0^xi' a0^2 (a0 the regular solution, a0(0) = 1) grows like
+-(5/14) xi^(7/5) + (1/4) xi^(4/5) + (1/10) xi^(1/5) (what the outer WKB terms already hold) plus a
+constant, this one. Computed by integrating r; ``bessel_zone_constant`` recomputes it."""
+
+C5 = _G2 * AIRY_ZERO ** 2 + _G1 ** 2 / (2.0 * AIRY_ZERO) + BESSEL_ZONE
+"""Coefficient of p^(-5/3): the Langer maximum at second order in the Airy scale,
+G2 a'_1^2 - G1^2 / (2 a'_1) (ln (Z/f)^(1/4) = const + G1 Z + G2 Z^2), plus ``BESSEL_ZONE``."""
+
+MU2 = -8.0 / (125.0 * math.pi)
+"""mu(p) = 2/5 + MU2 p^(-5/2) + O(p^(-5)): the root of the finite-part condition (see
+``mu_asymptotic``)."""
 
 
 def _rhs_riccati(p):
@@ -57,29 +91,85 @@ def _rhs_riccati(p):
     return f
 
 
-def growth(p: float, kappa0: float = 1e-3) -> tuple[float, float]:
-    """(Gamma, kappa_pk): ln max |y| of the mode started at rest (y -> 1 as kappa -> 0) under
-    P = -p t^(-4/5), and the kappa where it is reached (the first maximum, past the turning
-    point kappa^2 = p). Integrated as the Riccati equation u = y'/y (no overflow at large p)
-    from the frozen series y = 1 + (25/6) p kappa^3 at kappa0, to the first zero of u."""
+def _regular_series(lam: float, u: float, terms: int = 40) -> tuple[float, float]:
+    """(a, u da/du) of the solution of a_uu = lam^2 (u^(-4/5) - 1) a with a(0) = 1, a'(0) = 0,
+    as its double power series sum c_mn u^(6m/5 + 2n) (converges for every u; used at
+    lam^2 u^(6/5) = 1, where it is exact to rounding with 40 orders)."""
+    c = {(0, 0): 1.0}
+    a, d = 1.0, 0.0
+    for tot in range(1, terms):
+        for m in range(tot + 1):
+            n = tot - m
+            b = 1.2 * m + 2 * n
+            v = (c.get((m - 1, n), 0.0) - c.get((m, n - 1), 0.0)) * lam * lam / (b * (b - 1.0))
+            c[(m, n)] = v
+            a += v * u ** b
+            d += b * v * u ** b
+    return a, d
+
+
+def growth(p: float) -> tuple[float, float]:
+    """(Gamma, kappa_pk): ln max_t |a_k(t) / a_k(0)| of the mode started at rest under
+    P = -p t^(-4/5), and the kappa = k t^(2/5) where it is reached (the first maximum, past the
+    turning point kappa^2 = p). The selected solution is the regular one, a'(0) = 0 (in s = ln t:
+    y_s = o(e^s); the other solution grows like t). With u = t / t0, t0 = p^(5/4) (k = 1), the
+    mode is a_uu = lambda^2 (u^(-4/5) - 1) a, lambda = p^(5/4); it starts from its exact power
+    series, and the Riccati equation for sigma = ln u is integrated (LSODA, rtol 1e-13) for
+    d ln a / d sigma minus its WKB value lambda sqrt(u^(6/5) - u^2) up to u = 0.8, then for
+    d ln a / d sigma itself; ln a is carried as ln a - lambda int sqrt(f_+) du, so that the large
+    part C1 p^(5/4) is added exactly. Accurate to a few 1e-10 absolute for p <= 3000."""
     if not p > 0:
         raise ValueError(f"p = {p!r} must be > 0")
-    s0 = 2.5 * math.log(kappa0 / math.sqrt(p))
-    k0 = math.exp(0.4 * s0)
-    y0 = 1.0 + 25.0 / 6.0 * p * k0 ** 3
-    u0 = 5.0 * p * k0 ** 3 / y0
-    s_turn = 2.5 * math.log(math.sqrt(p))
+    lam = p ** 1.25
+    u0 = lam ** (-5.0 / 3.0)
+    a0, d0 = _regular_series(lam, u0)
 
-    def past_peak(s, u):
-        return u[0] if s > s_turn else 1.0
+    def g(u):
+        return math.sqrt(u ** 1.2 - u * u)
+
+    def rhs1(s, w):
+        u = math.exp(s)
+        G = lam * g(u)
+        return [w[0] + G - 2.0 * G * w[0] - w[0] * w[0] - lam * (1.2 * u ** 1.2 - 2.0 * u * u) / (2.0 * g(u)),
+                w[0]]
+
+    u1 = 0.8
+    sol = integrate.solve_ivp(rhs1, (math.log(u0), math.log(u1)),
+                              [d0 / a0 - lam * g(u0), math.log(a0) - lam * C1 * float(special.betainc(0.75, 1.5, u0 ** 0.8))],
+                              method="LSODA", rtol=1e-13, atol=1e-14)
+    psi1, I1 = sol.y[:, -1]
+
+    def rhs2(s, w):
+        u = math.exp(s)
+        f = u ** 1.2 - u * u
+        return [w[0] + lam * lam * f - w[0] * w[0], w[0] - (lam * math.sqrt(f) if f > 0 else 0.0)]
+
+    def past_peak(s, w):
+        return w[0] if s > 0.0 else 1.0
     past_peak.terminal = True
     past_peak.direction = -1
-    sol = integrate.solve_ivp(_rhs_riccati(p), (s0, s_turn + 5.0), [u0, math.log(y0)],
-                              method="DOP853", rtol=1e-11, atol=1e-12, events=past_peak)
+    sol = integrate.solve_ivp(rhs2, (math.log(u1), 3.0), [psi1 + lam * g(u1), I1], method="LSODA",
+                              rtol=1e-13, atol=1e-14, events=past_peak)
     if not sol.t_events[0].size:
         raise RuntimeError(f"no amplitude maximum found for p = {p}")
-    s_pk = float(sol.t_events[0][0])
-    return float(sol.y_events[0][0][1]), math.exp(0.4 * s_pk)
+    return C1 * lam + float(sol.y_events[0][0][1]), math.sqrt(p) * math.exp(0.4 * float(sol.t_events[0][0]))
+
+
+def bessel_zone_constant(xi_max: float = 1e5) -> float:
+    """``BESSEL_ZONE`` recomputed: r(xi) + (5/14) xi^(7/5) - (1/4) xi^(4/5) - (1/10) xi^(1/5) on
+    xi = 1e2 ... xi_max, extrapolated with its next terms xi^(-2/5), xi^(-1) (least squares)."""
+    def rhs(s, w):
+        xi = math.exp(s)
+        chi, R, _ = w
+        return [chi + xi ** 1.2 - chi * chi, R - xi * xi - 2.0 * chi * R, R]
+    x0 = 1e-5
+    e = 25.0 / 6.0 * x0 ** 1.2
+    sol = integrate.solve_ivp(rhs, (math.log(x0), math.log(xi_max)), [1.2 * e / (1.0 + e), -x0 * x0, -0.5 * x0 * x0],
+                              method="LSODA", rtol=1e-13, atol=1e-16, dense_output=True)
+    xs = np.geomspace(1e2, xi_max, 16)
+    v = np.array([sol.sol(math.log(x))[2] for x in xs]) + 5.0 / 14.0 * xs ** 1.4 - 0.25 * xs ** 0.8 - 0.1 * xs ** 0.2
+    M = np.vstack([np.ones_like(xs), xs ** -0.4, xs ** -1.0]).T
+    return float(np.linalg.lstsq(M, v, rcond=None)[0][0])
 
 
 def log_amplitude(kappa: float, p: float, eps: float = 0.0, kappa0: float = 1e-3) -> float:
@@ -139,9 +229,13 @@ def history(p: float, d: float = 0.01) -> tuple[float, float, float, float]:
 
 
 def growth_wkb(p):
-    """Gamma(p) from its large-p expansion C1 p^(5/4) + C2 ln p + C3 + C4 p^(-5/6) + C5 p^(-5/3)."""
+    """Gamma(p) from its large-p expansion, every coefficient derived (docs/drift_theory.md):
+    C1 p^(5/4) + (5/8) ln p + C3 + C4 p^(-5/6) + C45 p^(-5/4) + C5 p^(-5/3), error O(p^(-25/12))
+    (the next terms are the Airy scale times 1/lambda, p^(-25/12), and p^(-5/2)). lambda = p^(5/4)
+    is the WKB parameter, p^(-5/6) = lambda^(-2/3) the Airy scale."""
     p = np.asarray(p, float)
-    return C1 * p ** 1.25 + C2 * np.log(p) + C3 + C4 * p ** (-5.0 / 6.0) + C5 * p ** (-5.0 / 3.0)
+    return (C1 * p ** 1.25 + C2 * np.log(p) + C3 + C4 * p ** (-5.0 / 6.0) + C45 * p ** -1.25
+            + C5 * p ** (-5.0 / 3.0))
 
 
 def peak_kappa(p):
@@ -188,12 +282,39 @@ def finite_part(mu, kap, y, A2, p):
     return float(np.mean((I - tail)[m]))
 
 
-def finite_part_mu(p: float, kappa_factor: float = 12.0, n: int = 400_001) -> float:
+def finite_part_mu(p: float, kappa_factor: float = 12.0, n: int = 200_001) -> float:
     """The exponent mu of a_k = t^mu F(kappa) for which the constraint's finite part vanishes
-    (the similarity solution of the second kind at this p; see the module docstring)."""
-    kap, y, dy = mode_profile(p, kappa_factor * math.sqrt(p), n)
-    A2 = bath_amplitude2(kap, y, dy, p)
-    return float(optimize.brentq(lambda m: finite_part(m, kap, y, A2, p), 0.3, 0.55, xtol=1e-8))
+    (the similarity solution of the second kind at this p; see the module docstring), on the
+    window 1/5 < mu < 3/5 where the root is unique. The finite part is read off the running
+    integral I(kappa) = int_0^kappa kappa'^(2 - 5 mu) Phi^2 on the outer half of
+    (0, kappa_factor sqrt p] as the constant of the least-squares fit I = FP + (A^2/2) T(kappa),
+    T the antiderivative of the bath's mean tail kappa^(2 - 5 mu) (1 - p / kappa^2)^(-1/2) to
+    three terms (A^2 fitted with it; the oscillating remainder averages out)."""
+    kap, y, _ = mode_profile(p, kappa_factor * math.sqrt(p), n)
+    m = kap > 0.5 * kap[-1]
+
+    def fp(mu):
+        g = kap ** (2.0 - 5.0 * mu) * y * y
+        I = np.concatenate(([0.0], np.cumsum(0.5 * (g[1:] + g[:-1]) * np.diff(kap))))
+        T = (kap ** (3 - 5 * mu) / (3 - 5 * mu) + 0.5 * p * kap ** (1 - 5 * mu) / (1 - 5 * mu)
+             - 0.375 * p * p * kap ** (-1 - 5 * mu) / (1 + 5 * mu))
+        M = np.vstack([np.ones(int(m.sum())), T[m]]).T
+        return float(np.linalg.lstsq(M, I[m], rcond=None)[0][0])
+    return float(optimize.brentq(fp, 0.3, 0.55, xtol=1e-10))
+
+
+def mu_asymptotic(p):
+    """The root of the finite-part condition for large p: 2/5 + MU2 p^(-5/2), MU2 = -8/(125 pi).
+    In the Langer (uniform Airy) form the mode's square, integrated against any smooth weight,
+    has the finite part of its adiabatic mean (the Airy moments FP int w^n Ai(w)^2 dw vanish), so
+    the turning point adds nothing; the mean is (A^2/2) g^(-1/2) (1 - lambda^(-2) g^(-3/4)
+    (g^(-1/4))'' / 2 + O(lambda^(-4))) (Milne's amplitude at second order, g = 1 - u^(-4/5),
+    '' = d^2/du^2, lambda = p^(5/4)); the leading term's finite part is
+    (A^2/4) p^((3 - 5 mu)/2) B((5 mu - 3)/2, 1/2) ~ -(5 pi / 4) A^2 sqrt(p) (mu - 2/5), the
+    correction's is (A^2/2) sqrt(p) lambda^(-2) (1/100) [4 B(4, -5/2) - 9 B(3, -5/2)] =
+    -(A^2/2) sqrt(p) lambda^(-2) (4/25)."""
+    p = np.asarray(p, float)
+    return 0.4 + MU2 * p ** -2.5
 
 
 def tabulate(ps) -> list[tuple[float, float, float, float, float]]:
