@@ -6,14 +6,17 @@ What. The universal functions of one mode under a self-similar multiplier P = -p
 * ``growth(p)``: the largest amplification ln max |a_k / a_k(0)| of a mode started at rest, and
   where (kappa = k t^(2/5)) it is reached. In the similarity variables s = ln t, kappa the mode
   equation is k-free, y'' - y' = (p kappa^3 - kappa^5) y, so both are functions of p alone.
-  WKB: Gamma(p) = C1 p^(5/4) + C2 ln p + C3 + o(1), with C1 = (5/4) B(3/4, 3/2) exact, C2 = 5/8.
+  Bessel -> WKB -> Airy matching: Gamma(p) = C1 p^(5/4) + C2 ln p + C3 + C4 p^(-5/6) +
+  C45 p^(-5/4) + C5 p^(-5/3) + O(p^(-25/12)), every coefficient derived (``growth_wkb``):
+  C1 = (5/4) B(3/4, 3/2), C2 = 5/8, C3 = ln[Gamma(1/6) (5/6)^(1/3) (5/4)^(1/6) Ai(a'_1)].
 * ``peak_kappa(p)``: the Airy (turning-point) estimate of where the amplification peaks,
   kappa_pk = sqrt(p) exp(AIRY p^(-5/6)), AIRY = (2/5) |a'_1| (4/5)^(-1/3): k* is the mode that
   has just passed k^2 = -P, a little beyond it.
 * ``finite_part_mu(p)``: the amplitude exponent mu of the similarity solution of the second
   kind, a_k = t^mu F(kappa): the constraint's divergent part is the inert bath of modes that have
   grown and been left behind; what must vanish is the finite part of int kappa^(2 - 5 mu)
-  Phi_p^2 d kappa. Its root tends to 2/5 (not the naive 3/5): the dominant amplitude grows like
+  Phi_p^2 d kappa. Its root is unique on 1/5 < mu < 3/5 and tends to 2/5 (not the naive 3/5)
+  like 2/5 - (8 / (125 pi)) p^(-5/2) (``mu_asymptotic``): the dominant amplitude grows like
   t^(2/5) and the share of (A2) held near k* falls like t^(-2/5).
 * ``law_p(t, c)``, ``law_kappa(t, c)``: the late-time law for a flat (frozen) initial spectrum:
   the dominant mode must be amplified from its frozen level a0 by Gamma(p) = (2/5) ln t + const,
