@@ -74,6 +74,66 @@ def dominant_wavenumber(k: np.ndarray, a: np.ndarray) -> float:
     return float(min(max(xv, x0), x2))
 
 
+def _not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The node slopes of the not-a-knot cubic spline through (x, y), len(x) >= 4 (the spline
+    ``scipy.interpolate.CubicSpline`` makes by default, from the same equations: C2 at the
+    interior nodes, a continuous third derivative at the second and the last but one)."""
+    n = x.size
+    dx = np.diff(x)
+    m = np.diff(y) / dx
+    A = np.zeros((n, n))
+    b = np.empty(n)
+    for i in range(1, n - 1):
+        A[i, i - 1] = dx[i]
+        A[i, i] = 2.0 * (dx[i - 1] + dx[i])
+        A[i, i + 1] = dx[i - 1]
+        b[i] = 3.0 * (dx[i] * m[i - 1] + dx[i - 1] * m[i])
+    d = x[2] - x[0]
+    A[0, 0], A[0, 1] = dx[1], d
+    b[0] = ((dx[0] + 2.0 * d) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d
+    d = x[-1] - x[-3]
+    A[-1, -1], A[-1, -2] = dx[-2], d
+    b[-1] = (dx[-1] ** 2 * m[-2] + (2.0 * d + dx[-1]) * dx[-2] * m[-1]) / d
+    return np.linalg.solve(A, b)
+
+
+def spline_peak(k: np.ndarray, amp: np.ndarray, i: int, half: int = 4):
+    """(position, height) of the highest maximum, within [k[i-1], k[i+1]], of the not-a-knot
+    cubic spline through the 2 half + 1 nodes around node i; None when that spline has no
+    maximum there or there are fewer than 4 nodes. The spline is 4th-order accurate, so on
+    non-uniform nodes it refines a peak where the three-point parabola of
+    ``dominant_wavenumber`` is off by ~(dk/k*)^2. A few small dense operations: it is called
+    at every output of a run."""
+    lo, hi = max(0, i - half), min(k.size, i + half + 1)
+    if hi - lo < 4:
+        return None
+    x = np.asarray(k[lo:hi], float)
+    y = np.asarray(amp[lo:hi], float)
+    s = _not_a_knot_slopes(x, y)
+    best = None
+    for j in range(max(i - 1, lo), min(i + 1, hi - 1)):  # the intervals either side of node i
+        h = x[j + 1 - lo] - x[j - lo]
+        y0, y1, s0, s1 = y[j - lo], y[j + 1 - lo], s[j - lo] * h, s[j + 1 - lo] * h
+        c2, c3 = 3.0 * (y1 - y0) - 2.0 * s0 - s1, s0 + s1 - 2.0 * (y1 - y0)
+        # p(u) = y0 + s0 u + c2 u^2 + c3 u^3 on u in [0, 1]; p'(u) = s0 + 2 c2 u + 3 c3 u^2
+        qa, qb, qc = 3.0 * c3, 2.0 * c2, s0
+        if qa == 0.0:
+            roots = [-qc / qb] if qb != 0.0 else []
+        else:
+            disc = qb * qb - 4.0 * qa * qc
+            if disc < 0.0:
+                roots = []
+            else:
+                r = -0.5 * (qb + np.copysign(np.sqrt(disc), qb))
+                roots = [r / qa] + ([qc / r] if r != 0.0 else [])
+        for u in roots:
+            if 0.0 <= u <= 1.0 and 2.0 * c2 + 6.0 * c3 * u <= 0.0:  # a maximum
+                val = y0 + u * (s0 + u * (c2 + u * c3))
+                if best is None or val > best[1]:
+                    best = (float(x[j - lo] + u * h), float(val))
+    return best
+
+
 EDGE_NODES = 3
 """k* within this many nodes of either end of the grid stops the run (``peak_inside``)."""
 

@@ -42,7 +42,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+
+from coarsen import diagnostics
 
 BLEND = 0.25
 """Lobes within this fraction of the tallest lobe's height share the weight (S(0) at 0.75 h_max
@@ -83,16 +84,10 @@ def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
 
 def _refine(k: np.ndarray, amp: np.ndarray, i: int, half: int) -> tuple[float, float]:
     """(position, height) of the maximum of the cubic spline through the nodes around node i."""
-    lo, hi = max(0, i - half), min(k.size, i + half + 1)
-    if hi - lo < 4:
+    peak = diagnostics.spline_peak(k, amp, i, half)
+    if peak is None:
         return float(k[i]), float(amp[i])
-    cs = CubicSpline(k[lo:hi], amp[lo:hi])
-    left, right = k[max(i - 1, 0)], k[min(i + 1, k.size - 1)]
-    roots = [r for r in cs.derivative().roots(extrapolate=False) if left <= r <= right]
-    if not roots:
-        return float(k[i]), float(amp[i])
-    best = max(roots, key=lambda r: float(cs(r)))
-    return float(best), max(float(cs(best)), float(amp[i]))
+    return peak[0], max(peak[1], float(amp[i]))
 
 
 def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):

@@ -29,7 +29,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from coarsen import diagnostics
 from coarsen.kernels import outband as ob
@@ -136,15 +135,10 @@ def kstar_refined(k: np.ndarray, a: np.ndarray, half: int = 4) -> float:
     ``diagnostics.dominant_wavenumber`` is off by ~(dk/k*)^2)."""
     amp = np.abs(a)
     i = int(np.argmax(amp))
-    lo, hi = max(0, i - half), min(k.size, i + half + 1)
-    if hi - lo < 4:
+    if min(k.size, i + half + 1) - max(0, i - half) < 4:
         return diagnostics.dominant_wavenumber(k, a)
-    cs = CubicSpline(k[lo:hi], amp[lo:hi])
-    d = cs.derivative()
-    roots = [r for r in d.roots(extrapolate=False) if k[max(i - 1, 0)] <= r <= k[min(i + 1, k.size - 1)]]
-    if not roots:
-        return float(k[i])
-    return float(max(roots, key=lambda r: cs(r)))
+    peak = diagnostics.spline_peak(k, amp, i, half)
+    return float(k[i]) if peak is None else peak[0]
 
 
 # ------------------------------------------------------------------------------------------
