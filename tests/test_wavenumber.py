@@ -2,6 +2,7 @@
 one lobe dominates, continuous where two lobes trade places, convergent under refinement."""
 
 import numpy as np
+import pytest
 
 from coarsen import problem, runner
 from coarsen.config import parse_config
@@ -91,3 +92,36 @@ def test_converges_under_refinement():
     assert rows[-1]["kstar_robust"] > 1.1 * rows[-1]["kstar"]
     d = np.abs(np.diff(vals))
     assert d[1] < d[0] / 2 and d[2] < d[1] / 2
+
+
+def test_spline_peak_is_the_maximum_of_scipys_not_a_knot_spline():
+    """diagnostics.spline_peak against scipy.interpolate.CubicSpline (its default not-a-knot
+    spline, maximised by its derivative's roots) on random non-uniform peaks: the same maximum
+    to rounding, and None only where that spline has no maximum next to the node."""
+    from scipy.interpolate import CubicSpline
+
+    from coarsen.diagnostics import spline_peak
+
+    rng = np.random.default_rng(7)
+    compared = 0
+    for _ in range(300):
+        n = int(rng.integers(4, 10))
+        x = np.cumsum(rng.uniform(0.2, 1.0, n))
+        y = rng.random(n)
+        i = int(np.argmax(y))
+        lo, hi = max(0, i - 4), min(n, i + 5)  # the 2 half + 1 nodes around i
+        if hi - lo < 4:
+            continue
+        cs = CubicSpline(x[lo:hi], y[lo:hi])
+        left, right = x[max(i - 1, 0)], x[min(i + 1, n - 1)]
+        roots = [r for r in cs.derivative().roots(extrapolate=False)
+                 if left <= r <= right and cs(r, 2) <= 0]
+        got = spline_peak(x, y, i, half=4)
+        if not roots:
+            assert got is None
+            continue
+        best = max(roots, key=lambda r: float(cs(r)))
+        assert got[0] == pytest.approx(best, rel=1e-12, abs=1e-12)
+        assert got[1] == pytest.approx(float(cs(best)), rel=1e-12)
+        compared += 1
+    assert compared > 150
