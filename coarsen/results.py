@@ -128,7 +128,7 @@ class Run:
 
     @property
     def outband_indicator(self) -> float:
-        """max |projection| over the remeshes (nan for a fixed grid): above
+        """The largest abs(projection) over the remeshes (nan for a fixed grid): above
         ``coarsen.remesh.OUTBAND_TOL`` (1e-3) the out-band was not exact for this start and
         k* may be off a brute-force run by about this much (``coarsen.remesh.check``)."""
         from coarsen.remesh.check import outband_indicator

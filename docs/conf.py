@@ -48,7 +48,7 @@ extensions = [
     "coarsen_sphinx",          # docs/_ext: generated references, offline MathJax
 ]
 
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "examples/README.rst",
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "examples/README.rst", "results/*",
                     "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip",
                     "auto_examples/*.codeobj.json", "sg_execution_times.rst"]
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

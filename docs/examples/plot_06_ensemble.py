@@ -30,7 +30,7 @@ config = (ROOT / "runs" / "random_phase.toml").read_text()
 config = config.replace("t_end = 1e10", "t_end = 1e4")
 (folder / "random_phase_1e4.toml").write_text(config)
 done = subprocess.run([sys.executable, "-m", "coarsen", "ensemble",
-                       str(folder / "random_phase_1e4.toml"), "--seeds", "1:8", "--workers", "2",
+                       str(folder / "random_phase_1e4.toml"), "--seeds", "1:8", "--workers", "1",
                        "--out-dir", str(folder)], capture_output=True, text=True, check=True)
 print(done.stdout.strip().splitlines()[-1])
 
