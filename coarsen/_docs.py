@@ -197,9 +197,9 @@ def config_reference(root: type[BaseModel] | None = None) -> str:
         lines += [f".. _config-{table}:", "", title, "~" * len(title), ""]
         doc = _first_paragraph(model.__doc__)
         if doc and not doc.startswith(("Usage docs", "A base class")):
-            lines += [_rst_escape(doc), ""]
+            lines += [doc, ""]  # a docstring is reStructuredText already
         lines += ["This table is required." if required else "This table is optional.", ""]
-        lines += [".. list-table::", "   :header-rows: 1", "   :widths: 16 20 14 14 36",
+        lines += [".. list-table::", "   :header-rows: 1", "   :widths: 18 18 12 14 38",
                   f"   :class: config-table config-{table}", "",
                   "   * - key", "     - type", "     - default", "     - bounds",
                   "     - description"]

@@ -83,12 +83,12 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "abort_on_example_error": True,
     "matplotlib_animations": False,
-    "image_scrapers": ("matplotlib", FigureScraper()),
+    "image_scrapers": (FigureScraper(), "matplotlib"),  # ours first: see FigureScraper
     "min_reported_time": 1,
     "show_memory": False,
     "show_signature": False,
     "reset_modules": ("matplotlib",),
-    "capture_repr": ("_repr_html_", "__repr__"),
+    "capture_repr": (),  # the examples print what they mean to show
     "write_computation_times": False,
 }
 

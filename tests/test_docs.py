@@ -54,10 +54,14 @@ def test_config_page_defaults_and_bounds_are_the_models():
     field = RunConfig.model_fields["output"].annotation.model_fields["per_decade"]
     row = keys["output.per_decade"]
     assert row.default == repr(field.default)
-    bounds = {type(m).__name__: next(iter(vars(m).values())) for m in field.metadata}
-    for sym, name in ((">=", "Ge"), ("<=", "Le"), (">", "Gt"), ("<", "Lt")):
-        if name in bounds:
-            assert f"{sym} {bounds[name]}" in row.bounds
+    checked = 0
+    for meta in field.metadata:
+        for sym, attr in ((">=", "ge"), ("<=", "le"), (">", "gt"), ("<", "lt")):
+            value = getattr(meta, attr, None)
+            if value is not None:
+                assert f"{sym} {value}" in row.bounds.split(", ")
+                checked += 1
+    assert checked >= 1
 
 
 def test_config_page_has_a_section_per_table():

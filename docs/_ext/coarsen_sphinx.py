@@ -92,7 +92,8 @@ class FigureScraper:
     """sphinx-gallery scraper for figures made without pyplot (``coarsen.plots`` draws
     ``matplotlib.figure.Figure`` objects, so matplotlib's own scraper does not see them): after
     each code block, every such figure the example's globals hold (directly or in a dict, list
-    or tuple) that was not shown yet is saved and shown, once."""
+    or tuple) that was not shown yet is saved and shown, once. It must run before matplotlib's
+    scraper, while the block's pyplot figures are still open and can be told apart."""
 
     def __init__(self):
         self._shown: dict[str, list] = {}
@@ -108,8 +109,13 @@ class FigureScraper:
         found: list = []
 
         def visit(value):
-            if isinstance(value, Figure) and getattr(value.canvas, "manager", None) is None \
-                    and not any(value is f for f in shown + found):
+            if not isinstance(value, Figure) or any(value is f for f in shown + found):
+                return
+            if getattr(value.canvas, "manager", None) is not None:
+                # a pyplot figure, still open: matplotlib's scraper (after this one) shows and
+                # closes it; remember it, since a closed one looks like a bare Figure
+                shown.append(value)
+            else:
                 found.append(value)
 
         for name, value in list(block_vars["example_globals"].items()):

@@ -6,9 +6,10 @@ Why k* t^(2/5) drifts (:doc:`/drift_theory`): the dominant mode is the one that 
 k^2 = -P, amplified from its frozen start by parametric growth, and the constraint is held by
 the bath of modes left behind. That ties the two compensated series together with no free
 parameter: k* t^(2/5) = kappa(p), p = -P t^(4/5) (``coarsen.theory.kappa_of_p``); and it gives
-the late-time law p(t), k* t^(2/5)(t) up to one constant c, the memory of the start
-(``coarsen.theory.law_kappa``). Here both are held against the paper run to t = 1e10 (the first
-example's file); the study's run to 1e100 is ``runs/paper_late.toml`` (about 25 s).
+the late-time law p(t), k* t^(2/5)(t) up to one constant c, the memory of the start, and the
+exponent gamma of its next order (``coarsen.theory.law_kappa``). Here both are held against the
+paper run to t = 1e10 (the first example's file); the study's run to 1e100 is
+``runs/paper_late.toml``, and its comparison :doc:`/science/late_time`.
 """
 
 import os
@@ -47,24 +48,27 @@ print(f"kappa(p) against k* t^(2/5), t = 1e2 .. 1e10: largest |relative differen
       f"{np.nanmax(abs(rel)):.1e}")
 
 # %%
-# One constant: the law with c fitted
-# -----------------------------------
+# Two constants: the law with c and gamma fitted on 1e3 .. 1e10
+# -------------------------------------------------------------
+# gamma measures the slow departure of the dominant amplitude from t^(2/5) that the theory's
+# closure leaves open (a_k* ~ t^(2/5) p^(-gamma)); gamma = 0 is the law's leading form.
 
 fit_window = t >= 1e3
-c_fit = optimize.minimize_scalar(
-    lambda c: np.nansum((theory.law_kappa(t[fit_window], c) / kappa[fit_window] - 1) ** 2),
-    bounds=(0.0, 15.0), method="bounded").x
-law = theory.law_kappa(t, c_fit)
-print(f"fitted c = {c_fit:.3f}; largest |law / run - 1| on 1e3 .. 1e10: "
+fit = optimize.least_squares(
+    lambda x: theory.law_kappa(t[fit_window], x[0], x[1]) / kappa[fit_window] - 1,
+    [5.0, 0.2], bounds=([0.0, -1.0], [15.0, 2.0]))
+c_fit, gamma_fit = fit.x
+law = theory.law_kappa(t, c_fit, gamma_fit)
+print(f"fitted c = {c_fit:.3f}, gamma = {gamma_fit:.3f}; largest |law / run - 1| on 1e3 .. 1e10: "
       f"{np.nanmax(abs(law[fit_window] / kappa[fit_window] - 1)):.1e}")
 tt = np.geomspace(1e3, 1e100, 200)
-ahead = theory.law_kappa(tt, c_fit)
+ahead = theory.law_kappa(tt, c_fit, gamma_fit)
 
 lglg = np.log10(np.log10(t))
 fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9.5, 3.8), layout="constrained")
 ax1.plot(lglg, kappa, "k.", ms=3, label="run: k* t^(2/5)")
 ax1.plot(lglg, predicted, "C1-", label="theory from its P: kappa(p)")
-ax1.plot(np.log10(np.log10(tt)), ahead, "C0--", label=f"law, c = {c_fit:.2f}, to t = 1e100")
+ax1.plot(np.log10(np.log10(tt)), ahead, "C0--", label=f"law (c = {c_fit:.2f}, gamma = {gamma_fit:.2f}) to t = 1e100")
 ax1.set(xlabel="log10 log10 t", ylabel="k* t^(2/5)", title="the drift and its law")
 ax1.legend(fontsize=8)
 ax2.plot(lglg, rel, "C1-", label="kappa(p) / run - 1")
@@ -72,3 +76,4 @@ ax2.plot(lglg, law / kappa - 1, "C0--", label="law / run - 1")
 ax2.axhline(0, color="0.5", lw=0.5)
 ax2.set(xlabel="log10 log10 t", ylabel="relative difference", title="theory minus run")
 ax2.legend(fontsize=8)
+plt.show()
