@@ -133,4 +133,5 @@ class FigureScraper:
             fig.savefig(path, dpi=110)
             paths.append(path)
         shown.extend(found)
-        return figure_rst(paths, gallery_conf["src_dir"])
+        # one image per figure, each at full width (a list of several is drawn side by side)
+        return "".join(figure_rst([path], gallery_conf["src_dir"]) for path in paths)

@@ -1,13 +1,13 @@
-"""
+r"""
 The paper run and its compensated plot
 ======================================
 
 The source's coarsening set-up (``runs/paper_coarsening.toml``): n = 0 (the confinement held
 fixed), a flat spectrum on 0 < k <= 15 at rest, and the adaptive band of modes that follows the
-dominant wavenumber k* to t = 1e10. This is the README's first command, from Python.
+dominant wavenumber k* to :math:`t = 10^{10}`. This is the README's first command, from Python.
 
-The naive similarity scaling predicts k* ~ t^(-2/5) and P ~ t^(-4/5), so the compensated
-k* t^(2/5) and -P_mean t^(4/5) would be flat lines. They are not: both rise slowly, like a
+The naive similarity scaling predicts :math:`k_* \sim t^{-2/5}` and :math:`P \sim t^{-4/5}`, so the compensated
+:math:`k_* t^{2/5}` and :math:`-\bar P\, t^{4/5}` would be flat lines. They are not: both rise slowly, like a
 power of ln t. That drift is the study's subject (:doc:`/drift_theory`).
 """
 
@@ -47,7 +47,7 @@ print(run)
 # %%
 # The compensated series
 # ----------------------
-# ``Run.compensated()`` gives k* t^(2/5) and -P_mean t_mid^(4/5) along t (P_mean is the exact
+# ``Run.compensated()`` gives :math:`k_* t^{2/5}` and :math:`-\bar P\, t_{mid}^{4/5}` along t (P_mean is the exact
 # time average of P over each output interval, placed at the interval's midpoint).
 
 comp = run.compensated()

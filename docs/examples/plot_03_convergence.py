@@ -59,7 +59,7 @@ print(f"observed order in the step before it: {order:.2f} (RATTLE is second orde
 # What it shows. Early on, the step error falls by about four for each halving (the method's
 # second order) and the spacing barely matters. A uniform grid has a second clock: its
 # highest modes come back into the constraint sum once neighbours dephase, at
-# t ~ pi / (omega'(k_max) dk) with omega = k^(5/2); after that the instantaneous P carries
+# :math:`t \sim \pi / (\omega'(k_{max})\, \delta k)` with :math:`\omega = k^{5/2}`; after that the instantaneous P carries
 # their recurrence noise and k* moves by a similar small amount under either refinement,
 # without a clean order. Two refinements that agree are the check; one that does not fall at
 # the method's order says which clock is running. Long runs therefore use the adaptive band

@@ -1,11 +1,11 @@
-"""
+r"""
 The similarity solution against alpha
 =====================================
 
-The early transverse wave of the impact is self-similar in xi = r / t^(1/2) (docs/model.md,
-part B). Its one parameter is the scaled sphere radius alpha = R_s / l*: alpha = 0 is a point
+The early transverse wave of the impact is self-similar in :math:`\xi = r / t^{1/2}` (docs/model.md,
+part B). Its one parameter is the scaled sphere radius :math:`\alpha = R_s / \ell_*`: alpha = 0 is a point
 impactor, large alpha the Wagner limit of classical impact theory, where the contact radius
-tends to sqrt(3 alpha). ``coarsen.similarity.solve`` runs the full surface solve up to
+tends to :math:`\sqrt{3\alpha}`. ``coarsen.similarity.solve`` runs the full surface solve up to
 ``FULL_SOLVE_MAX`` and the large-alpha asymptotics beyond.
 """
 
@@ -30,7 +30,7 @@ for row in rows:
 
 # %%
 # Contact radius and wavefront: the wavefront runs ahead of the contact line by an amount that
-# shrinks like xi_c^-3 as alpha grows (the Wagner limit with its tension-wave correction).
+# shrinks like :math:`\xi_c^{-3}` as alpha grows (the Wagner limit with its tension-wave correction).
 
 a = np.array([r[0] for r in rows])
 xi_c = np.array([r[1] for r in rows])

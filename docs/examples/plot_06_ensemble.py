@@ -1,4 +1,4 @@
-"""
+r"""
 A small ensemble and its confidence band
 ========================================
 
@@ -6,8 +6,8 @@ One random-phase start is one sample: to say something about random initial wrin
 seeds and report the mean with a confidence interval. ``coarsen ensemble`` runs a
 ``random_phase`` config for every seed (each to its own checkpointed run file, on a local
 process pool or a dask cluster) and writes ``summary.h5``: per output time the mean, standard
-deviation and a 95% bootstrap-t confidence interval of the mean of k* t^(2/5) and
-P_mean t^(4/5). Here: 8 seeds of ``runs/random_phase.toml`` to t = 1e4, a build-sized ensemble.
+deviation and a 95% bootstrap-t confidence interval of the mean of :math:`k_* t^{2/5}` and
+:math:`\bar P\, t^{4/5}`. Here: 8 seeds of ``runs/random_phase.toml`` to t = 1e4, a build-sized ensemble.
 """
 
 import os

@@ -2,13 +2,13 @@
 The late-time law against the theory
 ====================================
 
-Why k* t^(2/5) drifts (:doc:`/drift_theory`): the dominant mode is the one that has just passed
-k^2 = -P, amplified from its frozen start by parametric growth, and the constraint is held by
+Why :math:`k_* t^{2/5}` drifts (:doc:`/drift_theory`): the dominant mode is the one that has just passed
+:math:`k^2 = -P`, amplified from its frozen start by parametric growth, and the constraint is held by
 the bath of modes left behind. That ties the two compensated series together with no free
-parameter: k* t^(2/5) = kappa(p), p = -P t^(4/5) (``coarsen.theory.kappa_of_p``); and it gives
-the late-time law p(t), k* t^(2/5)(t) up to one constant c, the memory of the start, and the
+parameter: :math:`k_* t^{2/5}` = kappa(p), :math:`p = -P t^{4/5}` (``coarsen.theory.kappa_of_p``); and it gives
+the late-time law p(t), :math:`k_* t^{2/5}`(t) up to one constant c, the memory of the start, and the
 exponent gamma of its next order (``coarsen.theory.law_kappa``). Here both are held against the
-paper run to t = 1e10 (the first example's file); the study's run to 1e100 is
+paper run to :math:`t = 10^{10}` (the first example's file); the study's run to :math:`10^{100}` is
 ``runs/paper_late.toml``, and its comparison :doc:`/science/late_time`.
 """
 
@@ -39,8 +39,8 @@ kappa = comp.kstar_compensated.values
 p = np.interp(np.log(t), np.log(comp.t_mid.values), comp.P_mean_compensated.values)
 
 # %%
-# No parameter: k* t^(2/5) from the measured P alone
-# --------------------------------------------------
+# No parameter: the compensated wavenumber from the measured P alone
+# ------------------------------------------------------------------
 
 predicted = theory.kappa_of_p(p)
 rel = predicted / kappa - 1
