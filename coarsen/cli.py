@@ -70,7 +70,8 @@ def main():
     """Wrinkle coarsening in a floating elastic sheet after impact.
 
     The model (equations, similarity problem, scales) is described in docs/model.md of the
-    repository; the README has the commands, the config keys and the run-file layout.
+    repository; the documentation site (docs/, built by docs/build.sh) has the user guide, every
+    config key and the run-file layout.
     """
 
 
