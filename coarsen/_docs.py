@@ -253,7 +253,7 @@ def runfile_reference() -> str:
                  "``<name>_n`` of their own)"))
     for kind, path, what in groups:
         lines += [f"``{path}``", "~" * (len(path) + 4), "", what[0].upper() + what[1:] + ".", "",
-                  ".. list-table::", "   :header-rows: 1", "   :widths: 22 58 8 12",
+                  ".. list-table::", "   :header-rows: 1", "   :widths: 18 46 6 30",
                   f"   :class: runfile-table runfile-{kind}", "",
                   "   * - variable", "     - long_name", "     - units", "     - other attributes"]
         for name, attrs in netcdf.VARIABLES[kind].items():
