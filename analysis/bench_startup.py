@@ -1,6 +1,7 @@
-"""Start-up benchmark: wall and CPU seconds of the commands a user runs, cold and warm.
+"""Start-up benchmark: wall and CPU seconds of the commands a user runs, cold and warm;
+writes docs/results/startup.md (the table the performance page includes).
 
-    python analysis/bench_startup.py [--repeats 3] [--base CHECKOUT] [--out FILE.md]
+    python analysis/bench_startup.py [--repeats 3] [--base CHECKOUT] [--out docs/results/startup.md]
 
 Cases (each a fresh process, as a user runs it):
 
@@ -8,7 +9,10 @@ Cases (each a fresh process, as a user runs it):
 * ``run late``       ``coarsen run runs/paper_late.toml`` (to 1e100)
 * ``plot``           ``coarsen plot`` of the paper run's file
 * ``api 1e4``        ``coarsen.run(load_config("runs/paper_coarsening.toml", **{"time.t_end": 1e4}))``
-  from a fresh interpreter
+  from a fresh interpreter (imports included), and ``api 1e4 call``, the same call timed
+  inside the interpreter once the imports are done (what a notebook cell pays)
+* ``run quick``      ``coarsen run runs/quick.toml`` (a fixed grid to t = 10)
+* ``similarity``     ``coarsen similarity --alpha 1.4``
 
 *cold* is the first run after an install: an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
 folder), so the kernels are compiled once; *warm* is every later run. CPU is user + system time
@@ -33,6 +37,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 API = ("import coarsen; coarsen.run(coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}}))")
+API_CALL = ("import time, resource, coarsen, xarray\n"
+            "cfg = coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}})\n"
+            "r0 = resource.getrusage(resource.RUSAGE_SELF); t0 = time.perf_counter()\n"
+            "coarsen.run(cfg)\n"
+            "r1 = resource.getrusage(resource.RUSAGE_SELF)\n"
+            "print(time.perf_counter() - t0, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)")
 
 
 def cases(work: Path) -> dict[str, list[str]]:
@@ -45,19 +55,31 @@ def cases(work: Path) -> dict[str, list[str]]:
                      str(work / "late.h5"), "--overwrite"],
         "plot": [py, "-m", "coarsen", "plot", str(work / "paper.h5"), "--out", str(work / "plots")],
         "api 1e4": [py, "-c", API.format(cfg=paper)],
+        "api 1e4 call": [py, "-c", API_CALL.format(cfg=paper)],
+        "run quick": [py, "-m", "coarsen", "run", str(ROOT / "runs" / "quick.toml"), "--out",
+                      str(work / "quick.h5"), "--overwrite"],
+        "similarity": [py, "-m", "coarsen", "similarity", "--alpha", "1.4"],
     }
 
 
-def timed(cmd: list[str], env: dict) -> tuple[float, float]:
-    """(wall, CPU) seconds of one command: CPU from the kernel's accounting of the children."""
+INSIDE = {"api 1e4 call"}
+"""Cases that time themselves (wall and CPU printed on their last line), not the process."""
+
+
+def timed(cmd: list[str], env: dict, inside: bool = False) -> tuple[float, float]:
+    """(wall, CPU) seconds of one command: CPU from the kernel's accounting of the children;
+    ``inside``: the two numbers the command printed last (it timed itself)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           text=True)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed: {proc.stderr.strip().splitlines()[-1:]}")
+    if inside:
+        wall, cpu = (float(x) for x in proc.stdout.strip().splitlines()[-1].split())
+        return wall, cpu
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return wall, cpu
 
@@ -72,14 +94,15 @@ def measure(checkouts: dict[str, Path], repeats: int, work: Path) -> dict:
             for label, root in checkouts.items():
                 env = dict(os.environ, PYTHONPATH=str(root))
                 cmd = cases(work / label)[case]
-                if case != "plot":
+                if case not in ("plot", "similarity"):  # no kernels to compile
                     cold = Path(tempfile.mkdtemp(prefix="numba-cold-", dir=work))
                     results.setdefault((label, case, "cold"), []).append(
-                        timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold))))
+                        timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold)), case in INSIDE))
                 warm_env = dict(env, NUMBA_CACHE_DIR=str(work / label / "numba-warm"))
                 if rep == 0 and case == "run paper":  # fill the warm cache (not counted)
                     timed(cmd, warm_env)
-                results.setdefault((label, case, "warm"), []).append(timed(cmd, warm_env))
+                results.setdefault((label, case, "warm"), []).append(
+                    timed(cmd, warm_env, case in INSIDE))
                 print(f"# {rep + 1}/{repeats} {label} {case}", file=sys.stderr, flush=True)
     return results
 
@@ -109,17 +132,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--base", type=Path, default=None, help="another checkout to compare with")
-    ap.add_argument("--out", type=Path, default=None, help="write the table (markdown) here")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "startup.md",
+                    help="write the table (markdown) here")
     args = ap.parse_args(argv)
     checkouts = {"this": ROOT}
     if args.base is not None:
         checkouts["base"] = args.base.resolve()
+    load0 = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as d:
         results = measure(checkouts, args.repeats, Path(d))
-    text = (f"Medians over {args.repeats} runs [min-max wall]; load average "
-            f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cores at the end; "
-            f"`python analysis/bench_startup.py --repeats {args.repeats}"
-            + (" --base BASE" if args.base else "") + "`.\n\n" + table(results, list(checkouts)))
+    text = (f"**Regenerate:** `python analysis/bench_startup.py --repeats {args.repeats}"
+            + (" --base BASE" if args.base else "") + "` (this script writes this file)\n\n"
+            f"Measured {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, load average "
+            f"{load0:.2f} before and {os.getloadavg()[0]:.2f} after; medians over "
+            f"{args.repeats} rounds, [min-max] of the wall time; cold = an empty numba cache "
+            "(the first run after an install), warm = every later run.\n\n"
+            + table(results, list(checkouts)))
     print(text)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
