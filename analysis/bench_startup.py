@@ -10,7 +10,7 @@ Cases (each a fresh process, as a user runs it):
 * ``plot``           ``coarsen plot`` of the paper run's file
 * ``api 1e4``        ``coarsen.run(load_config("runs/paper_coarsening.toml", **{"time.t_end": 1e4}))``
   from a fresh interpreter (imports included), and ``api 1e4 call``, the same call timed
-  inside the interpreter once the imports are done (what a notebook cell pays)
+  inside an interpreter that has made one short run already (what a notebook cell pays)
 * ``run quick``      ``coarsen run runs/quick.toml`` (a fixed grid to t = 10)
 * ``similarity``     ``coarsen similarity --alpha 1.4``
 
@@ -37,8 +37,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 API = ("import coarsen; coarsen.run(coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}}))")
-API_CALL = ("import time, resource, coarsen, xarray\n"
+API_CALL = ("import time, resource, coarsen\n"
             "cfg = coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}})\n"
+            "coarsen.run(cfg.with_t_end(1.0))\n"  # a first call pays the imports
             "r0 = resource.getrusage(resource.RUSAGE_SELF); t0 = time.perf_counter()\n"
             "coarsen.run(cfg)\n"
             "r1 = resource.getrusage(resource.RUSAGE_SELF)\n"
