@@ -138,7 +138,7 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
     import json
     import math
 
-    from coarsen.config import parse_config
+    from coarsen.config import parse_stored
     from coarsen.job import file_warnings, schedule_warnings
     from coarsen.sweep import SWEEP_DONE, SweepRun, load_sweep, run_sweep
 
@@ -155,7 +155,7 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
         return
     for r in runs:
         if isinstance(r, SweepRun):
-            for w in schedule_warnings(parse_config(json.loads(r.config_json))):
+            for w in schedule_warnings(parse_stored(json.loads(r.config_json))):
                 click.echo(f"coarsen: warning: run {r.name}: {w}", err=True)
     failed = warned = 0
     for run_, what in run_sweep(runs, workers=workers or file_workers, scheduler=scheduler):

@@ -39,16 +39,30 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True, strict=True)
+"""TOML's types are kept: a boolean is not a number, an integer key takes no fraction (a float
+key takes an integer), a string is not a number."""
+
+MAX_STEPS = 2 ** 53
+"""The most steps a run may need: step counts and step times t_start + j h are exact in a
+double only up to 2^53 (and no run could take that many)."""
+
+MAX_MODES = 50_000_000
+"""The most modes a grid or band may hold (memory: a few GB of state and coefficients)."""
 
 
 class GridConfig(BaseModel):
+    """[grid]: the grid a run starts on. A fixed-grid run keeps it; a remeshed band starts on
+    [k_min of the band, k_max] with spacing at most ``dk``, and keeps ``dk`` as its largest
+    spacing at every remesh."""
+
     model_config = _STRICT
     kind: Literal["uniform", "geometric"] = "uniform"
-    dk: Optional[float] = Field(default=None, gt=0)
-    k_max: float = Field(default=15.0, gt=0)
+    dk: Optional[float] = Field(default=None, gt=0, description="the spacing must be positive")
+    k_max: float = Field(default=15.0, gt=0, le=1e6,
+                         description="the top of the grid (omega_max = k_max^(5/2) sets the step)")
     k_min: Optional[float] = Field(default=None, gt=0)
-    n_modes: Optional[int] = Field(default=None, ge=2, le=50_000_000)
+    n_modes: Optional[int] = Field(default=None, ge=2, le=MAX_MODES)
 
     @model_validator(mode="after")
     def _complete(self):
@@ -59,7 +73,7 @@ class GridConfig(BaseModel):
                 raise ValueError(f"grid.dk = {self.dk} must not exceed grid.k_max = {self.k_max}")
             if self.k_min is not None or self.n_modes is not None:
                 raise ValueError("grid.k_min and grid.n_modes belong to kind = \"geometric\"")
-            if self.k_max / self.dk > 50_000_000:
+            if self.k_max / self.dk > MAX_MODES:
                 raise ValueError(f"grid.k_max / grid.dk = {self.k_max / self.dk:.3g} modes is too many")
         else:
             if self.k_min is None or self.n_modes is None:
@@ -74,22 +88,35 @@ class GridConfig(BaseModel):
 class InitialConfig(BaseModel):
     model_config = _STRICT
     kind: Literal["uniform", "random_phase", "file", "continue"] = "uniform"
-    k_cut: float = Field(default=15.0, gt=0)
-    amplitude: float = Field(default=1.0, gt=0)
+    k_cut: float = Field(default=15.0, gt=0, le=1e6,
+                         description="the cut-off of the initial spectrum")
+    amplitude: float = Field(default=1.0, ge=1.0, le=1.0,
+                             description="the start is scaled onto C(t0), so its amplitude "
+                                         "cancels; set constraint.c0 instead")
     velocity: Literal["rest", "consistent", "oscillator", "keep"] = "rest"
-    seed: Optional[int] = Field(default=None, ge=0)
-    correlation: Optional[float] = Field(default=None, gt=0)  # random_phase: phase correlation length in k
+    seed: Optional[int] = Field(default=None, ge=0, le=2 ** 63 - 1)
+    correlation: Optional[float] = Field(default=None, gt=0, le=1e6,
+                                         description="the phase correlation length in k")
     file: Optional[str] = None
-    snapshot: int = -1  # with an .h5 run file as initial.file: which spectrum (-1 = last)
+    snapshot: int = Field(default=-1, ge=-1_000_000, le=1_000_000)  # with an .h5 initial.file: which spectrum
 
     @model_validator(mode="after")
     def _complete(self):
         if self.kind == "random_phase" and self.seed is None:
             raise ValueError("initial.seed is required for kind = \"random_phase\"")
+        if self.seed is not None and self.kind != "random_phase":
+            raise ValueError("initial.seed belongs to kind = \"random_phase\"")
         if self.correlation is not None and self.kind != "random_phase":
             raise ValueError("initial.correlation belongs to kind = \"random_phase\"")
         if self.kind in ("file", "continue") and not self.file:
             raise ValueError(f"initial.file is required for kind = \"{self.kind}\"")
+        if self.file is not None and self.kind not in ("file", "continue"):
+            raise ValueError(f"initial.file belongs to kind = \"file\" or \"continue\", not {self.kind!r}")
+        if self.snapshot != -1 and not (self.kind == "file" and str(self.file).endswith((".h5", ".hdf5"))):
+            raise ValueError("initial.snapshot belongs to kind = \"file\" with a run file (.h5)")
+        if self.kind in ("file", "continue") and self.k_cut != 15.0:
+            raise ValueError(f"initial.k_cut = {self.k_cut}: kind = {self.kind!r} takes the "
+                             "file's spectrum, which has no cut-off to set")
         if self.kind == "continue" and not str(self.file).endswith((".h5", ".hdf5")):
             raise ValueError(f"initial.file = {self.file!r}: kind = \"continue\" needs a run file (.h5)")
         if self.velocity == "keep" and self.kind != "continue":
@@ -104,52 +131,118 @@ class InitialConfig(BaseModel):
 
 class ConstraintConfig(BaseModel):
     model_config = _STRICT
-    n: float = Field(default=0.0, ge=0)
-    c0: float = Field(default=1.0, gt=0)
+    n: float = Field(default=0.0, ge=0, le=10, description="the exponent of C = c0 t^n")
+    c0: float = Field(default=1.0, ge=1e-100, le=1e100,
+                      description="C's scale (amplitudes go like sqrt(c0): keep them far from "
+                                  "under- and overflow)")
 
 
 class TimeConfig(BaseModel):
     model_config = _STRICT
-    t0: float = Field(default=0.0, ge=0)
-    t_end: float = Field(gt=0)
-    h_omega: float = Field(default=DEFAULT_H_OMEGA, gt=0, lt=MAX_H_OMEGA)
+    t0: float = Field(default=0.0, ge=0, le=1e100)
+    t_end: float = Field(gt=0, le=1e300)
+    h_omega: float = Field(default=DEFAULT_H_OMEGA, gt=0, lt=MAX_H_OMEGA,
+                           description="h omega_max of the stiffest mode, on a fixed grid and "
+                                       "on every band (RATTLE is unstable from 2)")
 
 
 class OutputConfig(BaseModel):
     model_config = _STRICT
-    first: float = Field(default=1e-2, gt=0)
+    first: float = Field(default=1e-2, gt=0, le=1e300)
     per_decade: int = Field(default=20, ge=1, le=10_000)
     spectra_per_decade: int = Field(default=1, ge=0, le=1000)
 
 
 class RemeshConfig(BaseModel):
-    """[remesh]: a band of modes that follows k* (coarsen.remesh). Unset keys take the
-    defaults of ``coarsen.remesh.RemeshParams``, chosen by the remeshing study."""
+    """[remesh]: a band of modes that follows k* (coarsen.remesh). The defaults are the band the
+    late-time study chose by its error budget (trigonometric band step, top kappa_top t^(-2/5)
+    with kappa_top = 17.5, never below 3 k*, taper 1.5; the step is [time] h_omega). The band's
+    first grid, its largest spacing and its step come from [grid] and [time], like a fixed
+    grid's (``coarsen.remesh.RemeshParams`` holds both). See ``coarsen.remesh.RemeshParams``
+    for what each key does."""
 
     model_config = _STRICT
     enabled: bool = True
-    treatment: Optional[Literal["adiabatic", "frozen", "plain", "schedule"]] = None
-    beta: Optional[float] = Field(default=None, gt=1)
-    follow: Optional[Literal["similarity", "kstar"]] = None
-    kappa_top: Optional[float] = Field(default=None, ge=0)
-    beta_min: Optional[float] = Field(default=None, gt=1)
-    taper: Optional[float] = Field(default=None, gt=1)
-    growth: Optional[float] = Field(default=None, gt=1)
-    phase: Optional[float] = Field(default=None, gt=0)
-    ppd: Optional[float] = Field(default=None, gt=0)
-    k_min: Optional[float] = Field(default=None, gt=0)
-    bottom: Optional[Literal["frozen", "fixed"]] = None
-    frozen_tol: Optional[float] = Field(default=None, gt=0, lt=0.1)
-    dk_max: Optional[float] = Field(default=None, gt=0)
-    h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
-    kernel: Optional[Literal["rattle", "trig"]] = None
-    tau_omega: Optional[float] = Field(default=None, gt=0)
-    t_first: Optional[float] = Field(default=None, gt=0)
-    n_moments: Optional[int] = Field(default=None, ge=1, le=200)
+    treatment: Literal["adiabatic", "frozen", "plain", "schedule"] = "adiabatic"
+    beta: float = Field(default=10.0, gt=1, le=1000,
+                        description="the band top beta k* must lie above k*")
+    follow: Literal["similarity", "kstar"] = "similarity"
+    kappa_top: float = Field(default=17.5, ge=0, le=1e6,
+                             description="K t^(2/5) of the band top (0: beta k* t^(2/5) at the "
+                                         "first remesh)")
+    beta_min: float = Field(default=3.0, gt=1, le=1000,
+                            description="the band top beta_min k* must lie above k*")
+    taper: float = Field(default=1.5, gt=1, le=10,
+                         description="the window from K / taper to K; wider than a decade "
+                                     "(taper > 10) its stability bound 2 taper sqrt(-P) would "
+                                     "set the band top instead of kappa_top")
+    growth: float = Field(default=2.0, gt=1, le=10,
+                          description="a band is laid out for growth * t; more than a decade "
+                                      "ahead is not a band that follows k*")
+    ticks_per_decade: int = Field(default=20, ge=5, le=1000,
+                                  description="a remesh comes up to 10^(1/ticks) after the time "
+                                              "its band was designed for, at most 1.6")
+    phase: float = Field(default=0.5, gt=0, le=math.pi,
+                         description="the neighbour phase step; above pi the band aliases")
+    ppd: float = Field(default=200.0, ge=1, le=100_000, description="geometric nodes per decade")
+    k_min: float = Field(default=1e-7, ge=1e-30, le=1e6,
+                         description="the lowest node of the first band (w k^5 there must stay "
+                                     "a normal double)")
+    bottom: Literal["frozen", "fixed"] = "frozen"
+    frozen_tol: float = Field(default=1e-4, gt=0, lt=0.1,
+                              description="the modes below the bottom differ from their start "
+                                          "by less than this")
+    kernel: Literal["rattle", "trig"] = "trig"
+    tau_omega: float = Field(default=20.0, gt=0, le=1e4,
+                             description="the out-band's P filter time tau_omega / K^(5/2), a few "
+                                         "periods of the band's stiffest mode")
+    t_first: float = Field(default=2.0, ge=0.1, le=1e300,
+                           description="no remesh before this time (k* is not formed on a "
+                                       "flat start before t ~ 1)")
+    n_moments: int = Field(default=24, ge=1, le=200, description="terms of the out-band's P-series")
 
     def table(self) -> dict:
-        """The keys that were set, as coarsen.remesh.params_from_config takes them."""
-        return {k: v for k, v in self.model_dump().items() if v is not None and k != "enabled"}
+        """The band's keys (everything but ``enabled``), as ``coarsen.remesh.RemeshParams``
+        takes them."""
+        return {k: v for k, v in self.model_dump().items() if k != "enabled"}
+
+    def unused(self) -> list[tuple[str, str]]:
+        """(key, why) of the keys set away from their defaults that the band chosen by the
+        other keys does not read (a remeshed run refuses them)."""
+        out = []
+        default = {k: f.default for k, f in RemeshConfig.model_fields.items()}
+
+        def off(key, why):
+            if getattr(self, key) != default[key]:
+                out.append((key, why))
+        if self.treatment == "schedule":
+            for key in ("beta", "follow", "kappa_top", "beta_min", "taper", "growth", "phase",
+                        "ppd", "k_min", "bottom", "frozen_tol", "tau_omega", "t_first",
+                        "n_moments"):
+                off(key, "treatment = \"schedule\" lays out its own grids once per decade")
+            return out
+        if self.follow == "kstar":
+            off("kappa_top", "follow = \"kstar\" puts the band top at beta k*")
+            off("beta_min", "follow = \"kstar\" puts the band top at beta k*")
+        elif self.kappa_top > 0:
+            off("beta", f"the band top is kappa_top t^(-2/5) (kappa_top = {self.kappa_top:g}); "
+                        "beta sets it only with kappa_top = 0 or follow = \"kstar\"")
+        if self.bottom == "fixed":
+            off("frozen_tol", "bottom = \"fixed\" keeps k_min")
+        return out
+
+
+MOVED = {("remesh", "h_omega"): "time.h_omega", ("remesh", "dk_max"): "grid.dk"}
+"""Keys that moved: a remeshed band's step is [time] h_omega and its largest spacing [grid] dk,
+as on a fixed grid. A config that still sets them is refused; a stored config is migrated."""
+
+LEGACY_REMESH = dict(treatment="adiabatic", beta=10.0, follow="similarity", kappa_top=0.0,
+                     beta_min=4.0, taper=2.0, growth=2.0, phase=0.5, ppd=200.0, k_min=1e-7,
+                     bottom="frozen", frozen_tol=1e-4, kernel="rattle", tau_omega=20.0,
+                     t_first=2.0, n_moments=24, ticks_per_decade=20, h_omega=0.1,
+                     dk_max=1.0 / 400.0)
+"""What an unset [remesh] key meant in a run file written before the study's band became the
+default (a stored config with null [remesh] values, or one that holds a moved key)."""
 
 
 class RunConfig(BaseModel):
@@ -177,11 +270,38 @@ class RunConfig(BaseModel):
 
     @model_validator(mode="after")
     def _consistent(self):
-        if self.time.t_end <= self.time.t0:
-            raise ValueError(f"time.t_end = {self.time.t_end} must be > time.t0 = {self.time.t0}")
-        if self.constraint.n > 0 and self.time.t0 <= 0:
-            raise ValueError(f"time.t0 = {self.time.t0}: with constraint.n = {self.constraint.n} "
+        t, g, ini, r = self.time, self.grid, self.initial, self.remesh
+        if t.t_end <= t.t0:
+            raise ValueError(f"time.t_end = {t.t_end} must be > time.t0 = {t.t0}")
+        if self.constraint.n > 0 and t.t0 <= 0:
+            raise ValueError(f"time.t0 = {t.t0}: with constraint.n = {self.constraint.n} "
                              "C(t0) = 0 would force a = 0; start at t0 > 0")
+        if ini.kind in ("uniform", "random_phase") and ini.k_cut > g.k_max * (1 + 1e-12):
+            raise ValueError(f"initial.k_cut = {ini.k_cut} > grid.k_max = {g.k_max}: the start "
+                             "would be cut at k_max; raise grid.k_max (both methods start on "
+                             "that grid)")
+        if t.t0 > 0 and self.output.first != OutputConfig.model_fields["first"].default \
+                and self.output.first != t.t0:
+            raise ValueError(f"output.first = {self.output.first}: with time.t0 = {t.t0} > 0 "
+                             "the outputs start at t0 (leave output.first out)")
+        if self.remeshing:
+            if g.kind != "uniform":
+                raise ValueError("grid.kind = \"geometric\": a remeshed band lays out its own "
+                                 "nodes; give a uniform grid (grid.dk is the band's largest "
+                                 "spacing, grid.k_max its first top)")
+            for key, why in r.unused():
+                raise ValueError(f"remesh.{key} = {getattr(r, key)!r} has no effect: {why}")
+            if r.k_min >= g.k_max:
+                raise ValueError(f"remesh.k_min = {r.k_min} must be below grid.k_max = {g.k_max}")
+            if r.treatment == "adiabatic" and r.tau_omega < t.h_omega:
+                raise ValueError(f"remesh.tau_omega = {r.tau_omega}: the out-band's P filter "
+                                 f"time must span at least one band step (time.h_omega = "
+                                 f"{t.h_omega})")
+            if ini.kind == "random_phase" and ini.correlation is None:
+                raise ValueError("initial.correlation is required to remesh a random_phase "
+                                 "start: phases drawn node by node are not a function of k and "
+                                 "cannot be moved to a new band")
+        _check_cost(self)
         return self
 
     def canonical_json(self) -> str:
@@ -197,15 +317,65 @@ class RunConfig(BaseModel):
         return parse_config(data)
 
 
+def _check_cost(cfg: RunConfig) -> None:
+    """Refuse a run whose step count or band size no run can take (``MAX_STEPS``,
+    ``MAX_MODES``), estimated from the config alone."""
+    t, g = cfg.time, cfg.grid
+    if cfg.initial.kind == "continue" and not cfg.remeshing:
+        return  # the continued run's own grid sets the step
+    omega = g.k_max ** 2.5
+    if not cfg.remeshing:
+        steps = (t.t_end - t.t0) * omega / t.h_omega
+        span = "time.t_end - time.t0"
+    else:
+        r = cfg.remesh
+        first = max(r.t_first, t.t0)
+        # the first band (top k_max) runs to the first remesh; then, for a band that follows
+        # the similarity scale, steps per remesh are flat: growth * kappa_top^(5/2) / h_omega
+        steps = (min(t.t_end, 1.6 * r.growth * first) - t.t0) * omega / t.h_omega
+        if r.kappa_top > 0 and r.follow == "similarity" and t.t_end > first:
+            steps = max(steps, r.growth * r.kappa_top ** 2.5 / t.h_omega)
+        span = "the first band's time (to remesh.growth * remesh.t_first)"
+        modes = (g.k_max ** 2.5 * r.growth * first / r.phase + g.k_max / g.dk
+                 + r.ppd * math.log10(g.k_max / r.k_min))
+        if not modes <= MAX_MODES:
+            raise ValueError(f"the first band would hold ~{modes:.3g} modes (more than "
+                             f"{MAX_MODES:g}): raise remesh.phase or grid.dk, or lower remesh.ppd")
+    if not steps <= MAX_STEPS:
+        raise ValueError(f"time.h_omega = {t.h_omega!r}: {span} takes ~{steps:.3g} steps of "
+                         f"h = h_omega / k_max^(5/2), more than 2^53 (no run can take them)")
+
+
+_TABLES = {"grid": GridConfig, "initial": InitialConfig, "constraint": ConstraintConfig,
+           "time": TimeConfig, "output": OutputConfig, "remesh": RemeshConfig}
+
+_TYPES = {"float_type": "must be a number (a boolean or a string is not)",
+          "float_parsing": "must be a number", "int_type": "must be an integer (no fraction, "
+          "no boolean)", "int_from_float": "must be an integer (no fraction)",
+          "bool_type": "must be true or false", "string_type": "must be a string",
+          "finite_number": "must be finite", "model_type": "must be a table",
+          "dict_type": "must be a table"}
+
+
 def _describe(err) -> str:
     loc = ".".join(str(p) for p in err["loc"])
     msg = err["msg"]
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     if err["type"] == "extra_forbidden":
+        moved = MOVED.get(tuple(err["loc"]))
+        if moved:
+            return (f"{loc!r} has moved to {moved}: a remeshed band takes its step and largest "
+                    f"spacing from [time] and [grid], like a fixed grid")
         return f"unknown key {loc!r}" + (f" (= {err['input']!r})" if not isinstance(err['input'], dict) else "")
     if err["type"] == "missing":
         return f"missing required key {loc!r}"
+    msg = _TYPES.get(err["type"], msg)
+    if len(err["loc"]) == 2 and err["loc"][0] in _TABLES:
+        field = _TABLES[err["loc"][0]].model_fields.get(err["loc"][1])
+        if field is not None and field.description and err["type"] in (
+                "greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+            msg = f"{msg} ({field.description})"
     if loc:
         return f"{loc} = {err.get('input')!r}: {msg}"
     return msg
@@ -219,9 +389,59 @@ def parse_config(data: dict) -> RunConfig:
         return RunConfig.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors()
-        first = _describe(errors[0])
+        first = _describe(errors[0]).replace("\n", " ")
         more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
         raise ConfigError(f"config: {first}{more}") from None
+
+
+def migrate_stored(data: dict) -> dict:
+    """A config as stored in a run file, brought to this version's schema with the same
+    meaning (a copy). Run files of earlier versions store every [remesh] key, null where unset:
+    those take the defaults of their time (``LEGACY_REMESH``); the moved keys go to where they
+    live now (a remeshed run's band step to time.h_omega, its largest spacing to grid.dk, its
+    first top, k_cut, to grid.k_max); keys that had no effect (a cut-off above a fixed grid's
+    top, an amplitude, a band key the band did not read) take the values that say so."""
+    data = copy.deepcopy(data)
+    if not isinstance(data, dict):
+        return data
+    ini = data.get("initial")
+    rem = data.get("remesh")
+    if isinstance(rem, dict) and (set(LEGACY_REMESH) - set(rem) - {"ticks_per_decade"}
+                                  or any(v is None for v in rem.values())
+                                  or any(key in rem for _, key in MOVED)):
+        for key, val in LEGACY_REMESH.items():
+            if rem.get(key) is None:
+                rem[key] = val
+        h_omega, dk_max = rem.pop("h_omega"), rem.pop("dk_max")
+        if rem.get("enabled", True) and isinstance(data.get("time"), dict):
+            data["time"]["h_omega"] = h_omega
+            kind = (ini or {}).get("kind", "uniform")
+            k_top = (ini or {}).get("k_cut", 15.0) if kind in ("uniform", "random_phase") \
+                else (data.get("grid") or {}).get("k_max", 15.0)
+            data["grid"] = {"kind": "uniform", "dk": min(dk_max, k_top), "k_max": k_top,
+                            "k_min": None, "n_modes": None}
+        try:
+            unused = RemeshConfig.model_validate(
+                {**rem, **{k: v for k, v in LEGACY_REMESH.items() if k not in rem}}).unused()
+        except ValidationError:
+            unused = []
+        for key, _ in unused:
+            rem[key] = RemeshConfig.model_fields[key].default
+    if isinstance(ini, dict):
+        grid = data.get("grid") or {}
+        if ini.get("amplitude") is not None:
+            ini["amplitude"] = 1.0
+        if ini.get("kind") in ("uniform", "random_phase") and isinstance(grid.get("k_max"), float) \
+                and isinstance(ini.get("k_cut"), float) and ini["k_cut"] > grid["k_max"]:
+            ini["k_cut"] = grid["k_max"]  # a fixed grid cut the start at its top
+        if ini.get("kind") != "random_phase":
+            ini["seed"] = None
+    return data
+
+
+def parse_stored(data: dict) -> RunConfig:
+    """``parse_config`` of a config read back from a run file (``migrate_stored`` first)."""
+    return parse_config(migrate_stored(data))
 
 
 def set_dotted(data: dict, dotted: str, value, where: str = "config") -> None:

@@ -18,7 +18,7 @@ def _phase_line(cfg: dict, s: dict) -> str:
     """The fixed grid's neighbour phase step at k* (coarsen.resolution), largest so far."""
     from coarsen.config import parse_config
 
-    ph = largest_phase_step(parse_config(cfg), s)
+    ph = largest_phase_step(parse_config(cfg), s)  # cfg: migrated (describe)
     if not math.isfinite(ph):
         return "resolution no output yet"
     verdict = ("above the tolerance: the grid may no longer resolve the peak (k* errors > 1e-2 "
@@ -45,12 +45,15 @@ def describe(path) -> str:
         rec, source, _ = load_latest(path)
     except ckpt.CorruptFile as exc:
         return "\n".join([f"{path}: no readable version", *versions, str(exc)])
-    cfg = json.loads(rec.config_json)
+    from coarsen.config import RemeshConfig, migrate_stored
+
+    cfg = migrate_stored(json.loads(rec.config_json))
     g, t, c, o = cfg["grid"], cfg["time"], cfg["constraint"], cfg["output"]
     grid = (f"uniform dk = {g['dk']:g}, k_max = {g['k_max']:g}" if g["kind"] == "uniform" else
             f"geometric {g['n_modes']} modes on [{g['k_min']:g}, {g['k_max']:g}]")
     if cfg.get("remesh") and cfg["remesh"].get("enabled"):
-        rm = {k: v for k, v in cfg["remesh"].items() if v is not None and k != "enabled"}
+        rm = {k: v for k, v in cfg["remesh"].items() if k != "enabled"
+              and v != RemeshConfig.model_fields[k].default}
         grid = "remeshing band" + (f" ({', '.join(f'{k} = {v}' for k, v in rm.items())})" if rm else
                                    " (default parameters)") + f", starting from {grid}"
     lines.append(f"run file   {path}  (read from {source.name}; schema {rec.schema}"

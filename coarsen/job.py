@@ -20,7 +20,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from coarsen import problem, runner
-from coarsen.config import RunConfig, parse_config
+from coarsen.config import RunConfig, parse_stored
 from coarsen.errors import ConfigError, CoarsenError, WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
@@ -85,7 +85,7 @@ class Engine:
             from coarsen import remesh
 
             try:
-                self.remesher = remesh.from_config(cfg, cfg.remesh.table())
+                self.remesher = remesh.from_config(cfg)
             except ValueError as exc:
                 raise ConfigError(f"config: {exc}") from None
             self.constraint = self.remesher.constraint
@@ -227,11 +227,13 @@ def stored_config(record: RunRecord, source="run file") -> RunConfig:
     """The config a run file was made with. The stored hash is checked against the stored text
     (what was written), not against the text re-made by this version: a file written before an
     optional config field existed re-serialises with that field at its default, and must still
-    resume. Compare configs by ``stored_config(record).hash()``, never by the stored hash."""
+    resume; and it is migrated to this version's keys (``coarsen.config.migrate_stored``: a key
+    that moved, a default that changed). Compare configs by ``stored_config(record).hash()``,
+    never by the stored hash."""
     if hashlib.sha256(record.config_json.encode()).hexdigest() != record.config_hash:
         raise CoarsenError(f"{source}: stored config does not match its hash")
     try:
-        return parse_config(json.loads(record.config_json))
+        return parse_stored(json.loads(record.config_json))
     except (ValueError, ConfigError) as exc:
         raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
 

@@ -11,7 +11,9 @@ Two contracts, one per seam, are all the loop relies on:
 
   The remesher owns its times: the loop steps to the remesh time it names, wherever the
   outputs are, so a run's trajectory does not depend on its output schedule (only the rows
-  do). A remesh that falls on an output's step comes after that output's row.
+  do). A remesh that falls on an output's step comes after that output's row. The outputs
+  before the last are at the step time nearest the requested one; the last, t_end, is reached
+  exactly, by one short step from the last step time before it (``land``).
 * ``Handler``: where the rows go (``coarsen.recorder.RunRecorder`` writes the run file).
 
 A numerical failure stops the loop: handlers get ``on_failure`` with the message, so what was
@@ -181,18 +183,45 @@ def diagnose(state: ModeState, constraint: Constraint, last=None,
     }
 
 
-def steps_to(state: ModeState, t_target: float) -> int:
-    """Whole steps from the current state to the step time nearest t_target (never negative)."""
-    return max(0, int(round((t_target - state.t_start) / state.h)) - state.step)
+def steps_to(state: ModeState, t_target: float, floor: bool = False) -> int:
+    """Whole steps from the current state to the step time nearest t_target (``floor``: to the
+    last step time not past it, to rounding); never negative."""
+    x = (t_target - state.t_start) / state.h
+    j = math.floor(x + 1e-9) if floor else round(x)
+    return max(0, int(j) - state.step)
+
+
+def land(state: ModeState, stepper: Stepper, t_target: float) -> None:
+    """Bring ``state``, at most one step before ``t_target`` (``steps_to(..., floor=True)``),
+    onto ``t_target``: one short step of the remaining time (the same kernel, step size the
+    gap; none if the gap is within rounding of zero), counted as a step, then ``t_start``
+    shifted so that ``t_start + step h`` is ``t_target`` to the last bit and the state keeps
+    its own step size for any continuation. Deterministic in the state and ``t_target``, so a
+    resumed run lands exactly where the uninterrupted one did."""
+    gap = t_target - state.t
+    if gap > 1e-9 * state.h:
+        h, step = state.h, state.step
+        state.t_start, state.step, state.h = state.t, 0, gap
+        try:
+            stepper.advance(state, 1)
+        finally:
+            state.step, state.h = step + state.step, h
+    state.t_start = t_target - state.step * state.h
+    for _ in range(8):  # t_start + step h is t_target to rounding; make it the same double
+        off = t_target - state.t
+        if off == 0:
+            break
+        state.t_start += off
 
 
 def remeshes_before(state: ModeState, t_target: float, t_final: float, stepper, remesher: Remesher,
-                    constraint: Constraint, make_stepper, infos: list):
+                    constraint: Constraint, make_stepper, infos: list, floor: bool = False):
     """Step to, and do, every remesh that the remesher times before the step of ``t_target``
     (none at or after ``t_final``, the last output), appending their infos to ``infos``.
     Returns (state, stepper, n, at_output): the state and stepper after them, the steps left to
-    ``t_target``, and whether a remesh falls on that step (to be done after its output)."""
-    n = steps_to(state, t_target)
+    ``t_target`` (``floor``: to the last step time not past it), and whether a remesh falls on
+    that step (to be done after its output)."""
+    n = steps_to(state, t_target, floor)
     while True:
         t_remesh = remesher.next_remesh(state)
         m = steps_to(state, t_remesh) if t_remesh < t_final else None
@@ -204,13 +233,14 @@ def remeshes_before(state: ModeState, t_target: float, t_final: float, stepper, 
         state, info = remesher.remesh(state, constraint)
         infos.append(info)
         stepper = make_stepper(state.grid, constraint)
-        n = steps_to(state, t_target)
+        n = steps_to(state, t_target, floor)
 
 
 def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
         remesher: Remesher | None = None, stepper_factory=None, start: int = 0) -> ModeState:
     """Advance ``state`` through the output times ``times[start:]`` (each rounded to the step
-    grid of the current segment), writing a row at each and a spectrum where flagged. The
+    grid of the current segment, but the last, t_end, reached exactly: ``land``), writing a row
+    at each and a spectrum where flagged. The
     remesher moves the state to a new grid at the times it names (``Remesher.next_remesh``),
     between outputs or right after one, never after the last; then, after each output, handlers
     may checkpoint, so a checkpoint taken after output i resumes exactly with
@@ -227,11 +257,15 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     try:
         for i in range(start, len(times)):
             t_target, spectrum = times[i], spectra[i]
+            final = i == len(times) - 1
             state, stepper, n, remesh_after = remeshes_before(
-                state, t_target, t_last_output, stepper, remesher, constraint, make_stepper, infos)
-            if n == 0 and i > 0 and not infos:
+                state, t_target, t_last_output, stepper, remesher, constraint, make_stepper, infos,
+                floor=final)
+            if n == 0 and i > 0 and not infos and not (final and state.t != t_target):
                 continue  # two output times on the same step: one row
             stepper.advance(state, n)
+            if final:
+                land(state, stepper, t_target)
             row = diagnose(state, constraint, last, remesher)
             last = (state.t, state.P_integral)
             if not row["constraint_residual"] <= DRIFT_TOLERANCE:

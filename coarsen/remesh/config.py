@@ -1,27 +1,23 @@
-"""A Remesher for a run config: its parameters from the [remesh] table, its start from [initial].
-
-The band keeps its own step (``[remesh] h_omega``, default 0.1: the config's ``[time] h_omega``
-of 0.35 leaves ~1e-3 in k* at the band top), and its initial spectrum's cut-off is the
-config's ``initial.k_cut``.
+"""A Remesher for a run config: its parameters from the [remesh] table and the numbers it
+shares with a fixed grid (``RemeshParams.from_config``: the step [time] h_omega, the largest
+spacing [grid] dk, the first band's top [grid] k_max), its start from [initial].
 """
 
 from __future__ import annotations
-
-from dataclasses import replace
 
 import numpy as np
 
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
-from coarsen.remesh.params import params_from_config
+from coarsen.remesh.params import RemeshParams, params_from_config
 from coarsen.remesh.remesher import Remesher
 from coarsen.remesh.state import BandState
 
 
 def from_config(cfg, table: dict | None = None) -> Remesher:
-    """A Remesher for a run config. ``table`` is the [remesh] table (keys: the RemeshParams
-    fields; defaults are the study's); the band keeps its own h_omega (default 0.1: the config's
-    0.35 leaves ~1e-3 in k* at the band top). The start, from [initial]:
+    """A Remesher for a run config (``RemeshParams.from_config``; ``table``, if given, replaces
+    the [remesh] keys: RemeshParams fields, the shared ones still from [time], [grid] and
+    [initial]). The start, from [initial]:
 
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
@@ -42,8 +38,11 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
     if ini.kind == "random_phase" and ini.correlation is None:
         raise ValueError("initial.correlation is required to remesh a random_phase start: phases "
                          "drawn node by node are not a function of k and cannot be moved to a new band")
-    p = params_from_config(table)
-    p = replace(p, k_cut=ini.k_cut)
+    if table is None:
+        p = RemeshParams.from_config(cfg)
+    else:
+        p = params_from_config({**table, "h_omega": cfg.time.h_omega, "dk_max": cfg.grid.dk,
+                                "k_cut": ini.k_cut, "k_max": cfg.grid.k_max})
     constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
     rem = Remesher(p, constraint)
     if ini.kind in ("uniform", "random_phase"):

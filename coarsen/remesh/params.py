@@ -1,94 +1,127 @@
-"""The parameters of a remeshed run (the [remesh] table of a config), checked on construction.
+"""The parameters of a remeshed run, checked on construction: the [remesh] table
+(``coarsen.config.RemeshConfig``, the one place its keys, defaults and bounds live) plus the
+numbers the band shares with a fixed grid ([time] h_omega, [grid] dk and k_max, [initial] k_cut).
 
-The defaults are the remeshing study's choices (analysis/remesh_study.py); the treatments are
+The treatments are
 
-    "adiabatic"  taper + out-band share S(P) with its P-dependence (default; kept, see the study)
+    "adiabatic"  taper + out-band share S(P) with its P-dependence (default)
     "frozen"     taper + out-band share frozen at its value at removal
     "plain"      no taper: drop the modes above K, keep their instantaneous share of (A2) frozen,
-                 no velocity re-projection (the issue's best simple treatment)
+                 no velocity re-projection
     "schedule"   the source's procedure (``coarsen.remesh.schedule``): uniform grids shrunk and
                  refined once per decade, modes outside dropped
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Optional
 
-from coarsen.remesh.stepper import band_stages
+from pydantic import ValidationError
+
+from coarsen.config import LEGACY_REMESH, GridConfig, InitialConfig, RemeshConfig, TimeConfig
 
 TREATMENTS = ("adiabatic", "frozen", "plain", "schedule")
 FOLLOW = ("similarity", "kstar")
 BOTTOMS = ("frozen", "fixed")
 
+_D = {name: f.default for name, f in RemeshConfig.model_fields.items()}
+
+SHARED = {"h_omega": ("time", "h_omega"), "dk_max": ("grid", "dk"), "k_cut": ("initial", "k_cut"),
+          "k_max": ("grid", "k_max")}
+"""The RemeshParams fields that are not [remesh] keys: where a run config holds them."""
+
 
 @dataclass(frozen=True)
 class RemeshParams:
-    """How the band is laid out, moved and stepped (keys of the [remesh] table).
+    """How the band is laid out, moved and stepped.
 
     The band top K is beta k* at the first remesh and then follows ``follow``; the window runs
     from K / taper to K; a remesh is due when t >= growth * t_last (not before t_first), and
     happens at the first time of the remesh clock 10^(j / ticks_per_decade) where it is due (the
-    band's own times: outputs never move them); nodes
-    keep the neighbour phase step below ``phase`` up to growth * t, with ``ppd`` geometric nodes
-    per decade down to the bottom and spacing at most dk_max. The bottom is k_min on the first
-    band; then ``bottom = "frozen"`` puts it where the modes below are still their initial
-    state to ``frozen_tol`` (it falls like t^(-2/5), ``coarsen.remesh.band.band_bottom``), and
+    band's own times: outputs never move them); nodes keep the neighbour phase step below
+    ``phase`` up to growth * t, with ``ppd`` geometric nodes per decade down to the bottom and
+    spacing at most dk_max. The first band runs from k_min to k_max (default: k_cut), the
+    initial spectrum uniform up to k_cut. The bottom is k_min on the first band; then
+    ``bottom = "frozen"`` puts it where the modes below are still their initial state to
+    ``frozen_tol`` (it falls like t^(-2/5), ``coarsen.remesh.band.band_bottom``), and
     ``"fixed"`` keeps k_min for the whole run. The band's step is h_omega / K^2.5 with
     ``kernel``; the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
-    A bad value is a ValueError that names it.
+
+    Defaults and bounds are those of ``coarsen.config.RemeshConfig`` (and of [time] h_omega,
+    [grid] dk and k_max, [initial] k_cut for the shared fields); a bad value is a ValueError
+    with the config's one-line message. ``from_config`` builds it from a run config.
     """
 
-    treatment: str = "adiabatic"
-    beta: float = 10.0        # band top K = beta k* at the first remesh
-    follow: str = "similarity"  # K then falls like t^(-2/5) ("similarity") or stays beta k* ("kstar")
-    kappa_top: float = 0.0    # "similarity": K t^(2/5) for the whole run (0: beta k* t^(2/5) at the first remesh)
-    beta_min: float = 4.0     # "similarity": K never below beta_min k* (then it follows k*)
-    taper: float = 2.0        # window from K / taper (f = 1) to K (f = 0)
-    growth: float = 2.0       # remesh when t >= growth * t_last
-    ticks_per_decade: int = 20  # ... at the first time 10^(j / ticks_per_decade) where that holds (>= 5)
-    phase: float = 0.5        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
-    ppd: float = 200.0        # geometric nodes per decade at low k (sets the k* resolution: 1.1% of k*)
-    k_min: float = 1e-7       # lowest node of the first band ("fixed": of every band)
-    bottom: str = "frozen"    # the band bottom follows the frozen modes ("frozen") or stays k_min
-    frozen_tol: float = 1e-4  # "frozen": the modes below the bottom differ from their start by < this
-    dk_max: float = 1.0 / 400.0
-    h_omega: float = 0.1      # h = h_omega / K^2.5 (0.35 leaves a 1e-3 error in k*; see study)
-    kernel: str = "rattle"    # how the band is stepped: BAND_KERNELS
-    tau_omega: float = 20.0   # out-band filter time tau = tau_omega / K^2.5
-    t_first: float = 2.0      # no remesh before this time
-    n_moments: int = 24       # terms of the P-series of the out-band share
-    k_cut: float = 15.0       # initial spectrum: uniform on 0 < k <= k_cut
+    treatment: str = _D["treatment"]
+    beta: float = _D["beta"]          # band top K = beta k* ("kstar"; "similarity" with kappa_top = 0)
+    follow: str = _D["follow"]        # K falls like t^(-2/5) ("similarity") or stays beta k* ("kstar")
+    kappa_top: float = _D["kappa_top"]  # "similarity": K t^(2/5) for the whole run (0: from beta)
+    beta_min: float = _D["beta_min"]  # "similarity": K never below beta_min k* (then it follows k*)
+    taper: float = _D["taper"]        # window from K / taper (f = 1) to K (f = 0)
+    growth: float = _D["growth"]      # remesh when t >= growth * t_last
+    ticks_per_decade: int = _D["ticks_per_decade"]  # ... at the first 10^(j / ticks) where that holds
+    phase: float = _D["phase"]        # neighbour phase step 2.5 k^1.5 dk t_d at the design time t_d
+    ppd: float = _D["ppd"]            # geometric nodes per decade at low k (sets the k* resolution)
+    k_min: float = _D["k_min"]        # lowest node of the first band ("fixed": of every band)
+    bottom: str = _D["bottom"]        # the band bottom follows the frozen modes ("frozen") or stays k_min
+    frozen_tol: float = _D["frozen_tol"]  # "frozen": the modes below the bottom differ from their start by < this
+    dk_max: float = 1.0 / 400.0       # largest node spacing of every band ([grid] dk)
+    h_omega: float = TimeConfig.model_fields["h_omega"].default  # h = h_omega / K^2.5 ([time] h_omega)
+    kernel: str = _D["kernel"]        # how the band is stepped: BAND_KERNELS
+    tau_omega: float = _D["tau_omega"]  # out-band filter time tau = tau_omega / K^2.5
+    t_first: float = _D["t_first"]    # no remesh before this time
+    n_moments: int = _D["n_moments"]  # terms of the P-series of the out-band share
+    k_cut: float = InitialConfig.model_fields["k_cut"].default  # initial spectrum: uniform on 0 < k <= k_cut
+    k_max: Optional[float] = None     # top of the first band ([grid] k_max; None: k_cut)
 
     def __post_init__(self):
-        if self.treatment not in TREATMENTS:
-            raise ValueError(f"remesh treatment {self.treatment!r} not one of {TREATMENTS}")
-        band_stages(self.kernel)
-        if self.follow not in FOLLOW:
-            raise ValueError(f"remesh.follow = {self.follow!r} not one of {FOLLOW}")
-        if self.bottom not in BOTTOMS:
-            raise ValueError(f"remesh.bottom = {self.bottom!r} not one of {BOTTOMS}")
-        if not 0 < self.frozen_tol < 0.1:
-            raise ValueError(f"remesh.frozen_tol = {self.frozen_tol!r} must be in (0, 0.1)")
-        if not self.kappa_top >= 0:
-            raise ValueError(f"remesh.kappa_top = {self.kappa_top!r} must be >= 0 (0: from beta)")
-        for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
-                     "t_first"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"remesh.{name} = {getattr(self, name)!r} must be > 0")
-        if isinstance(self.ticks_per_decade, bool) or not isinstance(self.ticks_per_decade, int) \
-                or not 5 <= self.ticks_per_decade <= 1000:
-            raise ValueError(f"remesh.ticks_per_decade = {self.ticks_per_decade!r} must be an "
-                             "integer in 5..1000 (a remesh comes up to 10^(1/ticks) after the "
-                             "time its band was designed for, at most 1.6)")
-        if self.taper <= 1 or self.growth <= 1:
-            raise ValueError("remesh.taper and remesh.growth must be > 1")
+        from coarsen.errors import ConfigError
+        from coarsen.config import _describe
+
+        band = {f.name: getattr(self, f.name) for f in fields(self) if f.name not in SHARED}
+        checks = [(RemeshConfig, band, "remesh"),
+                  (TimeConfig, {"t_end": 1.0, "h_omega": self.h_omega}, "time"),
+                  (GridConfig, {"dk": self.dk_max, "k_max": self.top}, "grid"),
+                  (InitialConfig, {"k_cut": self.k_cut}, "initial")]
+        for model, values, table in checks:
+            try:
+                model.model_validate(values)
+            except ValidationError as exc:
+                err = exc.errors()[0]
+                err = {**err, "loc": (table, *err["loc"])}
+                msg = _describe(err)
+                for name, (tab, key) in SHARED.items():
+                    msg = msg.replace(f"{tab}.{key} =", f"remesh params {name} =")
+                raise ConfigError(msg) from None
+        if self.k_cut > self.top * (1 + 1e-12):
+            raise ConfigError(f"k_cut = {self.k_cut} above the first band's top k_max = {self.top}")
+
+    @property
+    def top(self) -> float:
+        """The top of the first band (``k_max``, default ``k_cut``)."""
+        return self.k_cut if self.k_max is None else self.k_max
+
+    @classmethod
+    def from_config(cls, cfg) -> "RemeshParams":
+        """The band of a run config (``coarsen.config.RunConfig`` with a [remesh] table): its
+        [remesh] keys, [time] h_omega, [grid] dk and k_max, [initial] k_cut."""
+        table = cfg.remesh.table() if cfg.remesh is not None else RemeshConfig().table()
+        return cls(**table, h_omega=cfg.time.h_omega, dk_max=cfg.grid.dk,
+                   k_cut=cfg.initial.k_cut, k_max=cfg.grid.k_max)
+
+
+LEGACY = {k: v for k, v in LEGACY_REMESH.items()}
+"""The RemeshParams defaults of run files written before the study's band became the default
+(``coarsen.config.LEGACY_REMESH``): ``RemeshParams(**LEGACY)`` is that band."""
 
 
 def params_from_config(table: dict | None) -> RemeshParams:
-    """RemeshParams from a [remesh] table (keys = the RemeshParams fields; ``enabled`` ignored)."""
+    """RemeshParams from a [remesh]-like table (keys: the RemeshParams fields; ``enabled``
+    ignored); unset keys take the defaults."""
     table = dict(table or {})
     table.pop("enabled", None)
-    unknown = set(table) - set(RemeshParams.__dataclass_fields__)
+    unknown = set(table) - {f.name for f in fields(RemeshParams)}
     if unknown:
         raise ValueError(f"unknown [remesh] keys: {sorted(unknown)}")
     return RemeshParams(**table)

@@ -345,7 +345,7 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
                                    f"the band reach k^2 = {float(np.min(k_old[sel])) ** 2:.3g} "
                                    f"against P = {Pref:.3g}; raise remesh.n_moments, now "
                                    f"{p.n_moments}, or the band top K = {K:.3g}"
-                                   + (", capped by the spectrum's k_cut" if K >= p.k_cut * (1 - 1e-9) else "")
+                                   + (", held at the first band's top (grid.k_max)" if K >= p.top * (1 - 1e-9) else "")
                                    + f"; k* = {kstar:.3g})")
         moved0 = float(dmom[0])
         dmom[0] = 0.0

@@ -152,15 +152,16 @@ def kstar_refined(k: np.ndarray, a: np.ndarray, half: int = 4) -> float:
 
 def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float = 0.0,
                        velocity: str = "rest", spectrum=None) -> BandState:
-    """The first band grid (0 < k <= k_cut, phase-resolved to growth * t_first) with the paper
-    set-up's uniform spectrum, or ``spectrum(grid) -> (a, a')`` (unprojected) if given."""
+    """The first band grid (k_min <= k <= k_max, the run's grid.k_max, default k_cut;
+    phase-resolved to growth * t_first) with the paper set-up's uniform spectrum on k <= k_cut,
+    or ``spectrum(grid) -> (a, a')`` (unprojected) if given."""
     from coarsen.modes import initial
     p = params
     constraint = base_constraint(constraint)
     if p.treatment == "schedule":
-        grid = schedule.first_grid(p.dk_max, p.k_cut)
+        grid = schedule.first_grid(p.dk_max, p.top)
     else:
-        nodes = band_nodes(p.k_min, p.k_cut, p.growth * max(p.t_first, t0), p.phase, p.ppd, p.dk_max)
+        nodes = band_nodes(p.k_min, p.top, p.growth * max(p.t_first, t0), p.phase, p.ppd, p.dk_max)
         grid = ModeGrid.from_nodes(nodes)
     vratio = 0.0
     if spectrum is None:
