@@ -30,7 +30,9 @@ def kstar_series(k_max, t_end, dk, remesh=None):
             "time": {"t_end": t_end},
             "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 0}}
     if remesh is not None:
+        from coarsen.config import legacy_config
         data["remesh"] = remesh
+        data = legacy_config(data)  # the band of its time (RATTLE at h omega 0.1, ...)
     cfg = parse_config(data)
     eng = Engine(cfg)
     state = eng.initial_state()

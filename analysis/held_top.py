@@ -29,7 +29,8 @@ def config(dk, remesh=None, h_omega=0.35, t_end=1000.0):
          "output": {"per_decade": 20, "spectra_per_decade": 0}}
     if remesh is not None:
         c["remesh"] = remesh
-    return c
+    from coarsen.config import legacy_config
+    return legacy_config(c)  # the band of its time: RATTLE at h omega 0.1 unless set
 
 
 def main():

@@ -57,7 +57,10 @@ def variant_config(name, t_end=None) -> str:
     import tomllib
 
     cfg = tomllib.loads(BASE.read_text())
-    cfg.setdefault("remesh", {}).update(VARIANTS[name])
+    variant = dict(VARIANTS[name])
+    if "h_omega" in variant:  # the band's step is [time] h_omega
+        cfg["time"]["h_omega"] = variant.pop("h_omega")
+    cfg.setdefault("remesh", {}).update(variant)
     if t_end is not None:
         cfg["time"]["t_end"] = float(t_end)
     lines = []

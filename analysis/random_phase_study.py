@@ -61,7 +61,9 @@ def config(seed, corr, t_end, dk=400, remesh=None, h_omega=0.35, kind="random_ph
             "time": {"t0": 0.0, "t_end": float(t_end), "h_omega": h_omega},
             "output": {"first": 0.01, "per_decade": 20, "spectra_per_decade": 0}}
     if remesh is not None:
+        from coarsen.config import legacy_config
         data["remesh"] = dict(remesh)
+        data = legacy_config(data)  # the band of its time (RATTLE at h omega 0.1, ...) unless set
     return parse_config(data)
 
 

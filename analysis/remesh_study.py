@@ -84,7 +84,10 @@ def remeshed(treatment="adiabatic", t_end=1000.0, n=0.0, per_decade=2000, **kw):
     from coarsen import remesh as R
     if treatment == "schedule":
         kw.setdefault("h_omega", 0.35)
-    p = R.RemeshParams(treatment=treatment, **kw)
+    from coarsen.remesh.params import LEGACY
+    # the band this study measured: the RemeshParams defaults of its time
+    base = {k: v for k, v in LEGACY.items() if k in R.RemeshParams.__dataclass_fields__}
+    p = R.RemeshParams(**{**base, "treatment": treatment, **kw})
     extra = [t for t in CHECK_TIMES if t <= t_end] + [10.0 ** m for m in range(1, 11) if 10.0 ** m <= t_end]
     out = R.run(p, t_end, n=n, per_decade=per_decade, extra_times=extra)
     return out, p

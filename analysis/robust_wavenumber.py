@@ -28,14 +28,15 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def config(kind, seed=None, remesh=None, t_end=1e10, spectra=10):
-    from coarsen.config import parse_config
+    from coarsen.config import legacy_config, parse_config
     ini = {"kind": kind, "k_cut": 15.0}
     if kind == "random_phase":
         ini.update(seed=seed, correlation=1.0)
-    return parse_config({"grid": {"dk": 1 / 400, "k_max": 15.0}, "initial": ini,
-                         "time": {"t0": 0.0, "t_end": t_end},
-                         "output": {"per_decade": 20, "spectra_per_decade": spectra},
-                         "remesh": remesh or {}})
+    # the band of its time (RATTLE at h omega 0.1, top from beta, ...) unless set
+    return parse_config(legacy_config({"grid": {"dk": 1 / 400, "k_max": 15.0}, "initial": ini,
+                                       "time": {"t0": 0.0, "t_end": t_end},
+                                       "output": {"per_decade": 20, "spectra_per_decade": spectra},
+                                       "remesh": remesh or {}}))
 
 
 def run(cfg, path):

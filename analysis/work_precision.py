@@ -258,16 +258,22 @@ def run_kernel(method, prob, h_omega):
 
 def remesh_params(prob, setting, dk_floor=None):
     """RemeshParams of a (preset, h_omega) setting; dk_floor (--quick) coarsens dk_max to the
-    problem's grid spacing so that the band is not finer than the grid of the reference."""
+    problem's grid spacing so that the band is not finer than the grid of the reference. The
+    presets override the RemeshParams defaults of the time of this study
+    (``coarsen.remesh.params.LEGACY``)."""
+    from coarsen.remesh.params import LEGACY
     preset, h_omega = setting
-    kw = dict(REMESH_PRESETS[preset], h_omega=h_omega, k_cut=prob.k_cut)
+    kw = dict({k: v for k, v in LEGACY.items() if k in remesh.RemeshParams.__dataclass_fields__},
+              **REMESH_PRESETS[preset], h_omega=h_omega, k_cut=prob.k_cut)
     if dk_floor is not None:
         kw["dk_max"] = max(kw.get("dk_max", remesh.RemeshParams.dk_max), dk_floor)
     return remesh.RemeshParams(**kw)
 
 
 def remesh_label(params):
-    base = remesh.RemeshParams()
+    from coarsen.remesh.params import LEGACY
+    base = remesh.RemeshParams(**{k: v for k, v in LEGACY.items()
+                                  if k in remesh.RemeshParams.__dataclass_fields__})
     diff = [f"{f}={getattr(params, f):g}" for f in ("beta", "taper", "t_first", "growth", "phase",
                                                    "ppd", "k_min", "dk_max")
             if getattr(params, f) != getattr(base, f)]

@@ -11,11 +11,21 @@ A config has five tables; every key is optional except where noted, and unknown 
                   velocity = "rest" | "consistent" | "oscillator" | "keep" (continue: a' as it was)
     [constraint]  n (exponent of C = c0 t^n), c0
     [time]        t0, t_end (required), h_omega (h * omega_max of the stiffest mode)
-    [output]      first (first output time after t0), per_decade, spectra_per_decade
+    [output]      first (first output time after t0 = 0), per_decade, spectra_per_decade
     [remesh]      optional: enabled (default true when the table is present), treatment and
-                  the band parameters of coarsen.remesh.RemeshParams
+                  the band's keys (``RemeshConfig``; its defaults are the chosen band)
 
-``load_config`` raises ``ConfigError`` with a one-line message naming the key and the value.
+One model per table is the only place where keys, defaults and bounds live
+(``coarsen.remesh.RemeshParams`` is built from ``RemeshConfig`` and [time], [grid], [initial]).
+The keys mean the same problem on either method: a remeshed band starts on [k_min, grid.k_max],
+keeps grid.dk as its largest spacing and steps with time.h_omega, as a fixed grid does. A key
+that the method chosen by the other keys does not read is refused when set away from its
+default (``RemeshConfig.unused``); with ``remesh.enabled = false`` the table is read by nothing.
+Types are TOML's (``strict``: a boolean is not a number, an integer key takes no fraction).
+
+``load_config`` raises ``ConfigError`` with a one-line message naming the key and the value
+(and, for a bound, why). A config stored in a run file is read with ``parse_stored``, which
+first brings it to this version's keys with the meaning it ran with (``migrate_stored``).
 """
 
 from __future__ import annotations
@@ -89,7 +99,7 @@ class InitialConfig(BaseModel):
     model_config = _STRICT
     kind: Literal["uniform", "random_phase", "file", "continue"] = "uniform"
     k_cut: float = Field(default=15.0, gt=0, le=1e6,
-                         description="the cut-off of the initial spectrum")
+                         description="the cut-off of the initial spectrum (unset: grid.k_max)")
     amplitude: float = Field(default=1.0, ge=1.0, le=1.0,
                              description="the start is scaled onto C(t0), so its amplitude "
                                          "cancels; set constraint.c0 instead")
@@ -174,7 +184,7 @@ class RemeshConfig(BaseModel):
                             description="the band top beta_min k* must lie above k*")
     taper: float = Field(default=1.5, gt=1, le=10,
                          description="the window from K / taper to K; wider than a decade "
-                                     "(taper > 10) its stability bound 2 taper sqrt(-P) would "
+                                     "(taper > 10) its stability bound 2 taper sqrt(|P|) would "
                                      "set the band top instead of kappa_top")
     growth: float = Field(default=2.0, gt=1, le=10,
                           description="a band is laid out for growth * t; more than a decade "
@@ -189,17 +199,23 @@ class RemeshConfig(BaseModel):
                          description="the lowest node of the first band (w k^5 there must stay "
                                      "a normal double)")
     bottom: Literal["frozen", "fixed"] = "frozen"
-    frozen_tol: float = Field(default=1e-4, gt=0, lt=0.1,
+    frozen_tol: float = Field(default=1e-4, ge=1e-10, lt=0.1,
                               description="the modes below the bottom differ from their start "
-                                          "by less than this")
+                                          "by less than this; the bottom goes like its cube "
+                                          "root, and below 1e-10 sinks to where w k^5 leaves "
+                                          "double precision")
     kernel: Literal["rattle", "trig"] = "trig"
-    tau_omega: float = Field(default=20.0, gt=0, le=1e4,
-                             description="the out-band's P filter time tau_omega / K^(5/2), a few "
-                                         "periods of the band's stiffest mode")
+    tau_omega: float = Field(default=20.0, ge=2 * math.pi, le=1e4,
+                             description="the out-band's P filter time tau_omega / K^(5/2) must "
+                                         "average P over at least one period 2 pi / K^(5/2) of "
+                                         "the band's stiffest mode")
     t_first: float = Field(default=2.0, ge=0.1, le=1e300,
                            description="no remesh before this time (k* is not formed on a "
                                        "flat start before t ~ 1)")
-    n_moments: int = Field(default=24, ge=1, le=200, description="terms of the out-band's P-series")
+    n_moments: int = Field(default=24, ge=17, le=200,
+                           description="terms of the out-band's P-series, which converges like "
+                                       "4^-j (the band top keeps K >= 2 taper sqrt(|P|)): 17 "
+                                       "terms reach the 1e-10 the remesh checks")
 
     def table(self) -> dict:
         """The band's keys (everything but ``enabled``), as ``coarsen.remesh.RemeshParams``
@@ -268,6 +284,21 @@ class RunConfig(BaseModel):
         data["remesh"]["enabled"] = False
         return parse_config(data)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _k_cut_from_grid(cls, data):
+        """An unset initial.k_cut of a uniform or random_phase start is the grid's top: the
+        start fills the grid (both methods start on it)."""
+        if isinstance(data, dict) and isinstance(data.get("grid", {}), dict) \
+                and isinstance(data.get("initial", {}), dict):
+            ini = dict(data.get("initial") or {})
+            k_max = (data.get("grid") or {}).get("k_max", GridConfig.model_fields["k_max"].default)
+            if "k_cut" not in ini and ini.get("kind", "uniform") in ("uniform", "random_phase") \
+                    and isinstance(k_max, (int, float)) and not isinstance(k_max, bool):
+                ini["k_cut"] = k_max
+                data = {**data, "initial": ini}
+        return data
+
     @model_validator(mode="after")
     def _consistent(self):
         t, g, ini, r = self.time, self.grid, self.initial, self.remesh
@@ -280,10 +311,10 @@ class RunConfig(BaseModel):
             raise ValueError(f"initial.k_cut = {ini.k_cut} > grid.k_max = {g.k_max}: the start "
                              "would be cut at k_max; raise grid.k_max (both methods start on "
                              "that grid)")
-        if t.t0 > 0 and self.output.first != OutputConfig.model_fields["first"].default \
-                and self.output.first != t.t0:
-            raise ValueError(f"output.first = {self.output.first}: with time.t0 = {t.t0} > 0 "
-                             "the outputs start at t0 (leave output.first out)")
+        first = g.dk if g.kind == "uniform" else g.k_min
+        if ini.kind in ("uniform", "random_phase") and ini.k_cut < first * (1 - 1e-12):
+            raise ValueError(f"initial.k_cut = {ini.k_cut} is below the grid's first node "
+                             f"{first}: the start would be zero on it")
         if self.remeshing:
             if g.kind != "uniform":
                 raise ValueError("grid.kind = \"geometric\": a remeshed band lays out its own "
@@ -291,8 +322,9 @@ class RunConfig(BaseModel):
                                  "spacing, grid.k_max its first top)")
             for key, why in r.unused():
                 raise ValueError(f"remesh.{key} = {getattr(r, key)!r} has no effect: {why}")
-            if r.k_min >= g.k_max:
-                raise ValueError(f"remesh.k_min = {r.k_min} must be below grid.k_max = {g.k_max}")
+            if r.k_min > g.dk * (1 + 1e-12):
+                raise ValueError(f"remesh.k_min = {r.k_min} is above grid.dk = {g.dk}: the first "
+                                 "band must hold every mode of the grid the problem starts on")
             if r.treatment == "adiabatic" and r.tau_omega < t.h_omega:
                 raise ValueError(f"remesh.tau_omega = {r.tau_omega}: the out-band's P filter "
                                  f"time must span at least one band step (time.h_omega = "
@@ -406,8 +438,7 @@ def migrate_stored(data: dict) -> dict:
         return data
     ini = data.get("initial")
     rem = data.get("remesh")
-    if isinstance(rem, dict) and (set(LEGACY_REMESH) - set(rem) - {"ticks_per_decade"}
-                                  or any(v is None for v in rem.values())
+    if isinstance(rem, dict) and (any(v is None for v in rem.values())
                                   or any(key in rem for _, key in MOVED)):
         for key, val in LEGACY_REMESH.items():
             if rem.get(key) is None:
@@ -437,6 +468,19 @@ def migrate_stored(data: dict) -> dict:
         if ini.get("kind") != "random_phase":
             ini["seed"] = None
     return data
+
+
+def legacy_config(data: dict) -> dict:
+    """A config written in the keys and defaults of the versions before the study's band became
+    the default (its [remesh] table may set h_omega and dk_max; what it leaves unset means
+    ``LEGACY_REMESH``), in this version's keys with the same meaning (``migrate_stored``): for
+    the study scripts that measured that band."""
+    data = copy.deepcopy(data)
+    rem = data.get("remesh") if isinstance(data, dict) else None
+    if isinstance(rem, dict):
+        for key in LEGACY_REMESH:
+            rem.setdefault(key, None)
+    return migrate_stored(data)
 
 
 def parse_stored(data: dict) -> RunConfig:

@@ -26,7 +26,7 @@ from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
-from coarsen.remesh.check import outband_warning
+from coarsen.remesh.check import outband_warning, top_warning
 from coarsen.resolution import fixed_grid_warning
 from coarsen.schedule import output_times
 
@@ -151,10 +151,12 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
 
 def end_warnings(remeshing: bool, remeshes, grid_k, series) -> list[str]:
     """What a finished (or stopped) run says about its own accuracy: the out-band check of a
-    remeshed run (``coarsen.remesh.check``), the resolution of a fixed grid
+    remeshed run and whether its band top was where remesh.kappa_top put it
+    (``coarsen.remesh.check``), the resolution of a fixed grid
     (``coarsen.resolution``). ``coarsen run`` / ``resume`` print them at the end, a sweep under
     each run's report line."""
-    found = [outband_warning(remeshes)] if remeshing else [fixed_grid_warning(grid_k, series)]
+    found = ([outband_warning(remeshes), top_warning(remeshes)] if remeshing
+             else [fixed_grid_warning(grid_k, series)])
     return [m for m in found if m is not None]
 
 

@@ -1,7 +1,7 @@
 """When a run writes: log-spaced output times, rounded to the fixed step grid.
 
 Output times are t0 (always), then ``per_decade`` log-spaced times per decade from
-``first`` (or from t0 if t0 > 0) up to t_end, and t_end itself. The runner rounds each to the
+``first`` (from t0 if first <= t0) up to t_end, and t_end itself. The runner rounds each to the
 nearest whole number of steps, so every recorded t is an exact step time. Spectra are written at
 the outputs nearest to ``spectra_per_decade`` log-spaced times per decade, and at the ends.
 """
@@ -27,10 +27,10 @@ def log_times(start: float, end: float, per_decade: int) -> np.ndarray:
 def output_times(t0: float, t_end: float, first: float, per_decade: int,
                  spectra_per_decade: int):
     """(times, is_spectrum): output times from t0 to t_end and a spectrum flag for each."""
-    start = t0 if t0 > 0 else min(first, t_end)
+    start = min(max(first, t0), t_end) if t0 > 0 else min(first, t_end)
     times = log_times(start, t_end, per_decade)
-    if t0 == 0:
-        times = np.concatenate(([0.0], times))
+    if start > t0:
+        times = np.concatenate(([t0], times))
     spec = np.zeros(times.size, dtype=bool)
     spec[0] = spec[-1] = True
     if spectra_per_decade > 0:

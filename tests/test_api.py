@@ -41,7 +41,7 @@ t_end = 3.0
 per_decade = 10
 spectra_per_decade = 4
 """
-REMESHED = (DATA / "schema2_remeshed.toml").read_text()
+REMESHED = (DATA / "schema2_remeshed_now.toml").read_text()  # schema2_remeshed.toml in this version's keys
 
 
 def coarsen_cmd(*args, env=None):
@@ -267,7 +267,9 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     assert added == ["kstar_robust"]
     run = coarsen.open_run(old)
     assert run.schema == "coarsen-run/2" and run.status == "running"
-    assert run.config.hash() == coarsen.load_config(DATA / f"schema2_{name}.toml").hash()
+    # the stored config, migrated on read, is the old config in this version's keys
+    now = DATA / (f"schema2_{name}_now.toml" if name == "remeshed" else f"schema2_{name}.toml")
+    assert run.config.hash() == coarsen.load_config(now).hash()
     assert run.series["kstar"].attrs["units"] == "1" and "t" in run.series.coords
     res = CliRunner().invoke(main, ["inspect", str(old)])
     assert res.exit_code == 0 and "status     running" in res.output and "coarsen resume" in res.output

@@ -312,7 +312,8 @@ def test_band_state_checkpoint_keeps_its_public_name_and_restores():
     from coarsen.errors import CoarsenError
     from coarsen.io.runfile import restore_state, state_snapshot
 
-    params = remesh.RemeshParams(k_cut=6.0, t_first=1.5, beta=8.0, ppd=60.0, dk_max=1 / 200)
+    params = remesh.RemeshParams(k_cut=6.0, t_first=1.5, beta=8.0, ppd=60.0, dk_max=1 / 200,
+                                 h_omega=0.1, kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
     state = remesh.run(params, 8.0, per_decade=20)["state"]
     assert state.n_remesh >= 3 and state.out_k.size > 0 and state.smom.size > 1
     c = state_snapshot(state, next_output=7, wall_seconds=1.0)

@@ -181,7 +181,8 @@ def test_band_bottom_reached_by_kstar_stops_the_run(tmp_path):
     import h5py
 
     text = CFG.format(dk=0.01, k_max=6.0, t_end=1e12) + (
-        '[remesh]\nbottom = "fixed"\nk_min = 0.001\nppd = 40.0\nkernel = "trig"\nh_omega = 0.35\n')
+        '[remesh]\nbottom = "fixed"\nk_min = 0.001\nppd = 40.0\nkappa_top = 0.0\nbeta_min = 4.0\n'
+        'taper = 2.0\n')
     proc, out = _cli(tmp_path, text)
     assert proc.returncode == 3, proc.stderr
     line = proc.stderr.strip()

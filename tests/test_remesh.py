@@ -15,9 +15,13 @@ from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import RattleStepper, initial_state, step_size
 
+LEGACY_BAND = dict(kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
+"""The band these tests were written for (the defaults before the late study's band)."""
+
 
 def _small_params(**kw):
-    base = dict(k_cut=6.0, t_first=1.0, beta=10.0, ppd=60.0, phase=0.5, dk_max=1 / 200, h_omega=0.1)
+    base = dict(k_cut=6.0, t_first=1.0, beta=10.0, ppd=60.0, phase=0.5, dk_max=1 / 200, h_omega=0.1,
+                **LEGACY_BAND)
     base.update(kw)
     return R.RemeshParams(**base)
 
@@ -237,7 +241,8 @@ def test_runner_integration_from_config(kernel):
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 30.0}})
-    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "kernel": kernel})
+    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "h_omega": 0.1,
+                              **LEGACY_BAND, "kernel": kernel})
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
     rows = Rows()
@@ -296,9 +301,9 @@ def _cfg(**over):
     from coarsen.config import parse_config
     data = {"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
             "initial": {"kind": "uniform", "k_cut": 6.0},
-            "time": {"t0": 0.0, "t_end": 12.0},
+            "time": {"t0": 0.0, "t_end": 12.0, "h_omega": 0.1},
             "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 1},
-            "remesh": {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0}}
+            "remesh": {"t_first": 1.0, "ppd": 60.0, "beta": 8.0, **LEGACY_BAND}}
     for key, val in over.items():
         table, name = key.split(".")
         data.setdefault(table, {})[name] = val

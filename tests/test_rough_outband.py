@@ -31,13 +31,17 @@ def _run(cfg):
     return rows, getattr(eng.remesher, "log", [])
 
 
+LEGACY_BAND = {"kernel": "rattle", "kappa_top": 0.0, "beta_min": 4.0, "taper": 2.0}
+"""The band these tests were measured on (the defaults before the late study's band)."""
+
+
 def _cfg(dk, remesh=None):
     data = {"grid": {"kind": "uniform", "dk": dk, "k_max": 6.0},
             "initial": {"kind": "random_phase", "k_cut": 6.0, "seed": 3, "correlation": 1.0},
             "time": {"t0": 0.0, "t_end": 12.0, "h_omega": 0.1},  # the band's step: same step times
             "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 0}}
     if remesh is not None:
-        data["remesh"] = remesh
+        data["remesh"] = remesh if "follow" in remesh else {**LEGACY_BAND, **remesh}
     return parse_config(data)
 
 
@@ -48,7 +52,7 @@ def test_remeshes_that_move_nothing_out_equal_brute_force():
     with h = 0.1 / 6^(5/2)) k* and the exact time average of P over the output interval agree with
     a fixed grid dk = 1/2000 to 5e-5 and 3e-3 (measured 2.9e-5 and 1.5e-3; the fixed grid's own
     change to dk = 1/4000: 8e-7 and 2.6e-4)."""
-    held, log = _run(_cfg(0.005, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "follow": "kstar",
+    held, log = _run(_cfg(0.005, {"t_first": 1.0, "ppd": 60.0, "follow": "kstar", "kernel": "rattle",
                                   "beta": 100.0, "taper": 1.0 + 1e-6}))
     assert len(log) >= 3 and all(i["share_out"] < 3e-4 and i["K"] == 6.0 for i in log)
     brute, _ = _run(_cfg(1 / 2000))
@@ -129,13 +133,22 @@ def test_an_out_band_series_too_short_stops_the_run_naming_the_setting():
     """The out-band's P-series is checked against the direct sum at every remesh: too few terms
     for the modes leaving (k^2 = 8 against P = -0.22 at t = 11.2 on the small uniform set-up:
     4 terms are 4e-9 short) stop the run with a message that names remesh.n_moments and the band
-    top; the default 24 runs. (Before a held top stopped re-tapering its window, the k <= 3 flat
+    top; the default 24 runs. A config refuses fewer than 17 terms before any work (the series
+    converges like 4^-j); the guard is reached here by a band whose params were changed after
+    the config was checked. (Before a held top stopped re-tapering its window, the k <= 3 flat
     start tripped this with the default, and with n_moments = 80 was flagged by the out-band
     check at 1.7e-2: test_a_band_whose_top_is_the_spectrums_own_top_hands_nothing_out.)"""
-    from coarsen.errors import NumericalFailure
+    from coarsen.errors import ConfigError, NumericalFailure
 
+    with pytest.raises(ConfigError, match=r"remesh.n_moments = 4"):
+        _start("uniform", None, t_end=12.0, remesh={"n_moments": 4})
+    cfg = _start("uniform", None, t_end=12.0, remesh={})
+    eng = Engine(cfg)
+    st = eng.initial_state()
+    object.__setattr__(eng.remesher.params, "n_moments", 4)
+    times, spectra = output_times(0.0, cfg.time.t_end, 0.01, 40, 0)
     with pytest.raises(NumericalFailure, match=r"raise remesh.n_moments, now 4, or the band top K = "):
-        _run(_start("uniform", None, t_end=12.0, remesh={"n_moments": 4}))
+        runner.run(st, eng.constraint, times, spectra, handlers=[Rows()], remesher=eng.remesher)
     rows, log = _run(_start("uniform", None, t_end=12.0, remesh={}))
     assert rows[-1]["t"] == pytest.approx(12.0, rel=1e-3)
     assert len(log) >= 3, len(log)
@@ -158,7 +171,7 @@ def test_a_band_whose_top_is_the_spectrums_own_top_hands_nothing_out():
             data["remesh"] = remesh
         return parse_config(data)
 
-    band, log = _run(cfg(0.0025, remesh={}))
+    band, log = _run(cfg(0.0025, remesh=LEGACY_BAND, h_omega=0.1))  # the band's step then
     brute, _ = _run(cfg(1 / 3200, h_omega=0.1))
     assert len(log) >= 3 and all(x["K"] == pytest.approx(3.0) for x in log)
     ind, _ = outband_indicator(log)

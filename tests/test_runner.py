@@ -82,7 +82,9 @@ def _band():
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 12.0}})
-    return remesh.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0})
+    return remesh.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0,
+                                    "h_omega": 0.1, "kernel": "rattle", "kappa_top": 0.0,
+                                    "beta_min": 4.0, "taper": 2.0})
 
 
 def _band_run(wrap, per_decade=7):

@@ -20,12 +20,12 @@ The method, one file per part (each says what and why):
     schedule.py   the source's own shrink-and-refine procedure (treatment "schedule"), for comparison
     check.py      the out-band check: max |projection| of the remeshes as an error indicator,
                   and the warning of a run whose out-band is not exact (a rough start)
-    params.py     RemeshParams, the [remesh] table
+    params.py     RemeshParams: the [remesh] table (coarsen.config.RemeshConfig) and [time], [grid]
     config.py     from_config: a Remesher for a run config
     study.py      run(): the remeshing study's driver (analysis/remesh_study.py)
 
-Interface. ``from_config(cfg, table) -> Remesher`` (``table`` = the [remesh] table, keys = the
-``RemeshParams`` fields); ``Remesher.initial_state(t0, velocity)`` gives the first band state (a
+Interface. ``from_config(cfg) -> Remesher`` (``RemeshParams.from_config(cfg)``: the [remesh]
+table plus the step, spacing and first top the band shares with a fixed grid); ``Remesher.initial_state(t0, velocity)`` gives the first band state (a
 geometric low-k tail down to k_min is needed from t = 0: k*(1e10) ~ 2.5e-4 lies below the
 paper's first node 1/400); pass ``Remesher.constraint`` (the band's target C - S(Pbar), rebound
 at every remesh) and the Remesher itself to ``runner.run``: it is what the run loop asks of

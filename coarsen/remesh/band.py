@@ -86,11 +86,11 @@ def band_top(params: RemeshParams, state: BandState, kstar: float, t: float) -> 
     falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up by 1e10), and the
     rule falls back to K = beta_min k* if it would go below that (then the cost per decade grows
     like kappa*^5: kappa* drifts like (ln t)^(2/5), docs/drift_theory.md; a run to late times
-    sets kappa_top >= beta_min kappa*(t_end) instead). Either way K >= 2 taper sqrt(-P)."""
+    sets kappa_top >= beta_min kappa*(t_end) instead). Either way K >= 2 taper sqrt(|P|)."""
     p = params
-    # the slab moved out (k >= K / taper) must be stable oscillators well clear of k^2 = -P,
+    # the slab moved out (k >= K / taper) must be stable oscillators well clear of k^2 = |P|,
     # where the P-series of their share converges at least like 4^-j
-    K_stable = 2.0 * p.taper * math.sqrt(max(-state.Pbar, 0.0))
+    K_stable = 2.0 * p.taper * math.sqrt(abs(state.Pbar))
     if p.follow == "kstar":
         return min(state.K, max(p.beta * kstar, K_stable)), 0.0
     if state.kappa_top > 0:

@@ -56,3 +56,19 @@ def outband_warning(remeshes, tol: float = OUTBAND_TOL) -> str | None:
             f"out-band does not follow; "
             f"expect k* off a brute-force run by about that much (README, 'Random initial "
             f"wrinkles')")
+
+
+def top_warning(remeshes) -> str | None:
+    """The warning for a run whose band top was not where ``remesh.kappa_top`` put it: remeshes
+    whose K lies above kappa_top t^(-2/5) (``K_kappa`` of the remesh log), raised there by
+    ``remesh.beta_min`` k* or by the out-band's stability bound 2 taper sqrt(|P|)
+    (``coarsen.remesh.band.band_top``); None if there were none (or the log predates
+    ``K_kappa``)."""
+    over = [r for r in remeshes or () if float(r.get("K_kappa", math.nan)) > 0
+            and float(r.get("K", math.nan)) > float(r["K_kappa"]) * (1 + 1e-9)]
+    if not over:
+        return None
+    return (f"the band top was above remesh.kappa_top t^(-2/5) at {len(over)} of "
+            f"{len(remeshes)} remeshes (from t = {float(over[0]['t']):.4g}): remesh.beta_min k* "
+            f"or the out-band's stability bound 2 taper sqrt(|P|) set it there, not kappa_top "
+            f"(raise kappa_top, or lower beta_min or taper)")

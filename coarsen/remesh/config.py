@@ -16,8 +16,8 @@ from coarsen.remesh.state import BandState
 
 def from_config(cfg, table: dict | None = None) -> Remesher:
     """A Remesher for a run config (``RemeshParams.from_config``; ``table``, if given, replaces
-    the [remesh] keys: RemeshParams fields, the shared ones still from [time], [grid] and
-    [initial]). The start, from [initial]:
+    the [remesh] keys: RemeshParams fields, the shared ones, unless given, from [time], [grid]
+    and [initial]). The start, from [initial]:
 
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
@@ -41,8 +41,8 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
     if table is None:
         p = RemeshParams.from_config(cfg)
     else:
-        p = params_from_config({**table, "h_omega": cfg.time.h_omega, "dk_max": cfg.grid.dk,
-                                "k_cut": ini.k_cut, "k_max": cfg.grid.k_max})
+        p = params_from_config({"h_omega": cfg.time.h_omega, "dk_max": cfg.grid.dk,
+                                "k_cut": ini.k_cut, "k_max": cfg.grid.k_max, **table})
     constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
     rem = Remesher(p, constraint)
     if ini.kind in ("uniform", "random_phase"):

@@ -15,12 +15,13 @@
       "adiabatic"  taper + out-band share S(P) with its P-dependence (default; kept, see the study)
       "frozen"     taper + out-band share frozen at its value at removal
       "plain"      no taper: drop the modes above K, keep their instantaneous share of (A2)
-                   frozen, no velocity re-projection (the issue's best simple treatment)
+                   frozen, no velocity re-projection
       "schedule"   the source's procedure (``coarsen.remesh.schedule``)
 
   With the taper the part (1 - f^2) of every old mode's action goes to the out-band on the *old*
   grid, where it was resolved; the band keeps f times each mode's (a, a') on the new nodes.
-* Each move returns an info dict (the run file's /remesh columns): k*, K, modes, step, the
+* Each move returns an info dict (the run file's /remesh columns): k*, K, the top kappa_top
+  t^(-2/5) asked for (``K_kappa``, 0 when the top follows k*), modes, step, the
   out-band's share of (A2), the total energy before and after and its relative change
   ``energy_change``, the residuals of (A2) and its rate, the scale and projection corrections,
   the share moved, the wall time.
@@ -303,7 +304,8 @@ def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
                     tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
                     emom=emom, kappa_top=kappa_top, deficit=deficit,
                     share0=state.share0 + removed, t_ref=t, mom_scale=scale, **res)
-    return new, dict(scale_minus_1=sc - 1.0, projection=0.0, moved=removed / base.value(t))
+    return new, dict(scale_minus_1=sc - 1.0, projection=0.0, moved=removed / base.value(t),
+                     K_kappa=kappa_top * t ** -0.4)
 
 
 def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
@@ -378,7 +380,7 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
     # so the spectrum stays continuous across the bottom
     _set_model(new, reservoir.scaled(reservoir.model_of(new), sc, beta))
     q2, k3a = grid.w * grid.k ** 2, grid.k ** 3 * new.a
-    info = dict(scale_minus_1=sc - 1.0,
+    info = dict(scale_minus_1=sc - 1.0, K_kappa=kappa_top * t ** -0.4,
                 projection=beta * math.sqrt(float(np.dot(q2, k3a * k3a))
                                             / max(float(np.dot(q2, new.v * new.v)), 1e-300)),
                 moved=moved_inst / base.value(t),
