@@ -346,6 +346,7 @@ def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
     for c0 in (1.0, 4.0):
         out = tmp_path / f"cont{c0:g}.h5"
         cfg = _cfg(**{"initial.kind": "continue", "initial.file": str(first), "initial.velocity": "keep",
+                      "initial.k_cut": 15.0,  # the default: a continued start has no cut-off to set
                       "time.t0": t_stop, "time.t_end": 16.0, "output.first": 8.5,
                       "constraint.c0": c0})
         run_to_file(cfg, out, progress=False)
