@@ -9,7 +9,7 @@ import numpy as np
 
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
-from coarsen.remesh.params import RemeshParams, params_from_config
+from coarsen.remesh.params import RemeshParams, params_from_config, shared_from_config
 from coarsen.remesh.remesher import Remesher
 from coarsen.remesh.state import BandState
 
@@ -41,8 +41,7 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
     if table is None:
         p = RemeshParams.from_config(cfg)
     else:
-        p = params_from_config({"h_omega": cfg.time.h_omega, "dk_max": cfg.grid.dk,
-                                "k_cut": ini.k_cut, "k_max": cfg.grid.k_max, **table})
+        p = params_from_config({**shared_from_config(cfg), **table})
     constraint = Constraint(n=cfg.constraint.n, c0=cfg.constraint.c0)
     rem = Remesher(p, constraint)
     if ini.kind in ("uniform", "random_phase"):

@@ -107,8 +107,15 @@ class RemeshParams:
         """The band of a run config (``coarsen.config.RunConfig`` with a [remesh] table): its
         [remesh] keys, [time] h_omega, [grid] dk and k_max, [initial] k_cut."""
         table = cfg.remesh.table() if cfg.remesh is not None else RemeshConfig().table()
-        return cls(**table, h_omega=cfg.time.h_omega, dk_max=cfg.grid.dk,
-                   k_cut=cfg.initial.k_cut, k_max=cfg.grid.k_max)
+        return cls(**table, **shared_from_config(cfg))
+
+
+def shared_from_config(cfg) -> dict:
+    """The RemeshParams fields a run config holds outside [remesh] (``SHARED``); a start from a
+    file has no cut-off of its own (k_cut: the grid's top)."""
+    ini = cfg.initial
+    k_cut = ini.k_cut if ini.kind in ("uniform", "random_phase") else cfg.grid.k_max
+    return dict(h_omega=cfg.time.h_omega, dk_max=cfg.grid.dk, k_cut=k_cut, k_max=cfg.grid.k_max)
 
 
 LEGACY = {k: v for k, v in LEGACY_REMESH.items()}
