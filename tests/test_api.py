@@ -251,7 +251,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     fixed-grid file resumes to the same series and spectra as an uninterrupted run of the same
     config by this version, bit for bit under the libraries that wrote the fixtures (to
     round-off under others: ``ROUNDOFF``). The remeshed one was made before the band's bottom
-    followed the frozen modes and its target was carried as a deficit (issue 13, a deliberate change of the numerics from the first remesh
+    followed the frozen modes and its target was carried as a deficit (a deliberate change of the numerics from the first remesh
     on): its rows equal this version's to the first remesh, and the resumed run (its band state
     converted, ``remesh.target.migrate``) agrees with this version's uninterrupted run to 1e-2
     in k* and 1e-1 in P_mean (measured 6.9e-3 and 5.3e-2; 2e-6 and 3.2e-5 before a held band

@@ -1,4 +1,4 @@
-"""The band at late times (issue 13): the scaling symmetry at t ~ 1e85, flat cost per decade,
+"""The band at late times: the scaling symmetry at t ~ 1e85, flat cost per decade,
 the frozen modes below the band, and the guards that stop a run that cannot be right."""
 
 import math
@@ -176,7 +176,7 @@ def _cli(tmp_path, text, *extra):
 
 
 def test_band_bottom_reached_by_kstar_stops_the_run(tmp_path):
-    """A band whose bottom is fixed (as before issue 13) and reached by k*: exit 3, one line
+    """A band whose bottom is fixed (as before the bottom followed the frozen modes) and reached by k*: exit 3, one line
     naming t, k* and the bottom; the file keeps its last good checkpoint, marked failed."""
     import h5py
 

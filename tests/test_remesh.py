@@ -1,4 +1,4 @@
-"""Remeshing (issue 3): the transfer keeps (A2) and its rate, a smooth spectrum survives a round
+"""Remeshing: the transfer keeps (A2) and its rate, a smooth spectrum survives a round
 trip, the out-band share series is right, and a remeshed run matches brute force."""
 
 import dataclasses

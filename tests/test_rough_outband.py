@@ -1,4 +1,4 @@
-"""Random-phase starts against brute force on a small set-up (issue 17): remeshes that move
+"""Random-phase starts against brute force on a small set-up: remeshes that move
 nothing to the out-band (band top held at the start's top, taper -> 1) reproduce the fixed grid
 to the transfer's accuracy, so what the default band gets wrong for rough spectra is the
 out-band, not the transfer (README "Random initial wrinkles", analysis/random_phase_study.py)."""
