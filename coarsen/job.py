@@ -20,13 +20,13 @@ from pathlib import Path
 from tqdm import tqdm
 
 from coarsen import problem, runner
-from coarsen.config import RunConfig, parse_config
+from coarsen.config import RunConfig, parse_stored
 from coarsen.errors import ConfigError, CoarsenError, WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
 from coarsen.io.runfile import RunRecord, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
-from coarsen.remesh.check import outband_warning
+from coarsen.remesh.check import outband_warning, top_warning
 from coarsen.resolution import fixed_grid_warning
 from coarsen.schedule import output_times
 
@@ -85,7 +85,7 @@ class Engine:
             from coarsen import remesh
 
             try:
-                self.remesher = remesh.from_config(cfg, cfg.remesh.table())
+                self.remesher = remesh.from_config(cfg)
             except ValueError as exc:
                 raise ConfigError(f"config: {exc}") from None
             self.constraint = self.remesher.constraint
@@ -151,10 +151,12 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
 
 def end_warnings(remeshing: bool, remeshes, grid_k, series) -> list[str]:
     """What a finished (or stopped) run says about its own accuracy: the out-band check of a
-    remeshed run (``coarsen.remesh.check``), the resolution of a fixed grid
+    remeshed run and whether its band top was where remesh.kappa_top put it
+    (``coarsen.remesh.check``), the resolution of a fixed grid
     (``coarsen.resolution``). ``coarsen run`` / ``resume`` print them at the end, a sweep under
     each run's report line."""
-    found = [outband_warning(remeshes)] if remeshing else [fixed_grid_warning(grid_k, series)]
+    found = ([outband_warning(remeshes), top_warning(remeshes)] if remeshing
+             else [fixed_grid_warning(grid_k, series)])
     return [m for m in found if m is not None]
 
 
@@ -227,11 +229,13 @@ def stored_config(record: RunRecord, source="run file") -> RunConfig:
     """The config a run file was made with. The stored hash is checked against the stored text
     (what was written), not against the text re-made by this version: a file written before an
     optional config field existed re-serialises with that field at its default, and must still
-    resume. Compare configs by ``stored_config(record).hash()``, never by the stored hash."""
+    resume; and it is migrated to this version's keys (``coarsen.config.migrate_stored``: a key
+    that moved, a default that changed). Compare configs by ``stored_config(record).hash()``,
+    never by the stored hash."""
     if hashlib.sha256(record.config_json.encode()).hexdigest() != record.config_hash:
         raise CoarsenError(f"{source}: stored config does not match its hash")
     try:
-        return parse_config(json.loads(record.config_json))
+        return parse_stored(json.loads(record.config_json))
     except (ValueError, ConfigError) as exc:
         raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
 

@@ -1,4 +1,4 @@
-"""Remeshing (issue 3): the transfer keeps (A2) and its rate, a smooth spectrum survives a round
+"""Remeshing: the transfer keeps (A2) and its rate, a smooth spectrum survives a round
 trip, the out-band share series is right, and a remeshed run matches brute force."""
 
 import dataclasses
@@ -15,9 +15,13 @@ from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import RattleStepper, initial_state, step_size
 
+LEGACY_BAND = dict(kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
+"""The band these tests were written for (the defaults before the late study's band)."""
+
 
 def _small_params(**kw):
-    base = dict(k_cut=6.0, t_first=1.0, beta=10.0, ppd=60.0, phase=0.5, dk_max=1 / 200, h_omega=0.1)
+    base = dict(k_cut=6.0, t_first=1.0, beta=10.0, ppd=60.0, phase=0.5, dk_max=1 / 200, h_omega=0.1,
+                **LEGACY_BAND)
     base.update(kw)
     return R.RemeshParams(**base)
 
@@ -242,7 +246,8 @@ def test_runner_integration_from_config(kernel):
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 30.0}})
-    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "kernel": kernel})
+    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "h_omega": 0.1,
+                              **LEGACY_BAND, "kernel": kernel})
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
     rows = Rows()
@@ -301,9 +306,9 @@ def _cfg(**over):
     from coarsen.config import parse_config
     data = {"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
             "initial": {"kind": "uniform", "k_cut": 6.0},
-            "time": {"t0": 0.0, "t_end": 12.0},
+            "time": {"t0": 0.0, "t_end": 12.0, "h_omega": 0.1},
             "output": {"first": 0.01, "per_decade": 40, "spectra_per_decade": 1},
-            "remesh": {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0}}
+            "remesh": {"t_first": 1.0, "ppd": 60.0, "beta": 8.0, **LEGACY_BAND}}
     for key, val in over.items():
         table, name = key.split(".")
         data.setdefault(table, {})[name] = val
@@ -346,6 +351,7 @@ def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
     for c0 in (1.0, 4.0):
         out = tmp_path / f"cont{c0:g}.h5"
         cfg = _cfg(**{"initial.kind": "continue", "initial.file": str(first), "initial.velocity": "keep",
+                      "initial.k_cut": 15.0,  # the default: a continued start has no cut-off to set
                       "time.t0": t_stop, "time.t_end": 16.0, "output.first": 8.5,
                       "constraint.c0": c0})
         run_to_file(cfg, out, progress=False)
