@@ -74,8 +74,39 @@ def dominant_wavenumber(k: np.ndarray, a: np.ndarray) -> float:
     return float(min(max(xv, x0), x2))
 
 
+KSTAR_STATUS = ("interior_peak", "flat_maximum", "peak_at_bottom_edge", "peak_at_top_edge")
+"""Why a row has (status 0) or has not (1-3) a k*, by the code stored in the series
+``kstar_status``: 0 the maximum of |a_k| is a strict peak inside the grid; 1 it is shared with
+a neighbouring node (a flat start, or an all-zero spectrum: there is no peak); 2 and 3 it is a
+strict peak within ``EDGE_NODES`` of the grid's bottom or top (the grid does not hold the peak).
+A row of status 1-3 stores k* = NaN: the refined argmax would be a node of the grid, not a
+wavenumber of the spectrum. The names are the run file's ``flag_meanings``."""
+KSTAR_PEAK, KSTAR_FLAT, KSTAR_BOTTOM, KSTAR_TOP = range(len(KSTAR_STATUS))
+
 EDGE_NODES = 3
 """k* within this many nodes of either end of the grid stops the run (``peak_inside``)."""
+
+
+def kstar_status(k: np.ndarray, a: np.ndarray) -> int:
+    """The code of ``KSTAR_STATUS`` for the spectrum a on the increasing nodes k: whether its
+    largest |a_k| is a peak that k* can be read from. A maximum equal to a neighbour's (exactly:
+    a flat start holds one amplitude on every node, and any step after it breaks the tie) is
+    ``KSTAR_FLAT``; a strict maximum within ``EDGE_NODES`` of either end is ``KSTAR_BOTTOM`` /
+    ``KSTAR_TOP``. Grids too small to have an interior (at most 4 ``EDGE_NODES`` nodes, as in
+    ``peak_inside``) are checked for flatness only."""
+    amp = np.abs(np.asarray(a, float))
+    n = amp.size
+    if n == 0 or not amp.max() > 0:
+        return KSTAR_FLAT
+    i = int(np.argmax(amp))  # the first of equal maxima: only a right neighbour can tie
+    if i < n - 1 and amp[i + 1] >= amp[i]:
+        return KSTAR_FLAT
+    if n > 4 * EDGE_NODES:
+        if i < EDGE_NODES:
+            return KSTAR_BOTTOM
+        if i >= n - EDGE_NODES:
+            return KSTAR_TOP
+    return KSTAR_PEAK
 
 
 def peak_inside(k: np.ndarray, a: np.ndarray, t: float, where: str = "grid") -> int:

@@ -105,15 +105,25 @@ def _laws(gamma: float, series: str | None = None):
     return laws
 
 
+def _finite_rows(t, y, sigma):
+    """(t, y, sigma) as float arrays without the rows whose t or y is NaN (sigma broadcast)."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    sigma = np.broadcast_to(np.asarray(sigma, float), y.shape)
+    keep = ~(np.isnan(t) | np.isnan(y))
+    return t[keep], y[keep], sigma[keep]
+
+
 def fit_laws(t, y, sigma, gamma: float = 0.4, series: str | None = None,
              laws=None) -> dict[str, Fit]:
     """Weighted least-squares fits of every candidate law (or those named in ``laws``); t > 10
     so that log10 log10 t > 0. ``series`` ("kstar" or "P") adds the theory's law. A law whose
-    fit does not converge is left out of the result."""
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
-    sigma = np.broadcast_to(np.asarray(sigma, float), y.shape)
-    if t.size < 4 or np.any(t <= 10) or np.any(sigma <= 0) or not np.all(np.isfinite(y)):
+    fit does not converge is left out of the result. Rows whose y is NaN (k* of a row without
+    a peak, ``diagnostics.kstar_status``) are left out; the rest must be >= 4 finite points
+    with positive error bars."""
+    t, y, sigma = _finite_rows(t, y, sigma)
+    if (t.size < 4 or np.any(t <= 10) or np.any(sigma <= 0) or not np.all(np.isfinite(y))
+            or not np.all(np.isfinite(sigma))):
         raise ValueError("need >= 4 finite points at t > 10 with positive error bars")
     fits = {}
     for name, (f, names, guess) in _laws(gamma, series).items():
@@ -183,10 +193,8 @@ def fit_windows(t, y, sigma, windows=WINDOWS, gamma: float = 0.4, series: str | 
                 min_points: int = 6) -> list[dict]:
     """The candidate laws fitted over each window [t_a, t_b] (clipped to the data; a window with
     fewer than ``min_points`` points is reported as such): a dict per window with the fits, the
-    best law by AIC, and each law's chi^2 p-value."""
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
-    sigma = np.broadcast_to(np.asarray(sigma, float), y.shape)
+    best law by AIC, and each law's chi^2 p-value. NaN rows are left out (``fit_laws``)."""
+    t, y, sigma = _finite_rows(t, y, sigma)
     out = []
     for a, b in windows:
         m = (t >= a * (1 - 1e-9)) & (t <= b * (1 + 1e-9))

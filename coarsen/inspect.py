@@ -27,6 +27,18 @@ def _phase_line(cfg: dict, s: dict) -> str:
             f"{PHASE_TOL:g}): {verdict}")
 
 
+def _kstar_text(s: dict, t: float) -> str:
+    """k* and k* t^(2/5) of the last row, or why that row has no k* (``kstar_status``)."""
+    from coarsen.diagnostics import KSTAR_STATUS
+
+    k = s["kstar"][-1]
+    if math.isfinite(k):
+        return f"k* = {k:.6g}, k* t^(2/5) = {k * t ** 0.4:.6g}"
+    code = s.get("kstar_status", [math.nan])[-1]
+    why = KSTAR_STATUS[int(code)] if math.isfinite(code) and 0 <= code < len(KSTAR_STATUS) else "not recorded"
+    return f"k* undefined ({why}: the spectrum has no interior peak)"
+
+
 def describe(path) -> str:
     path = Path(path)
     lines = []
@@ -67,7 +79,7 @@ def describe(path) -> str:
         lines.append(f"progress   t = {tr:.6g} of {t['t_end']:g} ({100 * min(frac, 1):.1f}% of the "
                      f"time span), {len(s['t'])} outputs, {len(rec.spectra)} spectra, "
                      f"{int(s['step'][-1])} steps on the current grid of {int(s['n_modes'][-1])} modes")
-        lines.append(f"last       k* = {s['kstar'][-1]:.6g}, k* t^(2/5) = {s['kstar'][-1] * tr ** 0.4:.6g}, "
+        lines.append(f"last       {_kstar_text(s, tr)}, "
                      f"P = {s['P'][-1]:.6g}, P t^(4/5) = {s['P'][-1] * tr ** 0.8:.6g}")
         lines.append(f"residuals  constraint {max(s['constraint_residual']):.1e} (max), "
                      f"energy balance {s['energy_balance_residual'][-1]:.1e} (last)")

@@ -151,11 +151,15 @@ def diagnose(state: ModeState, constraint: Constraint, last=None,
              remesher: Remesher | None = None) -> dict:
     """One row of the time series for the current state; ``last`` = (t, int P dt) at the
     previous output gives P_mean, the time average of P since then. k* and the energy are the
-    remesher's (default: a ``FixedGrid``)."""
+    remesher's (default: a ``FixedGrid``). A row whose spectrum has no interior peak
+    (``diagnostics.kstar_status``, stored as ``kstar_status``) gets k* = kstar_robust = NaN."""
     remesher = FixedGrid() if remesher is None else remesher
     g, a, v, t = state.grid, state.a, state.v, state.t
     E, E0 = remesher.energy(state)
     kstar = remesher.kstar(state)
+    status = diagnostics.kstar_status(g.k, a)
+    if status != diagnostics.KSTAR_PEAK:  # no peak to read k* from (a flat start): no number
+        kstar = math.nan
     C = constraint.value(t)
     rate = constraint.rate(t)
     if last is not None and t > last[0]:
@@ -168,7 +172,9 @@ def diagnose(state: ModeState, constraint: Constraint, last=None,
         "P_mean": P_mean,
         "P_integral": state.P_integral,
         "kstar": kstar,
-        "kstar_robust": wavenumber.robust_wavenumber(g.k, a, kstar=kstar),
+        "kstar_robust": (wavenumber.robust_wavenumber(g.k, a, kstar=kstar)
+                         if status == diagnostics.KSTAR_PEAK else math.nan),
+        "kstar_status": status,
         "energy": E,
         "energy_balance_residual": (E - E0 + state.work) / abs(E0),
         # what ENERGY_TOLERANCE bounds: relative to the energies balanced, not to E0 alone

@@ -52,24 +52,44 @@ def coarsen_cmd(*args, env=None):
 
 
 def roundoff_equal(x, y, rel=0.0):
-    """Bit for bit (rel = 0), or equal to round-off: |x - y| <= rel (max |y| + 1)."""
+    """Bit for bit (rel = 0), or equal to round-off: |x - y| <= rel (max |y| + 1); a NaN
+    (k* of a row without a peak) equals a NaN."""
     x, y = np.asarray(x), np.asarray(y)
     if rel == 0.0:
-        return np.array_equal(x, y)
-    return x.shape == y.shape and bool(np.all(np.abs(x - y) <= rel * (np.max(np.abs(y)) + 1.0)))
+        return np.array_equal(x, y, equal_nan=True)
+    both_nan = np.isnan(x) & np.isnan(y)
+    return x.shape == y.shape and bool(np.all((np.abs(x - y) <= rel * (np.nanmax(np.abs(y)) + 1.0))
+                                              | both_nan))
+
+
+def old_kstar_rows(a, b, n):
+    """Rows i < n where ``b`` (this version) has no k* (kstar_status != 0, k* = NaN) and ``a``
+    (a file of an earlier version, which stored the flat start's first node as k*) has one:
+    the only rows where k* and kstar_robust of the two may differ."""
+    sa, sb = read_series(a), read_series(b)
+    undefined = np.flatnonzero(sb["kstar_status"][:n] != 0)
+    assert np.all(np.isnan(sb["kstar"][undefined])) and np.all(np.isfinite(sa["kstar"][undefined]))
+    return undefined
 
 
 def assert_same_series_and_spectra(a, b, remesh=False, new_series=None, rel=0.0):
     """``new_series`` = {name: n}: a series that ``a`` (a file of an earlier version, resumed)
-    lacked: NaN in its first n rows, ``b``'s values after them. ``rel`` > 0: equal to that
-    round-off instead of bit for bit (``roundoff_equal``)."""
+    lacked: NaN in its first n rows, ``b``'s values after them; then k* and kstar_robust of
+    the rows of ``old_kstar_rows`` are not compared. ``rel`` > 0: equal to that round-off
+    instead of bit for bit (``roundoff_equal``)."""
     sa, sb = read_series(a), read_series(b)
     assert sa.keys() == sb.keys()
     new_series = new_series or {}
+    keep = np.ones(sa["t"].size, bool)
+    if new_series:
+        keep[old_kstar_rows(a, b, max(new_series.values()))] = False
     for name in sa:
         if name in new_series:
             n = new_series[name]
             assert np.all(np.isnan(sa[name][:n])) and roundoff_equal(sa[name][n:], sb[name][n:], rel), name
+            continue
+        if name in ("kstar", "kstar_robust"):
+            assert roundoff_equal(sa[name][keep], sb[name][keep], rel), name
             continue
         assert roundoff_equal(sa[name], sb[name], rel), name
     pa, pb = read_spectra(a), read_spectra(b)
@@ -264,7 +284,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         assert h.attrs["schema"] == "coarsen-run/2" and h.attrs["status"] == "running"
         n_rows = h["checkpoint"].attrs["n_rows"]
         added = [name for name in SERIES if name not in h["series"]]  # series added since
-    assert added == ["kstar_robust"]
+    assert added == ["kstar_robust", "kstar_status"]
     run = coarsen.open_run(old)
     assert run.schema == "coarsen-run/2" and run.status == "running"
     assert run.config.hash() == coarsen.load_config(DATA / f"schema2_{name}.toml").hash()
@@ -280,11 +300,17 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         t_remesh = ref.remeshes["t"].values[0]
         same = int(np.searchsorted(run.series["t"].values, t_remesh, side="right"))
         assert 3 < same < written
-    for var in run.series.data_vars:  # the old file's rows are this version's first rows
+    # the old file's rows are this version's first rows, but for k* of the flat start (t0)
+    flat = old_kstar_rows(old, ref.path, same)
+    assert flat.tolist() == [0]
+    for var in run.series.data_vars:
         if var in added:  # read as NaN
             assert np.all(np.isnan(run.series[var].values)), var
             continue
-        assert roundoff_equal(run.series[var].values[:same], ref.series[var].values[:same], ROUNDOFF), var
+        x, y = run.series[var].values[:same], ref.series[var].values[:same]
+        if var in ("kstar", "kstar_robust"):
+            x, y = x[1:], y[1:]
+        assert roundoff_equal(x, y, ROUNDOFF), var
     before = read_series(old)
     proc = coarsen_cmd("resume", str(old))
     assert proc.returncode == 0, proc.stderr
@@ -297,7 +323,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         sa, sb = read_series(old), read_series(ref.path)
         assert roundoff_equal(sa["t"], sb["t"], ROUNDOFF)  # step times: h follows the band
         for var, rtol in (("kstar", 1e-2), ("P_mean", 1e-1)):
-            assert np.allclose(sa[var], sb[var], rtol=rtol, atol=0), var
+            assert np.allclose(sa[var][1:], sb[var][1:], rtol=rtol, atol=0), var  # not the flat t0
     done = coarsen.open_run(old)
     assert done.schema == "coarsen-run/3" and done.status == "finished"
     with xr.open_dataset(old, group="series", engine="h5netcdf") as ds:
@@ -416,7 +442,7 @@ def test_open_run_while_another_process_writes_the_file(tmp_path):
     assert sizes == sorted(sizes)  # each read is the newest version, never an older one
     for _, n, series in running:  # and a consistent one: the final run's first rows
         for var in ("t", "kstar", "P_mean"):
-            assert np.array_equal(series[var].values, final.series[var].values[:n])
+            assert np.array_equal(series[var].values, final.series[var].values[:n], equal_nan=True)
 
 
 # -- predict -----------------------------------------------------------------------------------

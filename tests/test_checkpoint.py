@@ -50,7 +50,7 @@ def assert_same_run(a, b):
     sa, sb = read_series(a), read_series(b)
     assert sa.keys() == sb.keys()
     for name in sa:
-        assert np.array_equal(sa[name], sb[name]), name
+        assert np.array_equal(sa[name], sb[name], equal_nan=True), name
     pa, pb = read_spectra(a), read_spectra(b)
     assert len(pa) == len(pb)
     for x, y in zip(pa, pb):
@@ -228,7 +228,7 @@ def test_file_from_before_a_new_series_still_resumes(tmp_path, reference):
     assert sa.keys() == sb.keys()
     for name in sa:
         if name != "kstar_robust":
-            assert np.array_equal(sa[name], sb[name]), name
+            assert np.array_equal(sa[name], sb[name], equal_nan=True), name
     assert np.all(np.isnan(sa["kstar_robust"][:n_old]))
     assert np.array_equal(sa["kstar_robust"][n_old:], sb["kstar_robust"][n_old:])
 

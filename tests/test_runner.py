@@ -170,7 +170,7 @@ def test_the_output_schedule_does_not_move_a_remesh():
             t = y["t"]
             for key, rtol in (("t", 1e-13), ("kstar", 1e-12), ("energy", 1e-12),
                               ("P_integral", 1e-12), ("P", 1e-9)):
-                assert x[key] == pytest.approx(y[key], rel=rtol, abs=0), (a, b, t, key)
+                assert x[key] == pytest.approx(y[key], rel=rtol, abs=0, nan_ok=True), (a, b, t, key)
     fa, fb = runs[7][1], runs[50][1]
     scale = np.abs(fb.a).max()
     assert np.allclose(fa.a, fb.a, rtol=0, atol=1e-11 * scale)

@@ -34,7 +34,7 @@ def sweep_file(tmp_path, out_dir, extra=""):
 
 def same_content(a, b):
     sa, sb = read_series(a), read_series(b)
-    assert all(np.array_equal(sa[k], sb[k]) for k in sa)
+    assert all(np.array_equal(sa[k], sb[k], equal_nan=True) for k in sa)
     for x, y in zip(read_spectra(a), read_spectra(b), strict=True):
         assert np.array_equal(x["a"], y["a"]) and np.array_equal(x["v"], y["v"])
 

@@ -28,6 +28,9 @@ so ``units`` is ``"1"`` (the UDUNITS spelling of a pure number) unless it counts
 from __future__ import annotations
 
 import h5py
+import numpy as np
+
+from coarsen.diagnostics import EDGE_NODES, KSTAR_STATUS
 
 CONVENTIONS = "CF-1.10"
 TITLE = "coarsen run: wrinkle-mode dynamics of a floating elastic sheet after impact"
@@ -40,7 +43,7 @@ NOT_A_VARIABLE = "This is a netCDF dimension but not a netCDF variable."
 DIMENSIONLESS = "1"
 COUNT = "1"
 
-VARIABLES: dict[str, dict[str, dict[str, str]]] = {
+VARIABLES: dict[str, dict[str, dict]] = {
     "series": {
         "t": {"long_name": "time t (scaled)"},
         "P": {"long_name": "multiplier P at the output time (scaled hoop stress, P < 0 is "
@@ -51,6 +54,15 @@ VARIABLES: dict[str, dict[str, dict[str, str]]] = {
                               "(t_prev + t)/2 to second order, so compensate with that time"},
         "P_integral": {"long_name": "integral of P dt from t0 to t"},
         "kstar": {"long_name": "dominant wavenumber k* = argmax_k |a_k| (parabola-refined)"},
+        "kstar_status": {
+            "long_name": "why k* is or is not defined at this row (k* = NaN unless 0)",
+            "flag_values": np.arange(len(KSTAR_STATUS), dtype="f8"),
+            "flag_meanings": " ".join(KSTAR_STATUS),
+            "comment": "interior_peak: the largest |a_k| is a strict peak inside the grid; "
+                       "flat_maximum: it is shared with a neighbour (a flat start: no peak); "
+                       "peak_at_bottom_edge / peak_at_top_edge: a strict peak within "
+                       f"{EDGE_NODES} nodes of the grid's end. NaN: not recorded (a file "
+                       "written before this series existed)"},
         "kstar_robust": {"long_name": "robust dominant wavenumber: k* made continuous where two "
                                       "lobes of |a_k| trade places (coarsen.wavenumber)"},
         "energy": {"long_name": "energy E = sum w [(da/dt)^2/(2k) + k^4 a^2/2]"},
@@ -101,7 +113,7 @@ MODE_FIELDS = ("a", "v")
 """Arrays of a checkpointed state that live on its grid (dimension k)."""
 
 
-def attributes(kind: str, name: str) -> dict[str, str]:
+def attributes(kind: str, name: str) -> dict:
     """The attributes of variable ``name`` in a group of ``kind`` ("series", "spectrum",
     "remesh", "checkpoint"); a name not in ``VARIABLES`` gets ``units = "1"`` and a long name
     made from the name."""

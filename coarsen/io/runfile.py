@@ -40,10 +40,11 @@ from coarsen.io import netcdf
 SCHEMA = "coarsen-run/3"
 READABLE_SCHEMAS = ("coarsen-run/2", SCHEMA)
 """Schemas this version reads (and resumes); it writes ``SCHEMA``."""
-SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "kstar_robust", "energy",
+SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "kstar_robust", "kstar_status", "energy",
           "energy_balance_residual", "constraint_residual", "constraint_rate_residual", "n_modes",
           "step")
-"""A series missing from a file (one written before it existed, e.g. kstar_robust) reads as NaN."""
+"""A series missing from a file (one written before it existed, e.g. kstar_robust or
+kstar_status) reads as NaN (for kstar_status: not recorded)."""
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
                     "wall_seconds")
 OPTIONAL_CHECKPOINT_ATTRS = ("sessions",)
