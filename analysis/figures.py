@@ -4,17 +4,23 @@
         [--universality A.h5 B.h5 ...] [--error-bar 1e-3 | --error-budget FILE] [--t-fit 1e3] --out DIR
 
 Writes DIR/*.png and DIR/figures.json:
-  kstar.png         k* t^(2/5) against log10(log10 t) with its error bars and the theory's law
-                    (docs/drift_theory.md, fitted), and k* against t with the t^(-2/5) line
+  kstar.png         k* t^(2/5) against log10(log10 t) from t = max(10, 100 t0) on (the rule of
+                    coarsen.plots.time_axis), its error band and the theory's law
+                    (docs/drift_theory.md, fitted), and below the residual against the law in
+                    units of the error bar
+  multiplier.png    -P_mean t_mid^(4/5) likewise (P_mean: the exact time average of P over each
+                    output interval; the instantaneous P carries the stiff modes' oscillation)
   exponents.png     local exponents d ln y / d ln ln t of k* t^(2/5) and -P t^(4/5) with error
                     bars, against the law's (theory: -> 2/5 and 4/5)
-  multiplier.png    -P and -P t^(4/5) against t: raw (instantaneous, sampled at the outputs)
-                    and smoothed (P_mean: the exact time average of P over each output interval)
-  spectra.png       a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10
-  wavelength.png    2 pi / k* against t for the n = 3/2 run, with the t^(2/5) slope
+  spectra.png       a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10,
+                    around the peak and (upper envelope) over the whole band
+  wavelength.png    2 pi / k* against t for the n = 3/2 run, with the t^(2/5) slope, and
+                    compensated by t^(2/5)
   conservation.png  n = 0 energy error and the constraint residual over the run
   universality.png  robust k* t^(2/5) (series kstar_robust) of several runs (different initial
                     spectra) on one plot, argmax k* dotted where it differs
+Every figure carries a title and a caption that says what it shows. Rows without a k* (a
+spectrum without an interior peak, the flat start's t0 row: series kstar_status) are left out.
 P_mean (the time average of P over each output interval) is placed at the interval midpoint.
 figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), the
 drift test's verdict (coarsen.drift) for both over t >= --t-fit, the local exponents
@@ -37,12 +43,17 @@ from coarsen import theory  # noqa: E402
 from coarsen.drift import GAMMA, WINDOWS, beta_limit, drift_test, fit_windows  # noqa: E402
 from coarsen.drift import local_exponents as windowed_exponents  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
+from coarsen.plots import caption, envelope, t_axis, time_axis  # noqa: E402
 
 
 def _save(fig, path):
-    fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
+
+
+def _figure(w, h, *args, **kw):
+    """plt.subplots with the constrained layout (room for the title and the caption)."""
+    return plt.subplots(*args, figsize=(w, h), layout="constrained", **kw)
 
 
 def mid_times(s):
@@ -71,6 +82,13 @@ class ErrorBars:
         x = np.log10(np.asarray(self.table["t"], float))
         return np.maximum(np.interp(np.log10(t), x, np.asarray(self.table[key], float)), self.floor)
 
+    def caption(self):
+        """The error bar in words, for a figure's caption."""
+        if self.table is None:
+            return f"a constant {self.constant:g} relative"
+        return ("the convergence study's per-decade budget (analysis/late_study.py), at least "
+                f"{self.floor:g} relative")
+
     def describe(self):
         if self.table is None:
             return {"relative": self.constant}
@@ -93,37 +111,58 @@ def at_decades(s, rel_err):
     return out
 
 
-def fig_kstar(s, path, rel_err=None, law=None):
-    """``law``: (c, gamma) of the theory's law fitted to the run (drawn over t >= 1e3)."""
-    t, k = s["t"], s["kstar"]
-    m = t > 1.0
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    x, y = np.log10(np.log10(t[m])), k[m] * t[m] ** 0.4
-    ax[0].plot(x, y, ".-", ms=2, lw=0.8, label="run")
-    if rel_err is not None:
-        e = rel_err("kstar", t[m]) * y
-        ax[0].fill_between(x, y - e, y + e, alpha=0.3, label="error bar")
-    if law is not None:
-        tl = t[m][t[m] >= 1e3]
-        ax[0].plot(np.log10(np.log10(tl)), theory.law_kappa(tl, *law), "k--", lw=0.8,
-                   label=f"law: c = {law[0]:.2f}, gamma = {law[1]:.3f}")
-    ax[0].legend(fontsize=8)
-    ax[0].set_xlabel("log10(log10 t)")
-    ax[0].set_ylabel("k* t^(2/5)")
-    ax[0].set_title("compensated dominant wavenumber")
-    p = t > 0
-    ax[1].loglog(t[p], k[p], label="k*")
-    ref = k[p][-1] * (t[p] / t[p][-1]) ** -0.4
-    ax[1].loglog(t[p], ref, "--", label="t^(-2/5)")
-    ax[1].set_xlabel("t")
-    ax[1].set_ylabel("k*")
-    ax[1].legend()
+LAW_FROM = WINDOWS[0][0]
+"""The law's constants are fitted from here on (the first window of coarsen.drift.WINDOWS)."""
+
+
+def fig_compensated(s, key, path, rel_err, law=None, t0=0.0, name="run"):
+    """k* t^(2/5) (key "kstar") or -P_mean t_mid^(4/5) (key "P") over the late decades
+    (``coarsen.plots.time_axis``: from max(10, 100 t0) on log10 log10 t), its error band, the
+    theory's law (``law``: (c, gamma), fitted by ``window_fits``) and below the residual
+    against the law in units of the error bar. Rows without a k* (NaN) are left out."""
+    key_t, tt, y = dict((k, (k, a, b)) for k, a, b in compensated(s))[key]
+    axis = time_axis(tt, y, t0)
+    m = axis.mask
+    label = "k* t^(2/5)" if key == "kstar" else "-P_mean t_mid^(4/5)"
+    fig, (ax, bx) = _figure(7.5, 6.6, 2, 1, height_ratios=(3, 2), sharex=True)
+    ax.set_xscale(axis.xscale)
+    e = rel_err(key, tt[m]) * np.abs(y[m])
+    ax.fill_between(axis.x, y[m] - e, y[m] + e, color="C0", alpha=0.3, lw=0, label="error bar")
+    ax.plot(axis.x, y[m], ".-", color="C0", ms=2, lw=0.8, label="run")
+    words = [f"{label} of {name} (constant under the naive similarity scaling: a slope is drift); "
+             f"{axis.rule}. Band: the numerical error bar ({rel_err.caption()})."]
+    if law is not None and axis.loglog:
+        f = theory.law_kappa if key == "kstar" else theory.law_p
+        ly = f(tt[m], *law)
+        ax.plot(axis.x, ly, "k--", lw=1, label=f"law: c = {law[0]:.3f}, gamma = {law[1]:.4f}")
+        with np.errstate(invalid="ignore"):
+            r = (y[m] - ly) / e
+        bx.axhspan(-1, 1, color="C0", alpha=0.15, lw=0)
+        bx.axhline(0.0, color="k", lw=0.6)
+        bx.plot(axis.x, r, ".-", color="C3", ms=2, lw=0.8)
+        bx.axvline(np.log10(np.log10(LAW_FROM)), color="gray", ls=":", lw=1)
+        bx.set_ylabel("(run - law) / error bar")
+        words.append("Dashed: the late-time law of docs/drift_theory.md with its constants c and "
+                     "gamma fitted over t >= 1e3 (coarsen.drift, theory_gamma; dotted line). Below: "
+                     "the residual in units of the error bar (shaded: +-1).")
+    else:
+        bx.text(0.5, 0.5, "no law fitted (run too short)", transform=bx.transAxes, ha="center")
+    ax.set_ylabel(label)
+    ax.legend(fontsize=8)
+    bx.set_xlabel(axis.label)
+    if axis.loglog and m.any():
+        t_axis(ax, True, float(axis.x.min()), float(axis.x.max()))
+    if key == "P":
+        words.append("P_mean is the exact time average of P over each output interval, placed at "
+                     "its midpoint (the instantaneous P carries the stiff modes' oscillation).")
+    title = "Compensated dominant wavenumber" if key == "kstar" else "Compensated multiplier"
+    caption(fig, f"{title} {label}", " ".join(words))
     _save(fig, path)
 
 
 def fig_exponents(s, rel_err, path, law=None):
     """Local exponents over windows of fixed width in ln ln t, with error bars; the law's."""
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    fig, ax = _figure(11, 4.6, 1, 2)
     out = {}
     for a, (key, tt, y) in zip(ax, compensated(s)):
         m = (tt > 1e3) & (y > 0)
@@ -139,64 +178,90 @@ def fig_exponents(s, rel_err, path, law=None):
         a.set_xlabel("log10(log10 t)")
         a.set_ylabel(("d ln(k* t^(2/5))" if key == "kstar" else "d ln(-P t^(4/5))") + " / d ln ln t")
         a.legend(fontsize=8)
+        if tx.size >= 2:
+            t_axis(a, True, float(np.log10(np.log10(tx[0]))), float(np.log10(np.log10(tx[-1]))))
+    caption(fig, "Local exponents of the compensated series",
+            "d ln y / d ln ln t of y = k* t^(2/5) (left) and -P_mean t_mid^(4/5) (right), each a "
+            "weighted straight-line fit over +-0.1 in ln ln t around each decade from t = 1e3 "
+            "(coarsen.drift.local_exponents), error bars from the numerical error bar "
+            f"({rel_err.caption()}). A law y ~ (ln t)^beta is a horizontal line; the naive "
+            "similarity solution has 0 (no drift), the viscous analogue's logarithm 2/5 and 4/5 "
+            "(grey). Dashed: the late-time law of docs/drift_theory.md.")
     _save(fig, path)
     return out
 
 
-def fig_multiplier(s, path):
-    t = s["t"]
-    p = t > 0
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
-    tm = mid_times(s)
-    for y, tt, lab in ((-s["P"], t, "raw P (at outputs)"),
-                       (-s["P_mean"], tm, "P_mean (time average over each output interval)")):
-        ax[0].semilogx(tt[p], y[p], label=lab, lw=1)
-        ax[1].semilogx(tt[p], y[p] * tt[p] ** 0.8, label=lab, lw=1)
-    ax[0].set_ylabel("-P")
-    ax[1].set_ylabel("-P t^(4/5)")
-    for a in ax:
-        a.set_xlabel("t")
-        a.legend()
-    lo, hi = np.percentile(-s["P_mean"][p] * tm[p] ** 0.8, [2, 98])
-    ax[1].set_ylim(lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo))
-    _save(fig, path)
-
-
-def fig_spectra(spectra, path):
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+def fig_spectra(spectra, path, name="run"):
+    """a_k / a_k* against k / k* at the snapshots nearest t = 1e2, 1e4, ..., 1e10 (those with a
+    k*): linear around the peak, and the upper envelope on log-log axes."""
+    fig, (lx, ax) = _figure(11, 4.6, 1, 2)
+    spectra = [s for s in spectra if np.isfinite(s["kstar"]) and s["t"] > 0]
     times = np.array([s["t"] for s in spectra])
-    chosen = [int(np.argmin(np.abs(np.log10(np.maximum(times, 1e-300)) - d)))
-              for d in (2, 4, 6, 8, 10) if times.max() >= 10.0 ** d * 0.5]
-    for i in dict.fromkeys(chosen or [len(spectra) - 1]):  # the last snapshot if none reach 1e2
+    chosen = [int(np.argmin(np.abs(np.log10(times) - d)))
+              for d in (2, 4, 6, 8, 10) if times.size and times.max() >= 10.0 ** d * 0.5]
+    picked = list(dict.fromkeys(chosen or ([len(spectra) - 1] if spectra else [])))
+    cmap = plt.get_cmap("viridis")
+    for j, i in enumerate(picked):  # the last snapshot if none reach 1e2
         s = spectra[i]
-        a = np.abs(s["a"])
-        ax.loglog(s["k"] / s["kstar"], a / a.max(), label=f"t = {s['t']:.3g}")
+        x, y = s["k"] / s["kstar"], s["a"] / s["a"][np.argmax(np.abs(s["a"]))]
+        color = cmap(j / max(len(picked) - 1, 1))
+        win = x <= 3.0
+        lx.plot(x[win], y[win], color=color, lw=1, label=f"t = {s['t']:.3g}")
+        xe, ye = envelope(x, y)
+        ax.loglog(xe, ye, color=color, lw=1)
+    lx.axhline(0.0, color="k", lw=0.5)
+    lx.set_xlim(0, 3)
+    lx.set_xlabel("k / k*")
+    lx.set_ylabel("a_k / a_k*")
+    lx.legend(fontsize=8)
+    ax.set_ylim(1e-8, 2)
     ax.set_xlabel("k / k*")
-    ax.set_ylabel("|a_k| / |a_k*|")
-    ax.legend()
+    ax.set_ylabel("|a_k / a_k*| (upper envelope)")
+    caption(fig, f"Spectral collapse: {name}",
+            "Spectra rescaled by their peak, a_k / a_k* against k / k*, at the snapshots nearest "
+            "t = 1e2, 1e4, ..., 1e10. A self-similar spectrum puts every curve on one. Left: around "
+            "the peak; right: the whole band on log-log axes as the upper envelope of |a_k / a_k*| "
+            "(its largest value in each of 120 log-spaced bins of k / k*), where the bath of frozen "
+            "modes below the peak falls as the peak grows.")
     _save(fig, path)
 
 
-def fig_wavelength(s, path):
+def fig_wavelength(s, path, t0=0.1, name="run"):
+    """The n = 3/2 run: 2 pi / k* against t with the t^(2/5) slope, and 2 pi / k* t^(-2/5)
+    (the compensated wavelength) against t. Rows without a k* (the flat start) are left out."""
     t = s["t"]
-    lam = 2 * np.pi / s["kstar"]
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    ok = np.isfinite(s["kstar"]) & (t > t0)
+    t, lam = t[ok], 2 * np.pi / s["kstar"][ok]
+    fig, (ax, bx) = _figure(11, 4.6, 1, 2)
     ax.loglog(t, lam, label="2 pi / k*")
-    ax.loglog(t, lam[-1] * (t / t[-1]) ** 0.4, "--", label="t^(2/5)")
+    ax.loglog(t, lam[-1] * (t / t[-1]) ** 0.4, "k--", lw=0.8, label="t^(2/5) through the last row")
     ax.set_xlabel("t")
-    ax.set_ylabel("wavelength")
-    ax.legend()
+    ax.set_ylabel("wavelength 2 pi / k*")
+    ax.legend(fontsize=8)
+    bx.semilogx(t, lam * t ** -0.4, ".-", ms=2, lw=0.8)
+    bx.set_xlabel("t")
+    bx.set_ylabel("2 pi / (k* t^(2/5))")
+    caption(fig, f"Wavelength of the wrinkles: {name}",
+            f"The dominant wavelength 2 pi / k* against t (left, log-log, with the naive "
+            f"similarity slope 2/5) and compensated by t^(2/5) (right), every output after t0 = "
+            f"{t0:g} (the t0 row, a flat spectrum, has no peak and no k*). A horizontal line on "
+            "the right is self-similar growth: the rise over the first half decade is the start's "
+            "transient, the slow fall after it the drift.")
     _save(fig, path)
 
 
-def fig_conservation(s, path):
+def fig_conservation(s, path, name="run"):
     t = s["t"]
-    p = t > 0
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    p = t > t[0]
+    fig, ax = _figure(7.5, 5.0)
     ax.loglog(t[p], np.abs(s["energy_balance_residual"][p]) + 1e-300, label="|energy balance| / E0")
     ax.loglog(t[p], s["constraint_residual"][p] + 1e-300, label="constraint residual")
     ax.set_xlabel("t")
     ax.legend()
+    caption(fig, f"Conservation: {name}",
+            "The energy-balance residual (E - E0 + int (P/2) dC/dt dt) / E0 and the relative "
+            "constraint residual |sum w k^2 a^2 - C| / C at every output after t0: what the run "
+            "conserves, over the whole run.")
     _save(fig, path)
 
 
@@ -213,13 +278,13 @@ def fig_universality(files, path):
     """Left: the robust k* t^(2/5) of every run (solid; argmax k*, dotted, where it differs);
     right: its relative difference from the first run (the paper set-up) at the same t: a spread
     that shrinks at late times is a drift that forgets the initial spectrum."""
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, (ax, bx) = _figure(11, 4.8, 1, 2)
     first = read_series(files[0])
-    m0 = first["t"] > 1.0
+    m0 = late_rows(first, files[0])
     ref_t, ref = first["t"][m0], robust(first)[m0] * first["t"][m0] ** 0.4
     for i, f in enumerate(files):
         s = read_series(f)
-        m = s["t"] > 1.0
+        m = late_rows(s, f)
         x, y = s["t"][m], robust(s)[m] * s["t"][m] ** 0.4
         ya = s["kstar"][m] * x ** 0.4
         color = f"C{i % 10}"
@@ -235,10 +300,17 @@ def fig_universality(files, path):
     ax.set_ylim(max(lo, 0.8 * ref.min()), min(hi, 1.25 * ref.max()))  # a run that blows up leaves the frame
     ax.legend(fontsize=8)
     bx.axhline(0.0, color="k", lw=0.5)
-    bx.set_ylim(-0.15, 0.15)
+    spread_max = max([np.nanmax(np.abs(ln.get_ydata())) for ln in bx.lines[:-1]] or [0.0])  # the runs, not the zero line
+    bx.set_ylim(*(np.array([-1, 1]) * min(max(1.2 * spread_max, 1e-3), 0.15)))  # a run that blows up leaves the frame
     bx.set_xlabel("log10(log10 t)")
     bx.set_ylabel(f"robust k* t^(2/5) / ({Path(files[0]).stem}) - 1")
     bx.legend(fontsize=8)
+    caption(fig, "Universality: the drift forgets the initial spectrum",
+            "Left: the robust k* t^(2/5) (series kstar_robust; argmax k* dotted where it differs) "
+            "of runs from different initial spectra, each from t = max(10, 100 t0) on "
+            "(coarsen.plots.time_axis), against log10 log10 t. Right: each run's relative "
+            f"difference from {Path(files[0]).stem} at the same t: a spread that shrinks at late "
+            "times is a drift that forgets its start.")
     _save(fig, path)
 
 
@@ -249,12 +321,12 @@ def fig_universality_law(files, path, law, rel_err):
     from coarsen.drift import fit_laws
 
     c0, g = law
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig, (ax, bx) = _figure(11, 4.8, 1, 2)
     res = {}
     for i, f in enumerate(files):
         s = read_series(f)
         t = s["t"]
-        m = t >= 1e3
+        m = (t >= 1e3) & np.isfinite(s["kstar"])
         y = s["kstar"][m] * t[m] ** 0.4
         tt = t[m]
         color = f"C{i % 10}"
@@ -280,8 +352,28 @@ def fig_universality_law(files, path, law, rel_err):
     bx.set_xlabel("log10(log10 t)")
     bx.set_ylabel(f"run / law(c, gamma = {g:.3f}) - 1")
     bx.legend(fontsize=7)
+    caption(fig, "Universality of the late-time law",
+            f"Left: k* t^(2/5) of every run from t = 1e3 on, with the late-time law of "
+            f"docs/drift_theory.md (dashed), gamma = {g:.4f} from the paper run and the one "
+            "constant c (the memory of the start) fitted to each run. Right: each run against its "
+            "own law, run / law - 1.")
     _save(fig, path)
     return res
+
+
+def late_rows(s, path):
+    """The rows of a run file's series that the figures draw (``coarsen.plots.time_axis`` with
+    the run's t0: from max(10, 100 t0) on a run that reaches 100 times that, else every row
+    after t0; rows without a k* are left out)."""
+    return time_axis(s["t"], s["kstar"], t0_of(path)).mask
+
+
+def t0_of(path):
+    """The start time t0 of a run file's config."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(json.loads(f.attrs["config"])["time"]["t0"])
 
 
 def compensated(s):
@@ -343,10 +435,11 @@ def window_fits(s, rel_err):
     return out
 
 
-def law_of(fits):
-    """(c, gamma) of the theory's law fitted over the first window to k* t^(2/5), or None."""
+def law_of(fits, key="kstar"):
+    """(c, gamma) of the theory's law fitted over the first window to k* t^(2/5) (key "kstar")
+    or -P_mean t^(4/5) ("P"), or None."""
     try:
-        f = fits["kstar"]["windows"][0]["fits"]["theory_gamma"]["params"]
+        f = fits[key]["windows"][0]["fits"]["theory_gamma"]["params"]
         return f["c"], f["gamma"]
     except (KeyError, IndexError):
         return None
@@ -388,10 +481,12 @@ def main():
     err = ErrorBars(args.error_bar, args.error_budget)
     fits = window_fits(s, err) if s["t"][-1] > 1e5 else {}
     law = law_of(fits)
-    fig_kstar(s, out / "kstar.png", err, law)
-    fig_multiplier(s, out / "multiplier.png")
-    fig_spectra(read_spectra(args.coarsening), out / "spectra.png")
-    fig_conservation(s, out / "conservation.png")
+    name = Path(args.coarsening).name
+    t0 = t0_of(args.coarsening)
+    fig_compensated(s, "kstar", out / "kstar.png", err, law, t0=t0, name=name)
+    fig_compensated(s, "P", out / "multiplier.png", err, law_of(fits, "P"), t0=t0, name=name)
+    fig_spectra(read_spectra(args.coarsening), out / "spectra.png", name=name)
+    fig_conservation(s, out / "conservation.png", name=name)
     numbers = {"coarsening": args.coarsening, "error_bar": err.describe(),
                "decades": at_decades(s, err),
                "drift": verdicts(s, args.t_fit, err), "windows": fits, "law": law,
@@ -399,7 +494,8 @@ def main():
                "local_exponents_windowed": fig_exponents(s, err, out / "exponents.png", law)}
     if args.experiment:
         e = read_series(args.experiment)
-        fig_wavelength(e, out / "wavelength.png")
+        fig_wavelength(e, out / "wavelength.png", t0=t0_of(args.experiment),
+                       name=Path(args.experiment).name)
         numbers["experiment_decades"] = at_decades(e, err)
     if args.universality:
         fig_universality([args.coarsening, *args.universality], out / "universality.png")

@@ -272,10 +272,11 @@ def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None,
               help="Folder for the PNG files (default: RUNFILE without .h5, plus _plots).")
 def plot(runfile, out_dir):
-    """Draw RUNFILE: kstar.png (k* t^(2/5) against log10 log10 t and t), multiplier.png
-    (-P_mean t^(4/5), P_mean at the interval midpoints) and spectra.png (a_k / a_k* against
-    k / k*). The exponents are the naive similarity ones, the same for every n
-    (docs/model.md part A)."""
+    """Draw RUNFILE: kstar.png (k* t^(2/5) over the late decades and its residual against the
+    late-time law), multiplier.png (-P_mean t^(4/5) likewise, P_mean at the interval
+    midpoints), exponents.png (the local exponents of k* and P_mean) and spectra.png (a_k / a_k*
+    against k / k*); each figure's caption says what it shows (coarsen.plots). The exponents
+    are the naive similarity ones, the same for every n (docs/model.md part A)."""
     from pathlib import Path
 
     from coarsen.results import open_run
@@ -284,12 +285,12 @@ def plot(runfile, out_dir):
     out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
-    from coarsen.plots import plot_run
+    from coarsen.plots import FIGURES, plot_run
 
     plot_run(run_, out)
     for w in run_.warnings:
         click.echo(f"coarsen: warning: {w}", err=True)
-    click.echo(f"wrote {', '.join(str(out / f'{name}.png') for name in ('kstar', 'multiplier', 'spectra'))}"
+    click.echo(f"wrote {', '.join(str(out / f'{name}.png') for name in FIGURES)}"
                f" ({run_.status}, t = {run_.t:.6g})")
 
 

@@ -194,19 +194,33 @@ def law_fit(t, y, err, which: str) -> LawFit | None:
     return LawFit(c, fit.errors["c"], law, residual, err is not None)
 
 
+def exponent_window(t, half_width: float = EXPONENT_WINDOW) -> float:
+    """The half-width (decades) ``local_exponent`` uses on the times t: ``half_width``, or the
+    largest step between neighbouring rows if that is wider (so that an interior window always
+    holds a row on each side)."""
+    lt = np.log10(np.asarray(t, float))
+    step = float(np.max(np.diff(lt))) if lt.size >= 2 else 0.0
+    return max(half_width, step * (1 + 1e-9))
+
+
 def local_exponent(t, y, half_width: float = EXPONENT_WINDOW) -> np.ndarray:
-    """d ln y / d ln t at each row of (t, y) (all t > 0, y > 0, finite): the slope of the
-    least-squares line through ln y against ln t over the rows within ``half_width`` decades of
-    the row (exact for a power law; for a slowly varying exponent it is the exponent to
-    O(half_width^2)); NaN where fewer than 3 rows fall in the window. A window, not neighbour
-    differences: the remeshes leave a small saw-tooth from output to output in P_mean."""
+    """d ln y / d ln t at each row of (t, y) (t increasing, all t > 0, y > 0, finite): the
+    slope of the least-squares line through ln y against ln t over the rows within a window
+    centred on the row, ``exponent_window(t, half_width)`` decades to each side (narrowed near
+    the ends so that it stays centred). Exact for a power law; for a slowly varying exponent it is the exponent to
+    second order in the window's width. NaN where the window holds fewer than 3 rows (the end
+    rows). A window, not neighbour differences: the remeshes leave a small saw-tooth from
+    output to output in P_mean."""
     t = np.asarray(t, float)
     y = np.asarray(y, float)
     lt, ly = np.log(t), np.log(y)
-    w = half_width * math.log(10.0)
+    out = np.full(t.shape, np.nan)
+    if t.size < 3:
+        return out
+    w = np.minimum(exponent_window(t, half_width) * math.log(10.0),
+                   np.minimum(lt - lt[0], lt[-1] - lt))
     lo = np.searchsorted(lt, lt - w * (1 + 1e-12), side="left")
     hi = np.searchsorted(lt, lt + w * (1 + 1e-12), side="right")
-    out = np.full(t.shape, np.nan)
     for i, (a, b) in enumerate(zip(lo, hi)):
         if b - a >= 3:
             x = lt[a:b] - lt[a:b].mean()
@@ -268,13 +282,15 @@ def _run_name(run: "Run") -> str:
     return f"{name}: n = {c.constraint.n:g}, {grid}, t = {c.time.t0:g} to {run.t:.3g} ({run.status})"
 
 
-def _caption(fig: "Figure", title: str, text: str) -> None:
+def caption(fig: "Figure", title: str, text: str) -> None:
+    """``title`` above the figure, ``text`` (wrapped to the figure's width) below it: a
+    constrained-layout figure keeps room for both."""
     width = int(fig.get_figwidth() * CAPTION_CHARS_PER_INCH)
     fig.suptitle(title, fontsize=10)
     fig.supxlabel("\n".join(textwrap.wrap(text, width)), fontsize=7.5, ha="left", x=0.01)
 
 
-def _t_ticks(ax, loglog: bool, x_lo: float, x_hi: float):
+def t_axis(ax, loglog: bool, x_lo: float, x_hi: float):
     """On a log10(log10 t) axis spanning [x_lo, x_hi], a secondary axis on top that reads it
     as t: ticks at t = 1e1, 1e2, 1e3, 1e5, 1e10, 1e20, ... (1-2-3-5 steps in the decade
     number), thinned to 1/12 of the axis apart. Nothing on a log10 t axis (it reads as t)."""
@@ -380,13 +396,13 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
         words.append(f"Below: {raw_label} against {t_label} on log-log axes with the naive "
                      f"similarity slope ({why}).")
     if m.any():
-        _t_ticks(top, axis.loglog, float(axis.x.min()), float(axis.x.max()))
+        t_axis(top, axis.loglog, float(axis.x.min()), float(axis.x.max()))
     if which == "P":
         words.append("P_mean is the time average of P over each output interval, placed at its "
                      "midpoint t_mid.")
     title = {"kstar": "Compensated dominant wavenumber k* t^(2/5)",
              "P": "Compensated multiplier -P_mean t_mid^(4/5)"}[which]
-    _caption(fig, f"{title}: {_run_name(run)}", " ".join(words))
+    caption(fig, f"{title}: {_run_name(run)}", " ".join(words))
     return fig
 
 
@@ -408,7 +424,7 @@ def exponents_figure(run: "Run") -> "Figure":
 
     fig = _figure(11.0, 4.6)
     axes = fig.subplots(1, 2)
-    words = []
+    window, rule = EXPONENT_WINDOW, ""
     for ax, which in zip(axes, ("kstar", "P")):
         comp_label, raw_label, t_label = NAMES[which]
         t, raw, y = compensated_rows(run, which)
@@ -417,6 +433,8 @@ def exponents_figure(run: "Run") -> "Figure":
         x = np.log10(np.log10(t[m])) if axis.loglog else t[m]
         ax.set_xscale(axis.xscale)
         beta = local_exponent(t[m], raw[m])
+        if m.sum() >= 2:
+            window = max(window, exponent_window(t[m]))
         ax.axhline(-EXPONENT[which], color="gray", lw=1,
                    label=f"naive similarity: -{'2' if which == 'kstar' else '4'}/5")
         if m.sum() >= 3:
@@ -435,14 +453,14 @@ def exponents_figure(run: "Run") -> "Figure":
         ax.set_ylabel(f"d ln({raw_label}) / d ln {t_label}")
         ax.legend(fontsize=8)
         if m.sum() >= 3:
-            _t_ticks(ax, axis.loglog, float(x.min()), float(x.max()))
+            t_axis(ax, axis.loglog, float(x.min()), float(x.max()))
         if which == "kstar":
-            words.append(f"Local exponents of k* (left) and -P_mean (right): the slope of ln y "
-                         f"against ln t over +-{EXPONENT_WINDOW:g} decade around each output; "
-                         f"{axis.rule}. The naive similarity solution has -2/5 "
-                         "and -4/5; the drift is the approach to them (like 1/ln t under the "
-                         "late-time law, dashed, for n = 0).")
-    _caption(fig, f"Local exponents: {_run_name(run)}", " ".join(words))
+            rule = axis.rule
+    text = (f"Local exponents of k* (left) and -P_mean (right): the slope of ln y against ln t "
+            f"over +-{window:.3g} decade around each output; {rule}. The naive similarity "
+            "solution has -2/5 and -4/5; the drift is the approach to them (like 1/ln t under "
+            "the late-time law, dashed, for n = 0).")
+    caption(fig, f"Local exponents: {_run_name(run)}", text)
     return fig
 
 
@@ -485,7 +503,7 @@ def spectra_figure(run: "Run") -> "Figure":
             f"axes, as the upper envelope of |a_k / a_k*| (its largest value in each of "
             f"{ENVELOPE_BINS} log-spaced bins of k / k*: the oscillating tail is not drawn "
             "node by node).")
-    _caption(fig, f"Spectral collapse: {_run_name(run)}", text)
+    caption(fig, f"Spectral collapse: {_run_name(run)}", text)
     return fig
 
 

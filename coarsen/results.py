@@ -262,18 +262,23 @@ class Run:
                     grid: (grid, points, {"long_name": GRIDS[grid], "units": "1"})})
 
     def plot(self, out: str | Path | None = None) -> dict[str, "Figure"]:
-        """The run's figures (``coarsen plot``): compensated k*, compensated P_mean and the
-        spectra rescaled by k*; see :mod:`coarsen.plots`.
+        """The run's figures (``coarsen plot``): compensated k* and compensated P_mean over the
+        late decades with their residuals against the late-time law, the local exponents, and
+        the spectra rescaled by k*; each with a title and a caption saying what it shows and
+        how its range was chosen (see :mod:`coarsen.plots` for the rules). Rows without a k*
+        (``kstar_status`` != 0) are left out.
 
         Parameters
         ----------
         out : path, optional
-            A folder: also write ``kstar.png``, ``multiplier.png`` and ``spectra.png`` there.
+            A folder: also write ``kstar.png``, ``multiplier.png``, ``exponents.png`` and
+            ``spectra.png`` there.
 
         Returns
         -------
         dict of str to matplotlib.figure.Figure
-            Keyed ``"kstar"``, ``"multiplier"``, ``"spectra"``.
+            Keyed ``"kstar"``, ``"multiplier"``, ``"exponents"``, ``"spectra"``
+            (``coarsen.plots.FIGURES``).
         """
         from coarsen.plots import plot_run
 

@@ -367,32 +367,37 @@ def test_spectra_on_a_common_grid(cli_runs):
 # -- coarsen plot ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name", ["fixed", "remeshed"])
-def test_plot_writes_the_three_pngs(tmp_path, cli_runs, name):
+def test_plot_writes_the_pngs(tmp_path, cli_runs, name):
     import matplotlib.image as mpimg
 
     _, f = cli_runs[name]
     res = CliRunner().invoke(main, ["plot", str(f), "--out", str(tmp_path / "plots")])
     assert res.exit_code == 0, res.output
-    for stem in ("kstar", "multiplier", "spectra"):
+    for stem in ("kstar", "multiplier", "exponents", "spectra"):
         png = tmp_path / "plots" / f"{stem}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         img = mpimg.imread(png)
         assert img.shape[0] > 300 and img.shape[1] > 800
         assert img[..., :3].std() > 0.05  # something is drawn
-    # what is drawn is the compensated series of the file
+    # what is drawn is the compensated series of the file, every row after the start (a run
+    # this short has no late decades: coarsen.plots.time_axis), the flat start's row (k* = NaN)
+    # left out
     run = coarsen.open_run(f)
     figs = run.plot()
     s = read_series(f)
     t0 = run.config.time.t0
-    line = figs["kstar"].axes[1].lines[0]
+    assert s["kstar_status"][0] == 1 and np.isnan(s["kstar"][0])
+    line = figs["kstar"].axes[0].lines[0]
     p = s["t"] > t0  # after the start
     assert np.array_equal(line.get_xdata(), s["t"][p])
     assert np.allclose(line.get_ydata(), s["kstar"][p] * s["t"][p] ** 0.4, rtol=1e-15, atol=0)
     t = s["t"]
     t_mid = np.concatenate((t[:1], 0.5 * (t[:-1] + t[1:])))
-    mline = figs["multiplier"].axes[1].lines[0]
+    mline = figs["multiplier"].axes[0].lines[0]
     q = t_mid > t0
     assert np.allclose(mline.get_ydata(), -s["P_mean"][q] * t_mid[q] ** 0.8, rtol=1e-15, atol=0)
+    for fig in figs.values():  # each says what it shows
+        assert fig.get_suptitle() and len(fig.get_supxlabel()) > 100
 
 
 @pytest.mark.parametrize("damage", ["missing", "garbage", "truncated"])
@@ -466,6 +471,6 @@ def test_the_tour_runs_and_reports_what_the_file_holds(tmp_path):
     comp = run.compensated()
     last = comp.sel(t=1e10, method="nearest")
     assert f"k* t^(2/5) = {float(last.kstar_compensated):.5f}" in proc.stdout
-    for stem in ("kstar", "multiplier", "spectra"):
+    for stem in ("kstar", "multiplier", "exponents", "spectra"):
         assert (tmp_path / "plots" / f"{stem}.png").stat().st_size > 10_000
     assert "similarity, alpha = 1.40" in proc.stdout and "wavelength_mm" in proc.stdout
