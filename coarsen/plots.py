@@ -69,6 +69,8 @@ PEAK_WINDOW = (0.0, 3.0)
 """The k / k* range of the linear spectrum panel."""
 LOG_FLOOR = 1e-8
 """Lowest |a_k / a_k*| of the log-log spectrum panel."""
+LOG_K_FLOOR = 1e-3
+"""Lowest k / k* of the log-log spectrum panel (an early band reaches 1e-7: a flat plateau)."""
 EXPONENT_WINDOW = 0.1
 """Half-width (decades of t) of the window of ``local_exponent``."""
 ENVELOPE_BINS = 120
@@ -378,12 +380,15 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
             from matplotlib.ticker import FuncFormatter
 
             bottom.loglog(t[p], raw[p], color="C0", lw=1.2, label=raw_label)
-            plain = FuncFormatter(lambda v, _: f"{v:g}")
-            bottom.yaxis.set_major_formatter(plain)
-            bottom.yaxis.set_minor_formatter(plain)
             ref = raw[p][-1] * (t[p] / t[p][-1]) ** -EXPONENT[which]
             bottom.loglog(t[p], ref, "k--", lw=0.8,
                           label=f"t^(-{'2' if which == 'kstar' else '4'}/5) through the last row")
+            if raw[p].max() / raw[p].min() < 30:  # under 1.5 decades: label the minor ticks too
+                plain = FuncFormatter(  # 1, 2, 3, 5 of each decade
+                    lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v) + 1e-9))
+                    in (1, 2, 3, 5) else "")
+                bottom.yaxis.set_major_formatter(plain)
+                bottom.yaxis.set_minor_formatter(plain)
             bottom.legend(fontsize=8)
         else:
             _no_rows(bottom, raw_label)
@@ -491,6 +496,9 @@ def spectra_figure(run: "Run") -> "Figure":
     left.set_ylabel("a_k / a_k*")
     left.axhline(0.0, color="k", lw=0.5)
     right.set_ylim(LOG_FLOOR, 2.0)  # the band top's taper reaches 1e-20: not the physics
+    if idx:  # below k / k* = 1e-3 the frozen modes' plateau is flat: nothing more to see
+        lo, hi = right.get_xlim()
+        right.set_xlim(max(lo, LOG_K_FLOOR), hi)
     right.set_xlabel("k / k*")
     right.set_ylabel("|a_k / a_k*|")
     if idx:
@@ -498,9 +506,9 @@ def spectra_figure(run: "Run") -> "Figure":
     t, _, y = compensated_rows(run, "kstar")
     axis = time_axis(t, y, run.config.time.t0)
     text = ("Spectra rescaled by their peak: a_k / a_k* against k / k* at snapshots log-spaced "
-            f"in t over the range of kstar.png ({axis.rule}). A self-similar spectrum puts every "
+            f"in t over the range of kstar.png: {axis.rule}. A self-similar spectrum puts every "
             "curve on one; left: around the peak (linear), right: the whole band on log-log "
-            f"axes, as the upper envelope of |a_k / a_k*| (its largest value in each of "
+            f"axes from k / k* = {LOG_K_FLOOR:g}, as the upper envelope of |a_k / a_k*| (its largest value in each of "
             f"{ENVELOPE_BINS} log-spaced bins of k / k*: the oscillating tail is not drawn "
             "node by node).")
     caption(fig, f"Spectral collapse: {_run_name(run)}", text)
