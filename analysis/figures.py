@@ -43,7 +43,7 @@ from coarsen import theory  # noqa: E402
 from coarsen.drift import GAMMA, WINDOWS, beta_limit, drift_test, fit_windows  # noqa: E402
 from coarsen.drift import local_exponents as windowed_exponents  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
-from coarsen.plots import caption, envelope, t_axis, time_axis  # noqa: E402
+from coarsen.plots import T_LATE, caption, envelope, t_axis, time_axis  # noqa: E402
 
 
 def _save(fig, path):
@@ -364,8 +364,8 @@ def fig_universality_law(files, path, law, rel_err):
 def late_rows(s, path):
     """The rows of a run file's series that the figures draw (``coarsen.plots.time_axis`` with
     the run's t0: from max(10, 100 t0) on a run that reaches 100 times that, else every row
-    after t0; rows without a k* are left out)."""
-    return time_axis(s["t"], s["kstar"], t0_of(path)).mask
+    after t0; rows without a k* are left out), and never before t = 10 (log10 log10 t < 0)."""
+    return time_axis(s["t"], s["kstar"], t0_of(path)).mask & (s["t"] >= T_LATE * (1 - 1e-3))
 
 
 def t0_of(path):
