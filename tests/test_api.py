@@ -361,7 +361,11 @@ def test_spectra_on_a_common_grid(cli_runs):
     row = on_kappa.values[1]
     assert np.all(np.isnan(row[kappa < lo * (1 - 1e-12)]))
     peak = rem.spectra_on("k_over_kstar", normalise=True)
-    assert np.nanmax(np.abs(peak.values)) == pytest.approx(1.0, abs=1e-12)
+    has = np.isfinite(peak["kstar"].values)
+    assert not has[0] and np.all(np.isnan(peak.values[0]))  # the flat start: no k*, no k / k*
+    assert np.all(has[1:])
+    top = np.nanmax(np.abs(peak.values[1:]), axis=1)  # each peak is 1, to the interpolation onto
+    assert np.all(top <= 1 + 1e-12) and np.all(top > 1 - 1e-3)  # the default 512 points
 
 
 # -- coarsen plot ------------------------------------------------------------------------------
