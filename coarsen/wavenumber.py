@@ -40,11 +40,10 @@ cubic spline through 2 ``half`` + 1 nodes, as ``coarsen.remesh.kstar_refined``).
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.signal import peak_prominences
+
+from coarsen import diagnostics
 
 BLEND = 0.25
 """Lobes within this fraction of the tallest lobe's height share the weight (S(0) at 0.75 h_max
@@ -66,18 +65,29 @@ def _smooth_step(x: np.ndarray) -> np.ndarray:
     return out
 
 
+def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+    """The topographic prominence of each peak index of x: its height above the higher of the
+    two lowest points between it and the nearest strictly higher point on either side (or the
+    end of x). The definition and the float operations of ``scipy.signal.peak_prominences``
+    (without its window), here so that a run does not import scipy.signal."""
+    x = np.asarray(x, float)
+    out = np.empty(len(peaks))
+    for j, p in enumerate(peaks):
+        h = x[p]
+        higher = np.flatnonzero(x[:p] > h)
+        left = x[(higher[-1] + 1 if higher.size else 0):p + 1].min()
+        higher = np.flatnonzero(x[p:] > h)
+        right = x[p:(p + higher[0] if higher.size else x.size)].min()
+        out[j] = h - max(left, right)
+    return out
+
+
 def _refine(k: np.ndarray, amp: np.ndarray, i: int, half: int) -> tuple[float, float]:
     """(position, height) of the maximum of the cubic spline through the nodes around node i."""
-    lo, hi = max(0, i - half), min(k.size, i + half + 1)
-    if hi - lo < 4:
+    peak = diagnostics.spline_peak(k, amp, i, half)
+    if peak is None:
         return float(k[i]), float(amp[i])
-    cs = CubicSpline(k[lo:hi], amp[lo:hi])
-    left, right = k[max(i - 1, 0)], k[min(i + 1, k.size - 1)]
-    roots = [r for r in cs.derivative().roots(extrapolate=False) if left <= r <= right]
-    if not roots:
-        return float(k[i]), float(amp[i])
-    best = max(roots, key=lambda r: float(cs(r)))
-    return float(best), max(float(cs(best)), float(amp[i]))
+    return peak[0], max(peak[1], float(amp[i]))
 
 
 def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
@@ -92,9 +102,7 @@ def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
     if idx.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     base = np.concatenate(([0.0], amp, [0.0]))  # the ends are a dip to zero
-    with warnings.catch_warnings():  # a plateau's first node has prominence 0: weight 0, as meant
-        warnings.simplefilter("ignore")
-        prom = peak_prominences(base, idx + 1)[0]
+    prom = prominences(base, idx + 1)  # a plateau's first node has prominence 0: weight 0
     pos = np.empty(idx.size)
     height = np.empty(idx.size)
     for j, i in enumerate(idx):
