@@ -3,9 +3,9 @@
     kstar.png        k* t^(2/5) over the decades that matter, the error band when the file has
                      one, and its residual against the late-time law (or k* against t)
     multiplier.png   -P_mean t_mid^(4/5) likewise
+    spectra.png      a_k / a_k* against k / k* (the collapse), linear and log-log
     exponents.png    the local exponents d ln k* / d ln t and d ln(-P_mean) / d ln t_mid, with
                      the naive similarity's -2/5 and -4/5 (and the law's)
-    spectra.png      a_k / a_k* against k / k* (the collapse), linear and log-log
 
 The compensations are those of the naive similarity scaling, k* ~ t^(-2/5) and P ~ t^(-4/5),
 the same for every exponent n of the constraint C = c0 t^n (docs/model.md part A): a horizontal
@@ -516,8 +516,8 @@ def spectra_figure(run: "Run") -> "Figure":
 
 
 FIGURES = {"kstar": kstar_figure, "multiplier": multiplier_figure,
-           "exponents": exponents_figure, "spectra": spectra_figure}
-"""Name (and PNG file stem) of each figure, and the function that draws it."""
+           "spectra": spectra_figure, "exponents": exponents_figure}
+"""Name (and PNG file stem) of each figure, and the function that draws it (in this order)."""
 
 
 def plot_run(run: "Run", out: str | Path | None = None, dpi: int = 130) -> dict[str, "Figure"]:

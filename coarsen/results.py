@@ -271,14 +271,14 @@ class Run:
         Parameters
         ----------
         out : path, optional
-            A folder: also write ``kstar.png``, ``multiplier.png``, ``exponents.png`` and
-            ``spectra.png`` there.
+            A folder: also write ``kstar.png``, ``multiplier.png``, ``spectra.png`` and
+            ``exponents.png`` there.
 
         Returns
         -------
         dict of str to matplotlib.figure.Figure
-            Keyed ``"kstar"``, ``"multiplier"``, ``"exponents"``, ``"spectra"``
-            (``coarsen.plots.FIGURES``).
+            Keyed ``"kstar"``, ``"multiplier"``, ``"spectra"``, ``"exponents"``
+            (``coarsen.plots.FIGURES``, in that order).
         """
         from coarsen.plots import plot_run
 

@@ -297,4 +297,4 @@ def test_other_n_or_short_run_draws_kstar_against_t_instead_of_a_law():
     assert np.array_equal(top.lines[0].get_xdata(), t[ok])
     assert np.array_equal(bottom.lines[0].get_ydata(), run.series["kstar"].values[ok])
     assert "is for n = 0 (this run: n = 1.5)" in fig.get_supxlabel()
-    assert set(plots.FIGURES) == {"kstar", "multiplier", "exponents", "spectra"}
+    assert list(plots.FIGURES) == ["kstar", "multiplier", "spectra", "exponents"]
