@@ -52,24 +52,44 @@ def coarsen_cmd(*args, env=None):
 
 
 def roundoff_equal(x, y, rel=0.0):
-    """Bit for bit (rel = 0), or equal to round-off: |x - y| <= rel (max |y| + 1)."""
+    """Bit for bit (rel = 0), or equal to round-off: |x - y| <= rel (max |y| + 1); a NaN
+    (k* of a row without a peak) equals a NaN."""
     x, y = np.asarray(x), np.asarray(y)
     if rel == 0.0:
-        return np.array_equal(x, y)
-    return x.shape == y.shape and bool(np.all(np.abs(x - y) <= rel * (np.max(np.abs(y)) + 1.0)))
+        return np.array_equal(x, y, equal_nan=True)
+    both_nan = np.isnan(x) & np.isnan(y)
+    return x.shape == y.shape and bool(np.all((np.abs(x - y) <= rel * (np.nanmax(np.abs(y)) + 1.0))
+                                              | both_nan))
+
+
+def old_kstar_rows(a, b, n):
+    """Rows i < n where ``b`` (this version) has no k* (kstar_status != 0, k* = NaN) and ``a``
+    (a file of an earlier version, which stored the flat start's first node as k*) has one:
+    the only rows where k* and kstar_robust of the two may differ."""
+    sa, sb = read_series(a), read_series(b)
+    undefined = np.flatnonzero(sb["kstar_status"][:n] != 0)
+    assert np.all(np.isnan(sb["kstar"][undefined])) and np.all(np.isfinite(sa["kstar"][undefined]))
+    return undefined
 
 
 def assert_same_series_and_spectra(a, b, remesh=False, new_series=None, rel=0.0):
     """``new_series`` = {name: n}: a series that ``a`` (a file of an earlier version, resumed)
-    lacked: NaN in its first n rows, ``b``'s values after them. ``rel`` > 0: equal to that
-    round-off instead of bit for bit (``roundoff_equal``)."""
+    lacked: NaN in its first n rows, ``b``'s values after them; then k* and kstar_robust of
+    the rows of ``old_kstar_rows`` are not compared. ``rel`` > 0: equal to that round-off
+    instead of bit for bit (``roundoff_equal``)."""
     sa, sb = read_series(a), read_series(b)
     assert sa.keys() == sb.keys()
     new_series = new_series or {}
+    keep = np.ones(sa["t"].size, bool)
+    if new_series:
+        keep[old_kstar_rows(a, b, max(new_series.values()))] = False
     for name in sa:
         if name in new_series:
             n = new_series[name]
             assert np.all(np.isnan(sa[name][:n])) and roundoff_equal(sa[name][n:], sb[name][n:], rel), name
+            continue
+        if name in ("kstar", "kstar_robust"):
+            assert roundoff_equal(sa[name][keep], sb[name][keep], rel), name
             continue
         assert roundoff_equal(sa[name], sb[name], rel), name
     pa, pb = read_spectra(a), read_spectra(b)
@@ -264,7 +284,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         assert h.attrs["schema"] == "coarsen-run/2" and h.attrs["status"] == "running"
         n_rows = h["checkpoint"].attrs["n_rows"]
         added = [name for name in SERIES if name not in h["series"]]  # series added since
-    assert added == ["kstar_robust"]
+    assert added == ["kstar_robust", "kstar_status"]
     run = coarsen.open_run(old)
     assert run.schema == "coarsen-run/2" and run.status == "running"
     # the stored config, migrated on read, is the old config in this version's keys
@@ -282,11 +302,17 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         t_remesh = ref.remeshes["t"].values[0]
         same = int(np.searchsorted(run.series["t"].values, t_remesh, side="right"))
         assert 3 < same < written
-    for var in run.series.data_vars:  # the old file's rows are this version's first rows
+    # the old file's rows are this version's first rows, but for k* of the flat start (t0)
+    flat = old_kstar_rows(old, ref.path, same)
+    assert flat.tolist() == [0]
+    for var in run.series.data_vars:
         if var in added:  # read as NaN
             assert np.all(np.isnan(run.series[var].values)), var
             continue
-        assert roundoff_equal(run.series[var].values[:same], ref.series[var].values[:same], ROUNDOFF), var
+        x, y = run.series[var].values[:same], ref.series[var].values[:same]
+        if var in ("kstar", "kstar_robust"):
+            x, y = x[1:], y[1:]
+        assert roundoff_equal(x, y, ROUNDOFF), var
     before = read_series(old)
     proc = coarsen_cmd("resume", str(old))
     assert proc.returncode == 0, proc.stderr
@@ -299,7 +325,7 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
         sa, sb = read_series(old), read_series(ref.path)
         assert roundoff_equal(sa["t"], sb["t"], ROUNDOFF)  # step times: h follows the band
         for var, rtol in (("kstar", 1e-2), ("P_mean", 1e-1)):
-            assert np.allclose(sa[var], sb[var], rtol=rtol, atol=0), var
+            assert np.allclose(sa[var][1:], sb[var][1:], rtol=rtol, atol=0), var  # not the flat t0
     done = coarsen.open_run(old)
     assert done.schema == "coarsen-run/3" and done.status == "finished"
     with xr.open_dataset(old, group="series", engine="h5netcdf") as ds:
@@ -337,38 +363,47 @@ def test_spectra_on_a_common_grid(cli_runs):
     row = on_kappa.values[1]
     assert np.all(np.isnan(row[kappa < lo * (1 - 1e-12)]))
     peak = rem.spectra_on("k_over_kstar", normalise=True)
-    assert np.nanmax(np.abs(peak.values)) == pytest.approx(1.0, abs=1e-12)
+    has = np.isfinite(peak["kstar"].values)
+    assert not has[0] and np.all(np.isnan(peak.values[0]))  # the flat start: no k*, no k / k*
+    assert np.all(has[1:])
+    top = np.nanmax(np.abs(peak.values[1:]), axis=1)  # each peak is 1, to the interpolation onto
+    assert np.all(top <= 1 + 1e-12) and np.all(top > 1 - 1e-3)  # the default 512 points
 
 
 # -- coarsen plot ------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name", ["fixed", "remeshed"])
-def test_plot_writes_the_three_pngs(tmp_path, cli_runs, name):
+def test_plot_writes_the_pngs(tmp_path, cli_runs, name):
     import matplotlib.image as mpimg
 
     _, f = cli_runs[name]
     res = CliRunner().invoke(main, ["plot", str(f), "--out", str(tmp_path / "plots")])
     assert res.exit_code == 0, res.output
-    for stem in ("kstar", "multiplier", "spectra"):
+    for stem in ("kstar", "multiplier", "exponents", "spectra"):
         png = tmp_path / "plots" / f"{stem}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         img = mpimg.imread(png)
         assert img.shape[0] > 300 and img.shape[1] > 800
         assert img[..., :3].std() > 0.05  # something is drawn
-    # what is drawn is the compensated series of the file
+    # what is drawn is the compensated series of the file, every row after the start (a run
+    # this short has no late decades: coarsen.plots.time_axis), the flat start's row (k* = NaN)
+    # left out
     run = coarsen.open_run(f)
     figs = run.plot()
     s = read_series(f)
     t0 = run.config.time.t0
-    line = figs["kstar"].axes[1].lines[0]
+    assert s["kstar_status"][0] == 1 and np.isnan(s["kstar"][0])
+    line = figs["kstar"].axes[0].lines[0]
     p = s["t"] > t0  # after the start
     assert np.array_equal(line.get_xdata(), s["t"][p])
     assert np.allclose(line.get_ydata(), s["kstar"][p] * s["t"][p] ** 0.4, rtol=1e-15, atol=0)
     t = s["t"]
     t_mid = np.concatenate((t[:1], 0.5 * (t[:-1] + t[1:])))
-    mline = figs["multiplier"].axes[1].lines[0]
+    mline = figs["multiplier"].axes[0].lines[0]
     q = t_mid > t0
     assert np.allclose(mline.get_ydata(), -s["P_mean"][q] * t_mid[q] ** 0.8, rtol=1e-15, atol=0)
+    for fig in figs.values():  # each says what it shows
+        assert fig.get_suptitle() and len(fig.get_supxlabel()) > 100
 
 
 @pytest.mark.parametrize("damage", ["missing", "garbage", "truncated"])
@@ -418,7 +453,7 @@ def test_open_run_while_another_process_writes_the_file(tmp_path):
     assert sizes == sorted(sizes)  # each read is the newest version, never an older one
     for _, n, series in running:  # and a consistent one: the final run's first rows
         for var in ("t", "kstar", "P_mean"):
-            assert np.array_equal(series[var].values, final.series[var].values[:n])
+            assert np.array_equal(series[var].values, final.series[var].values[:n], equal_nan=True)
 
 
 # -- predict -----------------------------------------------------------------------------------
@@ -442,6 +477,6 @@ def test_the_tour_runs_and_reports_what_the_file_holds(tmp_path):
     comp = run.compensated()
     last = comp.sel(t=1e10, method="nearest")
     assert f"k* t^(2/5) = {float(last.kstar_compensated):.5f}" in proc.stdout
-    for stem in ("kstar", "multiplier", "spectra"):
+    for stem in ("kstar", "multiplier", "exponents", "spectra"):
         assert (tmp_path / "plots" / f"{stem}.png").stat().st_size > 10_000
     assert "similarity, alpha = 1.40" in proc.stdout and "wavelength_mm" in proc.stdout
