@@ -245,19 +245,14 @@ def test_load_config_overrides_as_in_sweeps_and_the_clis_errors(tmp_path, cli_ru
 # -- the schema-2 fixtures ---------------------------------------------------------------------
 
 def _fixture_roundoff() -> float:
-    """0 (bit for bit) when this process runs the NumPy/numba/llvmlite that wrote the schema-2
-    fixtures (tests/data/schema2_machine.json), else 1e-11 of a series' scale: the kernels'
-    machine code differs in the last bits between versions (measured with fixtures of numba
-    < 0.68 under numba 0.68.1, NumPy 2.4.6: 1e-13 in P at the first output, 4.5e-12 by the
-    end, 1e-15 elsewhere)."""
-    import json
-
-    import llvmlite
-    import numba
-
-    made = json.loads((DATA / "schema2_machine.json").read_text())
-    now = {"numpy": np.__version__, "numba": numba.__version__, "llvmlite": llvmlite.__version__}
-    return 0.0 if made == now else 1e-11
+    """1e-11 of a series' scale. The schema-2 fixtures' rows were computed by kernels compiled
+    in the process that ran them (the versions before ``coarsen.kernels.compiled``); this
+    version runs numba's cached object code, which rounds the vectorised sums differently even
+    under the libraries that wrote the fixtures (tests/data/schema2_machine.json), as the
+    kernels' machine code also differs between numba versions (measured with fixtures of numba
+    < 0.68 under numba 0.68.1: 1e-13 in P at the first output, 4.5e-12 by the end, 1e-15
+    elsewhere). The resumed file's old rows stay bit for bit: they are read, not recomputed."""
+    return 1e-11
 
 
 ROUNDOFF = _fixture_roundoff()
@@ -269,8 +264,8 @@ def test_schema2_file_opens_inspects_and_resumes_bit_for_bit(tmp_path, name):
     make_schema2_fixtures.sh) and killed part-way. This version reads them, inspects them and
     resumes them; the resumed file is schema 3 and keeps the old rows bit for bit. The
     fixed-grid file resumes to the same series and spectra as an uninterrupted run of the same
-    config by this version, bit for bit under the libraries that wrote the fixtures (to
-    round-off under others: ``ROUNDOFF``). The remeshed one was made before the band's bottom
+    config by this version, to round-off (``ROUNDOFF``: the fixtures' kernels were compiled in
+    the process). The remeshed one was made before the band's bottom
     followed the frozen modes and its target was carried as a deficit (a deliberate change of the numerics from the first remesh
     on): its rows equal this version's to the first remesh, and the resumed run (its band state
     converted, ``remesh.target.migrate``) agrees with this version's uninterrupted run to 1e-2
