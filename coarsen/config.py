@@ -41,7 +41,7 @@ from typing import Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from coarsen.errors import ConfigError
+from coarsen.errors import CoarsenError, ConfigError
 from coarsen.kernels.steps import DEFAULT_H_OMEGA, MAX_H_OMEGA
 
 if sys.version_info >= (3, 11):
@@ -572,3 +572,19 @@ def load_config(path) -> RunConfig:
     if cfg.initial.kind in ("file", "continue"):
         cfg = resolve_initial_file(data, path.parent)
     return cfg
+
+
+def stored_config(record, source="run file") -> RunConfig:
+    """The config a run file was made with (``record``: a ``coarsen.io.runfile.RunRecord``, or
+    anything with its ``config_json`` and ``config_hash``). The stored hash is checked against the stored text
+    (what was written), not against the text re-made by this version: a file written before an
+    optional config field existed re-serialises with that field at its default, and must still
+    resume; and it is migrated to this version's keys (``coarsen.config.migrate_stored``: a key
+    that moved, a default that changed). Compare configs by ``stored_config(record).hash()``,
+    never by the stored hash."""
+    if hashlib.sha256(record.config_json.encode()).hexdigest() != record.config_hash:
+        raise CoarsenError(f"{source}: stored config does not match its hash")
+    try:
+        return parse_stored(json.loads(record.config_json))
+    except (ValueError, ConfigError) as exc:
+        raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None

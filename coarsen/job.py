@@ -10,7 +10,6 @@ lock (``coarsen.io.lock``), taken before anything else is done to it: a second w
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import os
@@ -20,7 +19,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from coarsen import problem, runner
-from coarsen.config import RunConfig, parse_stored
+from coarsen.config import RunConfig, stored_config  # noqa: F401  (stored_config: re-exported)
 from coarsen.errors import ConfigError, CoarsenError, WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
@@ -223,21 +222,6 @@ def config_differences(stored: RunConfig, given: RunConfig) -> list[str]:
     b = _flatten(json.loads(given.canonical_json()))
     return [f"{k}: {a.get(k)!r} in the run, {b.get(k)!r} given" for k in sorted(set(a) | set(b))
             if a.get(k) != b.get(k)]
-
-
-def stored_config(record: RunRecord, source="run file") -> RunConfig:
-    """The config a run file was made with. The stored hash is checked against the stored text
-    (what was written), not against the text re-made by this version: a file written before an
-    optional config field existed re-serialises with that field at its default, and must still
-    resume; and it is migrated to this version's keys (``coarsen.config.migrate_stored``: a key
-    that moved, a default that changed). Compare configs by ``stored_config(record).hash()``,
-    never by the stored hash."""
-    if hashlib.sha256(record.config_json.encode()).hexdigest() != record.config_hash:
-        raise CoarsenError(f"{source}: stored config does not match its hash")
-    try:
-        return parse_stored(json.loads(record.config_json))
-    except (ValueError, ConfigError) as exc:
-        raise CoarsenError(f"{source}: stored config is unreadable: {exc}") from None
 
 
 def resume_file(path, config: RunConfig | None = None, progress=None,

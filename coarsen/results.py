@@ -97,7 +97,7 @@ class Run:
 
     def __init__(self, record: RunRecord, path: Path | None = None, source: Path | None = None,
                  warnings: Sequence[str] = ()):
-        from coarsen.job import stored_config
+        from coarsen.config import stored_config
 
         self.path = Path(path) if path is not None else None
         self.source = Path(source) if source is not None else self.path

@@ -201,7 +201,8 @@ def run_one(run) -> str:
     from coarsen.errors import RunFileLocked
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
-    from coarsen.job import resume_file, run_to_file, stored_config
+    from coarsen.config import stored_config
+    from coarsen.job import resume_file, run_to_file
 
     cfg = parse_config(json.loads(run.config_json))
     out = Path(run.out)

@@ -396,11 +396,20 @@ def law_p(t, c: float, gamma: float = 0.0):
     out = np.full(rhs.shape, np.nan)
 
     def f(x):
-        return h.gamma_eff(x) + gamma * math.log(x)
-    lo, hi = f(h.lo), f(h.hi)
-    for i, r in enumerate(rhs):
-        if lo <= r <= hi:
-            out[i] = optimize.brentq(lambda x: f(x) - r, h.lo, h.hi, xtol=1e-14, rtol=1e-14)
+        return h.gamma_eff(x) + gamma * np.log(x)
+    lo, hi = f(np.array([h.lo, h.hi]))
+    ok = (lo <= rhs) & (rhs <= hi)
+    # every root at once, by bisection on [h.lo, h.hi] (f - rhs changes sign there): 64 halvings
+    # bring the bracket to the last bits, as brentq's xtol = rtol = 1e-14 did point by point
+    a = np.full(int(ok.sum()), h.lo)
+    b = np.full(a.shape, h.hi)
+    r = rhs[ok]
+    for _ in range(64):
+        m = 0.5 * (a + b)
+        below = f(m) < r
+        a = np.where(below, m, a)
+        b = np.where(below, b, m)
+    out[ok] = 0.5 * (a + b)
     return out
 
 

@@ -177,7 +177,9 @@ def synthetic_run(t_end=1e30, per_decade=8, n=0.0, t0=0.0, error=None):
     """A Run in memory whose compensated series is the late-time law with c = C_TRUE exactly
     (k* t^(2/5) = law_kappa(t, c), -P_mean t_mid^(4/5) = law_p(t_mid, c)) from t = 10 on,
     a flat start's t0 row (k* = NaN, kstar_status 1) and one later row without a peak."""
-    cfg = parse_config({**SMALL, "constraint": {"n": n}, "time": {"t0": t0, "t_end": t_end}})
+    # a remeshed config: a fixed grid to t_end = 1e30 is refused (more steps than a run can take)
+    cfg = parse_config({**SMALL, "constraint": {"n": n}, "time": {"t0": t0, "t_end": t_end},
+                        "remesh": {}})
     t = np.concatenate(([t0], np.geomspace(0.01 if t0 == 0 else 2 * t0, t_end,
                                            int(per_decade * math.log10(t_end / 0.01)) + 1)))
     t_mid = np.concatenate((t[:1], 0.5 * (t[:-1] + t[1:])))
