@@ -36,3 +36,40 @@ class WriteFailure(CoarsenError):
     The run stops at once; the file on disk is the last good checkpoint, untouched and
     resumable. The message names the file and the OS error. The CLI exits with status 4.
     """
+
+
+class RunStopped(CoarsenError):
+    """The run was asked to stop (a signal, its wall-time limit, its dask worker closing) and
+    stopped at a boundary between two kernel calls, with a checkpoint of the state reached
+    written to its file (``status = "running"``): ``coarsen resume`` continues it, bit for bit
+    as if never stopped.
+
+    Attributes: ``reason`` (a ``coarsen.stop.Reason``: ``kind`` "signal", "wall" or
+    "worker"), ``path`` and ``t`` (the file and the time of its checkpoint, once written),
+    ``exit_status`` (the CLI's: 75 for the wall-time limit, 128 + the signal for a signal),
+    and, from ``coarsen.run`` / ``coarsen.resume``, ``run``: the file read back."""
+
+    def __init__(self, reason, state=None, path=None, t=None):
+        self.reason = reason
+        self.state = state
+        self.path = path
+        self.t = t
+        self.run = None
+        super().__init__(self._text())
+
+    def _text(self) -> str:
+        what = self.reason.text or "stopped"
+        if self.path is None:
+            return what
+        return (f"{what} at t = {self.t:.6g}; checkpoint written to {self.path}: "
+                f"'coarsen resume {self.path}' continues it")
+
+    def located(self, path, t) -> "RunStopped":
+        """The same stop, now that its checkpoint is on disk."""
+        self.path, self.t = path, t
+        self.args = (self._text(),)
+        return self
+
+    @property
+    def exit_status(self) -> int:
+        return self.reason.exit_status

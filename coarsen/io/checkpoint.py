@@ -31,9 +31,11 @@ from coarsen.errors import RunFileLocked, WriteFailure
 CRASH_HOOK_ENV = "COARSEN_TEST_CRASH"
 """Test hook, a comma-separated list of ``STAGE:N[:ACTION]``: at ``checkpoint:N`` half-way
 through writing the Nth checkpoint's temporary file, at ``output:N`` right after the Nth output
-row. ACTION is ``kill`` (default: SIGKILL), ``stop`` (SIGSTOP: the process waits, holding its
-lock, until SIGCONT) or ``eio`` (the write fails with EIO, as on a failing disk). Never set in
-normal use."""
+row, at ``call:N`` at the Nth boundary between two kernel calls of one stretch of steps
+(``coarsen.stop.boundary``). ACTION is ``kill`` (default: SIGKILL), ``stop`` (SIGSTOP: the
+process waits, holding its lock, until SIGCONT), ``eio`` (the write fails with EIO, as on a
+failing disk), or ``term``, ``int``, ``hup`` (the process sends itself SIGTERM, SIGINT, SIGHUP
+and goes on). Never set in normal use."""
 
 class CorruptFile(Exception):
     """A run file that cannot be read or whose digest does not match."""
@@ -108,7 +110,9 @@ def crash_hook(stage: str, count: int) -> None:
         action = parts[2] if len(parts) > 2 else "kill"
         if action == "eio":
             raise OSError(errno.EIO, os.strerror(errno.EIO))
-        os.kill(os.getpid(), signal.SIGSTOP if action == "stop" else signal.SIGKILL)
+        sent = {"stop": signal.SIGSTOP, "term": signal.SIGTERM, "int": signal.SIGINT,
+                "hup": signal.SIGHUP}.get(action, signal.SIGKILL)
+        os.kill(os.getpid(), sent)
 
 
 def image(path, fill, sequence: int) -> bytes:

@@ -111,9 +111,13 @@ def _report(out, status, done, P, lam, work, Pbar, P_int, P_int2):
     out[9] = P_int2
 
 
+CARRY = 16
+"""Length of the band kernels' ``carry`` array (``advance_band``, ``advance_band_trig``)."""
+
+
 @nb.njit(cache=CACHE)
 def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start, Cp_start,
-                 Pbar_start, smom, out):
+                 Pbar_start, smom, out, carry=None):
     """``nsteps`` RATTLE steps of the band with target C - S(Pbar), in place.
 
     Same fused single pass and look-ahead as ``rattle.advance``: P at a step time is reported
@@ -123,7 +127,14 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_st
     A call continues the previous one exactly when given what it left: ``M_start`` = out[10]
     (M of the last step, which drives the filter) and ``Cp_start`` = out[11] (the target's rate
     at the last step, for the work integral); a run cut into calls is then the uninterrupted
-    run to rounding. NaN for either (a first call): P_start, and C_band' from P_start."""
+    run to rounding. NaN for either (a first call): P_start, and C_band' from P_start.
+
+    ``carry`` (optional, ``CARRY`` floats) makes the cut bit for bit, as in ``rattle.advance``:
+    on return [1, steps of the stretch so far, t at its start, the look-ahead's L and M, its
+    status, P, C_band' at the last step, work, int P and int int P since the stretch's start,
+    the look-ahead's discriminant and time, its filtered P and target rate]; given back with
+    carry[0] = 1 the next call goes on from there (t_start, P_start, M_start, Cp_start and
+    Pbar_start ignored; ``out``'s integrals count from the stretch's start)."""
     sums = np.empty(9)
     lam = 0.0
     mu = M_start if M_start == M_start else P_start
@@ -141,8 +152,36 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_st
     P_int2 = 0.0
     status = OK
     done = 0
-    for s in range(nsteps + 1):
-        t_s = t_start + s * h
+    t0 = t_start
+    off = 0
+    first = 0
+    look = OK
+    new_lam = 0.0
+    new_mu = 0.0
+    Pbar_next = Pbar
+    Cp = Cp_cur
+    t_next = t_start
+    if carry is not None:
+        if carry[0] != 0.0:  # go on with the stretch the previous call left
+            off = int(carry[1])
+            t0 = carry[2]
+            lam = carry[3]
+            mu = carry[4]
+            P_prev = carry[6]
+            Cp_prev = carry[7]
+            work = carry[8]
+            P_int = carry[9]
+            P_int2 = carry[10]
+            Pbar = carry[13]
+            Cp_cur = carry[14]
+            first = 1
+            if carry[5] != OK:  # its look-ahead step failed: so does this call's first
+                status = int(carry[5])
+                out[5] = carry[11]
+                out[6] = carry[12]
+                first = nsteps + 1
+    for s in range(first, nsteps + 1):
+        t_s = t0 + (off + s) * h
         t_next = t_s + h
         _sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
         Pbar_next = Pbar + relax * (mu - Pbar)
@@ -159,6 +198,7 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_st
             Cp_prev = Cp_s
             done = s
         if s == nsteps:
+            look = status
             status = OK
             break
         if status != OK:  # _multipliers wrote the discriminant to out[5]
@@ -171,6 +211,22 @@ def advance_band(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_st
     _report(out, status, done, P_prev, lam, work, Pbar, P_int, P_int2)
     out[10] = mu
     out[11] = Cp_prev
+    if carry is not None:
+        carry[0] = 1.0
+        carry[1] = off + done
+        carry[2] = t0
+        carry[3] = new_lam
+        carry[4] = new_mu
+        carry[5] = look
+        carry[6] = P_prev
+        carry[7] = Cp_prev
+        carry[8] = work
+        carry[9] = P_int
+        carry[10] = P_int2
+        carry[11] = out[5]
+        carry[12] = t_next
+        carry[13] = Pbar_next
+        carry[14] = Cp
 
 
 TRIG_ONE = np.array([1.0])
@@ -205,7 +261,7 @@ def _stage_sets(k3, k5, q5, h, gam):
 
 @nb.njit(cache=CACHE)
 def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, M_start,
-                      Cp_start, Pbar_start, smom, gam, out):
+                      Cp_start, Pbar_start, smom, gam, out, carry=None, pend_a=None, pend_v=None):
     """``nsteps`` steps of the band, each a symmetric composition (stage fractions ``gam``) of
     the trigonometric RATTLE step of ``coarsen.kernels.trig``, with target C - S(Pbar), in place.
 
@@ -221,7 +277,17 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
     last whole step. P in out[2] is the last step's mean kick sum_i gam_i M_i (for one stage:
     M of the last step); out[10] is the last stage's M, out[11] its target rate, which, given
     back as ``M_start``, ``Cp_start``, make a run cut into calls the uninterrupted run to
-    rounding for any composition (NaN: P_start, and C_band' from it)."""
+    rounding for any composition (NaN: P_start, and C_band' from it).
+
+    ``carry`` (``CARRY`` floats) with ``pend_a``, ``pend_v`` (arrays like a) makes the cut bit
+    for bit: on return carry = [1, steps of the stretch so far, t at its start, the last stage's
+    L and M, its coefficient set, 1, P, C_band' at the last stage, Pbar, work, int P and
+    int int P since the stretch's start, P of the last step] and pend_a, pend_v hold (a, a')
+    before the last stage's update (which the next step's first pass would apply; the
+    returned a, v have it applied by a separate loop, which the compiler may round
+    differently). Given back with carry[0] = 1, the next call restarts from pend_a, pend_v
+    and the loop's variables (t_start, P_start, M_start, Cp_start, Pbar_start ignored;
+    ``out``'s integrals count from the stretch's start)."""
     ns = gam.size
     cset, which = _stage_sets(k3, k5, q5, h, gam)
     relax = np.empty(ns)
@@ -248,6 +314,25 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
     P_int2 = 0.0
     status = OK
     done = 0
+    t0 = t_start
+    off = 0
+    if carry is not None and pend_a is not None and pend_v is not None:
+        if carry[0] != 0.0:  # go on with the stretch the previous call left
+            off = int(carry[1])
+            t0 = carry[2]
+            lam = carry[3]
+            mu = carry[4]
+            prev = int(carry[5])
+            pending = carry[6] != 0.0
+            P_prev = carry[7]
+            Cp_prev = carry[8]
+            Pbar = carry[9]
+            work = carry[10]
+            P_int = carry[11]
+            P_int2 = carry[12]
+            P_step = carry[13]
+            a[:] = pend_a
+            v[:] = pend_v
     for s in range(nsteps):
         # what the last whole step left (its last stage pending), kept for a failure in a
         # later stage; with one stage the failing pass has only finished the last whole step
@@ -255,11 +340,11 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
             a_keep[:] = a
             v_keep[:] = v
         keep = (lam, mu, prev, pending, P_prev, Cp_prev, Pbar, work, P_int, P_int2)
-        t = t_start + s * h
+        t = t0 + (off + s) * h
         mean = 0.0
         for i in range(ns):
             hs = gam[i] * h
-            t = t + hs if i < ns - 1 else t_start + (s + 1) * h
+            t = t + hs if i < ns - 1 else t0 + (off + s + 1) * h
             Pbar_next = Pbar + relax[i] * (mu - Pbar)
             C, Cp = _target(t, target, smom, Pbar_next, mu)
             _trig_pass2(a, v, cset[prev], cset[which[i]], q2, lam, mu, pending, sums)
@@ -289,6 +374,23 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
             break
         P_step = mean
         done = s + 1
+    if carry is not None and pend_a is not None and pend_v is not None:
+        pend_a[:] = a
+        pend_v[:] = v
+        carry[0] = 1.0
+        carry[1] = off + done
+        carry[2] = t0
+        carry[3] = lam
+        carry[4] = mu
+        carry[5] = prev
+        carry[6] = 1.0 if pending else 0.0
+        carry[7] = P_prev
+        carry[8] = Cp_prev
+        carry[9] = Pbar
+        carry[10] = work
+        carry[11] = P_int
+        carry[12] = P_int2
+        carry[13] = P_step
     if pending:
         c = cset[prev]
         _trig_update(a, v, c[0], c[1], c[2], c[3], c[4], c[5], lam, mu)

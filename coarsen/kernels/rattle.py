@@ -145,15 +145,29 @@ def _multipliers(sums, h, C, Cp, out):
     return OK, lam, mu
 
 
+CARRY = 12
+"""Length of the ``carry`` array of ``advance`` (layout in ``advance``'s docstring)."""
+
+
 @nb.njit(cache=CACHE_ENTRY)
-def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
+def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, carry=None):
     """Take ``nsteps`` RATTLE steps of size h from t_start, in place (fused single-pass form).
 
     ``P_start`` is P at t_start. On return ``out`` = [status, steps done, P at the end, L of
     the look-ahead step, work int (P/2) C' dt over the steps done (trapezoidal rule), the
-    discriminant (on failure), t of failure, 0] and (a, v) hold the state after the last
+    discriminant (on failure), t of failure, int P dt] and (a, v) hold the state after the last
     successful step. P at a step time t_s is reported as (M_{s-1} + L_s)/2, the symmetric
     combination that is second-order accurate (each multiplier alone is biased by O(h)).
+
+    ``carry`` (optional, ``CARRY`` floats) cuts one stretch of steps into several calls with
+    the numbers of a single call, bit for bit. On return it holds what the loop would carry
+    into its next step: [1, steps of the stretch so far, t at its start, the look-ahead's L and
+    M, its status, P, C' at the last step, work and int P since the stretch's start, the
+    look-ahead's discriminant and time]. Given back with carry[0] = 1, the next call skips the
+    fresh pass that starts a call (its sums come from (a, a') read back from memory, and the
+    compiler may round them differently from the same sums of the fused pass) and goes on with
+    the look-ahead's multipliers; t_start and P_start are then ignored, and ``out``'s integrals
+    count from the stretch's start. carry[0] = 0: a fresh call, the same as no carry.
     """
     sums = np.empty(9)
     lam = 0.0
@@ -164,8 +178,31 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     P_int = 0.0
     status = OK
     done = 0
-    for s in range(nsteps + 1):
-        t_s = t_start + s * h
+    t0 = t_start
+    off = 0
+    first = 0
+    look = OK
+    new_lam = 0.0
+    new_mu = 0.0
+    t_next = t_start
+    if carry is not None:
+        if carry[0] != 0.0:  # go on with the stretch the previous call left
+            off = int(carry[1])
+            t0 = carry[2]
+            lam = carry[3]
+            mu = carry[4]
+            P_prev = carry[6]
+            Cp_prev = carry[7]
+            work = carry[8]
+            P_int = carry[9]
+            first = 1
+            if carry[5] != OK:  # its look-ahead step failed: so does this call's first
+                status = int(carry[5])
+                out[5] = carry[10]
+                out[6] = carry[11]
+                first = nsteps + 1
+    for s in range(first, nsteps + 1):
+        t_s = t0 + (off + s) * h
         t_next = t_s + h
         # finishes step s-1 (if any) and prepares step s
         _step_sums(a, v, k3, k5, q2, q5, h, lam, mu, s > 0, sums)
@@ -180,6 +217,7 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
             Cp_prev = Cp_s
             done = s
         if s == nsteps:
+            look = status
             status = OK  # the look-ahead only serves P at the end; the next call will retry
             break
         if status != OK:
@@ -193,6 +231,19 @@ def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     out[3] = lam
     out[4] = work
     out[7] = P_int
+    if carry is not None:
+        carry[0] = 1.0
+        carry[1] = off + done
+        carry[2] = t0
+        carry[3] = new_lam
+        carry[4] = new_mu
+        carry[5] = look
+        carry[6] = P_prev
+        carry[7] = Cp_prev
+        carry[8] = work
+        carry[9] = P_int
+        carry[10] = out[5]
+        carry[11] = t_next
 
 
 @nb.njit(fastmath=_FM, cache=CACHE_ENTRY)

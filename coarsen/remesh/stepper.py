@@ -22,6 +22,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from coarsen.errors import NumericalFailure
@@ -32,6 +34,7 @@ from coarsen.modes.grid import ModeArrays, ModeGrid
 from coarsen.remesh import reservoir
 from coarsen.remesh.band import VALID_FACTOR
 from coarsen.remesh.target import EffectiveConstraint, base_constraint, migrate  # noqa: F401
+from coarsen.stepper import CallClock, Stretch
 
 TINY = 1e-295
 HUGE = 1e295
@@ -67,6 +70,7 @@ class BandStepper:
         self._out = np.zeros(ob.N_OUT)
         self._target = np.zeros(len(ob.TARGET_FIELDS))
         self._checked = False
+        self.clock = CallClock(grid.size)
 
     def _check_magnitudes(self, state) -> None:
         q5 = float(np.min(self.coef.q5))
@@ -80,7 +84,9 @@ class BandStepper:
 
     def advance(self, state, nsteps: int) -> None:
         """Exactly ``nsteps`` steps of ``state`` (a BandState), or ``NumericalFailure`` with the
-        state at the last good step."""
+        state at the last good step, or ``RunStopped`` between two kernel calls (the stretch
+        left in ``state.extra``, ``coarsen.stepper.Stretch``: the result does not depend on how
+        the steps are cut into calls, bit for bit)."""
         if nsteps <= 0:
             return
         t_to = state.t + nsteps * state.h
@@ -94,29 +100,42 @@ class BandStepper:
             self._check_magnitudes(state)
         c = self.coef
         out = self._out
-        out[:] = 0.0
         tg = self._target
         tg[0], tg[1] = self.constraint.c0, self.constraint.n
         tg[2], tg[3], tg[4], tg[5] = state.deficit, state.t_ref, state.mom_scale, state.tau
-        args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(nsteps),
-                tg, state.P, state.M_last, state.Cp_last, state.Pbar, state.smom)
-        if self.stages is None:
-            ob.advance_band(*args, out)
-        else:
-            ob.advance_band_trig(*args, self.stages, out)
-        done = int(out[1])
-        state.step += done
-        state.mode_steps += float(done) * self.grid.size
-        if done > 0:
-            state.P = float(out[2])
-            state.Pbar = float(out[7])
-            state.M_last, state.Cp_last = float(out[10]), float(out[11])
-            state.work += float(out[4])
-            state.P_integral += float(out[8])
-            reservoir.advance(state, done * state.h, float(out[8]), float(out[9]))
-        status = int(out[0])
-        if status == rattle.NO_REAL_ROOT:
-            raise NumericalFailure(f"band: no real position multiplier at t = {out[6]:.10g} "
-                                   f"(discriminant {out[5]:.3e})")
-        if status == rattle.NOT_FINITE:
-            raise NumericalFailure(f"band: non-finite multiplier or amplitudes at t = {out[6]:.10g}")
+        trig = self.stages is not None
+        run = Stretch(state, nsteps, (state.work, state.P_integral, state.res_I1, state.res_I2,
+                                      state.mode_steps), ob.CARRY, arrays=trig)
+        while True:
+            m = self.clock.steps(run.left)
+            out[:] = 0.0
+            args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(m),
+                    tg, state.P, state.M_last, state.Cp_last, state.Pbar, state.smom)
+            t_wall = time.perf_counter()
+            if trig:
+                ob.advance_band_trig(*args, self.stages, out, run.carry, *run.pend)
+            else:
+                ob.advance_band(*args, out, run.carry)
+            self.clock.measured(m, time.perf_counter() - t_wall)
+            done = int(out[1])
+            state.step += done
+            run.after(done)
+            if done > 0:
+                state.P = float(out[2])
+                state.Pbar = float(out[7])
+                state.M_last, state.Cp_last = float(out[10]), float(out[11])
+            state.work = run.base[0] + float(out[4])
+            state.P_integral = run.base[1] + float(out[8])
+            state.res_I1, state.res_I2 = run.base[2], run.base[3]
+            state.mode_steps = run.base[4] + float(run.done) * self.grid.size
+            if run.done > 0:
+                reservoir.advance(state, run.done * state.h, float(out[8]), float(out[9]))
+            status = int(out[0])
+            if status == rattle.NO_REAL_ROOT:
+                raise NumericalFailure(f"band: no real position multiplier at t = {out[6]:.10g} "
+                                       f"(discriminant {out[5]:.3e})")
+            if status == rattle.NOT_FINITE:
+                raise NumericalFailure(f"band: non-finite multiplier or amplitudes at t = {out[6]:.10g}")
+            if run.left <= 0:
+                return
+            run.boundary(state)
