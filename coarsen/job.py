@@ -6,6 +6,10 @@ writes nothing. The run file is written at the start (so a checkpoint always exi
 the recorder's schedule. A process writes a run file only while it holds the file's writer
 lock (``coarsen.io.lock``), taken before anything else is done to it: a second writer is refused
 (``RunFileLocked``) with the file untouched.
+
+A requested stop (``coarsen.stop``: a signal while ``coarsen.stop.handling`` is on, the
+``max_wall`` limit) ends the run at a kernel-call boundary with a checkpoint of the state
+reached and ``RunStopped`` naming the file and the time; ``resume_file`` continues it.
 """
 
 from __future__ import annotations
@@ -15,16 +19,18 @@ import json
 import math
 import os
 import sys
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from tqdm import tqdm
 
-from coarsen import problem, runner
+from coarsen import problem, runner, stop
 from coarsen.config import RunConfig, parse_config
-from coarsen.errors import ConfigError, CoarsenError, WriteFailure
+from coarsen.errors import ConfigError, CoarsenError, RunStopped, WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
-from coarsen.io.runfile import RunRecord, load_latest, restore_state
+from coarsen.io.runfile import RunRecord, checkpoint_time, load_latest, restore_state
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.remesh.check import outband_warning
 from coarsen.resolution import fixed_grid_warning
@@ -140,8 +146,11 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
                       enabled=progress, t_first=cfg.output.first,
                       t_now=state.t if start > 0 else None)
     try:
-        state = runner.run(state, engine.constraint, times, spectra, handlers=[recorder],
-                           progress=bar, start=start, remesher=engine.remesher)
+        with stop.writing(path), stop.active():
+            state = runner.run(state, engine.constraint, times, spectra, handlers=[recorder],
+                               progress=bar, start=start, remesher=engine.remesher)
+    except RunStopped as exc:
+        raise exc.located(path, checkpoint_time(record.checkpoint)) from None
     finally:
         bar.close()
     for message in end_warnings(engine.remeshing, record.remeshes, state.grid.k, record.series):
@@ -169,13 +178,23 @@ def file_warnings(path) -> list[str]:
 
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,
                 progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY,
-                remesh: bool = True, warn=_stderr, writer: str = "coarsen run"):
+                remesh: bool = True, warn=_stderr, writer: str = "coarsen run",
+                max_wall: float | None = None):
     """Integrate ``cfg`` (optionally to another t_end, or without its remeshing) and write the
     run file ``out``; the config stored in the file is the one that ran.
 
     ``RunFileLocked`` if another process is writing ``out`` (before any work; ``writer`` is
     what this process calls itself in the lock file); ``WriteFailure`` if the operating system
-    refuses a write (the file keeps its last good checkpoint)."""
+    refuses a write (the file keeps its last good checkpoint); ``RunStopped`` if a stop was
+    requested or ``max_wall`` seconds (from this call) would have passed: the file then holds a
+    checkpoint of the state reached, taken before the limit."""
+    max_wall = check_max_wall(max_wall)
+    with wall_limit(max_wall):
+        return _run_to_file(cfg, out, t_end, overwrite, progress, checkpoint_every, remesh,
+                            warn, writer)
+
+
+def _run_to_file(cfg, out, t_end, overwrite, progress, checkpoint_every, remesh, warn, writer):
     if t_end is not None:
         cfg = cfg.with_t_end(t_end)
     if not remesh:
@@ -203,6 +222,33 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
 def _check_interval(seconds: float) -> None:
     if not (seconds > 0 and math.isfinite(seconds)):
         raise ConfigError(f"--checkpoint-every = {seconds!r} must be a positive number of seconds")
+
+
+def check_max_wall(seconds) -> float | None:
+    """A wall-time limit in seconds (None: none); ConfigError naming a bad value."""
+    if seconds is None:
+        return None
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) \
+            or not (seconds > 0 and math.isfinite(seconds)):
+        raise ConfigError(f"--max-wall = {seconds!r} must be a positive number of seconds")
+    return float(seconds)
+
+
+@contextmanager
+def wall_limit(max_wall: float | None, since: float | None = None):
+    """Stop the runs of this process ``max_wall`` seconds after ``since`` (``time.time()``;
+    default now), checkpointed, before the limit (``coarsen.stop.set_deadline``); None: no
+    limit (an outer one stays)."""
+    if max_wall is None:
+        yield
+        return
+    old = stop.deadline()
+    end = (time.time() if since is None else since) + max_wall
+    stop.set_deadline(end if old is None else min(old, end), f"--max-wall {max_wall:g}")
+    try:
+        yield
+    finally:
+        stop.set_deadline(old)
 
 
 def _flatten(d, prefix=""):
@@ -238,15 +284,16 @@ def stored_config(record: RunRecord, source="run file") -> RunConfig:
 
 def resume_file(path, config: RunConfig | None = None, progress=None,
                 checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print,
-                writer: str = "coarsen resume"):
+                writer: str = "coarsen resume", max_wall: float | None = None):
     """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
     or None when the run had already finished. ``RunFileLocked`` if another process is writing
-    it (before anything is read or touched)."""
+    it (before anything is read or touched); ``RunStopped`` as for ``run_to_file``."""
     path = Path(path)
     _check_interval(checkpoint_every)
+    max_wall = check_max_wall(max_wall)
     if not any(p.exists() for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path))):
         raise ConfigError(f"run file not found: {path}")
-    with writer_lock(path, writer, warn=warn):
+    with wall_limit(max_wall), writer_lock(path, writer, warn=warn):
         return _resume_locked(path, config, progress, checkpoint_every, warn)
 
 

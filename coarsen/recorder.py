@@ -12,6 +12,10 @@ system refuses (``WriteFailure``: disk full, I/O error, ...) stops the run at on
 nothing more: the file on disk stays the last good checkpoint, with status "running", so
 ``coarsen resume`` continues it.
 
+On a requested stop (``on_stop``: a signal, a wall-time limit) the recorder writes a
+checkpoint of the state reached, also between two outputs, with status "running" and a
+message saying so; ``coarsen resume`` continues it bit for bit.
+
 Each checkpoint records ``sessions``: the output index each writing process started from (0 for
 the fresh run, one more entry per resume), so a file shows whether and where it was resumed.
 """
@@ -22,6 +26,7 @@ import time
 
 import numpy as np
 
+from coarsen import stop
 from coarsen.errors import WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import SERIES, RunRecord, checkpoint_time, state_snapshot, write_record
@@ -45,6 +50,7 @@ class RunRecorder:
         self.last_write = self.started
         self.outputs = 0
         self.next_output = 0
+        self._saved_at = None  # (next_output, step) of the last checkpoint this process wrote
 
     def wall_seconds(self) -> float:
         return self.wall_offset + time.monotonic() - self.started
@@ -73,9 +79,24 @@ class RunRecorder:
         rec.checkpoint = state_snapshot(state, next_output, self.wall_seconds())
         rec.checkpoint.update(n_rows=rec.n_rows, n_spectra=len(rec.spectra),
                               n_remeshes=len(rec.remeshes), sessions=list(self.sessions))
+        began = time.monotonic()
         self._write()
         self.saved_t = checkpoint_time(rec.checkpoint)
         self.last_write = time.monotonic()
+        self._saved_at = (int(next_output), int(state.step))
+        stop.note_write(self.last_write - began)
+        stop.note_checkpoint(self.path, self.saved_t)
+
+    def on_stop(self, state, next_output, remeshes, reason):
+        """A stop was requested: a checkpoint of ``state`` (the remeshes since the last output
+        recorded with it), unless this very state was just checkpointed."""
+        for info in remeshes:
+            self.record.remeshes.append({k: float(v) for k, v in info.items()
+                                         if isinstance(v, (int, float, np.floating, np.integer))})
+        self.record.message = (f"{reason.text or 'stopped'} at t = {state.t:.6g}; "
+                               "'coarsen resume' continues it")
+        if self._saved_at != (int(next_output), int(state.step)) or remeshes:
+            self.checkpoint(state, next_output)
 
     def _write(self):
         try:

@@ -16,6 +16,12 @@ Two contracts, one per seam, are all the loop relies on:
 
 A numerical failure stops the loop: handlers get ``on_failure`` with the message, so what was
 written stays on disk, and the ``NumericalFailure`` propagates to the caller.
+
+A requested stop (``coarsen.stop``: a signal, a wall-time limit) stops the loop at the next
+boundary between two kernel calls (the stepper raises ``RunStopped`` between the calls of a
+long stretch) or after an output: handlers get ``on_stop`` with the output index to go on
+from, and a checkpoint taken there resumes bit for bit (between outputs the state carries the
+stepper's hand-over and ``LAST_OUTPUT`` in ``extra``).
 """
 
 from __future__ import annotations
@@ -23,8 +29,10 @@ from __future__ import annotations
 import math
 from typing import Protocol, runtime_checkable
 
-from coarsen import diagnostics, wavenumber
-from coarsen.errors import NumericalFailure
+import numpy as np
+
+from coarsen import diagnostics, stop, wavenumber
+from coarsen.errors import NumericalFailure, RunStopped
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeGrid
 from coarsen.stepper import ModeState, RattleStepper
@@ -42,6 +50,10 @@ real multiplier); relative to E0 it had stopped it at t = 3.2, by the accident o
 (Its instantaneous P there is 20-40% off the default step's, and the default step's is itself
 up to 46% off h omega 0.05 on this coarse grid: read P_mean, README "Work-precision".)"""
 
+LAST_OUTPUT = "last_output"
+"""``state.extra`` entry of a state stopped between outputs: (t, int P dt) at the last output,
+from which the next row's P_mean is taken."""
+
 DRIFT_TOLERANCE = 1e-9
 """Relative constraint residual above which a run is stopped as drifting (RATTLE keeps it at
 rounding level, ~1e-15; a larger value means the state is corrupt)."""
@@ -55,6 +67,8 @@ class Handler(Protocol):
     def after_output(self, state: ModeState, index: int, remeshes: list[dict]) -> None: ...
     def on_failure(self, state: ModeState, message: str) -> None: ...
     def on_finish(self, state: ModeState) -> None: ...
+    # optional: on_stop(state, next_output, remeshes, reason): a stop was requested; the state
+    # (between outputs: with the stepper's hand-over in extra) resumes with start = next_output
 
 
 class Stepper(Protocol):
@@ -222,8 +236,12 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     make_stepper = remesher.stepper_factory if stepper_factory is None else stepper_factory
     stepper = make_stepper(state.grid, constraint)
     last = (state.t, state.P_integral)
+    if LAST_OUTPUT in state.extra:  # a checkpoint taken between two outputs
+        t_l, p_l = state.extra.pop(LAST_OUTPUT)
+        last = (float(t_l), float(p_l))
     t_last_output = times[-1] if len(times) else -math.inf
     infos: list[dict] = []
+    i, at_output = start, False
     try:
         for i in range(start, len(times)):
             t_target, spectrum = times[i], spectra[i]
@@ -255,9 +273,22 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
             for hnd in handlers:
                 hnd.after_output(state, i, infos)
             infos = []
+            if i < len(times) - 1:
+                reason = stop.requested()
+                if reason is not None:
+                    at_output = True
+                    raise RunStopped(reason, state)
     except NumericalFailure as exc:
         for hnd in handlers:
             hnd.on_failure(state, str(exc))
+        raise
+    except RunStopped as exc:
+        stopped = exc.state if exc.state is not None else state
+        if not at_output:
+            stopped.extra[LAST_OUTPUT] = np.array(last, dtype=np.float64)
+        for hnd in handlers:
+            if hasattr(hnd, "on_stop"):
+                hnd.on_stop(stopped, i + 1 if at_output else i, infos, exc.reason)
         raise
     for hnd in handlers:
         hnd.on_finish(state)

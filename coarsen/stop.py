@@ -119,9 +119,10 @@ def stop_paths(paths) -> None:
 
 def reset() -> None:
     """Forget every request, limit and measurement (a new command; tests)."""
-    global _reason, _deadline, _limit_text, _event, _longest_call, _longest_write
+    global _reason, _deadline, _limit_text, _event, _longest_call, _longest_write, _boundaries
     _reason, _deadline, _limit_text, _event = None, None, "", None
     _longest_call = _longest_write = 0.0
+    _boundaries = 0
     _stopped_paths.clear()
 
 
