@@ -39,6 +39,7 @@ _API = {
     "RunConfig": "coarsen.config",
     "CoarsenError": "coarsen.errors", "ConfigError": "coarsen.errors",
     "RunFileError": "coarsen.errors", "NumericalFailure": "coarsen.errors",
+    "RunStopped": "coarsen.errors",
 }
 _SUBPACKAGES = ("similarity", "physical")
 
@@ -48,7 +49,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from coarsen import physical, similarity
     from coarsen.api import Prediction, load_config, open_run, predict, resume, run
     from coarsen.config import RunConfig
-    from coarsen.errors import CoarsenError, ConfigError, NumericalFailure, RunFileError
+    from coarsen.errors import CoarsenError, ConfigError, NumericalFailure, RunFileError, RunStopped
     from coarsen.results import Run
 
 

@@ -9,7 +9,14 @@
 
 Every bad input raises ``ConfigError`` (a ``ValueError``) with the one-line message the CLI
 prints; a missing or damaged run file ``RunFileError`` (a ``ConfigError``); a numerical failure
-``NumericalFailure`` after the run file was written up to the failure.
+``NumericalFailure`` after the run file was written up to the failure; a run stopped by its
+``max_wall`` limit (or a stop request, ``coarsen.stop``) ``RunStopped`` after a checkpoint of
+the state reached was written: ``coarsen.resume(path)`` continues it bit for bit.
+
+    try:
+        run = coarsen.run(cfg, out="long.h5", max_wall=3500)
+    except coarsen.RunStopped as stopped:      # stopped.t, stopped.path, stopped.run
+        ...                                    # later: coarsen.resume("long.h5", max_wall=3500)
 """
 
 from __future__ import annotations
@@ -24,7 +31,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 from coarsen.config import (RunConfig, check_t_end, load_config as _load_toml, parse_config,
                             resolve_initial_file, with_overrides)
-from coarsen.errors import ConfigError, NumericalFailure
+from coarsen.errors import ConfigError, NumericalFailure, RunStopped
 from coarsen.results import Run, open_run as _open_run
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -81,7 +88,8 @@ def _config(config) -> RunConfig:
 
 def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os.PathLike | None = None,
         t_end: float | None = None, progress: bool | None = None, *, remesh: bool = True,
-        overwrite: bool = False, checkpoint_every: float = 60.0) -> Run:
+        overwrite: bool = False, checkpoint_every: float = 60.0,
+        max_wall: float | None = None) -> Run:
     """Integrate a config and return the run (what ``coarsen run`` does).
 
     Parameters
@@ -103,6 +111,9 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
         Replace an existing ``out`` (otherwise that is an error).
     checkpoint_every : float
         Wall-clock seconds between checkpoints.
+    max_wall : float, optional
+        Stop, with a checkpoint of the state reached, before this many seconds of wall time
+        (from this call) have passed.
 
     Returns
     -------
@@ -116,6 +127,10 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     NumericalFailure
         The integration failed; the file keeps every output before the failure, with
         ``status = "failed"``; the exception's ``run`` attribute is that ``Run``.
+    RunStopped
+        ``max_wall`` was reached (or a stop requested): the file holds a checkpoint at
+        ``exc.t``, status "running"; ``exc.run`` is the run so far, ``coarsen.resume(out)``
+        continues it (without ``out`` there is nothing to continue: the temporary file is gone).
     """
     from coarsen.job import run_to_file
 
@@ -123,12 +138,13 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     if out is None:
         with tempfile.TemporaryDirectory(prefix="coarsen-run-") as tmp:
             return _run_and_read(run_to_file, cfg, Path(tmp) / "run.h5", progress, remesh, True,
-                                 checkpoint_every, keep_path=False)
-    return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every)
+                                 checkpoint_every, keep_path=False, max_wall=max_wall)
+    return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every,
+                         max_wall=max_wall)
 
 
 def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoint_every,
-                  keep_path=True) -> Run:
+                  keep_path=True, max_wall=None) -> Run:
     def read():
         result = _open_run(path)
         if not keep_path:  # the temporary file is about to go
@@ -137,15 +153,18 @@ def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoin
 
     try:
         run_to_file(cfg, path, overwrite=overwrite, progress=progress,
-                    checkpoint_every=checkpoint_every, remesh=remesh)
-    except NumericalFailure as exc:
+                    checkpoint_every=checkpoint_every, remesh=remesh, max_wall=max_wall)
+    except (NumericalFailure, RunStopped) as exc:
         exc.run = read()
+        if isinstance(exc, RunStopped) and not keep_path:
+            exc.path = None
         raise
     return read()
 
 
 def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any] | RunConfig | None = None,
-           progress: bool | None = None, *, checkpoint_every: float = 60.0) -> Run:
+           progress: bool | None = None, *, checkpoint_every: float = 60.0,
+           max_wall: float | None = None) -> Run:
     """Continue a run file from its last good checkpoint (what ``coarsen resume`` does).
 
     Parameters
@@ -159,6 +178,9 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
         A progress bar on stderr (default: when stderr is a terminal).
     checkpoint_every : float
         Wall-clock seconds between checkpoints.
+    max_wall : float, optional
+        As for :func:`run`: ``RunStopped`` (``exc.run``, ``exc.t``) after a checkpoint taken
+        before this many seconds; call ``resume`` again to go on.
 
     Returns
     -------
@@ -170,8 +192,12 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
     from coarsen.job import resume_file
 
     cfg = _config(config) if config is not None else None
-    resume_file(path, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                warn=lambda msg: warnings.warn(msg, stacklevel=3))
+    try:
+        resume_file(path, cfg, progress=progress, checkpoint_every=checkpoint_every,
+                    warn=lambda msg: warnings.warn(msg, stacklevel=3), max_wall=max_wall)
+    except RunStopped as exc:
+        exc.run = _open_run(path)
+        raise
     return _open_run(path)
 
 

@@ -11,19 +11,32 @@ and set the exit status:
     4  a write was refused by the operating system (``WriteFailure``: disk full, file too
        large, I/O error, output folder removed): the line names the file and the error; the
        file keeps its last good checkpoint, and ``coarsen resume FILE`` continues it
-  130  interrupted (Ctrl-C); the run file keeps its last checkpoint
+   75  not finished, resumable: the --max-wall limit was reached; the line names the file and
+       the t of the checkpoint written just before the limit (``coarsen resume FILE``; a
+       sweep or ensemble: the same command again)
+  128+N  stopped by signal N (130 SIGINT / Ctrl-C, 143 SIGTERM, 129 SIGHUP) during run, resume,
+       sweep or ensemble: a checkpoint of the state reached was written (the line names the
+       file and t); a second signal exits at once, the file keeping its previous checkpoint.
+       Other commands: 130 on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+import time
 
 import click
 
-from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, WriteFailure
+from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, RunStopped, WriteFailure
 
 EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE, EXIT_INTERRUPTED = 2, 3, 4, 130
+EXIT_UNFINISHED = 75  # coarsen.stop.EXIT_UNFINISHED
+STARTED = time.time()
+"""When the command started (``--max-wall`` counts from here)."""
+
+MAX_WALL_HELP = ("Stop, checkpointed, before this many seconds of wall time (from the command's "
+                 "start); exit status 75, and 'coarsen resume' continues.")
 
 
 LAZY_COMMANDS = {"similarity": "coarsen.similarity.command:similarity"}
@@ -55,6 +68,9 @@ class _Group(click.Group):
         except WriteFailure as exc:
             click.echo(f"coarsen: write failed: {exc}", err=True)
             sys.exit(EXIT_WRITE)
+        except RunStopped as exc:
+            click.echo(f"coarsen: {exc}", err=True)
+            sys.exit(exc.exit_status)
         except CoarsenError as exc:
             click.echo(f"coarsen: failed: {exc}", err=True)
             sys.exit(EXIT_FAILED)
@@ -74,6 +90,39 @@ def main():
     """
 
 
+class _stoppable:
+    """SIGTERM, SIGINT and SIGHUP stop the runs of this command at a kernel-call boundary,
+    checkpointed (``coarsen.stop``); ``max_wall`` seconds from the command's start likewise."""
+
+    def __init__(self, max_wall, share=None):
+        from coarsen.job import check_max_wall
+
+        self.max_wall = check_max_wall(max_wall)
+        self.share = share
+        self.deadline = None if self.max_wall is None else STARTED + self.max_wall
+
+    @staticmethod
+    def reason():
+        """Why this command's runs were stopped (None: no signal and no limit reached)."""
+        from coarsen import stop
+
+        return stop.requested()
+
+    def __enter__(self):
+        from coarsen import stop
+        from coarsen.job import wall_limit
+
+        self._handling = stop.handling(self.share)
+        self._handling.__enter__()
+        self._limit = wall_limit(self.max_wall, since=STARTED)
+        self._limit.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self._limit.__exit__(*exc)
+        return self._handling.__exit__(*exc)
+
+
 @main.command()
 @click.argument("config", type=click.Path(dir_okay=False))
 @click.option("--out", "out", required=True, type=click.Path(dir_okay=False),
@@ -87,7 +136,8 @@ def main():
               help="Progress bar (default: on when stderr is a terminal).")
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True,
               help="Wall-clock seconds between checkpoints.")
-def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
+@click.option("--max-wall", type=float, default=None, help=MAX_WALL_HELP)
+def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, max_wall):
     """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.
 
     The equations and the set-ups are in docs/model.md part A.
@@ -98,8 +148,9 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
     if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
         raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
     cfg = check_t_end(load_config(config), t_end)
-    state = run_to_file(cfg, out, overwrite=overwrite, progress=progress,
-                        checkpoint_every=checkpoint_every, remesh=not no_remesh)
+    with _stoppable(max_wall):
+        state = run_to_file(cfg, out, overwrite=overwrite, progress=progress,
+                            checkpoint_every=checkpoint_every, remesh=not no_remesh)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
 
 
@@ -109,14 +160,16 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
               help="Check that the run was made with this config (refuse if it differs).")
 @click.option("--progress/--no-progress", default=None)
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True)
-def resume(runfile, config, progress, checkpoint_every):
+@click.option("--max-wall", type=float, default=None, help=MAX_WALL_HELP)
+def resume(runfile, config, progress, checkpoint_every, max_wall):
     """Continue RUNFILE from its last good checkpoint (bit for bit as if never stopped)."""
     from coarsen.config import load_config
     from coarsen.job import resume_file
 
     cfg = load_config(config) if config else None
-    state = resume_file(runfile, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                        warn=lambda msg: click.echo(msg, err=True))
+    with _stoppable(max_wall):
+        state = resume_file(runfile, cfg, progress=progress, checkpoint_every=checkpoint_every,
+                            warn=lambda msg: click.echo(msg, err=True))
     if state is None:
         click.echo(f"{runfile}: already finished, nothing to do")
     else:
@@ -132,7 +185,11 @@ def resume(runfile, config, progress, checkpoint_every):
 @click.option("--checkpoint-every", type=float, default=None,
               help="Wall-clock seconds between each run's checkpoints (default: from the sweep "
                    "file, else 60).")
-def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
+@click.option("--max-wall", type=float, default=None,
+              help="Stop every run, checkpointed, before this many seconds of wall time (from "
+                   "the command's start; default: the sweep file's max_wall); exit status 75, "
+                   "and the same command continues.")
+def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every, max_wall):
     """Run every run of SWEEPFILE (skip finished, resume unfinished)."""
     import dataclasses
     import json
@@ -157,8 +214,14 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
         if isinstance(r, SweepRun):
             for w in schedule_warnings(parse_config(json.loads(r.config_json))):
                 click.echo(f"coarsen: warning: run {r.name}: {w}", err=True)
+    limits = [x for x in [max_wall] + [getattr(r, "max_wall", None) for r in runs[:1]]
+              if x is not None]
     failed = warned = 0
-    for run_, what in run_sweep(runs, workers=workers or file_workers, scheduler=scheduler):
+    with _stoppable(min(limits) if limits else None) as stoppable:
+        done = run_sweep(runs, workers=workers or file_workers, scheduler=scheduler,
+                         deadline=stoppable.deadline)
+        reason = stoppable.reason()
+    for run_, what in done:
         click.echo(f"{run_.name:30s} {what}")
         failed += what.startswith(("failed", "refused", "locked"))
         if isinstance(run_, SweepRun) and what in SWEEP_DONE:
@@ -171,6 +234,22 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
                    "accuracy (under their lines above)", err=True)
     if failed:
         raise CoarsenError(f"{failed} of {len(runs)} runs did not finish")
+    _stopped_sweep(done, reason, f"coarsen sweep {sweepfile}")
+
+
+def _stopped_sweep(done, reason, again: str) -> None:
+    """A sweep some of whose runs were stopped: one line, and the stop's exit status."""
+    from coarsen import stop
+    from coarsen.sweep import NOT_STARTED, STOPPED
+
+    stopped = sum(what.startswith(STOPPED) for _, what in done)
+    left = sum(what == NOT_STARTED for _, what in done)
+    if not (stopped or left):
+        return
+    if reason is None:
+        reason = stop.Reason("wall", 0, "wall-time limit")
+    raise RunStopped(reason, text=f"{reason.text or 'stopped'}: {stopped} runs checkpointed, "
+                                  f"{left} not started; '{again}' continues them")
 
 
 @main.command()
@@ -184,7 +263,10 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
               help="Run files and summary.h5 (default: CONFIG's folder / <stem>_ensemble).")
 @click.option("--plot", "plot_png", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG of the three compensated series with their bands.")
-def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
+@click.option("--max-wall", type=float, default=None,
+              help="Stop every seed's run, checkpointed, before this many seconds of wall time "
+                   "(from the command's start); exit status 75, and the same command continues.")
+def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall):
     """Run a random-phase CONFIG for many seeds (skip finished, resume unfinished), then write
     summary.h5: mean, std and 95% bootstrap CI of k* t^(2/5), the robust k* t^(2/5) and
     P_mean t^(4/5) at every output time."""
@@ -202,7 +284,9 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
     check_config(cfg)
     out = Path(out_dir) if out_dir else Path(config).with_name(Path(config).stem + "_ensemble")
     ens = Ensemble(cfg, tuple(seed_list), out)
-    done, summary = run_ensemble(ens, workers=workers, scheduler=scheduler)
+    with _stoppable(max_wall) as stoppable:
+        done, summary = run_ensemble(ens, workers=workers, scheduler=scheduler,
+                                     deadline=stoppable.deadline)
     counts = {}
     for _, what in done:
         counts[what] = counts.get(what, 0) + 1

@@ -358,13 +358,28 @@ def outband_warning(path, tol: float = OUTBAND_TOL) -> str | None:
             f"wrinkles'); compare it with the spread between seeds before reading the mean")
 
 
-def run_ensemble(ens: Ensemble, workers=None, scheduler=None):
+def run_ensemble(ens: Ensemble, workers=None, scheduler=None, deadline=None):
     """Bring every seed's run file to finished (sweep semantics), then the summary.
-    Returns ([(run name, what was done)], what was done with the summary)."""
-    from coarsen.sweep import run_sweep
+    Returns ([(run name, what was done)], what was done with the summary). ``RunStopped``
+    (no summary) if a stop request or ``deadline`` (``time.time()``) stopped some seeds'
+    runs, checkpointed: the same call continues them."""
+    from coarsen import stop
+    from coarsen.errors import RunStopped
+    from coarsen.sweep import NOT_STARTED, STOPPED, run_sweep
 
     ens.out_dir.mkdir(parents=True, exist_ok=True)
-    done = [(r.name, what) for r, what in run_sweep(ens.runs(), workers=workers, scheduler=scheduler)]
+    done = [(r.name, what) for r, what in run_sweep(ens.runs(), workers=workers, scheduler=scheduler,
+                                                    deadline=deadline)]
+    stopped = sum(what.startswith(STOPPED) for _, what in done)
+    left = sum(what == NOT_STARTED for _, what in done)
+    bad = [f"{name}: {what}" for name, what in done
+           if what not in ("ran", "resumed", "skipped (finished)")
+           and not what.startswith(STOPPED) and what != NOT_STARTED]
+    if (stopped or left) and not bad:
+        reason = stop.requested() or stop.Reason("wall", 0, "wall-time limit")
+        raise RunStopped(reason, text=f"{reason.text or 'stopped'}: {stopped} seeds checkpointed, "
+                                      f"{left} not started, no summary written; the same "
+                                      "command continues them")
     bad = [f"{name}: {what}" for name, what in done
            if what not in ("ran", "resumed", "skipped (finished)")]
     if bad:

@@ -49,15 +49,18 @@ class RunStopped(CoarsenError):
     ``exit_status`` (the CLI's: 75 for the wall-time limit, 128 + the signal for a signal),
     and, from ``coarsen.run`` / ``coarsen.resume``, ``run``: the file read back."""
 
-    def __init__(self, reason, state=None, path=None, t=None):
+    def __init__(self, reason, state=None, path=None, t=None, text=None):
         self.reason = reason
         self.state = state
         self.path = path
         self.t = t
         self.run = None
+        self.text = text
         super().__init__(self._text())
 
     def _text(self) -> str:
+        if self.text is not None:
+            return self.text
         what = self.reason.text or "stopped"
         if self.path is None:
             return what

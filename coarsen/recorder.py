@@ -51,6 +51,8 @@ class RunRecorder:
         self.outputs = 0
         self.next_output = 0
         self._saved_at = None  # (next_output, step) of the last checkpoint this process wrote
+        if self.saved_t is not None:
+            stop.note_checkpoint(path, self.saved_t)  # what a second signal leaves
 
     def wall_seconds(self) -> float:
         return self.wall_offset + time.monotonic() - self.started

@@ -117,6 +117,25 @@ def stop_paths(paths) -> None:
     _stopped_paths.update(os.path.realpath(p) for p in paths)
 
 
+def path_stopped(path) -> bool:
+    return os.path.realpath(path) in _stopped_paths
+
+
+def share(event) -> None:
+    """A sweep's parent: this process's signal handler also sets ``event``, which the local
+    workers poll (``pool_worker``)."""
+    global _owns_event
+    attach(event)
+    _owns_event = True
+
+
+def unshare() -> None:
+    """Undo ``share`` (the pool is gone)."""
+    global _owns_event, _event
+    _event, _owns_event = None, False
+    _abort_hooks.clear()
+
+
 def reset() -> None:
     """Forget every request, limit and measurement (a new command; tests)."""
     global _reason, _deadline, _limit_text, _event, _longest_call, _longest_write, _boundaries
@@ -253,6 +272,11 @@ def pool_worker(event) -> None:
     attach(event)
 
 
+WORKER_CLOSING = "its dask worker is closing"
+CLOSE_GRACE = 60.0
+"""Seconds a closing dask worker waits for its coarsen runs to checkpoint."""
+
+
 class CheckpointOnClose:
     """A dask worker plugin: when its worker closes (SIGTERM or SIGINT to ``dask worker``,
     ``client.retire_workers``, a batch system ending the worker's job), the coarsen runs in
@@ -266,16 +290,17 @@ class CheckpointOnClose:
     def setup(self, worker):
         self.worker = worker
 
-    def teardown(self, worker):
+    async def teardown(self, worker):
+        import asyncio
+
         status = str(getattr(worker, "status", ""))
-        if "clos" in status or "stop" in status:  # closing, closing_gracefully, ...
-            request(Reason("worker", 0, "its dask worker is closing"))
-            grace = float(os.environ.get("COARSEN_CLOSE_GRACE", "30"))
-            end = time.monotonic() + grace
-            # give the runs in this process time to write their checkpoints before the
-            # worker's executor is shut down under them
-            while _running() and time.monotonic() < end:
-                time.sleep(0.05)
+        if "clos" not in status:  # removed from a worker that goes on: nothing to do
+            return
+        request(Reason("worker", 0, WORKER_CLOSING))
+        end = time.monotonic() + CLOSE_GRACE
+        # the runs of this process write their checkpoints before the worker goes on closing
+        while _running() and time.monotonic() < end:
+            await asyncio.sleep(0.05)
 
 
 _active = 0

@@ -6,6 +6,8 @@ A sweep file (TOML) names a base config and the changes of each run:
     out_dir = "sweep_out"        # relative to the sweep file; one FILE.h5 per run
     workers = 2                  # local processes (default: number of CPUs)
     checkpoint_every = 60.0      # wall-clock seconds between each run's checkpoints
+    max_wall = 3500              # optional: stop the sweep, checkpointed, before this many
+                                 # seconds (or --max-wall); the same command continues it
 
     [vary]                       # the cartesian product of these lists ...
     "initial.seed" = [1, 2]
@@ -32,6 +34,15 @@ A dying worker loses at most one checkpoint interval of a run: the run is starte
 reschedules a task whose worker died, up to its ``distributed.scheduler.allowed-failures``
 times; the local pool is rebuilt up to ``POOL_RESTARTS`` times) and resumes from the last
 checkpoint in its file. The dead process's lock went with it (the kernel releases it).
+
+Stops (``coarsen.stop``): SIGTERM, SIGINT or SIGHUP to the sweep's process, or its wall-time
+limit, stops every run in progress at its next kernel-call boundary with a checkpoint of the
+state reached ("stopped at t = ..."); runs not yet started are left ("not started"). A local
+pool's workers get the stop from their parent (a shared event; they ignore the signals
+themselves); on a dask cluster the driver asks the workers to stop the sweep's runs
+(``stop.stop_paths``). A dask worker that is told to close (SIGTERM to ``dask worker``, a
+retired worker) checkpoints its runs through the same path (``stop.CheckpointOnClose``, which
+the sweep registers) and the sweep runs them again elsewhere, from their files.
 """
 
 from __future__ import annotations
@@ -54,7 +65,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every"}
+SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every",
+              "max_wall"}
 
 POOL_RESTARTS = 3
 """Times a local process pool whose worker died is rebuilt to finish the runs left."""
@@ -66,6 +78,7 @@ class SweepRun:
     config_json: str
     out: str
     checkpoint_every: float = 60.0  # recorder.DEFAULT_CHECKPOINT_EVERY
+    max_wall: float | None = None   # the sweep file's max_wall (seconds for the whole sweep)
 
 
 @dataclass(frozen=True)
@@ -127,6 +140,10 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
             or not (0 < every < float("inf")):
         raise ConfigError(f"{path}: checkpoint_every = {every!r} must be a positive number "
                           "of seconds")
+    max_wall = spec.get("max_wall")
+    if max_wall is not None and (isinstance(max_wall, bool) or not isinstance(max_wall, (int, float))
+                                 or not (0 < max_wall < float("inf"))):
+        raise ConfigError(f"{path}: max_wall = {max_wall!r} must be a positive number of seconds")
     variations = []
     vary = spec.get("vary", {})
     if not isinstance(vary, dict):
@@ -157,7 +174,7 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
         except ConfigError as exc:
             raise ConfigError(f"{path}: run {name!r}: {exc}") from None
         runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5"),
-                             float(every)))
+                             float(every), None if max_wall is None else float(max_wall)))
     return runs, workers
 
 
@@ -192,12 +209,32 @@ def run_similarity(run: SimilarityRun) -> str:
 
 SWEEP_DONE = ("ran", "resumed", "skipped (finished)")
 """What ``run_one`` returns for a run whose file is finished (any other answer: not finished)."""
+STOPPED = "stopped at t = "
+NOT_STARTED = "not started (the sweep was stopped)"
+"""What ``run_one`` returns for a run stopped by a stop request (checkpointed) and one not begun."""
 
 
-def run_one(run) -> str:
-    """Bring one run file to 'finished': run, resume or skip. Returns what was done."""
-    if isinstance(run, SimilarityRun):
-        return run_similarity(run)
+def run_one(run, deadline: float | None = None) -> str:
+    """Bring one run file to 'finished': run, resume or skip. Returns what was done.
+    ``deadline`` (``time.time()``): stop, checkpointed, before it (``coarsen.stop``)."""
+    from coarsen import stop
+
+    old = stop.deadline()
+    if deadline is not None:
+        stop.set_deadline(deadline if old is None else min(old, deadline), "max_wall")
+    try:
+        if stop.requested() is not None or (not isinstance(run, SimilarityRun)
+                                            and stop.path_stopped(run.out)):
+            return NOT_STARTED
+        if isinstance(run, SimilarityRun):
+            return run_similarity(run)
+        return _run_one(run)
+    finally:
+        stop.set_deadline(old)
+
+
+def _run_one(run) -> str:
+    from coarsen.errors import RunStopped
     from coarsen.errors import RunFileLocked
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
@@ -228,26 +265,36 @@ def run_one(run) -> str:
         return "resumed"
     except RunFileLocked as exc:
         return f"locked: {exc}"
+    except RunStopped as exc:
+        return f"{STOPPED}{exc.t:.6g} ({exc.reason.text or 'stopped'})"
     except CoarsenError as exc:
         return f"failed: {exc}"
     except ckpt.CorruptFile as exc:
         return f"failed: {exc}"
 
 
-def run_sweep(runs: list[SweepRun], workers: int | None = None, scheduler: str | None = None):
-    """Run all runs; returns [(run, what was done)] in the order given."""
+def run_sweep(runs: list[SweepRun], workers: int | None = None, scheduler: str | None = None,
+              deadline: float | None = None):
+    """Run all runs; returns [(run, what was done)] in the order given. ``deadline``
+    (``time.time()``): every run stops, checkpointed, before it."""
     if scheduler:
-        results = _run_on_dask(runs, scheduler)
+        results = _run_on_dask(runs, scheduler, deadline)
     elif (workers or os.cpu_count() or 1) == 1 or len(runs) == 1:
-        results = [run_one(r) for r in runs]
+        results = [run_one(r, deadline) for r in runs]
     else:
-        results = _run_on_pool(runs, workers or os.cpu_count())
+        results = _run_on_pool(runs, workers or os.cpu_count(), deadline)
     return list(zip(runs, results))
 
 
-def _run_on_dask(runs, scheduler: str) -> list[str]:
+WORKER_RETRIES = 3
+"""Times the dask driver starts again a run whose worker closed under it (checkpointed)."""
+
+
+def _run_on_dask(runs, scheduler: str, deadline=None) -> list[str]:
+    from coarsen import stop
+
     try:
-        from dask.distributed import Client
+        from dask.distributed import Client, wait
     except ImportError:
         raise ConfigError("--scheduler needs dask.distributed: pip install 'coarsen[dask]'") from None
     try:
@@ -255,15 +302,35 @@ def _run_on_dask(runs, scheduler: str) -> list[str]:
     except (OSError, TimeoutError) as exc:
         raise ConfigError(f"--scheduler {scheduler}: cannot reach it ({exc})") from None
     with client:
+        # a worker told to close checkpoints the runs it has (stop.CheckpointOnClose)
+        client.register_plugin(stop.CheckpointOnClose(), name=stop.CheckpointOnClose.name)
         # a task whose worker dies is rescheduled by dask itself (allowed-failures); the run
         # resumes from its file. retries covers an exception raised by a worker's own fault.
-        futures = client.map(run_one, runs, pure=False, retries=1)
-        results = []
-        for fut in futures:
-            try:
-                results.append(fut.result())
-            except Exception as exc:  # KilledWorker, a lost scheduler, ...: report, go on
-                results.append(f"failed: {type(exc).__name__}: {exc}".splitlines()[0])
+        futures = client.map(run_one, runs, deadline=deadline, pure=False, retries=1)
+        results: list = [None] * len(runs)
+        again = [0] * len(runs)
+        told = False
+        while any(r is None for r in results):
+            if not told and stop.requested() is not None and stop.requested().kind == "signal":
+                # this process was stopped: so are the sweep's runs, wherever they are
+                client.run(stop.stop_paths, [r.out for r in runs])
+                told = True
+            wait([f for f, r in zip(futures, results) if r is None], timeout=0.5,
+                 return_when="FIRST_COMPLETED")
+            for i, fut in enumerate(futures):
+                if results[i] is not None or not fut.done():
+                    continue
+                try:
+                    what = fut.result()
+                except Exception as exc:  # KilledWorker, a lost scheduler, ...: report, go on
+                    what = f"failed: {type(exc).__name__}: {exc}".splitlines()[0]
+                if (what.startswith(STOPPED) and stop.WORKER_CLOSING in what and not told
+                        and again[i] < WORKER_RETRIES):
+                    again[i] += 1  # its worker closed under it: on another one, from its file
+                    futures[i] = client.submit(run_one, runs[i], deadline=deadline, pure=False,
+                                               retries=1)
+                    continue
+                results[i] = what
     return results
 
 
@@ -284,16 +351,42 @@ def _finished_unreported(run) -> str:
     return "resumed" if len(record.checkpoint.get("sessions", [0])) > 1 else "ran"
 
 
-def _run_on_pool(runs, workers: int) -> list[str]:
+def _run_on_pool(runs, workers: int, deadline=None) -> list[str]:
+    import multiprocessing
+
+    from coarsen import stop
+
+    ctx = multiprocessing.get_context()
+    event = ctx.Event()  # set by this process's signal handler: the workers' runs stop
+    stop.share(event)
+    try:
+        return _pool_rounds(runs, workers, deadline, ctx, event)
+    finally:
+        stop.unshare()
+
+
+def _pool_rounds(runs, workers, deadline, ctx, event) -> list[str]:
+    import signal
     from concurrent.futures.process import BrokenProcessPool
+
+    from coarsen import stop
 
     results: list[str | None] = [None] * len(runs)
     for round_ in range(1 + POOL_RESTARTS):
         left = [i for i, r in enumerate(results) if r is None]
         if not left:
             break
-        with ProcessPoolExecutor(max_workers=min(workers, len(left))) as pool:
-            futures = {i: pool.submit(run_one, runs[i]) for i in left}
+        if stop.requested() is not None:
+            for i in left:
+                results[i] = NOT_STARTED
+            break
+        with ProcessPoolExecutor(max_workers=min(workers, len(left)), mp_context=ctx,
+                                 initializer=stop.pool_worker, initargs=(event,)) as pool:
+            def kill_workers(pool=pool):  # a second signal: the workers exit at once too
+                for proc in list((pool._processes or {}).values()):
+                    os.kill(proc.pid, signal.SIGKILL)
+            stop.on_abort(kill_workers)
+            futures = {i: pool.submit(run_one, runs[i], deadline) for i in left}
             for i, fut in futures.items():
                 try:
                     results[i] = fut.result()
