@@ -12,7 +12,7 @@ raises ``RunStopped``; ``coarsen resume`` continues it bit for bit.
   one line, leaving the file at its previous checkpoint (a checkpoint is written to a temporary
   file and moved into place, ``coarsen.io.checkpoint``: a file is never left half-written).
 * A wall-time limit (``set_deadline``): the stop comes early enough that the checkpoint is
-  on disk before the limit, with a reserve of twice the longest kernel call and twice the
+  on disk before the limit, with a reserve of twice the last kernel call and twice the
   longest checkpoint write measured so far, plus ``WALL_MARGIN``. The first kernel call of a
   process also compiles the kernels and cannot be cut.
 * Processes of a local sweep pool share a ``multiprocessing`` event (``attach``): the parent's
@@ -42,7 +42,7 @@ checkpointed, ``coarsen resume`` continues it."""
 CALL_SECONDS = 0.25
 """Wall time a stepper aims at for one kernel call of a long stretch (the delay of a stop)."""
 
-WALL_MARGIN = 1.0
+WALL_MARGIN = 0.5
 """Seconds kept free before a wall-time limit beyond the measured reserve (``set_deadline``)."""
 
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGINT", "SIGHUP")
@@ -81,7 +81,7 @@ _limit_text = ""
 _event = None  # a multiprocessing event shared with a sweep's parent
 _stopped_paths: set = set()
 _local = threading.local()  # the run file this thread writes (``writing``)
-_longest_call = 0.0
+_last_call = 0.0
 _longest_write = 0.0
 _abort_hooks: list = []
 
@@ -138,17 +138,17 @@ def unshare() -> None:
 
 def reset() -> None:
     """Forget every request, limit and measurement (a new command; tests)."""
-    global _reason, _deadline, _limit_text, _event, _longest_call, _longest_write, _boundaries
+    global _reason, _deadline, _limit_text, _event, _last_call, _longest_write, _boundaries
     _reason, _deadline, _limit_text, _event = None, None, "", None
-    _longest_call = _longest_write = 0.0
+    _last_call = _longest_write = 0.0
     _boundaries = 0
     _stopped_paths.clear()
 
 
 def note_call(seconds: float) -> None:
     """A stepper's measured wall time of one kernel call (for the wall-time reserve)."""
-    global _longest_call
-    _longest_call = max(_longest_call, min(seconds, 4 * CALL_SECONDS))
+    global _last_call
+    _last_call = min(seconds, 4 * CALL_SECONDS)
 
 
 def note_write(seconds: float) -> None:
@@ -159,7 +159,7 @@ def note_write(seconds: float) -> None:
 
 def reserve() -> float:
     """Seconds before a wall-time limit at which a run stops (what a stop still costs)."""
-    return 2 * _longest_call + 2 * _longest_write + WALL_MARGIN
+    return 2 * _last_call + 2 * _longest_write + WALL_MARGIN
 
 
 def requested() -> Reason | None:
