@@ -181,8 +181,9 @@ def test_output_first_not_before_t_end_is_warned(tmp_path, first, warned):
 
 
 def test_interrupted_run_is_one_line_and_resumes_bit_for_bit(tmp_path, reference):
-    """Ctrl-C (SIGINT, delivered while the run is stopped at its 9th output): exit 130, one
-    line, the file keeps its last checkpoint and resumes to the uninterrupted run."""
+    """Ctrl-C (SIGINT, delivered while the run is stopped at its 9th output): the run stops
+    after that output with a checkpoint of it, exit 130, one line naming the file and t, and
+    resumes from there to the uninterrupted run."""
     cfg, ref = reference
     out = tmp_path / "run.h5"
     # SIGINT at its default in the child: a shell starts background jobs with it ignored
@@ -195,7 +196,12 @@ def test_interrupted_run_is_one_line_and_resumes_bit_for_bit(tmp_path, reference
         proc.send_signal(signal.SIGCONT)
     _, stderr = proc.communicate(timeout=300)
     assert proc.returncode == 130, stderr
-    assert one_line(stderr).startswith("coarsen: interrupted")
+    t9 = read_series(out)["t"][8]
+    assert one_line(stderr) == (f"coarsen: stopped by SIGINT at t = {t9:.6g}; checkpoint written "
+                                f"to {out}: 'coarsen resume {out}' continues it")
     assert not lock_path(out).exists()
+    with h5py.File(out, "r") as f:
+        assert f["checkpoint"].attrs["next_output"] == 9
     assert coarsen_cmd("resume", str(out)).returncode == 0
     assert_same_run(out, ref)
+    assert sessions(out) == [0, 9]
