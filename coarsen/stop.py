@@ -18,8 +18,8 @@ raises ``RunStopped``; ``coarsen resume`` continues it bit for bit.
 * Processes of a local sweep pool share a ``multiprocessing`` event (``attach``): the parent's
   signal sets it and every worker's run stops and checkpoints; the workers themselves ignore
   the terminal's and the batch system's signals, which reach their parent too.
-* Threads on a dask worker: ``CheckpointOnClose`` (a worker plugin that ``coarsen sweep
-  --scheduler`` registers) requests a stop when its worker closes (SIGTERM to ``dask worker``,
+* Threads on a dask worker: ``coarsen.dask_plugin.CheckpointOnClose`` (a worker plugin that
+  ``coarsen sweep --scheduler`` registers) requests a stop when its worker closes (SIGTERM to ``dask worker``,
   a retired worker); ``stop_paths`` stops the runs of given files in one process.
 
 Exit statuses (``EXIT_UNFINISHED``, ``signal_status``) are the CLI's: 75 for a wall-time stop,
@@ -274,39 +274,15 @@ def pool_worker(event) -> None:
 
 WORKER_CLOSING = "its dask worker is closing"
 CLOSE_GRACE = 60.0
-"""Seconds a closing dask worker waits for its coarsen runs to checkpoint."""
-
-
-class CheckpointOnClose:
-    """A dask worker plugin: when its worker closes (SIGTERM or SIGINT to ``dask worker``,
-    ``client.retire_workers``, a batch system ending the worker's job), the coarsen runs in
-    that worker process stop at their next kernel-call boundary and checkpoint; the sweep's
-    task is then rescheduled on another worker and resumes from the file. (A worker that is
-    killed, SIGKILL or a lost machine, checkpoints nothing: its run resumes elsewhere from its
-    last periodic checkpoint.)"""
-
-    name = "coarsen-checkpoint-on-close"
-
-    def setup(self, worker):
-        self.worker = worker
-
-    async def teardown(self, worker):
-        import asyncio
-
-        status = str(getattr(worker, "status", ""))
-        if "clos" not in status:  # removed from a worker that goes on: nothing to do
-            return
-        request(Reason("worker", 0, WORKER_CLOSING))
-        end = time.monotonic() + CLOSE_GRACE
-        # the runs of this process write their checkpoints before the worker goes on closing
-        while _running() and time.monotonic() < end:
-            await asyncio.sleep(0.05)
+"""Seconds a closing dask worker waits for its coarsen runs to checkpoint
+(``coarsen.dask_plugin.CheckpointOnClose``)."""
 
 
 _active = 0
 
 
-def _running() -> int:
+def running() -> int:
+    """Runs in progress in this process."""
     return _active
 
 

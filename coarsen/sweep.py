@@ -41,7 +41,7 @@ state reached ("stopped at t = ..."); runs not yet started are left ("not starte
 pool's workers get the stop from their parent (a shared event; they ignore the signals
 themselves); on a dask cluster the driver asks the workers to stop the sweep's runs
 (``stop.stop_paths``). A dask worker that is told to close (SIGTERM to ``dask worker``, a
-retired worker) checkpoints its runs through the same path (``stop.CheckpointOnClose``, which
+retired worker) checkpoints its runs through the same path (``coarsen.dask_plugin.CheckpointOnClose``, which
 the sweep registers) and the sweep runs them again elsewhere, from their files.
 """
 
@@ -302,8 +302,10 @@ def _run_on_dask(runs, scheduler: str, deadline=None) -> list[str]:
     except (OSError, TimeoutError) as exc:
         raise ConfigError(f"--scheduler {scheduler}: cannot reach it ({exc})") from None
     with client:
-        # a worker told to close checkpoints the runs it has (stop.CheckpointOnClose)
-        client.register_plugin(stop.CheckpointOnClose(), name=stop.CheckpointOnClose.name)
+        from coarsen.dask_plugin import CheckpointOnClose
+
+        # a worker told to close checkpoints the runs it has
+        client.register_plugin(CheckpointOnClose(), name=CheckpointOnClose.name)
         # a task whose worker dies is rescheduled by dask itself (allowed-failures); the run
         # resumes from its file. retries covers an exception raised by a worker's own fault.
         futures = client.map(run_one, runs, deadline=deadline, pure=False, retries=1)
@@ -315,8 +317,11 @@ def _run_on_dask(runs, scheduler: str, deadline=None) -> list[str]:
                 # this process was stopped: so are the sweep's runs, wherever they are
                 client.run(stop.stop_paths, [r.out for r in runs])
                 told = True
-            wait([f for f, r in zip(futures, results) if r is None], timeout=0.5,
-                 return_when="FIRST_COMPLETED")
+            try:
+                wait([f for f, r in zip(futures, results) if r is None], timeout=0.5,
+                     return_when="FIRST_COMPLETED")
+            except TimeoutError:  # nothing new: look again (and at this process's stop)
+                pass
             for i, fut in enumerate(futures):
                 if results[i] is not None or not fut.done():
                     continue

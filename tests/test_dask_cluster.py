@@ -5,7 +5,10 @@ file records the output it was resumed from), and every file equals the serial r
 
 The kill is deterministic: worker "a" runs with the ``output:20:stop`` test hook, so the run it
 takes stops itself (SIGSTOP) at its 20th output, holding its lock; the test then SIGKILLs that
-process, named by the lock file, as a machine fault would."""
+process, named by the lock file, as a machine fault would. Or it sends it SIGTERM, as a batch
+system ending the worker's job does: the worker closes, and its run first writes a checkpoint
+of the state it reached (``coarsen.dask_plugin.CheckpointOnClose``), from which worker "b"
+resumes it."""
 
 import os
 import signal
@@ -16,6 +19,7 @@ import threading
 import time
 
 import h5py
+import pytest
 
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import holder, lock_path
@@ -67,7 +71,8 @@ def wait_for(condition, timeout, what):
         time.sleep(0.05)
 
 
-def test_sweep_survives_a_worker_killed_mid_run(tmp_path):
+@pytest.mark.parametrize("fault", ["kill", "term"])
+def test_sweep_survives_a_worker_killed_mid_run(tmp_path, fault):
     from dask import distributed  # a test dependency: missing it must fail, not skip
 
     serial = sweep(tmp_path, "serial")
@@ -99,8 +104,12 @@ def test_sweep_survives_a_worker_killed_mid_run(tmp_path):
         victim = next(r for r in runs if (holder(r.out) or {}).get("pid") == victim_worker.pid)
         with h5py.File(victim.out, "r") as f:  # mid-run: 19 outputs checkpointed, of 32
             assert f.attrs["status"] == "running" and f["series/t"].shape[0] == 19
-        victim_worker.send_signal(signal.SIGKILL)
-        victim_worker.wait(timeout=30)
+        if fault == "kill":
+            victim_worker.send_signal(signal.SIGKILL)
+        else:  # told to close: it checkpoints the run it has, then exits
+            victim_worker.send_signal(signal.SIGTERM)
+            victim_worker.send_signal(signal.SIGCONT)
+        victim_worker.wait(timeout=120)
         sweeping.join(timeout=180)
         assert not sweeping.is_alive(), "the sweep did not finish"
     finally:
@@ -116,6 +125,7 @@ def test_sweep_survives_a_worker_killed_mid_run(tmp_path):
         with h5py.File(b.out, "r") as f:
             assert f.attrs["status"] == "finished" and f["series/t"].shape[0] == N_OUTPUTS
             sessions = list(f["checkpoint"].attrs["sessions"])
-        # the killed run went on from output 19 (its last checkpoint), it did not start over
-        assert sessions == ([0, 19] if b is victim else [0])
+        # the killed run went on from output 19 (its last checkpoint), it did not start over;
+        # the closed worker's run wrote one at its 20th output before the worker left
+        assert sessions == ([0, 19 if fault == "kill" else 20] if b is victim else [0])
         assert not lock_path(b.out).exists()
