@@ -247,7 +247,7 @@ def _stopped_sweep(done, reason, again: str) -> None:
     if not (stopped or left):
         return
     if reason is None:
-        reason = stop.Reason("wall", 0, "wall-time limit")
+        reason = stop.Reason("wall", 0, "stopped by the wall-time limit")
     raise RunStopped(reason, text=f"{reason.text or 'stopped'}: {stopped} runs checkpointed, "
                                   f"{left} not started; '{again}' continues them")
 

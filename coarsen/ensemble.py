@@ -376,7 +376,7 @@ def run_ensemble(ens: Ensemble, workers=None, scheduler=None, deadline=None):
            if what not in ("ran", "resumed", "skipped (finished)")
            and not what.startswith(STOPPED) and what != NOT_STARTED]
     if (stopped or left) and not bad:
-        reason = stop.requested() or stop.Reason("wall", 0, "wall-time limit")
+        reason = stop.requested() or stop.Reason("wall", 0, "stopped by the wall-time limit")
         raise RunStopped(reason, text=f"{reason.text or 'stopped'}: {stopped} seeds checkpointed, "
                                       f"{left} not started, no summary written; the same "
                                       "command continues them")

@@ -242,13 +242,14 @@ def wall_limit(max_wall: float | None, since: float | None = None):
     if max_wall is None:
         yield
         return
-    old = stop.deadline()
+    old = stop.limit()
     end = (time.time() if since is None else since) + max_wall
-    stop.set_deadline(end if old is None else min(old, end), f"--max-wall {max_wall:g}")
+    if old[0] is None or end < old[0]:
+        stop.set_deadline(end, f"--max-wall {max_wall:g}")
     try:
         yield
     finally:
-        stop.set_deadline(old)
+        stop.set_deadline(*old)
 
 
 def _flatten(d, prefix=""):

@@ -106,6 +106,11 @@ def deadline() -> float | None:
     return _deadline
 
 
+def limit() -> tuple:
+    """(deadline, text) as ``set_deadline`` was given them (to restore them after)."""
+    return _deadline, _limit_text
+
+
 def attach(event) -> None:
     """Share the stop with another process through a ``multiprocessing`` event (set: stop)."""
     global _event
@@ -119,6 +124,11 @@ def stop_paths(paths) -> None:
 
 def path_stopped(path) -> bool:
     return os.path.realpath(path) in _stopped_paths
+
+
+def unstop_paths(paths) -> None:
+    """Forget ``stop_paths`` for these files (a sweep that starts them again)."""
+    _stopped_paths.difference_update(os.path.realpath(p) for p in paths)
 
 
 def share(event) -> None:
@@ -170,8 +180,8 @@ def requested() -> Reason | None:
         request(Reason("signal", signal.SIGTERM, "the sweep was stopped"))
         return _reason
     if _deadline is not None and time.time() + reserve() >= _deadline:
-        return Reason("wall", 0, f"wall-time limit ({_limit_text})" if _limit_text
-                      else "wall-time limit")
+        return Reason("wall", 0, f"stopped by the wall-time limit ({_limit_text})"
+                      if _limit_text else "stopped by the wall-time limit")
     path = getattr(_local, "path", None)
     if path is not None and path in _stopped_paths:
         return Reason("worker", 0, "stopped by its sweep")

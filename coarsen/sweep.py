@@ -219,9 +219,9 @@ def run_one(run, deadline: float | None = None) -> str:
     ``deadline`` (``time.time()``): stop, checkpointed, before it (``coarsen.stop``)."""
     from coarsen import stop
 
-    old = stop.deadline()
-    if deadline is not None:
-        stop.set_deadline(deadline if old is None else min(old, deadline), "max_wall")
+    old = stop.limit()
+    if deadline is not None and (old[0] is None or deadline < old[0]):
+        stop.set_deadline(deadline, "max_wall")
     try:
         if stop.requested() is not None or (not isinstance(run, SimilarityRun)
                                             and stop.path_stopped(run.out)):
@@ -230,7 +230,7 @@ def run_one(run, deadline: float | None = None) -> str:
             return run_similarity(run)
         return _run_one(run)
     finally:
-        stop.set_deadline(old)
+        stop.set_deadline(*old)
 
 
 def _run_one(run) -> str:
@@ -306,6 +306,7 @@ def _run_on_dask(runs, scheduler: str, deadline=None) -> list[str]:
 
         # a worker told to close checkpoints the runs it has
         client.register_plugin(CheckpointOnClose(), name=CheckpointOnClose.name)
+        client.run(stop.unstop_paths, [r.out for r in runs])  # an earlier stopped sweep's
         # a task whose worker dies is rescheduled by dask itself (allowed-failures); the run
         # resumes from its file. retries covers an exception raised by a worker's own fault.
         futures = client.map(run_one, runs, deadline=deadline, pure=False, retries=1)

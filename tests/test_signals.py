@@ -71,7 +71,7 @@ def test_signals_and_max_wall_stop_between_calls_and_resume_bit_for_bit(tmp_path
              (["resume", str(out)], "call:60:term", 143, "stopped by SIGTERM"),
              (["resume", str(out)], "call:20:hup", 129, "stopped by SIGHUP"),
              (["resume", str(out), "--max-wall", "0.5"], None, EXIT_UNFINISHED,
-              "wall-time limit (--max-wall 0.5)")]
+              "stopped by the wall-time limit (--max-wall 0.5)")]
     for args, hook, status, what in steps:
         proc = coarsen(*args, "--checkpoint-every", "1e9", hook=hook)
         assert proc.returncode == status, proc.stderr
