@@ -23,6 +23,7 @@ and set the exit status:
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 
@@ -32,8 +33,23 @@ from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, RunStopped,
 
 EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE, EXIT_INTERRUPTED = 2, 3, 4, 130
 EXIT_UNFINISHED = 75  # coarsen.stop.EXIT_UNFINISHED
-STARTED = time.time()
-"""When the command started (``--max-wall`` counts from here)."""
+
+
+def _process_start() -> float:
+    """When this process started (``time.time()``; Linux: from /proc, else now)."""
+    try:
+        with open("/proc/self/stat") as f:
+            ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime = float(f.read().split()[0])
+        now = time.time()
+        return min(now, now - (uptime - ticks / os.sysconf("SC_CLK_TCK")))
+    except (OSError, ValueError, IndexError):
+        return time.time()
+
+
+STARTED = _process_start()
+"""When the command's process started (``--max-wall`` counts from here)."""
 
 MAX_WALL_HELP = ("Stop, checkpointed, before this many seconds of wall time (from the command's "
                  "start); exit status 75, and 'coarsen resume' continues.")
@@ -70,6 +86,12 @@ class _Group(click.Group):
             sys.exit(EXIT_WRITE)
         except RunStopped as exc:
             click.echo(f"coarsen: {exc}", err=True)
+            # everything is on disk and every lock released: skip the interpreter's teardown
+            # (over a second with the kernels loaded), a batch system's grace period is short
+            sys.stdout.flush()
+            sys.stderr.flush()
+            if os.path.basename(sys.argv[0]) in ("coarsen", "__main__.py"):  # not in-process
+                os._exit(exc.exit_status)
             sys.exit(exc.exit_status)
         except CoarsenError as exc:
             click.echo(f"coarsen: failed: {exc}", err=True)

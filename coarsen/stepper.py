@@ -44,7 +44,8 @@ class ModeState:
     work: float         # int_{t0}^{t} (P/2) C'(s) ds
     energy0: float      # E(t0), reference of the energy balance
     P_integral: float = 0.0  # int_{t0}^{t} P dt (its differences give the time-averaged P)
-    extra: dict = field(default_factory=dict)  # arrays a remesher needs to continue exactly
+    extra: dict = field(default_factory=dict)  # arrays a remesher needs to continue exactly;
+    # also, stopped between two kernel calls, the stepper's hand-over (STRETCH_KEYS)
 
     @property
     def t(self) -> float:

@@ -92,6 +92,12 @@ VARIABLES: dict[str, dict[str, dict[str, str]]] = {
         "w": {"long_name": "quadrature weight w of the checkpoint's grid"},
         "a": {"long_name": "mode amplitude a_k of the state to resume from"},
         "v": {"long_name": "mode velocity da_k/dt of the state to resume from"},
+        "extra_stretch": {"long_name": "a stretch of steps stopped between two kernel calls: "
+                                       "its end step, steps done, integrals at its start"},
+        "extra_carry": {"long_name": "the kernel loop's variables handed to its next call"},
+        "extra_carry_a": {"long_name": "mode amplitudes before the last stage's update"},
+        "extra_carry_v": {"long_name": "mode velocities before the last stage's update"},
+        "extra_last_output": {"long_name": "t and int P dt at the last output (for P_mean)"},
     },
 }
 """units and long_name (and any other attribute) per variable, by the kind of group it is in.
