@@ -61,17 +61,30 @@ def _band(kern, *stages):
     # [c0, n, deficit, t_ref, scale, tau]: the deficit C - 5% (n = 0), the moments unscaled
     target = np.array([1.0, 0.0, 0.95, 0.0, 1.0, 0.0])
 
+    carry = np.zeros(outband.CARRY)
+
     def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
         target[0], target[1], target[5] = c0, n, 20 * h
+        carry[0] = 0.0  # a fresh call each time (the engine's signature: the loaded code)
+        pend = (np.empty_like(a), np.empty_like(v)) if stages else ()
         kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, math.nan, math.nan,
-             P_start, smom,
-             *stages, out9)
+             P_start, smom, *stages, out9, carry, *pend)
         out[0] = out9[0]
     return advance
 
 
+def _with_carry(kern):
+    """``rattle.advance`` called as the engine calls it (with its hand-over array, fresh)."""
+    carry = np.zeros(rattle.CARRY)
+
+    def advance(*args):
+        carry[0] = 0.0
+        kern(*args, carry)
+    return advance
+
+
 KERNELS = {
-    "rattle.advance": (rattle.advance, 1),
+    "rattle.advance": (_with_carry(rattle.advance), 1),
     "rattle.advance_plain": (rattle.advance_plain, 1),
     "trig.advance": (trig.advance, 1),
     "trig_extra.advance_ref": (trig_extra.advance_ref, 1),

@@ -68,22 +68,35 @@ def test_two_compilations_from_empty_caches_run_the_same_code(tmp_path):
         assert proc.returncode == 0, proc.stderr
         assert any(cache.rglob("*.nbc"))  # the child wrote the kernel into this cache
         results.append(np.load(out))
-    assert np.array_equal(results[0], results[1])
+    assert np.array_equal(results[0], results[1], equal_nan=True)  # t0's k*: NaN (no peak)
     assert np.isfinite(results[0][:, 1:]).all()
 
 
-def test_a_call_with_other_argument_types_is_refused_not_compiled():
-    k = compiled.dispatcher("rattle.advance")
-    compiled.ready(k)
-    a = np.ones(4, dtype=np.float32)  # float32 arrays: not the signature the engine runs with
-    out = np.zeros(8)
-    try:
-        k(a, a, a, a, a, a, 0.1, 0.0, 1, 1.0, 0.0, 0.0, out)
-    except TypeError as err:
-        assert "float32" in str(err)
-    else:  # pragma: no cover
-        raise AssertionError("compiled a new specialisation in the process")
-    assert len(k.overloads) == 1
+ENGINE = """
+import json, coarsen
+from coarsen.kernels import compiled
+root = {root!r}
+for path, over in ((root + "/runs/quick.toml", {{"time.t_end": 0.5, "grid.dk": 0.05}}),
+                   (root + "/runs/paper_coarsening.toml", {{"time.t_end": 30.0}}),
+                   (root + "/runs/random_phase.toml", {{"time.t_end": 30.0}})):
+    coarsen.run(coarsen.load_config(path, **over))
+used = {{n: [len(compiled.dispatcher(n).overloads), sum(compiled.dispatcher(n).stats.cache_misses.values())]
+        for n in compiled.ENTRY_POINTS if compiled.dispatcher(n).overloads}}
+print(json.dumps(used))
+"""
+
+
+def test_the_engines_calls_run_the_loaded_code():
+    """A fixed-grid run (RATTLE), the paper band (trigonometric) and a RATTLE band, in one
+    process: each kernel they used holds the one overload ready() loaded, with no compilation
+    in the process (a call that did not match the loaded signature would have added one)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    proc = subprocess.run([sys.executable, "-c", ENGINE.format(root=root)], capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    used = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert set(used) == {"rattle.advance", "outband.advance_band_trig", "outband.advance_band"}
+    assert all(v == [1, 0] for v in used.values()), used
 
 
 def test_only_entry_points_are_made_ready():

@@ -12,10 +12,12 @@ and caches it, and the caller then loads what the child wrote. Every process of 
 (first run, resume, sweep worker, test) therefore executes the same bytes.
 
 Contract.
-* ``ENTRY_POINTS`` names every kernel the engine calls from Python, with the one signature it is
-  called with (C-contiguous float64 arrays, float64 scalars, int64 step counts). After
-  ``ready`` the dispatcher holds exactly that overload and its compilation is disabled, so a
-  call with other argument types is a ``TypeError`` instead of a silent in-process compile.
+* ``ENTRY_POINTS`` names every kernel the engine calls from Python, with the one signature the
+  engine calls it with (C-contiguous float64 arrays, float64 scalars, int64 step counts; the
+  kernels' hand-over arrays, ``carry``, included). ``ready`` loads that overload; the engine's
+  calls match it, so they run the loaded code (tests/test_compiled.py checks that a run adds
+  no overload). A call with other arguments, from a test or a study script calling a kernel
+  directly, is compiled in its process as numba does: it is not an engine run.
 * Callees of the entry points are not cached (``cache=False``): the child compiles each entry
   point from source alone, so two children (two sweep workers on an empty cache) write the same
   code. A file lock in the cache folder lets one child compile while the others wait.
@@ -28,7 +30,6 @@ from __future__ import annotations
 
 import fcntl
 import importlib
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -36,13 +37,14 @@ from pathlib import Path
 _A = "float64[::1]"
 _STEP = f"({_A}, {_A}, {_A}, {_A}, {_A}, {_A}, float64, float64, int64, "
 ENTRY_POINTS = {
-    "rattle.advance": f"void{_STEP}float64, float64, float64, {_A})",
+    "rattle.advance": f"void{_STEP}float64, float64, float64, {_A}, {_A})",  # out, carry
     "rattle.advance_plain": f"void{_STEP}float64, float64, float64, {_A})",
     "trig.advance": f"void{_STEP}float64, float64, float64, {_A})",
     "trig.advance_composed": f"void{_STEP}float64, float64, float64, {_A})",
-    "outband.advance_band": f"void{_STEP}{_A}, float64, float64, float64, float64, {_A}, {_A})",
-    "outband.advance_band_trig":
+    "outband.advance_band":  # target, P, M, C', Pbar, smom, out, carry
         f"void{_STEP}{_A}, float64, float64, float64, float64, {_A}, {_A}, {_A})",
+    "outband.advance_band_trig":  # ..., smom, stages, out, carry, pending a, pending a'
+        f"void{_STEP}{_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, {_A})",
 }
 """Entry point (module in ``coarsen.kernels``, function) -> the numba signature it runs with."""
 
@@ -141,7 +143,6 @@ def ready(*kernels) -> None:
                   "another process may differ in the last bits", file=sys.stderr)
             dispatcher(n).compile(ENTRY_POINTS[n])
     for n in todo:
-        dispatcher(n).disable_compile()
         _ready.add(id(dispatcher(n)))
 
 
