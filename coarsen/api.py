@@ -275,7 +275,7 @@ class Prediction:
 def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: float = 1.11, *,
             times_ms: Sequence[float] = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0), r_frac: float = 0.8,
             t0: float = 0.1, similarity=None, ensemble: int | None = None, correlation: float = 1.0,
-            **materials: float) -> Prediction:
+            law: bool = False, **materials: float) -> Prediction:
     """Predictions in mm and ms for one impact experiment (SI inputs; ``coarsen predict``).
 
     Parameters
@@ -299,6 +299,9 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
         range over the seeds (``Prediction.ensemble``).
     correlation : float
         Phase correlation length (in k) of those random starts.
+    law : bool
+        Also the late-time drift law's k*, wavelength and wrinkle count in every row
+        (``coarsen predict --law``; ``coarsen.prediction.law_kstar``).
     **materials : float
         ``rho_s``, ``rho``, ``gamma``, ``E``, ``nu``, ``rho_e``, ``g`` (SI; defaults: steel sphere,
         water, the source's sheet; see docs/model.md part C).
@@ -329,7 +332,7 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
                 raise ParameterError("similarity", f"alpha = {similarity.alpha!r}",
                                      f"is not this experiment's alpha = {alpha!r}")
         p = _predict(exp, list(times_ms), r_frac=r_frac, t0=t0, similarity=similarity,
-                     ensemble=ensemble, correlation=correlation)
+                     ensemble=ensemble, correlation=correlation, law=law)
     except ParameterError as exc:
         raise ConfigError(str(exc)) from None
     except TypeError as exc:

@@ -237,8 +237,10 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
                    "95% CI of the mean, 95% range), beside the uniform start")
 @click.option("--correlation", type=float, default=1.0, show_default=True,
               help="phase correlation length (in k) of the random starts of --ensemble")
+@click.option("--law", "law", is_flag=True,
+              help="also the late-time drift law's k*, wavelength and wrinkle count beside the model's")
 def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot_dir, ensemble,
-            correlation):
+            correlation, law):
     """Predictions in mm and ms for one impact experiment (SI inputs; the scales of
     docs/model.md part C)."""
     import json
@@ -261,7 +263,7 @@ def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot
 
     with one_blas_thread():  # the similarity solver's many small dense solves
         p = run_predict(R_f, h, R_s, V, times_ms=times, r_frac=r_frac, t0=t0, rho_s=rho_s, E=E,
-                        gamma=gamma, ensemble=ensemble, correlation=correlation)
+                        gamma=gamma, ensemble=ensemble, correlation=correlation, law=law)
     if plot_dir:
         p.plot(plot_dir)
     click.echo(json.dumps(p.as_dict()) if as_json else str(p))

@@ -75,6 +75,40 @@ def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = WRINKLE_DK, k_max: float
     return got_k[order], got_t[order]
 
 
+LAW_N = 1.5
+"""The experiment's growth exponent of the excess length, C = c0 t~^(3/2)."""
+
+
+def law_velocity(t0: float = 0.1, n: float = LAW_N) -> float:
+    """v = v0 / a_f of the engine's start (uniform amplitude a0, consistent velocity
+    v0 = a0 n / (2 t0)): the modes far below k* drift freely as a_f + v0 t~ with the frozen level
+    a_f = a0 - v0 t0 = a0 (1 - n/2); v is what ``coarsen.theory.law_p_n`` takes."""
+    return (n / (2.0 * t0)) / (1.0 - n / 2.0)
+
+
+def law_constant(t0: float = 0.1, n: float = LAW_N, k_max: float = WRINKLE_K_MAX) -> float:
+    """The drift law's constant c for the engine's start at t0 (``coarsen.theory.law_constant_n``
+    with c0 = 1 and the frozen level a_f = (3 t0^n / k_max^3)^(1/2) (1 - n/2) of the uniform
+    start on k <= k_max): the theory's value, not fitted to any run."""
+    from coarsen import theory
+
+    a_f = (3.0 * t0 ** n / k_max ** 3) ** 0.5 * (1.0 - n / 2.0)
+    return theory.law_constant_n(n, 1.0, a_f)
+
+
+def law_kstar(t_tilde, t0: float = 0.1, c: float | None = None) -> np.ndarray:
+    """k*(t~) of the late-time drift law for the experiment's set-up (n = 3/2, uniform amplitude
+    and consistent velocity from t~0 = t0): k* = kappa(t~) t~^(-2/5), kappa from
+    ``coarsen.theory.law_kappa_n`` with v = ``law_velocity(t0)`` and c = ``law_constant(t0)``
+    unless given. Closed form apart from a root in p; NaN where the law has no root (p below
+    the tabulated 1.5, early t~)."""
+    from coarsen import theory
+
+    t_tilde = np.atleast_1d(np.asarray(t_tilde, float))
+    c = law_constant(t0) if c is None else float(c)
+    return theory.law_kappa_n(t_tilde, LAW_N, c, law_velocity(t0)) * t_tilde ** -0.4
+
+
 def check_ensemble_size(n) -> int:
     """The --ensemble size: an integer >= 2 (a spread needs two samples), else ParameterError."""
     value = None
@@ -126,11 +160,14 @@ def ensemble_rows(kr: np.ndarray, to_wavelength, r: float) -> list:
 
 def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0: float = 0.1,
             t0_scan=T0_SCAN, similarity=None, ensemble: int | None = None,
-            correlation: float = 1.0) -> dict:
+            correlation: float = 1.0, law: bool = False) -> dict:
     """Everything ``coarsen predict`` prints, as a JSON-ready dict (lengths in mm, times in ms).
     With ``ensemble`` = N (>= 2), also the wrinkle wavelength and count over N random initial
     phases (seeds 1 .. N, phase correlation length ``correlation``): mean, 95% CI of the mean
-    and central 95% range over the seeds, under "ensemble"."""
+    and central 95% range over the seeds, under "ensemble". With ``law``, every row also has
+    the late-time drift law's k* (``law_kstar``: n = 3/2, the engine's start at t0, the theory's
+    constant ``law_constant(t0)``), its wavelength and wrinkle count (None where the law has no
+    root), and "law" holds its constants."""
     if ensemble is not None:
         ensemble = check_ensemble_size(ensemble)
         if not (correlation > 0 and np.isfinite(correlation)):
@@ -191,6 +228,18 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
             "n_wrinkles": float(2 * np.pi * r / lam[i]),
             "kstar_resolved": bool(phase[i] <= PHASE_TOL),
         })
+    law_info = None
+    if law:
+        k_law = law_kstar(tt, t0=t0)
+        for i, row in enumerate(rows):
+            ok = bool(np.isfinite(k_law[i]))
+            lam_law = float(sc.wavelength(k_law[i])) if ok else None
+            row.update(kstar_law=float(k_law[i]) if ok else None,
+                       wavelength_law_mm=lam_law * 1e3 if ok else None,
+                       n_wrinkles_law=float(2 * np.pi * r / lam_law) if ok else None)
+        law_info = {"n": LAW_N, "c": law_constant(t0), "v": law_velocity(t0),
+                    "form": "k* t~^(2/5) = kappa(p), balance_n(p) + ln(1 + v t~ R(p)) - T eps = "
+                            "(3/5 + n/2)(ln t~ + c) (coarsen.theory.law_kappa_n)"}
     ens = None
     if ensemble is not None:
         kr = wrinkle_ensemble(tt, ensemble, t0=t0, correlation=correlation)
@@ -218,6 +267,7 @@ def predict(exp: Experiment, times_ms=DEFAULT_TIMES_MS, r_frac: float = 0.8, t0:
         "rows": rows,
         "wavelength_mm_by_t0": scan,
         "ensemble": ens,
+        "law": law_info,
     }
 
 
@@ -264,6 +314,19 @@ def format_prediction(p: dict) -> str:
                 f"{r['n_wrinkles']:16.4g} {q['n_wrinkles_mean']:7.4g} "
                 f"({q['n_wrinkles_ci'][0]:.4g}-{q['n_wrinkles_ci'][1]:.4g})  "
                 f"[{q['n_wrinkles_range'][0]:.4g}-{q['n_wrinkles_range'][1]:.4g}]")
+    if p.get("law"):
+        lw = p["law"]
+        lines += ["", f"  the late-time drift law (n = 3/2, c = {lw['c']:.4g} from the start, v = {lw['v']:.4g}; "
+                      "asymptotic in ln t~) beside the model:",
+                  "  t [ms]      t~   k* model  k* law  law/model-1  lambda [mm] model  law  wrinkles model  law"]
+        for r in p["rows"]:
+            if r.get("kstar_law") is None:
+                lines.append(f"  {r['t_ms']:6.3g}  {r['t_wrinkle']:6.3g}  {r['kstar']:9.4g}      -  (no root: "
+                             "too early for the law)")
+                continue
+            lines.append(f"  {r['t_ms']:6.3g}  {r['t_wrinkle']:6.3g}  {r['kstar']:9.4g} {r['kstar_law']:7.4g}  "
+                         f"{r['kstar_law'] / r['kstar'] - 1:+11.2%}  {r['wavelength_mm']:17.4g} "
+                         f"{r['wavelength_law_mm']:4.4g}  {r['n_wrinkles']:14.4g} {r['n_wrinkles_law']:4.4g}")
     if p["wavelength_mm_by_t0"]:
         lines.append("")
         lines.append("  lambda [mm] at these times for other wrinkle start times t~0:")

@@ -460,3 +460,193 @@ _TABLE = (  # (p, Gamma, kappa_pk, T, K1) = (p, *history(p)) on geomspace(1.5, 1
     (104.575957, 404.6593704759719, 10.319521981778708, 5.315924437371677, -0.0009820153224103934),
     (128.0, 519.9512071075844, 11.400898629868848, 5.558238189320264, -0.0007364087903430757),
 )
+
+
+# ------------------------------------------------------------------------------------------
+# growing excess length, C = c0 t^n (docs/drift_theory.md section 7)
+
+BATH_RATIO = math.pi ** -0.5 * 0.8 ** (1.0 / 6.0) / AIRY_MAX
+"""rho(p) = BATH_RATIO p^(-5/24): the amplitude A of a mode's oscillations long after its
+turning point over its peak amplitude (Ai(-x) ~ pi^(-1/2) x^(-1/4) sin(...) on the Airy scale
+lambda^(2/3) (4/5)^(1/3) of the turning point, against the peak Ai(a'_1))."""
+
+SECOND_SOLUTION = (2.0 ** (5.0 / 3.0) * float(special.gamma(11.0 / 6.0))
+                   / (float(special.gamma(1.0 / 6.0)) * (5.0 / 3.0) ** (5.0 / 3.0)))
+"""R(p) = SECOND_SOLUTION p^(-25/12): a mode started as a = t (the free drift of a mode with an
+initial velocity) over one started at rest from a = 1, both once they grow (WKB zone) and at the
+time of the same turning point t_turn; the peak of the first is R t_turn times the second's."""
+
+
+def mu_n(n: float) -> float:
+    """Amplitude exponent for C = c0 t^n, n > 0: 3/5 + n/2 (the scaling symmetry's)."""
+    return 0.6 + 0.5 * float(n)
+
+
+def bath_ratio(p):
+    """rho(p) = BATH_RATIO p^(-5/24) (see ``BATH_RATIO``); relative error O(p^(-5/6))."""
+    return BATH_RATIO * np.asarray(p, float) ** (-5.0 / 24.0)
+
+
+def second_solution_ratio(p):
+    """R(p) = SECOND_SOLUTION p^(-25/12) (see ``SECOND_SOLUTION``): the two regular Bessel-zone
+    solutions x^(5/6) I_(-/+5/6)(x), x = (5/3) lambda u^(3/5), lambda = p^(5/4), normalised to
+    a = 1 and a = u at u -> 0, share the growth e^x / sqrt(2 pi x), so their ratio in the growth
+    zone is the constant 2^(5/3) Gamma(11/6) / (Gamma(1/6) (5/3)^(5/3)) lambda^(-5/3); relative
+    error O(p^(-5/3)) (the Bessel zone's next order)."""
+    return SECOND_SOLUTION * np.asarray(p, float) ** (-25.0 / 12.0)
+
+
+def _series(lam: float, u: float, lead: float, terms: int = 40) -> tuple[float, float]:
+    """(a, u da/du) of the solution of a_uu = lam^2 (u^(-4/5) - 1) a that is u^lead (1 + ...),
+    lead = 0 (the regular one) or 1 (the second regular one), as its double power series."""
+    c = {(0, 0): 1.0}
+    a, d = u ** lead, lead * u ** lead
+    for tot in range(1, terms):
+        for m in range(tot + 1):
+            k = tot - m
+            b = lead + 1.2 * m + 2 * k
+            v = (c.get((m - 1, k), 0.0) - c.get((m, k - 1), 0.0)) * lam * lam / (b * (b - 1.0))
+            c[(m, k)] = v
+            a += v * u ** b
+            d += b * v * u ** b
+    return a, d
+
+
+def second_solution_ratio_exact(p: float, u_obs: float = 0.5) -> float:
+    """R(p) by integration: ln of (the solution started as a = u) over (the one started as
+    a = 1) at u = u_obs in the growth zone (0 < u_obs < 1), exponentiated, for
+    a_uu = lambda^2 (u^(-4/5) - 1) a, lambda = p^(5/4) (k = 1, t = lambda u). Each is its
+    power series at lambda^2 u^(6/5) = 1e-2, then the Riccati equation for d ln a / d ln u
+    (LSODA, rtol 1e-12); the decaying branch has died out by u_obs for p >~ 1."""
+    lam = p ** 1.25
+    u0 = (1e-2 / lam ** 2) ** (1.0 / 1.2)
+
+    def rhs(s, w):
+        u = math.exp(s)
+        return [lam * lam * (u ** 1.2 - u * u) + w[0] - w[0] * w[0], w[0]]
+    out = []
+    for lead in (0.0, 1.0):
+        a, d = _series(lam, u0, lead)
+        sol = integrate.solve_ivp(rhs, (math.log(u0), math.log(u_obs)), [d / a, math.log(a)],
+                                  method="LSODA", rtol=1e-12, atol=1e-13)
+        out.append(float(sol.y[1, -1]))
+    return math.exp(out[1] - out[0])
+
+
+def _gamma_any(p):
+    """Gamma(p): the tabulated exact values (``history``) inside the table, ``growth_wkb``
+    beyond (where the expansion is within 1e-9 of them)."""
+    p = np.asarray(p, float)
+    h = _hist()
+    inside = (p >= h.lo) & (p <= h.hi)
+    return np.where(inside, h.gamma(np.clip(p, h.lo, h.hi)), growth_wkb(np.maximum(p, 1e-300)))
+
+
+def balance_n(p):
+    """The left side of the n > 0 balance for a start at rest, ln(A / a_f) + (3/4) ln p:
+    Gamma(p) + ln rho(p) + (3/4) ln p = C1 p^(5/4) + (7/6) ln p + const + O(p^(-5/6)),
+    the bath amplitude A of the mode passing now in units of its frozen start a_f."""
+    p = np.asarray(p, float)
+    return _gamma_any(p) + np.log(bath_ratio(p)) + 0.75 * np.log(p)
+
+
+def law_constant_n(n: float, c0: float, a_frozen: float) -> float:
+    """The law's constant c_n predicted from the start: mu_n c_n =
+    (1/2) ln[4 c0 / (a_f^2 B(5n/4, 1/2))], a_f the frozen level of the low-k modes (for a
+    uniform start on k <= k_cut at t0: a_f = (3 c0 t0^n / k_cut^3)^(1/2) (1 - v0 t0 / a0), v0 the
+    initial velocity), up to the early transient (P is not self-similar there)."""
+    if not n > 0:
+        raise ValueError(f"n = {n!r} must be > 0 (n = 0 is law_p)")
+    B = float(special.beta(1.25 * n, 0.5))
+    return 0.5 * math.log(4.0 * c0 / (a_frozen ** 2 * B)) / mu_n(n)
+
+
+def law_p_n(t, n: float, c: float, v: float = 0.0, drift: bool = True):
+    """-P t^(4/5) of the late-time law for C = c0 t^n, n > 0 (docs/drift_theory.md section 7):
+    the root p of
+
+        balance_n(p) + ln(1 + v t R(p)) - T(p) eps = mu_n (ln t + c),    mu_n = 3/5 + n/2,
+
+    the constraint held by the bath of modes passed in the last ~1/n e-folds of t, each with
+    the amplitude A(t_pass) ~ t_pass^mu_n. ``v`` = v0 / a_f is the start's low-k velocity over
+    its frozen level (0 for a start at rest, where the constraint's projection leaves a' ~ k^3):
+    the free drift a_f + v0 t of a mode below k* is amplified like the second Bessel solution
+    (``second_solution_ratio``), and for v t R(p) >> 1 the right side's exponent is
+    effectively mu_n - 1 (no root, NaN, once that is <= 0 at late t: the free modes then outgrow
+    the constraint, n <= 4/5). ``drift`` subtracts the lag T eps of ``history`` with
+    eps = dp/d ln t of the law without it (first order). c is the constant (``law_constant_n``
+    predicts it). NaN outside the tabulated p range [1.5, 128] when ``drift``, or where there is
+    no root. Vectorised over t."""
+    if not n > 0:
+        raise ValueError(f"n = {n!r} must be > 0 (n = 0 is law_p)")
+    h = _hist()
+    mu = mu_n(n)
+    t = np.atleast_1d(np.asarray(t, float))
+
+    def solve(tt, lag):
+        out = np.full(tt.shape, np.nan)
+        lo, hi = (h.lo, h.hi) if drift else (0.3, 1e6)
+        for i, ti in enumerate(tt):
+            r = mu * (math.log(ti) + c)
+
+            def f(x):
+                val = float(balance_n(x)) - r
+                if v:
+                    val += math.log1p(v * ti * float(second_solution_ratio(x)))
+                if lag is not None:
+                    val -= float(h.T(math.log(x))) * lag[i]
+                return val
+            try:
+                if f(lo) < 0.0 < f(hi):
+                    out[i] = optimize.brentq(f, lo, hi, xtol=1e-13, rtol=1e-13)
+            except ValueError:
+                pass
+        return out
+
+    if not drift:
+        return solve(t, None)
+    d = 1e-3
+    eps = (solve(t * math.exp(d), None) - solve(t * math.exp(-d), None)) / (2 * d)
+    return solve(t, np.where(np.isfinite(eps), eps, 0.0))
+
+
+def law_kappa_n(t, n: float, c: float, v: float = 0.0, drift: bool = True):
+    """k* t^(2/5) of the n > 0 law: the turning-point peak at p = law_p_n(t, n, c, v, drift),
+    kappa_pk(p) (1 + K1(p) eps) with eps = dp/d ln t of the law (``drift``; without it the Airy
+    estimate ``peak_kappa``). As t -> oo, k* t^(2/5) ~ (mu_n ln t / C1)^(2/5) for a start at rest
+    ((mu_n - 1) for v > 0, n > 4/5) and -P t^(4/5) ~ its square."""
+    t = np.atleast_1d(np.asarray(t, float))
+    p = law_p_n(t, n, c, v, drift)
+    out = np.full(p.shape, np.nan)
+    ok = np.isfinite(p)
+    if not ok.any():
+        return out
+    if not drift:
+        out[ok] = peak_kappa(p[ok])
+        return out
+    d = 1e-3
+    eps = (law_p_n(t * math.exp(d), n, c, v, drift) - law_p_n(t * math.exp(-d), n, c, v, drift)) / (2 * d)
+    h = _hist()
+    x = np.log(p[ok])
+    out[ok] = np.sqrt(p[ok]) * h.r(x) * (1.0 + h.K1(x) * np.where(np.isfinite(eps[ok]), eps[ok], 0.0))
+    return out
+
+
+def law_local_exponents_n(t, n: float, c: float, v: float = 0.0, drift: bool = True):
+    """(d ln kappa* / d ln ln t, d ln p / d ln ln t) of the n > 0 law at t (central differences,
+    step 1e-3 in ln ln t)."""
+    t = np.asarray(t, float)
+    h = 1e-3
+    lt = np.log(np.log(t))
+    up, dn = np.exp(np.exp(lt + h)), np.exp(np.exp(lt - h))
+    dk = (np.log(law_kappa_n(up, n, c, v, drift)) - np.log(law_kappa_n(dn, n, c, v, drift))) / (2 * h)
+    dp = (np.log(law_p_n(up, n, c, v, drift)) - np.log(law_p_n(dn, n, c, v, drift))) / (2 * h)
+    return dk, dp
+
+
+def law_asymptote_n(t, n: float, v: float = 0.0):
+    """The leading order of the n > 0 law: (kappa*, p) = ((m ln t / C1)^(2/5), its square), with
+    m = mu_n for a start at rest and m = mu_n - 1 for one with a low-k velocity (v > 0)."""
+    m = mu_n(n) - (1.0 if v else 0.0)
+    x = (m * np.log(np.asarray(t, float)) / C1) ** 0.8
+    return np.sqrt(x), x
