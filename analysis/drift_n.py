@@ -10,6 +10,8 @@ against brute force, runs to t = 1e100, per-decade tables with error bars, the t
     python analysis/drift_n.py late [--only NAME,...]
         runs/drift_n{05,1,15}[_exp]_late.toml to t = 1e100 (default band), and the refined bands
         (step/2, spacing/2) to t = REFINED_T_END, under study_out/drift_n/late/
+    python analysis/drift_n.py figure [--out study_out/figures/exponents_n.png]
+        the local exponents of every n on one plot, from the analysis's JSON
     python analysis/drift_n.py analyze [--out docs/results/drift_n.md]
         the tables: the band against brute force; per decade k* t^(2/5), -P t^(4/5) with error
         bars (largest change under the refinements, floored by the band's brute-force error),
@@ -49,9 +51,9 @@ CHECK_TIMES = (1.0, 10.0, 10.0 ** 2, 10.0 ** 2.5, 10.0 ** 3)
 STARTS = {"rest": "rest", "exp": "consistent"}
 NS = {"05": 0.5, "1": 1.0, "15": 1.5}
 
-# brute force: (grid.dk, time.h_omega) on the fixed grid k <= 15
-BRUTE = {"dk800_h07": (1 / 800, 0.7), "dk1600_h07": (1 / 1600, 0.7), "dk3200_h07": (1 / 3200, 0.7),
-         "dk1600_h035": (1 / 1600, 0.35)}
+# brute force: (grid.dk, time.h_omega, time.t_end) on the fixed grid k <= 15
+BRUTE = {"dk800_h07": (1 / 800, 0.7, 1000.0), "dk1600_h07": (1 / 1600, 0.7, 1000.0),
+         "dk3200_h07": (1 / 3200, 0.7, 1000.0), "dk1600_h035": (1 / 1600, 0.35, 100.0)}
 # band variants for the check (the [remesh] table of runs/drift_n15_check.toml changed)
 BAND = {
     "default": {},
@@ -61,7 +63,7 @@ BAND = {
     "remesh x2": {"growth": 2.0 ** 0.5},
 }
 LATE_VARIANTS = {"default": {}, "step/2": {"h_omega": 0.175}, "spacing/2": {"ppd": 400.0, "phase": 0.25}}
-REFINED_T_END = 1e30
+REFINED_T_END = 1e20
 """The refined bands run to here (the default to 1e100): their change at the decades they share
 is the error bar, carried to later decades as the largest change seen (flat: the band is
 self-similar, its per-decade error does not grow)."""
@@ -113,9 +115,9 @@ def check_runs():
     base = tomllib.loads(CHECK_BASE.read_text())
     runs = {}
     for st, vel in STARTS.items():
-        for name, (dk, ho) in BRUTE.items():
+        for name, (dk, ho, te) in BRUTE.items():
             tag = f"bf_{st}_{name}"
-            runs[tag] = (base, {"initial.velocity": vel, "grid.dk": dk, "time.h_omega": ho,
+            runs[tag] = (base, {"initial.velocity": vel, "grid.dk": dk, "time.h_omega": ho, "time.t_end": te,
                                 "output.spectra_per_decade": 0}, True)
         for name, over in BAND.items():
             tag = f"band_{st}_{_slug(name)}"
@@ -126,6 +128,12 @@ def check_runs():
 
 def late_runs():
     runs = {}
+    base0 = tomllib.loads((ROOT / "runs" / "paper_late.toml").read_text())
+    for name, over in LATE_VARIANTS.items():
+        o = {f"remesh.{k}": v for k, v in over.items()}
+        if name != "default":
+            o["time.t_end"] = REFINED_T_END
+        runs[f"n0_rest_{_slug(name)}"] = (base0, o, False)
     for ntag in NS:
         for st in STARTS:
             path = ROOT / "runs" / f"drift_n{ntag}{'_exp' if st == 'exp' else ''}_late.toml"
@@ -181,7 +189,7 @@ def analyze_check():
     for st in STARTS:
         have = {}
         for name in list(BRUTE) + [f"band_{_slug(b)}" for b in BAND]:
-            f = CHECK / (f"bf_{st}_{name}.h5" if name in BRUTE else f"{name.replace('band_', f'band_{st}_')}.h5")
+            f = CHECK / (f"bf_{st}_{name}.h5" if name in BRUTE else f"{name.replace('band_', f'band_{st}_', 1)}.h5")
             if f.exists():
                 have[name] = _series(f)
         if not have:
@@ -204,6 +212,14 @@ def analyze_check():
     return res
 
 
+T_CLEAN = {"n15_rest": 1e93}
+"""Where a run stops being clean: the n = 3/2 flat start at rest (c0 = 1e-140) has k* jumping by
+up to 1% between outputs and the remesh projection growing from 2e-6 to 4e-4 past t ~ 1e94 (its
+frozen bottom modes, a^2 ~ 1e-145 at k ~ 1e-42, put w k^5 a^2 below 1e-300); fits, exponents and
+the table stop here. (With c0 = 1 the n = 3/2 band stops at t = 2e69 instead: the amplitudes'
+products leave double precision at the top; the experiment's start, whose bottom modes drift
+up like v0 t, is clean to 1e100 with c0 = 1e-140.)"""
+
 DECADES = tuple(10.0 ** m for m in (0, 1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 40, 50, 60, 70, 80, 90, 100))
 
 
@@ -217,13 +233,19 @@ def analyze_late(brute_floor: dict):
     from coarsen import drift, theory
 
     out = {}
-    for ntag, n in NS.items():
+    for ntag, n in {"0": 0.0, **NS}.items():
         for st in STARTS:
+            if n == 0 and st == "exp":
+                continue
             key = f"n{ntag}_{st}"
             f = LATE / f"{key}_default.h5"
             if not f.exists():
                 continue
             base = _series(f)
+            if key in T_CLEAN:
+                keep = base["t"] <= T_CLEAN[key]
+                for kk in ("t", "kstar", "t_mid", "P_mean"):
+                    base[kk] = base[kk][keep]
             cb = _compensated(base)
             var = {}
             for vname in LATE_VARIANTS:
@@ -271,19 +293,31 @@ def analyze_late(brute_floor: dict):
             # the n > 0 law: c fitted to k* t^(2/5) over t >= 1e3; v from the start
             v = _start_velocity(n, st)
             w = (t >= 1e3)
-            fit = _fit_law(t[w], kap[w], kap[w] * bar(t[w], ek), n, v)
-            cpred = _predicted_c(n, st)
+            if n > 0:
+                fit = _fit_law(t[w], kap[w], kap[w] * bar(t[w], ek), n, v)
+                cpred = _predicted_c(n, st)
+                lk_f = lambda tt, c: theory.law_kappa_n(tt, n, c, v)
+                lp_f = lambda tt, c: theory.law_p_n(tt, n, c, v)
+                le_f = lambda tt, c: theory.law_local_exponents_n(tt, n, c, v)
+            else:  # the n = 0 law of docs/drift_theory.md with its fitted next order gamma
+                fit = _fit_law0(t[w], kap[w], kap[w] * bar(t[w], ek))
+                cpred = np.nan
+                g = fit["gamma"]
+                lk_f = lambda tt, c: theory.law_kappa(tt, c, g)
+                lp_f = lambda tt, c: theory.law_p(tt, c, g)
+                le_f = lambda tt, c: theory.law_local_exponents(np.atleast_1d(tt), c, g)
             for r in rows:
-                r["law_kappa"] = float(theory.law_kappa_n(r["t"], n, fit["c"], v)[0]) if r["t"] > 1 else np.nan
-                r["law_p"] = float(theory.law_p_n(r["t"], n, fit["c"], v)[0]) if r["t"] > 1 else np.nan
-                r["pred_kappa"] = float(theory.law_kappa_n(r["t"], n, cpred, v)[0]) if r["t"] > 1 else np.nan
-                r["kappa_of_p"] = float(_kappa_of_p_n(r["p"], n, v, r["t"], fit["c"]))
+                r["law_kappa"] = float(lk_f(r["t"], fit["c"])[0]) if r["t"] > 1 else np.nan
+                r["law_p"] = float(lp_f(r["t"], fit["c"])[0]) if r["t"] > 1 else np.nan
+                r["pred_kappa"] = float(lk_f(r["t"], cpred)[0]) if r["t"] > 1 and np.isfinite(cpred) else np.nan
+                r["kappa_of_p"] = (float(_kappa_of_p_n(r["p"], n, v, r["t"], fit["c"])) if n > 0
+                                   else float(theory.kappa_of_p(r["p"])) if 1.5 <= r["p"] <= 128 else np.nan)
                 r["beta_k"] = next((x["beta_eff"] for x in lk if abs(np.log(x["t"] / r["t"])) < 1e-6), np.nan)
                 r["beta_k_err"] = next((x["err"] for x in lk if abs(np.log(x["t"] / r["t"])) < 1e-6), np.nan)
                 r["beta_p"] = next((x["beta_eff"] for x in lp if abs(np.log(x["t"] / r["t"])) < 1e-6), np.nan)
                 r["beta_p_err"] = next((x["err"] for x in lp if abs(np.log(x["t"] / r["t"])) < 1e-6), np.nan)
                 if r["t"] > 10:
-                    bk, bp = theory.law_local_exponents_n(r["t"], n, fit["c"], v)
+                    bk, bp = le_f(r["t"], fit["c"])
                     r["law_beta_k"], r["law_beta_p"] = float(np.ravel(bk)[0]), float(np.ravel(bp)[0])
             wins = drift.fit_windows(t[m], kap[m], kap[m] * bar(t[m], ek),
                                      windows=((1e3, 1e100), (1e10, 1e100), (1e30, 1e100), (1e60, 1e100)))
@@ -344,6 +378,19 @@ def _kappa_of_p_n(p, n, v, t, c):
     return float(np.sqrt(p) * h.r(x) * (1 + h.K1(x) * (eps if np.isfinite(eps) else 0.0)))
 
 
+def _fit_law0(t, y, sigma):
+    """(c, gamma) of the n = 0 law (coarsen.drift's "theory_gamma") fitted to k* t^(2/5)."""
+    from coarsen import drift
+
+    sel = np.unique(np.round(np.log10(t) * 4) / 4, return_index=True)[1]
+    f = drift.fit_laws(t[sel], y[sel], sigma[sel], series="kstar", laws=["theory_gamma"])["theory_gamma"]
+    from coarsen import theory
+    dev = np.nanmax(np.abs(theory.law_kappa(t[sel], f.params["c"], f.params["gamma"]) / y[sel] - 1))
+    return {"c": f.params["c"], "c_err": f.errors["c"], "gamma": f.params["gamma"],
+            "gamma_err": f.errors["gamma"], "chi2_dof": f.chi2 / max(f.n - f.p, 1), "n_points": f.n,
+            "max_rel_dev": float(dev)}
+
+
 def _fit_law(t, y, sigma, n, v):
     """c of the n > 0 law fitted to k* t^(2/5) (weighted least squares, one parameter)."""
     from scipy import optimize
@@ -400,10 +447,14 @@ def report(path: Path):
     late = analyze_late(floor)
     for key, d in late.items():
         fit = d["law_fit"]
-        L += ["", f"## n = {d['n']:g}, {'flat start at rest' if d['start'] == 'rest' else 'experiment start (consistent velocity)'}", "",
+        L += ["", f"## n = {d['n']:g}, {'flat start at rest' if d['start'] == 'rest' else 'experiment start (consistent velocity)'}"
+              + (" (runs/paper_late.toml, t0 = 0)" if d["n"] == 0 else " (t0 = 0.1)"), "",
               f"Run: status {d['status']}, last output t = {d['t_last']:.4g}" + (f" ({d['message']})" if d["message"] else "") + ".",
-              f"Law (coarsen.theory.law_kappa_n, v = {d['v']:.4g}): c fitted to k* t^(2/5) on t >= 1e3 = "
-              f"{fit['c']:.4g} +- {fit['c_err']:.2g} (chi^2/dof {fit['chi2_dof']:.3g}, largest relative "
+              (f"Law (coarsen.theory.law_kappa_n, v = {d['v']:.4g}): c fitted to k* t^(2/5) on t >= 1e3 = "
+               f"{fit['c']:.4g} +- {fit['c_err']:.2g}" if d["n"] > 0 else
+               f"Law (coarsen.theory.law_kappa, n = 0, with its next order gamma): c, gamma fitted to k* t^(2/5) "
+               f"on t >= 1e3 = {fit['c']:.4g} +- {fit['c_err']:.2g}, {fit['gamma']:.4g} +- {fit['gamma_err']:.2g}")
+              + f" (chi^2/dof {fit['chi2_dof']:.3g}, largest relative "
               f"deviation {fit['max_rel_dev']:.2g}); c predicted from the start {d['c_predicted']:.4g}.", "",
               "| t | k* t^(2/5) | err | law | law (c predicted) | from P | -P t^(4/5) | err | law | "
               "d ln k*/d ln ln t | law | d ln P/d ln ln t | law |",
@@ -431,6 +482,53 @@ def report(path: Path):
     print(f"wrote {path} and {path.with_suffix('.json')}")
 
 
+COLORS = {"n0_rest": "k", "n05_rest": "tab:blue", "n1_rest": "tab:green", "n15_rest": "tab:red",
+          "n15_exp": "tab:orange", "n1_exp": "tab:olive"}
+
+
+def figure(results: Path, path: Path):
+    """Local exponents d ln(k* t^(2/5)) / d ln ln t and d ln(-P t^(4/5)) / d ln ln t for
+    n = 0, 1/2, 1, 3/2 (flat starts at rest; n = 3/2 and 1 also from the experiment's start),
+    with error bars, and the theory's curves (each law with its fitted constant)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from coarsen import theory
+
+    late = json.loads(results.with_suffix(".json").read_text())["late"]
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.4))
+    for key, d in late.items():
+        if key not in COLORS:
+            continue
+        col = COLORS[key]
+        n, fit = d["n"], d["law_fit"]
+        lab = f"n = {n:g}" + (" (experiment start)" if d["start"] == "exp" else "")
+        tt = np.logspace(3.5, min(100.0, np.log10(d["t_last"])), 60)
+        if n > 0:
+            bk, bp = theory.law_local_exponents_n(tt, n, fit["c"], d["v"])
+        else:
+            bk, bp = theory.law_local_exponents(tt, fit["c"], fit["gamma"])
+        for a, loc, curve in ((ax[0], d["local_kstar"], bk), (ax[1], d["local_P"], bp)):
+            rows = [r for r in loc if r["t"] >= 1e3]
+            x = np.log10(np.log10([r["t"] for r in rows]))
+            a.errorbar(x, [r["beta_eff"] for r in rows], yerr=[r["err"] for r in rows], fmt="o" if d["start"] == "rest" else "s",
+                       ms=3, color=col, mfc=col if d["start"] == "rest" else "none", lw=0.8, capsize=1.5, label=lab)
+            a.plot(np.log10(np.log10(tt)), curve, "--" if d["start"] == "rest" else ":", color=col, lw=0.9)
+    for a, ref, name in ((ax[0], 0.4, "d ln(k* t^(2/5)) / d ln ln t"), (ax[1], 0.8, "d ln(-P t^(4/5)) / d ln ln t")):
+        a.axhline(ref, color="gray", lw=0.5)
+        a.set_xlabel("log10(log10 t)")
+        a.set_ylabel(name)
+    ax[0].set_title("local exponents: runs (markers, error bars) and the laws (lines)", fontsize=9)
+    ax[1].legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    print(f"wrote {path}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -440,13 +538,18 @@ def main(argv=None):
     a.add_argument("--only")
     a = sub.add_parser("analyze")
     a.add_argument("--out", default=str(ROOT / "docs" / "results" / "drift_n.md"))
+    a = sub.add_parser("figure")
+    a.add_argument("--results", default=str(ROOT / "docs" / "results" / "drift_n.md"))
+    a.add_argument("--out", default=str(ROOT / "study_out" / "figures" / "exponents_n.png"))
     args = ap.parse_args(argv)
     if args.cmd == "check":
         cmd_run(check_runs(), CHECK, args.only)
     elif args.cmd == "late":
         cmd_run(late_runs(), LATE, args.only)
-    else:
+    elif args.cmd == "analyze":
         report(Path(args.out))
+    else:
+        figure(Path(args.results), Path(args.out))
 
 
 if __name__ == "__main__":

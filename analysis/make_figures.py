@@ -11,6 +11,10 @@ Runs (each to study_out/<name>.h5; finished ones are skipped, unfinished ones re
                                              to 1e100)
 then analysis/figures.py writes study_out/figures/*.png and figures.json, and
 analysis/drift_theory.py study_out/figures/theory.{png,json} (the theory against the runs).
+  drift_n      analysis/drift_n.py late, analyze, figure: n = 0, 1/2, 1, 3/2 to 1e100 with their
+               refined bands (under study_out/drift_n/late/, one at a time; --no-drift-n skips
+               it), the tables docs/results/drift_n.{md,json} and study_out/figures/exponents_n.png
+               (the local exponents of every n with error bars and the laws' curves)
 Error bars: per decade from --error-budget (analysis/late_study.py budget, which runs the
 refinements: ~25 min, not redone here), else the constant --error-bar (6e-4, the budget's
 largest value for k* t^(2/5)). About 6 min on this machine with two workers.
@@ -37,6 +41,7 @@ def main():
     ap.add_argument("--error-budget", default=str(ROOT / "study_out" / "late" / "error_budget.json"),
                     help="per-decade error bars (analysis/late_study.py run, then budget); "
                          "--error-bar is used when this file does not exist")
+    ap.add_argument("--no-drift-n", action="store_true", help="skip the n > 0 study (analysis/drift_n.py)")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -70,6 +75,12 @@ def main():
            "--kcut", *kcut, "--universality", *rest, "--out", str(out / "figures"), *budget]
     print(" ".join(cmd), flush=True)
     subprocess.run(cmd, check=True)
+    if not args.no_drift_n:
+        script = str(ROOT / "analysis" / "drift_n.py")
+        for cmd in ([sys.executable, script, "late"], [sys.executable, script, "analyze"],
+                    [sys.executable, script, "figure", "--out", str(out / "figures" / "exponents_n.png")]):
+            print(" ".join(cmd), flush=True)
+            subprocess.run(cmd, check=True)
 
 
 def load_config_value(run) -> float:

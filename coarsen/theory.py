@@ -582,25 +582,46 @@ def law_p_n(t, n: float, c: float, v: float = 0.0, drift: bool = True):
     h = _hist()
     mu = mu_n(n)
     t = np.atleast_1d(np.asarray(t, float))
+    lo, hi = (h.lo, h.hi) if drift else (0.3, 1e6)
+    grid = np.geomspace(lo, hi, 1200)
+    bal = balance_n(grid)
+    lr = np.log(second_solution_ratio(grid))
+    Tg = h.T(np.log(np.clip(grid, h.lo, h.hi))) if drift else np.zeros_like(grid)
+
+    def F(x, lt, lag, tcol):
+        """The balance's residual at p = x (arrays broadcast against the times' columns)."""
+        val = balance_n(x) if x is not grid else bal
+        if v:
+            lrx = lr if x is grid else np.log(second_solution_ratio(x))
+            val = val + np.log1p(v * tcol * np.exp(lrx))
+        if lag is not None:
+            Tx = Tg if x is grid else h.T(np.log(np.clip(x, h.lo, h.hi)))
+            val = val - Tx * lag
+        return val - mu * (lt + c)
 
     def solve(tt, lag):
+        """Vectorised: the first sign change of the residual on a log grid in p, then
+        bisection in that cell to ~1e-13 relative."""
         out = np.full(tt.shape, np.nan)
-        lo, hi = (h.lo, h.hi) if drift else (0.3, 1e6)
-        for i, ti in enumerate(tt):
-            r = mu * (math.log(ti) + c)
-
-            def f(x):
-                val = float(balance_n(x)) - r
-                if v:
-                    val += math.log1p(v * ti * float(second_solution_ratio(x)))
-                if lag is not None:
-                    val -= float(h.T(math.log(x))) * lag[i]
-                return val
-            try:
-                if f(lo) < 0.0 < f(hi):
-                    out[i] = optimize.brentq(f, lo, hi, xtol=1e-13, rtol=1e-13)
-            except ValueError:
-                pass
+        lt = np.log(tt)[:, None]
+        tcol = tt[:, None]
+        lg = None if lag is None else np.asarray(lag, float)[:, None]
+        r = F(grid, lt, lg, tcol)  # (times, grid)
+        up = (r[:, :-1] < 0.0) & (r[:, 1:] >= 0.0)
+        has = up.any(axis=1)
+        if not has.any():
+            return out
+        j = np.argmax(up, axis=1)[has]
+        a, b = grid[j], grid[j + 1]
+        lt1, tc1 = lt[has], tcol[has]
+        lg1 = None if lg is None else lg[has]
+        for _ in range(48):
+            m = np.sqrt(a * b)
+            fm = F(m[:, None], lt1, lg1, tc1)[:, 0]
+            neg = fm < 0.0
+            a = np.where(neg, m, a)
+            b = np.where(neg, b, m)
+        out[has] = np.sqrt(a * b)
         return out
 
     if not drift:
