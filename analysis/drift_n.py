@@ -212,13 +212,13 @@ def analyze_check():
     return res
 
 
+# Where a run stops being clean: the n = 3/2 flat start at rest (c0 = 1e-140) has k* jumping by
+# up to 1% between outputs and the remesh projection growing from 2e-6 to 4e-4 past t ~ 1e94 (likely its
+# frozen bottom modes: a^2 ~ 1e-145 at k ~ 1e-42 puts w k^5 a^2 below 1e-300); fits, exponents and
+# the table stop here. (With c0 = 1 the n = 3/2 band stops at t = 2e69 instead: the amplitudes'
+# products leave double precision (c0 = 1e-140 passes there); the experiment's start, whose bottom modes drift
+# up like v0 t, is clean to 1e100 with c0 = 1e-140.)
 T_CLEAN = {"n15_rest": 1e93}
-"""Where a run stops being clean: the n = 3/2 flat start at rest (c0 = 1e-140) has k* jumping by
-up to 1% between outputs and the remesh projection growing from 2e-6 to 4e-4 past t ~ 1e94 (its
-frozen bottom modes, a^2 ~ 1e-145 at k ~ 1e-42, put w k^5 a^2 below 1e-300); fits, exponents and
-the table stop here. (With c0 = 1 the n = 3/2 band stops at t = 2e69 instead: the amplitudes'
-products leave double precision at the top; the experiment's start, whose bottom modes drift
-up like v0 t, is clean to 1e100 with c0 = 1e-140.)"""
 
 DECADES = tuple(10.0 ** m for m in (0, 1, 2, 3, 4, 5, 6, 8, 10, 15, 20, 30, 40, 50, 60, 70, 80, 90, 100))
 

@@ -71,10 +71,10 @@ def test_law_constant_is_independent_of_c0_for_a_uniform_start():
 
 
 def test_band_for_n_three_halves_against_brute_force():
-    """The late-time band (runs/drift_n15_check.toml's) on the experiment's start against a
-    fixed grid four times finer (dk = 1/1600, which agrees with 1/800 to 1e-5 here), t <= 10:
-    k* t^(2/5) within 3e-5 (measured <= 1.4e-5), P_mean t^(4/5) within 4e-4 at t <= 1 (the start
-    band, measured 1.8e-4) and 1.5e-4 after (measured <= 5.8e-5)."""
+    # the late-time band (runs/drift_n15_check.toml's) on the experiment's start against a fixed
+    # grid four times finer (dk = 1/1600, which agrees with 1/800 to 1e-5 here), t <= 10: k* t^(2/5)
+    # within 3e-5 (measured <= 1.4e-5), P_mean t^(4/5) within 4e-4 at t <= 1 (the start band,
+    # measured 1.8e-4) and 1.5e-4 after (measured <= 5.8e-5)
     import coarsen
 
     base = {"grid": {"dk": 1 / 400, "k_max": 15.0},
