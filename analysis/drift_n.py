@@ -327,10 +327,6 @@ def analyze_late(brute_floor: dict):
                         "message": base["message"], "rows": rows, "law_fit": fit,
                         "c_predicted": cpred, "v": v,
                         "windows_kstar": _windows_json(wins), "windows_P": _windows_json(winsp),
-                        "series": {"t": t[m].tolist(), "kappa": kap[m].tolist(),
-                                   "ek": bar(t[m], ek).tolist(),
-                                   "tm": tm[mp].tolist(), "p": p[mp].tolist(),
-                                   "ep": bar(tm[mp], ep).tolist()},
                         "local_kstar": lk, "local_P": lp}
     return out
 
