@@ -57,12 +57,13 @@ BRUTE = {"dk800_h07": (1 / 800, 0.7, 1000.0), "dk1600_h07": (1 / 1600, 0.7, 1000
 # band variants for the check (the [remesh] table of runs/drift_n15_check.toml changed)
 BAND = {
     "default": {},
-    "step/2": {"h_omega": 0.175},
-    "spacing/2": {"ppd": 400.0, "phase": 0.25},
-    "band x2": {"kappa_top": 35.0},
-    "remesh x2": {"growth": 2.0 ** 0.5},
+    "step/2": {"time.h_omega": 0.175},
+    "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25},
+    "band x2": {"remesh.kappa_top": 35.0},
+    "remesh x2": {"remesh.growth": 2.0 ** 0.5},
 }
-LATE_VARIANTS = {"default": {}, "step/2": {"h_omega": 0.175}, "spacing/2": {"ppd": 400.0, "phase": 0.25}}
+LATE_VARIANTS = {"default": {}, "step/2": {"time.h_omega": 0.175},
+                 "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25}}
 REFINED_T_END = 1e20
 """The refined bands run to here (the default to 1e100): their change at the decades they share
 is the error bar, carried to later decades as the largest change seen (flat: the band is
@@ -121,7 +122,7 @@ def check_runs():
                                 "output.spectra_per_decade": 0}, True)
         for name, over in BAND.items():
             tag = f"band_{st}_{_slug(name)}"
-            runs[tag] = (base, {"initial.velocity": vel, **{f"remesh.{k}": v for k, v in over.items()}},
+            runs[tag] = (base, {"initial.velocity": vel, **dict(over)},
                          False)
     return runs
 
@@ -130,7 +131,7 @@ def late_runs():
     runs = {}
     base0 = tomllib.loads((ROOT / "runs" / "paper_late.toml").read_text())
     for name, over in LATE_VARIANTS.items():
-        o = {f"remesh.{k}": v for k, v in over.items()}
+        o = dict(over)
         if name != "default":
             o["time.t_end"] = REFINED_T_END
         runs[f"n0_rest_{_slug(name)}"] = (base0, o, False)
@@ -139,7 +140,7 @@ def late_runs():
             path = ROOT / "runs" / f"drift_n{ntag}{'_exp' if st == 'exp' else ''}_late.toml"
             base = tomllib.loads(path.read_text())
             for name, over in LATE_VARIANTS.items():
-                o = {f"remesh.{k}": v for k, v in over.items()}
+                o = dict(over)
                 if name != "default":
                     o["time.t_end"] = REFINED_T_END
                 runs[f"n{ntag}_{st}_{_slug(name)}"] = (base, o, False)

@@ -142,7 +142,7 @@ class InitialConfig(BaseModel):
 class ConstraintConfig(BaseModel):
     model_config = _STRICT
     n: float = Field(default=0.0, ge=0, le=10, description="the exponent of C = c0 t^n")
-    c0: float = Field(default=1.0, ge=1e-100, le=1e100,
+    c0: float = Field(default=1.0, ge=1e-200, le=1e200,
                       description="C's scale (amplitudes go like sqrt(c0): keep them far from "
                                   "under- and overflow)")
 

@@ -13,7 +13,7 @@ Two contracts, one per seam, are all the loop relies on:
   outputs are, so a run's trajectory does not depend on its output schedule (only the rows
   do). A remesh that falls on an output's step comes after that output's row. The outputs
   before the last are at the step time nearest the requested one; the last, t_end, is reached
-  exactly, by one short step from the last step time before it (``land``).
+  exactly, by equal steps over the stretch since the previous output or remesh (``land``).
 * ``Handler``: where the rows go (``coarsen.recorder.RunRecorder`` writes the run file).
 
 A numerical failure stops the loop: handlers get ``on_failure`` with the message, so what was
@@ -211,22 +211,32 @@ def steps_to(state: ModeState, t_target: float, floor: bool = False) -> int:
     return max(0, int(j) - state.step)
 
 
+LAND_TINY = 1e-9
+"""A remaining time below this fraction of a step is rounding: ``land`` takes no step for it."""
+
+
 def land(state: ModeState, stepper: Stepper, t_target: float) -> None:
-    """Bring ``state``, at most one step before ``t_target`` (``steps_to(..., floor=True)``),
-    onto ``t_target``: one short step of the remaining time (the same kernel, step size the
-    gap; none if the gap is within rounding of zero), counted as a step, then ``t_start``
-    shifted so that ``t_start + step h`` is ``t_target`` to the last bit and the state keeps
-    its own step size for any continuation. Deterministic in the state and ``t_target``, so a
-    resumed run lands exactly where the uninterrupted one did."""
+    """Bring ``state`` onto ``t_target`` (the last output, t_end): from the state's time, a new
+    step lattice of m = ceil(gap / h) equal steps gap / m <= h that ends on ``t_target``
+    (none if the gap is within rounding of zero), then ``t_start`` nudged so that
+    ``t_start + step h`` is ``t_target`` to the last bit. The state keeps that step for any
+    continuation (a longer run's next remesh sets its own).
+
+    Why equal steps over the whole last stretch, not the usual steps and one short one: the
+    multiplier a run reports at a step time is the symmetric combination of the velocity
+    multiplier of the step before and the position multiplier of the step after, which cancels
+    the stiff modes' O(h) bias only between equal steps; a short last step (and a RATTLE-type
+    step much shorter than h is ill-conditioned as well) left the final P off by O(1) and the
+    last P_mean by ~1e-3. A step at most h keeps the step's stability. A state already on a
+    lattice that ends on ``t_target`` (a run stopped inside its landing and resumed) keeps it,
+    so the resumed run takes the same steps as the uninterrupted one."""
     gap = t_target - state.t
-    if gap > 1e-9 * state.h:
-        h, step = state.h, state.step
-        state.t_start, state.step, state.h = state.t, 0, gap
-        try:
-            stepper.advance(state, 1)
-        finally:
-            state.step, state.h = step + state.step, h
-    state.t_start = t_target - state.step * state.h
+    if gap > LAND_TINY * state.h:
+        x = gap / state.h
+        k = max(1, math.ceil(x - LAND_TINY))
+        if abs(x - round(x)) > LAND_TINY:  # not yet on a lattice that ends on t_target
+            state.t_start, state.step, state.h = state.t, 0, gap / k
+        stepper.advance(state, k)
     for _ in range(8):  # t_start + step h is t_target to rounding; make it the same double
         off = t_target - state.t
         if off == 0:
@@ -287,9 +297,10 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
                 floor=final)
             if n == 0 and i > 0 and not infos and not (final and state.t != t_target):
                 continue  # two output times on the same step: one row
-            stepper.advance(state, n)
             if final:
                 land(state, stepper, t_target)
+            else:
+                stepper.advance(state, n)
             row = diagnose(state, constraint, last, remesher)
             last = (state.t, state.P_integral)
             if not row["constraint_residual"] <= DRIFT_TOLERANCE:

@@ -73,7 +73,7 @@ def _answer(rows: Rows):
 
 
 def _same(a, b) -> bool:
-    return all(np.array_equal(x, y) for x, y in zip(a[:3], b[:3])) and a[3] == b[3]
+    return all(np.array_equal(x, y, equal_nan=True) for x, y in zip(a[:3], b[:3])) and a[3] == b[3]
 
 
 def assert_refusal(exc: ConfigError):
@@ -123,7 +123,10 @@ def test_hostile_values_are_refused_in_one_line_or_run_cleanly(base, draws):
     if _cheap(cfg, state):
         rows = run_rows(cfg)
         assert rows[-1]["t"] == cfg.time.t_end
-        assert all(math.isfinite(r["kstar"]) and math.isfinite(r["P"]) for r in rows)
+        # k* is a number wherever the spectrum has an interior peak, NaN (with its reason)
+        # where it has none (a flat start's first row)
+        assert all(math.isfinite(r["P"]) for r in rows)
+        assert all(math.isfinite(r["kstar"]) == (r["kstar_status"] == 0) for r in rows)
 
 
 @pytest.mark.parametrize("text, key", [
@@ -282,7 +285,7 @@ def test_an_empty_remesh_table_is_the_study_band_bit_for_bit():
     assert len(a) == len(b) > 5
     for ra, rb in zip(a, b):
         assert ra.keys() == rb.keys()
-        assert all(np.array_equal(ra[k], rb[k]) for k in ra)
+        assert all(np.array_equal(ra[k], rb[k], equal_nan=True) for k in ra)  # t0: k* NaN
     assert a.final.n_remesh >= 1 and np.array_equal(a.final.a, b.final.a)
 
 

@@ -81,8 +81,7 @@ def test_band_for_n_three_halves_against_brute_force():
             "initial": {"kind": "uniform", "k_cut": 15.0, "velocity": "consistent"},
             "constraint": {"n": 1.5}, "time": {"t0": 0.1, "t_end": 10.0, "h_omega": 0.35},
             "output": {"first": 0.1, "per_decade": 20, "spectra_per_decade": 0},
-            "remesh": {"kernel": "trig", "h_omega": 0.35, "kappa_top": 17.5, "beta_min": 3.0,
-                       "taper": 1.5}}
+            "remesh": {}}  # the default band
 
     def comp(r):
         s = r.series

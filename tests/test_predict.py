@@ -33,7 +33,9 @@ def test_wrinkle_kstar_matches_a_direct_engine_run_and_coarsens():
     assert np.allclose(t, tt, rtol=1e-3)
     order = np.argsort(tt)
     assert np.all(np.diff(k[order]) < 0)  # coarsening
-    k2, _ = wrinkle_kstar(np.array([2.0]), t0=0.1, dk=1 / 100, k_max=10.0)
+    # k* at t = 2 does not depend on the other times asked for (the trajectory does not depend
+    # on the output schedule; only the last time, t_end, is landed on exactly by a short step)
+    k2, _ = wrinkle_kstar(np.array([2.0, 2.5, 3.0]), t0=0.1, dk=1 / 100, k_max=10.0)
     assert k2[0] == pytest.approx(k[2], rel=1e-12)
 
 

@@ -155,9 +155,12 @@ def test_the_output_schedule_does_not_move_a_remesh():
     """The band remeshes at its own times and a run cut into more calls is the same run: with
     7, 20 and 50 outputs per decade the remeshes come at the same steps (times equal to 1e-13)
     and every output time the runs share has the same t, k*, energy and int P to 1e-12 and P to
-    1e-9 (rounding: P is the difference of the sums that make it). Before the remesher owned
-    its times the first remesh came at the first output past 2 t_last (2.24 or 2.68 here); and
-    before the band kernel carried its last multiplier across calls, k* differed by 4e-7."""
+    1e-9 (rounding: P is the difference of the sums that make it), but the last: t_end is
+    reached by equal steps over the stretch since the previous output (``runner.land``), whose
+    start the schedule sets, so the last row and the final state agree to the changed steps'
+    error instead (k* to 1e-8, int P to 1e-7, measured 1.3e-8; a to 1e-7 of its scale). Before the remesher owned its times the
+    first remesh came at the first output past 2 t_last (2.24 or 2.68 here); and before the
+    band kernel carried its last multiplier across calls, k* differed by 4e-7."""
     runs = {pd: _band_run(lambda r: r, per_decade=pd) for pd in (7, 20, 50)}
     logs = {pd: rem.log for pd, (_, _, rem) in runs.items()}
     assert len(logs[20]) >= 3
@@ -168,11 +171,13 @@ def test_the_output_schedule_does_not_move_a_remesh():
         pairs = [(x, y) for x in runs[a][0] for y in runs[b][0]
                  if abs(x["t"] - y["t"]) <= 1e-12 * max(y["t"], 1.0)]
         assert len(pairs) >= shared and pairs[-1][1]["t"] == pytest.approx(12.0, rel=1e-3)
-        for x, y in pairs:
+        for i, (x, y) in enumerate(pairs):
             t = y["t"]
-            for key, rtol in (("t", 1e-13), ("kstar", 1e-12), ("energy", 1e-12),
-                              ("P_integral", 1e-12), ("P", 1e-9)):
+            last = i == len(pairs) - 1
+            for key, rtol in (("t", 1e-13), ("kstar", 1e-8 if last else 1e-12),
+                              ("energy", 1e-8 if last else 1e-12),
+                              ("P_integral", 1e-7 if last else 1e-12), ("P", 1e-6 if last else 1e-9)):
                 assert x[key] == pytest.approx(y[key], rel=rtol, abs=0, nan_ok=True), (a, b, t, key)
     fa, fb = runs[7][1], runs[50][1]
     scale = np.abs(fb.a).max()
-    assert np.allclose(fa.a, fb.a, rtol=0, atol=1e-11 * scale)
+    assert np.allclose(fa.a, fb.a, rtol=0, atol=1e-7 * scale)
