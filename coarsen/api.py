@@ -81,7 +81,8 @@ def _config(config) -> RunConfig:
 
 def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os.PathLike | None = None,
         t_end: float | None = None, progress: bool | None = None, *, remesh: bool = True,
-        overwrite: bool = False, checkpoint_every: float = 60.0) -> Run:
+        overwrite: bool = False, checkpoint_every: float = 60.0,
+        error_estimate: bool = False) -> Run:
     """Integrate a config and return the run (what ``coarsen run`` does).
 
     Parameters
@@ -103,6 +104,13 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
         Replace an existing ``out`` (otherwise that is an error).
     checkpoint_every : float
         Wall-clock seconds between checkpoints.
+    error_estimate : bool
+        Also run the refinements that dominate the run's error (``coarsen.error_estimate``:
+        a fixed grid at dk/2 and at h/2, a band at step/2 and at spacing/2; about five times
+        the run's cost) and store the series ``kstar_error``, ``kstar_compensated_error``,
+        ``P_mean_error`` and ``kstar_robust_error`` in the run. With ``out``, the refined runs
+        are kept as run files in ``<stem>.refined/`` beside it (``coarsen.resume(out)``
+        continues them too).
 
     Returns
     -------
@@ -123,12 +131,13 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     if out is None:
         with tempfile.TemporaryDirectory(prefix="coarsen-run-") as tmp:
             return _run_and_read(run_to_file, cfg, Path(tmp) / "run.h5", progress, remesh, True,
-                                 checkpoint_every, keep_path=False)
-    return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every)
+                                 checkpoint_every, keep_path=False, error_estimate=error_estimate)
+    return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every,
+                         error_estimate=error_estimate)
 
 
 def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoint_every,
-                  keep_path=True) -> Run:
+                  keep_path=True, error_estimate=False) -> Run:
     def read():
         result = _open_run(path)
         if not keep_path:  # the temporary file is about to go
@@ -137,7 +146,7 @@ def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoin
 
     try:
         run_to_file(cfg, path, overwrite=overwrite, progress=progress,
-                    checkpoint_every=checkpoint_every, remesh=remesh)
+                    checkpoint_every=checkpoint_every, remesh=remesh, error_estimate=error_estimate)
     except NumericalFailure as exc:
         exc.run = read()
         raise
@@ -145,7 +154,8 @@ def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoin
 
 
 def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any] | RunConfig | None = None,
-           progress: bool | None = None, *, checkpoint_every: float = 60.0) -> Run:
+           progress: bool | None = None, *, checkpoint_every: float = 60.0,
+           error_estimate: bool = False) -> Run:
     """Continue a run file from its last good checkpoint (what ``coarsen resume`` does).
 
     Parameters
@@ -159,6 +169,9 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
         A progress bar on stderr (default: when stderr is a terminal).
     checkpoint_every : float
         Wall-clock seconds between checkpoints.
+    error_estimate : bool
+        Add an error estimate (as ``run(..., error_estimate=True)``) to a run made without one;
+        a run that asks for one has it continued in any case.
 
     Returns
     -------
@@ -171,7 +184,7 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
 
     cfg = _config(config) if config is not None else None
     resume_file(path, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                warn=lambda msg: warnings.warn(msg, stacklevel=3))
+                warn=lambda msg: warnings.warn(msg, stacklevel=3), error_estimate=error_estimate)
     return _open_run(path)
 
 

@@ -87,7 +87,11 @@ def main():
               help="Progress bar (default: on when stderr is a terminal).")
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True,
               help="Wall-clock seconds between checkpoints.")
-def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
+@click.option("--error-estimate", is_flag=True,
+              help="Also run the refinements that dominate the run's error (a fixed grid: dk/2 "
+                   "and h/2; a band: step/2 and spacing/2; ~5x the run's cost) to run files "
+                   "in OUT's folder, <stem>.refined/, and store the *_error series in --out.")
+def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, error_estimate):
     """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.
 
     The equations and the set-ups are in docs/model.md part A.
@@ -99,7 +103,8 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
         raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
     cfg = check_t_end(load_config(config), t_end)
     state = run_to_file(cfg, out, overwrite=overwrite, progress=progress,
-                        checkpoint_every=checkpoint_every, remesh=not no_remesh)
+                        checkpoint_every=checkpoint_every, remesh=not no_remesh,
+                        error_estimate=error_estimate)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
 
 
@@ -109,14 +114,17 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every):
               help="Check that the run was made with this config (refuse if it differs).")
 @click.option("--progress/--no-progress", default=None)
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True)
-def resume(runfile, config, progress, checkpoint_every):
+@click.option("--error-estimate", is_flag=True,
+              help="Add an error estimate (as 'coarsen run --error-estimate') to a run that "
+                   "was made without one; one that asks for it continues it in any case.")
+def resume(runfile, config, progress, checkpoint_every, error_estimate):
     """Continue RUNFILE from its last good checkpoint (bit for bit as if never stopped)."""
     from coarsen.config import load_config
     from coarsen.job import resume_file
 
     cfg = load_config(config) if config else None
     state = resume_file(runfile, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                        warn=lambda msg: click.echo(msg, err=True))
+                        warn=lambda msg: click.echo(msg, err=True), error_estimate=error_estimate)
     if state is None:
         click.echo(f"{runfile}: already finished, nothing to do")
     else:

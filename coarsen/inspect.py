@@ -27,6 +27,29 @@ def _phase_line(cfg: dict, s: dict) -> str:
             f"{PHASE_TOL:g}): {verdict}")
 
 
+def _estimate_line(rec, path) -> str:
+    """The error estimate of a run that asks for one at its last output (absolute and
+    relative), or that it is still to be made."""
+    import numpy as np
+
+    names = ", ".join(r["name"] for r in json.loads(rec.error_estimate)["refinements"])
+    s = rec.series
+    if "kstar_error" not in s:
+        return (f"error est. pending (refinements {names}: 'coarsen resume {path}' runs them; "
+                f"files in {Path(path).stem}.refined/)")
+    t = np.asarray(s["t"])
+    parts = []
+    for q, label in (("kstar", "k*"), ("kstar_compensated", "k* t^(2/5)"), ("P_mean", "P_mean"),
+                     ("kstar_robust", "robust k*")):
+        err = np.asarray(s[f"{q}_error"])
+        val = np.asarray(s["kstar"]) * t ** 0.4 if q == "kstar_compensated" else np.asarray(s[q])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rel = abs(err[-1] / val[-1])
+        parts.append(f"{label} +- {err[-1]:.2g} ({rel:.1e})")
+    return (f"error est. (from {names}; *_error series) at t = {t[-1]:.6g}: "
+            + ", ".join(parts))
+
+
 def describe(path) -> str:
     path = Path(path)
     lines = []
@@ -73,6 +96,8 @@ def describe(path) -> str:
                      f"energy balance {s['energy_balance_residual'][-1]:.1e} (last)")
         if not (cfg.get("remesh") and cfg["remesh"].get("enabled")):
             lines.append(_phase_line(cfg, s))
+    if rec.error_estimate:
+        lines.append(_estimate_line(rec, path))
     if rec.remeshes:
         last = rec.remeshes[-1]
         lines.append(f"remeshes   {len(rec.remeshes)}, last at t = {last.get('t', float('nan')):.4g}"

@@ -24,7 +24,7 @@ from coarsen.config import RunConfig, parse_config
 from coarsen.errors import ConfigError, CoarsenError, WriteFailure
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import writer_lock
-from coarsen.io.runfile import RunRecord, load_latest, restore_state
+from coarsen.io.runfile import ERROR_SERIES, RunRecord, load_latest, restore_state, write_record
 from coarsen.recorder import DEFAULT_CHECKPOINT_EVERY, RunRecorder
 from coarsen.remesh.check import outband_warning
 from coarsen.resolution import fixed_grid_warning
@@ -169,9 +169,15 @@ def file_warnings(path) -> list[str]:
 
 def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool = False,
                 progress=None, checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY,
-                remesh: bool = True, warn=_stderr, writer: str = "coarsen run"):
+                remesh: bool = True, warn=_stderr, writer: str = "coarsen run",
+                error_estimate: bool = False):
     """Integrate ``cfg`` (optionally to another t_end, or without its remeshing) and write the
     run file ``out``; the config stored in the file is the one that ran.
+
+    With ``error_estimate``, the refined runs of ``coarsen.error_estimate`` are run after it,
+    each to its own run file (``error_estimate.sidecar``), and the ``*_error`` series written
+    into ``out`` (see ``estimate_to_file``); their configs are checked before any work, and an
+    existing refined run file is refused like an existing ``out`` (``overwrite`` replaces it).
 
     ``RunFileLocked`` if another process is writing ``out`` (before any work; ``writer`` is
     what this process calls itself in the lock file); ``WriteFailure`` if the operating system
@@ -191,13 +197,84 @@ def run_to_file(cfg: RunConfig, out, t_end: float | None = None, overwrite: bool
             warn(f"coarsen: warning: {w}")
         engine = Engine(cfg)
         state = engine.initial_state()
+        estimate = _new_estimate(cfg, out, overwrite) if error_estimate else None
         if overwrite:
             for old in (out, ckpt.prev_path(out), ckpt.tmp_path(out)):
                 if old.exists():
                     old.unlink()
         record = RunRecord(cfg.canonical_json(), cfg.hash())
-        return _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every,
-                          warn=warn)
+        if estimate is not None:
+            record.error_estimate = estimate.to_json()
+        state = _integrate(cfg, engine, state, out, record, 0, progress, checkpoint_every,
+                           warn=warn)
+        if estimate is not None:
+            estimate_to_file(cfg, estimate, out, record, progress, checkpoint_every, writer)
+        return state
+
+
+def _versions(path: Path):
+    return (path, ckpt.prev_path(path), ckpt.tmp_path(path))
+
+
+def _new_estimate(cfg, out: Path, overwrite: bool):
+    """The ``ErrorEstimate`` of a new run, its refined configs checked (each as an engine
+    would take it); their old run files removed with ``overwrite``, else refused."""
+    from coarsen.error_estimate import ErrorEstimate, sidecar
+
+    estimate = ErrorEstimate(cfg)
+    for r, rcfg in zip(estimate.refinements, estimate.configs().values()):
+        Engine(rcfg)
+        for old in _versions(sidecar(out, r)):
+            if old.exists():
+                if not overwrite:
+                    raise ConfigError(f"error-estimate run file {old} exists (use --overwrite, "
+                                      f"or 'coarsen resume {out}')")
+                old.unlink()
+    return estimate
+
+
+def estimate_to_file(cfg, estimate, out: Path, record: RunRecord, progress, checkpoint_every,
+                     writer: str) -> None:
+    """Bring each refined run of ``estimate`` to finished (run, resume or reuse its run file
+    ``error_estimate.sidecar(out, r)``), then write the ``*_error`` series combined from them
+    (``ErrorEstimate.combine``) into the finished run file ``out``, whose lock the caller holds.
+    Every step is a run or a resume of a deterministic run, so an estimate interrupted anywhere
+    and resumed is the same to the bit. ``CoarsenError`` if a refined run failed or its file was
+    made with another config."""
+    from coarsen.error_estimate import sidecar
+
+    refined = {}
+    for r, rcfg in zip(estimate.refinements, estimate.configs().values()):
+        path = sidecar(out, r)
+        who = f"{writer}, error estimate {r.name} of {out.name}"
+        if not any(p.exists() for p in _versions(path)):
+            path.parent.mkdir(exist_ok=True)
+            run_to_file(rcfg, path, progress=progress, checkpoint_every=checkpoint_every,
+                        warn=lambda m: None, writer=who)
+        else:
+            rec, source, _ = load_latest(path)
+            if stored_config(rec, source).hash() != rcfg.hash():
+                raise CoarsenError(f"{path}: made with another config than the refinement "
+                                   f"{r.name} of {out} (remove it to run it again)")
+            if rec.status == "failed":
+                raise CoarsenError(f"error estimate of {out}: the refined run {r.name} failed: "
+                                   f"{rec.message} ({path})")
+            if rec.status != "finished":
+                resume_file(path, rcfg, progress=progress, checkpoint_every=checkpoint_every,
+                            warn=lambda m: None, writer=who)
+        rec, source, _ = load_latest(path)
+        if rec.status != "finished":
+            raise CoarsenError(f"error estimate of {out}: the refined run {r.name} did not "
+                               f"finish: {rec.message} ({path})")
+        refined[r.name] = rec.series
+    for name, values in estimate.combine(record.series, refined).items():
+        record.series[name] = [float(x) for x in values]
+    write_record(out, record)
+
+
+def estimate_pending(record: RunRecord) -> bool:
+    """Whether a run file asks for an error estimate that is not yet in it."""
+    return bool(record.error_estimate) and not all(n in record.series for n in ERROR_SERIES)
 
 
 def _check_interval(seconds: float) -> None:
@@ -238,19 +315,23 @@ def stored_config(record: RunRecord, source="run file") -> RunConfig:
 
 def resume_file(path, config: RunConfig | None = None, progress=None,
                 checkpoint_every: float = DEFAULT_CHECKPOINT_EVERY, warn=print,
-                writer: str = "coarsen resume"):
+                writer: str = "coarsen resume", error_estimate: bool = False):
     """Continue the run in ``path`` from its newest valid checkpoint; returns the final state,
-    or None when the run had already finished. ``RunFileLocked`` if another process is writing
-    it (before anything is read or touched)."""
+    or None when the run had already finished (with its error estimate, if it asks for one).
+    The error estimate the file asks for is continued, or made for a finished run; with
+    ``error_estimate`` one is added to a run that did not ask for it. ``RunFileLocked`` if
+    another process is writing it (before anything is read or touched)."""
     path = Path(path)
     _check_interval(checkpoint_every)
     if not any(p.exists() for p in (path, ckpt.prev_path(path), ckpt.tmp_path(path))):
         raise ConfigError(f"run file not found: {path}")
     with writer_lock(path, writer, warn=warn):
-        return _resume_locked(path, config, progress, checkpoint_every, warn)
+        return _resume_locked(path, config, progress, checkpoint_every, warn, writer,
+                              error_estimate)
 
 
-def _resume_locked(path, config, progress, checkpoint_every, warn):
+def _resume_locked(path, config, progress, checkpoint_every, warn, writer="coarsen resume",
+                   error_estimate=False):
     try:
         record, source, warnings = load_latest(path)
     except ckpt.CorruptFile as exc:
@@ -261,8 +342,18 @@ def _resume_locked(path, config, progress, checkpoint_every, warn):
     if config is not None and config.hash() != cfg.hash():
         diff = "; ".join(config_differences(cfg, config))
         raise ConfigError(f"refusing to resume {path} with a changed config: {diff}")
+    estimate = None
+    if record.error_estimate or error_estimate:
+        from coarsen.error_estimate import ErrorEstimate
+
+        estimate = (ErrorEstimate.from_json(cfg, record.error_estimate) if record.error_estimate
+                    else ErrorEstimate(cfg))
+        record.error_estimate = estimate.to_json()
     if record.status == "finished":
-        return None
+        if estimate is None or not estimate_pending(record):
+            return None
+        estimate_to_file(cfg, estimate, path, record, progress, checkpoint_every, writer)
+        return restore_state(record.checkpoint)
     if record.checkpoint is None:
         raise CoarsenError(f"{source}: no checkpoint to resume from")
     if source != path:
@@ -282,5 +373,8 @@ def _resume_locked(path, config, progress, checkpoint_every, warn):
     record.remeshes = record.remeshes[: c["n_remeshes"]]
     engine = Engine(cfg)
     state = engine.adopt(restore_state(c))
-    return _integrate(cfg, engine, state, path, record, c["next_output"], progress,
-                      checkpoint_every, wall_offset=c["wall_seconds"], warn=warn)
+    state = _integrate(cfg, engine, state, path, record, c["next_output"], progress,
+                       checkpoint_every, wall_offset=c["wall_seconds"], warn=warn)
+    if estimate is not None:
+        estimate_to_file(cfg, estimate, path, record, progress, checkpoint_every, writer)
+    return state

@@ -5,9 +5,13 @@ Layout (schema ``coarsen-run/3``; netCDF-4 compatible, see ``io.netcdf``):
     /                     attrs: schema, config (canonical JSON), config_hash, status
                           ("running" | "finished" | "failed"), message, coarsen_version,
                           sequence (checkpoint number), checksum (SHA-256, see io.checkpoint);
-                          Conventions, title, model, source, references, comment
+                          Conventions, title, model, source, references, comment;
+                          error_estimate (only in a run asked for an error estimate: JSON of its
+                          refinements, ``coarsen.error_estimate``)
     /series/<name>        1-D float64 along the coordinate t, one entry per output time; names
-                          in SERIES
+                          in SERIES, and in a run with an error estimate once its refined runs
+                          are finished, ERROR_SERIES (kstar_error, kstar_compensated_error,
+                          P_mean_error, kstar_robust_error)
     /spectra/<NNNNNN>     group per snapshot, attrs t, P, kstar; coordinate k, variables a, v
     /remesh/<name>        1-D along the coordinate t (remesh times): kstar, n_modes, ...
     /checkpoint           attrs state_class (module:Class of the state), next_output (index of
@@ -44,6 +48,9 @@ SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "kstar_robust", "energy",
           "energy_balance_residual", "constraint_residual", "constraint_rate_residual", "n_modes",
           "step")
 """A series missing from a file (one written before it existed, e.g. kstar_robust) reads as NaN."""
+ERROR_SERIES = ("kstar_error", "kstar_compensated_error", "P_mean_error", "kstar_robust_error")
+"""Series a file holds only when its run's error estimate is complete (``coarsen.error_estimate``);
+absent otherwise, and absent from files of earlier versions."""
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
                     "wall_seconds")
 OPTIONAL_CHECKPOINT_ATTRS = ("sessions",)
@@ -65,6 +72,7 @@ class RunRecord:
     checkpoint: dict | None = None  # see state_snapshot; plus n_rows, n_spectra, n_remeshes
     sequence: int = 0
     schema: str = SCHEMA  # of the file it was read from (it is always written as SCHEMA)
+    error_estimate: str = ""  # JSON of the refinements of an estimated run ("": none asked)
 
     @property
     def n_rows(self) -> int:
@@ -152,11 +160,13 @@ def _fill(record: RunRecord):
         f.attrs["coarsen_version"] = __version__
         f.attrs["status"] = record.status
         f.attrs["message"] = record.message
+        if record.error_estimate:
+            f.attrs["error_estimate"] = record.error_estimate
         netcdf.describe_file(f, __version__)
         grp = f.create_group("series")
         t = netcdf.coordinate(grp.create_dataset("t", data=np.asarray(record.series["t"], dtype="f8")),
                               "series", "t")
-        for name in SERIES:
+        for name in SERIES + tuple(n for n in ERROR_SERIES if n in record.series):
             if name != "t":
                 ds = grp.create_dataset(name, data=np.asarray(record.series[name], dtype="f8"))
                 netcdf.variable(ds, "series", name, t)
@@ -225,11 +235,14 @@ def read_record(path) -> RunRecord:
         schema = check_schema(f, path)
         rec = RunRecord(config_json=str(f.attrs["config"]), config_hash=str(f.attrs["config_hash"]),
                         status=str(f.attrs["status"]), message=str(f.attrs["message"]),
-                        sequence=int(f.attrs.get("sequence", 0)), schema=schema)
+                        sequence=int(f.attrs.get("sequence", 0)), schema=schema,
+                        error_estimate=str(f.attrs.get("error_estimate", "")))
         n = f["series"]["t"].shape[0]
         # a series added after the file was written (e.g. kstar_robust) reads as NaN
         rec.series = {name: list(f["series"][name][()]) if name in f["series"] else [np.nan] * n
                       for name in SERIES}
+        rec.series.update({name: list(f["series"][name][()]) for name in ERROR_SERIES
+                           if name in f["series"]})
         for key in sorted(f["spectra"]):
             g = f["spectra"][key]
             rec.spectra.append({"t": float(g.attrs["t"]), "P": float(g.attrs["P"]),
