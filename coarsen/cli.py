@@ -192,7 +192,10 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every):
               help="Run files and summary.h5 (default: CONFIG's folder / <stem>_ensemble).")
 @click.option("--plot", "plot_png", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG of the three compensated series with their bands.")
-def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
+@click.option("--error-estimate", is_flag=True,
+              help="Every seed with its error estimate (as 'coarsen run --error-estimate'); "
+                   "the summary then holds each seed's numerical error beside the seed spread.")
+def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, error_estimate):
     """Run a random-phase CONFIG for many seeds (skip finished, resume unfinished), then write
     summary.h5: mean, std and 95% bootstrap CI of k* t^(2/5), the robust k* t^(2/5) and
     P_mean t^(4/5) at every output time."""
@@ -209,13 +212,19 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png):
     cfg = load_config(config)
     check_config(cfg)
     out = Path(out_dir) if out_dir else Path(config).with_name(Path(config).stem + "_ensemble")
-    ens = Ensemble(cfg, tuple(seed_list), out)
+    ens = Ensemble(cfg, tuple(seed_list), out, error_estimate=error_estimate)
     done, summary = run_ensemble(ens, workers=workers, scheduler=scheduler)
     counts = {}
     for _, what in done:
         counts[what] = counts.get(what, 0) + 1
     click.echo(f"{len(done)} seeds: " + ", ".join(f"{n} {w}" for w, n in counts.items())
                + f"; {ens.summary_path}: {summary}")
+    if error_estimate:
+        from coarsen.ensemble import error_line
+
+        line = error_line(ens.summary_path)
+        if line:
+            click.echo(line)
     message = outband_warning(ens.summary_path)
     if message is not None:
         click.echo(f"coarsen: warning: {message}", err=True)

@@ -142,6 +142,8 @@ class RemeshConfig(BaseModel):
     frozen_tol: Optional[float] = Field(default=None, gt=0, lt=0.1)
     dk_max: Optional[float] = Field(default=None, gt=0)
     h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
+    early_h_omega: Optional[float] = Field(default=None, gt=0, lt=MAX_H_OMEGA)
+    early_until: Optional[float] = Field(default=None, ge=0)
     kernel: Optional[Literal["rattle", "trig"]] = None
     tau_omega: Optional[float] = Field(default=None, gt=0)
     t_first: Optional[float] = Field(default=None, gt=0)

@@ -20,6 +20,14 @@ covers the true mean 0.86 / 0.89 / 0.92 / 0.935 of the time for n = 8 / 16 / 32 
 bootstrap-t 0.935 / 0.93 / 0.94 / 0.95 (also second-order accurate for skewed data, and it
 needs no t-table). tests/test_ensemble.py checks its coverage with a stated tolerance.
 
+With an error estimate (``coarsen ensemble --error-estimate``: every seed's run with
+``coarsen.error_estimate``), each quantity's group also holds the per-seed numerical error
+``values_error`` (the seed's ``*_error`` series, compensated like its values) and, at every
+time, ``numerical_error`` (its mean over the seeds: a bound of the numerical error of the
+ensemble mean, since |mean e_i| <= mean |e_i|) and ``numerical_error_max`` (the largest seed's),
+beside ``std`` (the spread over seeds) and the confidence interval (the statistical error of the
+mean): the seeds' spread and the numerics are told apart.
+
 The summary (schema ``coarsen-ensemble/1``) is self-describing: every dataset has ``long_name``
 and ``units``; ``t`` and ``t_mid`` are HDF5 dimension scales attached to the values they index;
 the root attributes hold the config (with the seed left out), the seeds, the confidence level and
@@ -105,6 +113,7 @@ class Ensemble:
     cfg: RunConfig
     seeds: tuple
     out_dir: Path
+    error_estimate: bool = False
 
     @property
     def summary_path(self) -> Path:
@@ -114,7 +123,8 @@ class Ensemble:
         from coarsen.sweep import SweepRun
 
         return [SweepRun(f"seed-{s:04d}", seed_config(self.cfg, s).canonical_json(),
-                         str(self.out_dir / f"seed-{s:04d}.h5")) for s in self.seeds]
+                         str(self.out_dir / f"seed-{s:04d}.h5"),
+                         error_estimate=self.error_estimate) for s in self.seeds]
 
 
 def nominal_times(cfg: RunConfig) -> np.ndarray:
@@ -131,7 +141,8 @@ def _rows_at(t, t_nom):
 
 
 def collect(ens: Ensemble):
-    """(t, t_mid, {quantity: values[seed, time]}, {file: checksum}, out-band indicator per seed)
+    """(t, t_mid, {quantity: values[seed, time]}, {file: checksum}, out-band indicator per seed,
+    {quantity: numerical error estimate[seed, time]} (empty unless every seed has one))
     from the finished run files: each seed's own rows at the nominal output times t > 0 (its
     row times differ from them by less than its step), compensated with the row's own time; the
     indicator is max |projection| of the seed's remeshes (``coarsen.remesh.check``; nan
@@ -144,6 +155,7 @@ def collect(ens: Ensemble):
     t_nom = t_nom[t_nom > 0]
     tm_nom = 0.5 * (t_nom[:-1] + t_nom[1:])
     vals = {q: [] for q in QUANTITIES}
+    errs = {q: [] for q in QUANTITIES}
     sums = {}
     indicator = []
     for run in ens.runs():
@@ -161,12 +173,17 @@ def collect(ens: Ensemble):
             if series not in s or not np.all(np.isfinite(s[series][pos])):
                 raise CoarsenError(f"{run.out}: series {series} missing or not finite "
                                    "(a file from an earlier version?)")
+            err = s.get(f"{series}_error")
             if axis == "t":
                 vals[q].append(s[series][rows] * t[rows] ** expo)
+                errs[q].append(None if err is None else err[rows] * t[rows] ** expo)
             else:  # P_mean of row i is the mean over (t_(i-1), t_i], placed at its midpoint
                 r = rows[1:]
                 vals[q].append(s[series][r] * (0.5 * (t[r - 1] + t[r])) ** expo)
-    return t_nom, tm_nom, {q: np.array(v) for q, v in vals.items()}, sums, np.array(indicator)
+                errs[q].append(None if err is None else err[r] * (0.5 * (t[r - 1] + t[r])) ** expo)
+    errors = {q: np.array(e) for q, e in errs.items() if all(x is not None for x in e)}
+    return (t_nom, tm_nom, {q: np.array(v) for q, v in vals.items()}, sums, np.array(indicator),
+            errors)
 
 
 def bootstrap_ci(values: np.ndarray, level: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
@@ -226,7 +243,7 @@ def write_summary(ens: Ensemble, path=None) -> str:
     import h5py
 
     path = Path(path or ens.summary_path)
-    t, tm, vals, sums, indicator = collect(ens)
+    t, tm, vals, sums, indicator, errors = collect(ens)
     if path.exists() and _checksums_of(path) == sums:
         return "summary up to date"
     base = json.loads(ens.cfg.canonical_json())
@@ -287,8 +304,41 @@ def write_summary(ens: Ensemble, path=None) -> str:
             ds.attrs["units"] = "1"
             ds.dims[0].attach_scale(sd)
             ds.dims[1].attach_scale(scales[axis])
+            if q in errors:
+                e = errors[q]
+                for key, arr, desc in (
+                        ("numerical_error", e.mean(axis=0),
+                         "numerical error estimate, mean over seeds (bounds that of the ensemble "
+                         "mean)"),
+                        ("numerical_error_max", e.max(axis=0),
+                         "numerical error estimate, largest over seeds")):
+                    ds = g.create_dataset(key, data=arr)
+                    ds.attrs["long_name"] = f"{desc}, of {long_name} (coarsen.error_estimate)"
+                    ds.attrs["units"] = "1"
+                    ds.dims[0].attach_scale(scales[axis])
+                ds = g.create_dataset("values_error", data=e)
+                ds.attrs["long_name"] = (f"numerical error estimate of {long_name}, per seed "
+                                         "(coarsen.error_estimate)")
+                ds.attrs["units"] = "1"
+                ds.dims[0].attach_scale(sd)
+                ds.dims[1].attach_scale(scales[axis])
     os.replace(tmp, path)
     return "summary written"
+
+
+def error_line(path) -> str | None:
+    """At the last output of a summary with numerical errors: each quantity's spread over seeds
+    (std) beside its numerical error (mean over seeds); None without them."""
+    summary = read_summary(path)
+    parts = []
+    for q in QUANTITIES:
+        st = summary[q]
+        if "numerical_error" in st:
+            parts.append(f"{q} std over seeds {st['std'][-1]:.2e}, numerical error "
+                         f"{st['numerical_error'][-1]:.2e} (largest seed {st['numerical_error_max'][-1]:.2e})")
+    if not parts:
+        return None
+    return f"at t = {summary['t'][-1]:.6g}: " + "; ".join(parts)
 
 
 def read_summary(path) -> dict:

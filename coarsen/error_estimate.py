@@ -10,8 +10,11 @@ the series of the run and of its refined runs, makes the ``*_error`` series (``c
     kstar_robust_error        error estimate of the robust k* (coarsen.wavenumber)
 
 The estimate of a quantity q at an output time t is the sum over the refined runs r of
-|q_r(t) - q(t)|: the l1 norm of the differences, never smaller than the largest one, so two
-refinements whose changes have opposite signs do not cancel. Each refined run's series is read at
+|q_r(t) - q(t)| / (1 - 2^(-p_r)): each difference (which is the run's error less the refined
+run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
+refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
+2, the order measured on a fixed grid's k*), then summed (an l1 norm, never smaller than its
+largest term, so two refinements whose changes have opposite signs do not cancel). Each refined run's series is read at
 the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
 nearest its output time, so the row times of runs with different steps differ by up to half a
@@ -21,7 +24,7 @@ The refinements (``refinements``):
 
     fixed grid        "dk/2"       grid.dk / 2 (grid.n_modes x 2 on a geometric grid)
                       "h/2"        time.h_omega / 2
-    remeshed band     "step/2"     remesh.h_omega / 2
+    remeshed band     "step/2"     remesh.h_omega / 2 (and remesh.early_h_omega / 2)
                       "spacing/2"  remesh.ppd x 2, remesh.phase / 2, remesh.dk_max / 2
 
 Each costs about twice the run (twice the steps, or twice the modes), so an estimated run costs
@@ -54,10 +57,16 @@ ERROR_SERIES = tuple(f"{q}_error" for q in QUANTITIES)
 
 @dataclass(frozen=True)
 class Refinement:
-    """One refined run: a name ("step/2"), a file-name slug and the dotted config overrides."""
+    """One refined run: a name ("step/2"), the dotted config overrides, and the order of the
+    error it halves (its difference is scaled by 1 / (1 - 2^-order))."""
 
     name: str
     overrides: dict
+    order: int
+
+    @property
+    def factor(self) -> float:
+        return 1.0 / (1.0 - 2.0 ** -self.order)
 
     @property
     def slug(self) -> str:
@@ -72,12 +81,14 @@ def refinements(cfg) -> tuple[Refinement, ...]:
         from coarsen.remesh.params import params_from_config
 
         p = params_from_config(cfg.remesh.table())
-        return (Refinement("step/2", {"remesh.h_omega": p.h_omega / 2}),
+        return (Refinement("step/2", {"remesh.h_omega": p.h_omega / 2,
+                                      "remesh.early_h_omega": p.early_h_omega / 2}, 2),
                 Refinement("spacing/2", {"remesh.ppd": p.ppd * 2, "remesh.phase": p.phase / 2,
-                                         "remesh.dk_max": p.dk_max / 2}))
+                                         "remesh.dk_max": p.dk_max / 2}, 1))
     g = cfg.grid
     space = ({"grid.dk": g.dk / 2} if g.kind == "uniform" else {"grid.n_modes": 2 * g.n_modes})
-    return (Refinement("dk/2", space), Refinement("h/2", {"time.h_omega": cfg.time.h_omega / 2}))
+    return (Refinement("dk/2", space, 1),
+            Refinement("h/2", {"time.h_omega": cfg.time.h_omega / 2}, 2))
 
 
 def refined_config(cfg, refinement: Refinement):
@@ -96,12 +107,21 @@ def sidecar(out, refinement: Refinement) -> Path:
 
 def _on_times(t, t_ref, y_ref):
     """``y_ref`` (on the increasing times ``t_ref``) at the times ``t``, linearly interpolated
-    (exact at a shared time); NaN outside ``t_ref``'s span."""
-    t_ref = np.asarray(t_ref, dtype="f8")
-    if t_ref.size == 0:
-        return np.full(np.shape(t), np.nan)
-    return np.interp(np.asarray(t, dtype="f8"), t_ref, np.asarray(y_ref, dtype="f8"),
-                     left=np.nan, right=np.nan)
+    (exact at a shared time), and extrapolated from the two end rows for a time beyond an end by
+    less than a tenth of the end interval (the last row of runs with different steps: each lies
+    within half its step of the last output time); NaN further out."""
+    t = np.asarray(t, dtype="f8")
+    t_ref, y_ref = np.asarray(t_ref, dtype="f8"), np.asarray(y_ref, dtype="f8")
+    if t_ref.size < 2:
+        return np.where(t_ref.size == 1 and t == t_ref[:1], y_ref[:1], np.nan) if t_ref.size else \
+            np.full(t.shape, np.nan)
+    out = np.interp(t, t_ref, y_ref, left=np.nan, right=np.nan)
+    for end, nb in ((0, 1), (-1, -2)):
+        span = t_ref[end] - t_ref[nb]
+        near = (np.abs(t - t_ref[end]) < 0.1 * abs(span)) & np.isnan(out)
+        slope = (y_ref[end] - y_ref[nb]) / span
+        out[near] = y_ref[end] + slope * (t[near] - t_ref[end])
+    return out
 
 
 def quantities(series: dict) -> dict:
@@ -117,19 +137,9 @@ def quantities(series: dict) -> dict:
 class ErrorEstimate:
     """The error estimate of one run config: its refinements and how their rows combine."""
 
-    def __init__(self, cfg, names: tuple[str, ...] | None = None):
+    def __init__(self, cfg, refined: tuple[Refinement, ...] | None = None):
         self.cfg = cfg
-        found = refinements(cfg)
-        if names is not None:
-            known = {r.name: r for r in found}
-            unknown = [n for n in names if n not in known]
-            if unknown:
-                from coarsen.errors import CoarsenError
-
-                raise CoarsenError(f"error estimate: refinements {unknown} are not known to this "
-                                   f"version (it knows {sorted(known)})")
-            found = tuple(known[n] for n in names)
-        self.refinements = found
+        self.refinements = refinements(cfg) if refined is None else tuple(refined)
 
     def configs(self) -> dict:
         """{refinement name: refined RunConfig}."""
@@ -138,29 +148,35 @@ class ErrorEstimate:
     def to_json(self) -> str:
         """What a run file records (``RunRecord.error_estimate``): the refinements by name and
         their overrides."""
-        return json.dumps({"refinements": [{"name": r.name, "overrides": r.overrides}
-                                           for r in self.refinements]}, sort_keys=True)
+        return json.dumps({"refinements": [{"name": r.name, "overrides": r.overrides,
+                                            "order": r.order} for r in self.refinements]},
+                          sort_keys=True)
 
     @classmethod
     def from_json(cls, cfg, text: str) -> "ErrorEstimate":
-        names = tuple(r["name"] for r in json.loads(text)["refinements"])
-        return cls(cfg, names)
+        """The estimate a run file recorded (``to_json``): its refinements as they were made,
+        so a file resumed by a later version keeps its refined runs' configs."""
+        return cls(cfg, tuple(Refinement(r["name"], dict(r["overrides"]), int(r["order"]))
+                              for r in json.loads(text)["refinements"]))
 
     def combine(self, series: dict, refined: dict) -> dict:
         """The ``*_error`` series (``ERROR_SERIES``, float arrays along the run's t) from the
         run's series and {refinement name: its series}: at each output, sum over the refined
-        runs of |q_r(t) - q(t)|, q_r read at the run's t (``_on_times``). The first row of a run
+        runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``); the
+        error of k* t^(2/5) at the run's t is that of k* times t^(2/5). The first row of a run
         from t0 (the start itself) has error 0 when every refined run starts from the same
         state; NaN where a refined run does not reach t."""
         t = np.asarray(series["t"], dtype="f8")
         base = quantities(series)
-        total = {q: np.zeros(t.shape) for q in QUANTITIES}
+        direct = [q for q in QUANTITIES if q != "kstar_compensated"]
+        total = {q: np.zeros(t.shape) for q in direct}
         for r in self.refinements:
             s = refined[r.name]
             tr = np.asarray(s["t"], dtype="f8")
             other = quantities(s)
-            for q in QUANTITIES:
-                total[q] = total[q] + np.abs(_on_times(t, tr, other[q]) - base[q])
+            for q in direct:
+                total[q] = total[q] + r.factor * np.abs(_on_times(t, tr, other[q]) - base[q])
+        total["kstar_compensated"] = total["kstar"] * t ** KSTAR_EXPONENT
         return {f"{q}_error": total[q] for q in QUANTITIES}
 
 

@@ -6,6 +6,8 @@ A sweep file (TOML) names a base config and the changes of each run:
     out_dir = "sweep_out"        # relative to the sweep file; one FILE.h5 per run
     workers = 2                  # local processes (default: number of CPUs)
     checkpoint_every = 60.0      # wall-clock seconds between each run's checkpoints
+    error_estimate = false       # true: every run with its error estimate (coarsen.error_estimate;
+                                 # refined runs in out_dir/<name>.refined/, ~5x the cost)
 
     [vary]                       # the cartesian product of these lists ...
     "initial.seed" = [1, 2]
@@ -54,7 +56,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every"}
+SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every",
+              "error_estimate"}
 
 POOL_RESTARTS = 3
 """Times a local process pool whose worker died is rebuilt to finish the runs left."""
@@ -66,6 +69,7 @@ class SweepRun:
     config_json: str
     out: str
     checkpoint_every: float = 60.0  # recorder.DEFAULT_CHECKPOINT_EVERY
+    error_estimate: bool = False  # run (or add) the run's error estimate (coarsen.error_estimate)
 
 
 @dataclass(frozen=True)
@@ -127,6 +131,9 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
             or not (0 < every < float("inf")):
         raise ConfigError(f"{path}: checkpoint_every = {every!r} must be a positive number "
                           "of seconds")
+    estimate = spec.get("error_estimate", False)
+    if not isinstance(estimate, bool):
+        raise ConfigError(f"{path}: error_estimate = {estimate!r} must be true or false")
     variations = []
     vary = spec.get("vary", {})
     if not isinstance(vary, dict):
@@ -157,7 +164,7 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
         except ConfigError as exc:
             raise ConfigError(f"{path}: run {name!r}: {exc}") from None
         runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5"),
-                             float(every)))
+                             float(every), estimate))
     return runs, workers
 
 
@@ -201,7 +208,7 @@ def run_one(run) -> str:
     from coarsen.errors import RunFileLocked
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
-    from coarsen.job import resume_file, run_to_file, stored_config
+    from coarsen.job import estimate_pending, resume_file, run_to_file, stored_config
 
     cfg = parse_config(json.loads(run.config_json))
     out = Path(run.out)
@@ -214,17 +221,18 @@ def run_one(run) -> str:
     try:
         if not exists:
             run_to_file(cfg, out, progress=False, checkpoint_every=run.checkpoint_every,
-                        warn=lambda m: None, writer=writer)
+                        warn=lambda m: None, writer=writer, error_estimate=run.error_estimate)
             return "ran"
         record, _, _ = load_latest(out)  # reading needs no lock
         if stored_config(record, out).hash() != cfg.hash():
             return "refused: the existing file was made with another config"
-        if record.status == "finished":
+        wants = estimate_pending(record) or (run.error_estimate and not record.error_estimate)
+        if record.status == "finished" and not wants:
             return "skipped (finished)"
         if record.status == "failed":
             return f"failed earlier: {record.message}"
         resume_file(out, cfg, progress=False, checkpoint_every=run.checkpoint_every,
-                    warn=lambda m: None, writer=writer)
+                    warn=lambda m: None, writer=writer, error_estimate=run.error_estimate)
         return "resumed"
     except RunFileLocked as exc:
         return f"locked: {exc}"

@@ -63,14 +63,16 @@ VARIABLES: dict[str, dict[str, dict[str, str]]] = {
         "n_modes": {"long_name": "number of modes on the grid", "units": COUNT},
         "step": {"long_name": "steps taken on the current grid", "units": COUNT},
         "kstar_error": {"long_name": "error estimate of k*: sum over the refined runs of |k*_r - k*| "
-                                     "(coarsen.error_estimate)"},
+                                     "/ (1 - 2^-order) (coarsen.error_estimate)"},
         "kstar_compensated_error": {
             "long_name": "error estimate of k* t^(2/5): sum over the refined runs of "
-                         "|k*_r - k*| t^(2/5) (coarsen.error_estimate)"},
+                         "|k*_r - k*| t^(2/5) / (1 - 2^-order) (coarsen.error_estimate)"},
         "P_mean_error": {"long_name": "error estimate of P_mean: sum over the refined runs of "
-                                      "|P_mean_r - P_mean| (coarsen.error_estimate)"},
+                                      "|P_mean_r - P_mean| / (1 - 2^-order) "
+                                      "(coarsen.error_estimate)"},
         "kstar_robust_error": {"long_name": "error estimate of the robust k*: sum over the refined "
-                                            "runs of |k_r,r - k_r| (coarsen.error_estimate)"},
+                                            "runs of |k_r,r - k_r| / (1 - 2^-order) "
+                                            "(coarsen.error_estimate)"},
     },
     "spectrum": {
         "k": {"long_name": "wavenumber k"},

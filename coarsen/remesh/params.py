@@ -34,7 +34,9 @@ class RemeshParams:
     band; then ``bottom = "frozen"`` puts it where the modes below are still their initial
     state to ``frozen_tol`` (it falls like t^(-2/5), ``coarsen.remesh.band.band_bottom``), and
     ``"fixed"`` keeps k_min for the whole run. The band's step is h_omega / K^2.5 with
-    ``kernel``; the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
+    ``kernel``, for a band made before ``early_until`` min(h_omega, early_h_omega) / K^2.5
+    (``band_h_omega``: the start's transient needs a shorter step than the late bands, whose
+    step the late-time error budget chose); the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
     A bad value is a ValueError that names it.
     """
 
@@ -53,6 +55,8 @@ class RemeshParams:
     frozen_tol: float = 1e-4  # "frozen": the modes below the bottom differ from their start by < this
     dk_max: float = 1.0 / 400.0
     h_omega: float = 0.1      # h = h_omega / K^2.5 (0.35 leaves a 1e-3 error in k*; see study)
+    early_h_omega: float = 0.1  # ... but min(h_omega, early_h_omega) for bands made before early_until
+    early_until: float = 10.0   # (0: no early step)
     kernel: str = "rattle"    # how the band is stepped: BAND_KERNELS
     tau_omega: float = 20.0   # out-band filter time tau = tau_omega / K^2.5
     t_first: float = 2.0      # no remesh before this time
@@ -72,7 +76,7 @@ class RemeshParams:
         if not self.kappa_top >= 0:
             raise ValueError(f"remesh.kappa_top = {self.kappa_top!r} must be >= 0 (0: from beta)")
         for name in ("beta", "beta_min", "taper", "growth", "phase", "ppd", "k_min", "dk_max", "h_omega",
-                     "t_first"):
+                     "t_first", "early_h_omega"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"remesh.{name} = {getattr(self, name)!r} must be > 0")
         if isinstance(self.ticks_per_decade, bool) or not isinstance(self.ticks_per_decade, int) \
@@ -80,8 +84,16 @@ class RemeshParams:
             raise ValueError(f"remesh.ticks_per_decade = {self.ticks_per_decade!r} must be an "
                              "integer in 5..1000 (a remesh comes up to 10^(1/ticks) after the "
                              "time its band was designed for, at most 1.6)")
+        if not self.early_until >= 0:
+            raise ValueError(f"remesh.early_until = {self.early_until!r} must be >= 0")
         if self.taper <= 1 or self.growth <= 1:
             raise ValueError("remesh.taper and remesh.growth must be > 1")
+
+
+    def band_h_omega(self, t: float) -> float:
+        """h omega of a band made at time t: min(h_omega, early_h_omega) before early_until,
+        h_omega from then on."""
+        return min(self.h_omega, self.early_h_omega) if t < self.early_until else self.h_omega
 
 
 def params_from_config(table: dict | None) -> RemeshParams:

@@ -298,7 +298,7 @@ def _plain(p: RemeshParams, state: BandState, base: Constraint, t: float,
     sc = math.sqrt(deficit / diagnostics.constraint_value(grid, a_n))
     a_n = a_n * sc
     res = reservoir.scaled(res, sc, 0.0)
-    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.band_h_omega(t) / K ** 2.5, step=0, P=state.P,
                     work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=state.Pbar,
                     tau=0.0, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_new,
                     emom=emom, kappa_top=kappa_top, deficit=deficit,
@@ -359,7 +359,7 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
             + energy_moments(k_old[sel], wJ, p.n_moments, scale))
     grid = ModeGrid.from_nodes(nodes)
     tau = p.tau_omega / K ** 2.5 if p.treatment == "adiabatic" else 0.0
-    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=state.P,
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.band_h_omega(t) / K ** 2.5, step=0, P=state.P,
                     work=state.work, energy0=state.energy0, smom=smom, Pbar=state.Pbar,
                     tau=tau, K=K, t_last=t, out_k=out_k, out_wJ=out_wJ, S_frozen=S_frozen,
                     emom=emom, kappa_top=kappa_top, deficit=_deficit_now(state, base, t) - moved0,
@@ -391,7 +391,7 @@ def _source_schedule(p: RemeshParams, state: BandState, base: Constraint,
     """The source's procedure (``coarsen.remesh.schedule.move``) as a band state with an empty
     out-band."""
     grid, a_n, v_n, P, K, info = schedule.move(state.grid, state.a, state.v, base, t)
-    new = BandState(grid, a_n, v_n, t_start=t, h=p.h_omega / K ** 2.5, step=0, P=P,
+    new = BandState(grid, a_n, v_n, t_start=t, h=p.band_h_omega(t) / K ** 2.5, step=0, P=P,
                     work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=P, tau=0.0,
                     K=K, t_last=t, deficit=base.value(t), share0=0.0, t_ref=t, mom_scale=K * K)
     return new, info

@@ -187,7 +187,7 @@ def band_state_on(grid: ModeGrid, a: np.ndarray, v: np.ndarray, constraint: Cons
     a, v = initial.project(grid, a, v, constraint, t0)
     K = grid.k_max
     P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)
-    st = BandState(grid, a, v, t_start=t0, h=params.h_omega / K ** 2.5, step=0, P=P, work=0.0,
+    st = BandState(grid, a, v, t_start=t0, h=params.band_h_omega(t0) / K ** 2.5, step=0, P=P, work=0.0,
                    energy0=diagnostics.energy(grid, a, v), smom=np.zeros(1), Pbar=P, tau=0.0,
                    K=K, t_last=max(t0, 1e-300), deficit=constraint.value(t0), share0=0.0,
                    t_ref=t0, mom_scale=K * K)
