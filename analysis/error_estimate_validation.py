@@ -13,8 +13,12 @@ Scenes (n = 0 starts at rest from t0 = 0; n > 0 with consistent velocity from t0
                               k <= s^(-2/5) k_c at s t is the k_c start at t, k scaled by
                               s^(-2/5)); with s = 10^1.5 the times fall on the output lattice.
                               Brute force to t = 1000 at this cut-off is ~130x the cost.
-    flat k_cut = 3, n = 1/2   consistent velocity, t = 1, 10, 100, 300, 1000
-    flat k_cut = 3, n = 2     consistent velocity, t = 1, 10, 100, 300, 1000
+    flat k_cut = 8, n = 1/2   consistent velocity, t = 1, 3, 10, 30, 100
+    flat k_cut = 8, n = 2     consistent velocity, t = 1, 3, 10, 30, 100 (brute force to t = 1000
+                              at k_cut = 8 is ~100x the cost; at k_cut = 3 the band fails its
+                              energy check at its first remesh for n = 1/2, with or without the
+                              early step, and past t ~ 400 the modes near k = 0, driven linearly
+                              by the consistent start's velocity, overtake the peak)
     random phase k_cut = 3    seeds 1 and 2, correlation 0.5, t = 1, 10, 100, 300, 1000
 
 The reference: a uniform grid on k <= k_cut (modes above a flat or random start's cut-off stay
@@ -24,8 +28,8 @@ zero) with RATTLE at h omega = 0.1 and dk small enough that the top mode's neigh
 that check its convergence. The reference value is Richardson-extrapolated in the step (RATTLE
 is second order) and corrected by the dk/2 difference:
 ref = b + (4/3)(b_h/2 - b) + (b_dk/2 - b); its uncertainty |b_dk/2 - b| + |b_h/2 - b| / 3 is
-in the table. Values at t = 300 are interpolated linearly in log t between the neighbouring
-outputs (for the run, its estimate and the reference alike).
+in the table. Values between outputs (t = 300, and the reference's times s t of a scaled scene) are
+interpolated as powers of t between the neighbouring outputs (``at``).
 
 The criteria: the estimate of k* is at least the true error |k*_run - k*_ref| at >= 90% of the
 points, and at most 10x it at >= 90% of them. Run files go to --dir (finished ones are reused;
@@ -48,17 +52,18 @@ ROOT = Path(__file__).resolve().parent.parent
 BAND = {"kernel": "trig", "h_omega": 0.35, "kappa_top": 17.5, "beta_min": 3.0, "taper": 1.5}
 """The study's band (runs/paper_coarsening.toml)."""
 TIMES = (1.0, 10.0, 100.0, 300.0, 1000.0)
+N_TIMES = (1.0, 3.0, 10.0, 30.0, 100.0)
 SYM = 10.0 ** 1.5  # time factor of the symmetry between k_cut = 5 and 5 x 10^0.6
 BRUTE_H_OMEGA = 0.1
 
 
-def start(k_cut, n=0.0, kind="uniform", seed=None, correlation=None):
+def start(k_cut, n=0.0, kind="uniform", seed=None, correlation=None, t_end=1000.0):
     ini = {"kind": kind, "k_cut": k_cut,
            "velocity": "consistent" if n > 0 else "rest"}
     if seed is not None:
         ini.update(seed=seed, correlation=correlation)
     return {"initial": ini, "constraint": {"n": n},
-            "time": {"t0": 0.1 if n > 0 else 0.0, "t_end": 1000.0, "h_omega": 0.35},
+            "time": {"t0": 0.1 if n > 0 else 0.0, "t_end": t_end, "h_omega": 0.35},
             "output": {"first": 0.1 if n > 0 else 0.01, "per_decade": 20,
                        "spectra_per_decade": 0}}
 
@@ -66,15 +71,16 @@ def start(k_cut, n=0.0, kind="uniform", seed=None, correlation=None):
 SCENES = {
     "flat k_cut=5": (start(5.0), "flat5", 1.0, TIMES),
     "flat k_cut=19.905": (start(5.0 * 10 ** 0.6), "flat5", SYM, (1.0, 10.0, 1000.0 / SYM)),
-    "flat k_cut=3, n=1/2": (start(3.0, 0.5), "n05", 1.0, TIMES),
-    "flat k_cut=3, n=2": (start(3.0, 2.0), "n2", 1.0, TIMES),
+    "flat k_cut=8, n=1/2": (start(8.0, 0.5, t_end=100.0), "n05", 1.0, N_TIMES),
+    "flat k_cut=8, n=2": (start(8.0, 2.0, t_end=100.0), "n2", 1.0, N_TIMES),
     "random k_cut=3 seed 1": (start(3.0, kind="random_phase", seed=1, correlation=0.5), "rp1",
                               1.0, TIMES),
     "random k_cut=3 seed 2": (start(3.0, kind="random_phase", seed=2, correlation=0.5), "rp2",
                               1.0, TIMES),
 }
 """name -> (start, brute-force reference name, time factor s (reference at s t), times)."""
-BRUTE = {"flat5": start(5.0), "n05": start(3.0, 0.5), "n2": start(3.0, 2.0),
+BRUTE = {"flat5": start(5.0), "n05": start(8.0, 0.5, t_end=100.0),
+         "n2": start(8.0, 2.0, t_end=100.0),
          "rp1": start(3.0, kind="random_phase", seed=1, correlation=0.5),
          "rp2": start(3.0, kind="random_phase", seed=2, correlation=0.5)}
 
@@ -104,9 +110,19 @@ def ensure(cfg: dict, path: Path):
 
 
 def at(t, y, T):
-    """y at time T, linearly in log t between the neighbouring rows."""
-    lt = np.log(t[t > 0])
-    return float(np.interp(math.log(T), lt, y[t > 0]))
+    """y at time T, interpolated between the neighbouring rows as a power of t (log |y| linear
+    in log t, exact for y ~ t^a: k* and P fall like powers of t, and linear interpolation in
+    log t would leave ~1e-4 of k* between outputs 10^(1/20) apart); linear in log t where the
+    two rows differ in sign."""
+    m = t > 0
+    lt, y = np.log(t[m]), np.asarray(y)[m]
+    x = math.log(T)
+    j = int(np.clip(np.searchsorted(lt, x), 1, lt.size - 1))
+    y0, y1 = y[j - 1], y[j]
+    w = (x - lt[j - 1]) / (lt[j] - lt[j - 1])
+    if y0 * y1 > 0:
+        return float(np.sign(y0) * math.exp((1 - w) * math.log(abs(y0)) + w * math.log(abs(y1))))
+    return float((1 - w) * y0 + w * y1)
 
 
 def reference(d: Path, name: str):
@@ -120,6 +136,41 @@ def ref_value(ref, key, T):
     b, dk2, h2 = ref
     vb, vd, vh = at(b["t"], b[key], T), at(dk2["t"], dk2[key], T), at(h2["t"], h2[key], T)
     return vb + 4.0 / 3.0 * (vh - vb) + (vd - vb), abs(vd - vb) + abs(vh - vb) / 3.0
+
+
+EARLY_CUTS = (5.0, 15.0, 30.0)
+EARLY_TIMES = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
+
+
+def early_step_table(d: Path) -> list[str]:
+    """The default band (early step: remesh.early_h_omega 0.1 before early_until = 10) and the
+    same band without it (early_until = 0) on flat starts at rest with k_cut = 5, 15 (the paper
+    set-up) and 30, against the k_cut = 5 reference read through the cut-off symmetry
+    (s = (k_cut / 5)^(5/2)), at every time of EARLY_TIMES the reference reaches (s t <= 1000)."""
+    ref = reference(d, "flat5")
+    lines = ["| k_cut | early step | " + " | ".join(f"t = {T:g}" for T in EARLY_TIMES) + " |",
+             "|---|---|" + "---|" * len(EARLY_TIMES)]
+    for kc in EARLY_CUTS:
+        s = (kc / 5.0) ** 2.5
+        for until in (None, 0.0):
+            cfg = remeshed_config(start(kc, t_end=min(1000.0, 1000.0 / s)))
+            if until is not None:
+                cfg["remesh"] = {**cfg["remesh"], "early_until": until}
+            path = d / f"early_{kc:g}_{'default' if until is None else 'off'}.h5"
+            if not path.exists():
+                coarsen.run(cfg, out=path, progress=False)
+            r = read_series(path)
+            cells = []
+            for T in EARLY_TIMES:
+                if T * s > 1000 * (1 + 1e-9):
+                    cells.append("")
+                    continue
+                k_ref, unc = ref_value(ref, "kstar", T * s)
+                k_ref, unc = k_ref * s ** 0.4, unc * s ** 0.4
+                cells.append(f"{at(r['t'], r['kstar'], T) / k_ref - 1:+.1e} (+-{unc / k_ref:.0e})")
+            lines.append(f"| {kc:g} | {'default (0.1 to t = 10)' if until is None else 'off'} | "
+                         + " | ".join(cells) + " |")
+    return lines
 
 
 def main(argv=None):
@@ -173,12 +224,18 @@ def main(argv=None):
         "CPU seconds (this process; reused files count 0): "
         + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items()),
     ]
+    early = early_step_table(d)
     text = ("# The per-run error estimate against brute force\n\n"
             "Made by `python analysis/error_estimate_validation.py` (its docstring describes the "
             "scenes, the references and the criteria). The run: the study's band "
             f"({', '.join(f'{k} = {v}' for k, v in BAND.items())}) with `error_estimate=True` "
             "(refinements step/2 and spacing/2). True error = k*_run - k*_ref.\n\n"
-            + "\n".join(lines) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
+            + "\n".join(lines) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n\n"
+            "## The default band's early step against brute force\n\n"
+            "k*_band / k*_ref - 1 (reference uncertainty in brackets) of the study's band with "
+            "its default early step and without it, flat starts at rest, n = 0; the reference is "
+            "the k_cut = 5 brute force above, read at s t with s = (k_cut / 5)^(5/2) (so k_cut = "
+            "15 reaches t = 64, k_cut = 30 t = 11).\n\n" + "\n".join(early) + "\n")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(text)

@@ -15,7 +15,8 @@ on every decade, and the benchmark.
         mode-steps per decade from the run file
 
 The variants change the [remesh] table of runs/paper_late.toml (the study's default: the band
-stepped by the trigonometric RATTLE step at h omega = 0.35, top fixed at kappa_top = 17.5 in
+stepped by the trigonometric RATTLE step at h omega = 0.35 (0.1 for the bands made before
+t = 10, remesh.early_h_omega / early_until; "step/2" halves both), top fixed at kappa_top = 17.5 in
 k t^(2/5), bottom following the frozen modes). "rattle 0.1" is the other candidate kernel.
 """
 
@@ -39,7 +40,7 @@ VARIANTS = {
     "baseline": {},
     "spacing/2": {"ppd": 400.0, "phase": 0.25},
     "band x2": {"kappa_top": 35.0},
-    "step/2": {"h_omega": 0.175},
+    "step/2": {"h_omega": 0.175, "early_h_omega": 0.05},
     "remesh x2": {"growth": 2.0 ** 0.5},
     "bottom lower": {"frozen_tol": 1e-6},
     "rattle 0.1": {"kernel": "rattle", "h_omega": 0.1},

@@ -156,7 +156,9 @@ class ErrorEstimate:
     def from_json(cls, cfg, text: str) -> "ErrorEstimate":
         """The estimate a run file recorded (``to_json``): its refinements as they were made,
         so a file resumed by a later version keeps its refined runs' configs."""
-        return cls(cfg, tuple(Refinement(r["name"], dict(r["overrides"]), int(r["order"]))
+        orders = {r.name: r.order for r in refinements(cfg)}
+        return cls(cfg, tuple(Refinement(r["name"], dict(r["overrides"]),
+                                         int(r.get("order", orders.get(r["name"], 1))))
                               for r in json.loads(text)["refinements"]))
 
     def combine(self, series: dict, refined: dict) -> dict:

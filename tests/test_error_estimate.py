@@ -185,7 +185,7 @@ def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
              "time": {"t_end": 30.0, "h_omega": 0.35},
              "output": {"per_decade": 10, "spectra_per_decade": 0}}
     band = {"kernel": "trig", "h_omega": 0.35, "kappa_top": 17.5, "beta_min": 3.0, "taper": 1.5}
-    brute = coarsen.run({**start, "grid": {"kind": "uniform", "dk": 1e-3, "k_max": 3.0},
+    brute = coarsen.run({**start, "grid": {"kind": "uniform", "dk": 2.5e-4, "k_max": 3.0},
                          "time": {"t_end": 30.0, "h_omega": 0.05}},
                         error_estimate=True, progress=False)
     runs = {until: coarsen.run({**start, "grid": {"kind": "uniform", "dk": 0.0025, "k_max": 3.0},
@@ -202,3 +202,17 @@ def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
         off[until] = [abs(k[i] / kb[i] - 1) for i in (int(np.argmin(np.abs(tb - T))) for T in check)]
     assert max(off[None]) < 1e-4, off
     assert max(off[0.0]) > 1e-4, off
+
+
+def test_an_estimate_added_to_a_finished_run_is_the_one_made_with_it(tmp_path):
+    """coarsen.resume(path, error_estimate=True) on a finished run without an estimate gives
+    the same *_error series as the run made with --error-estimate."""
+    base = {"grid": {"kind": "uniform", "dk": 0.1, "k_max": 3.0},
+            "initial": {"kind": "uniform", "k_cut": 3.0}, "time": {"t_end": 3.0},
+            "output": {"per_decade": 10, "spectra_per_decade": 0}}
+    with_it = coarsen.run(base, out=tmp_path / "a.h5", error_estimate=True, progress=False)
+    coarsen.run(base, out=tmp_path / "b.h5", progress=False)
+    assert "kstar_error" not in coarsen.open_run(tmp_path / "b.h5").series
+    added = coarsen.resume(tmp_path / "b.h5", error_estimate=True)
+    for name in ERROR_SERIES:
+        assert np.array_equal(added.series[name].values, with_it.series[name].values), name
