@@ -229,7 +229,7 @@ def main(argv=None):
             "Made by `python analysis/error_estimate_validation.py` (its docstring describes the "
             "scenes, the references and the criteria). The run: the study's band "
             f"({', '.join(f'{k} = {v}' for k, v in BAND.items())}) with `error_estimate=True` "
-            "(refinements step/2 and spacing/2). True error = k*_run - k*_ref.\n\n"
+            "(refinements step/2, spacing/2 and remesh x2). True error = k*_run - k*_ref.\n\n"
             + "\n".join(lines) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n\n"
             "## The default band's early step against brute force\n\n"
             "k*_band / k*_ref - 1 (reference uncertainty in brackets) of the study's band with "

@@ -106,8 +106,8 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
         Wall-clock seconds between checkpoints.
     error_estimate : bool
         Also run the refinements that dominate the run's error (``coarsen.error_estimate``:
-        a fixed grid at dk/2 and at h/2, a band at step/2 and at spacing/2; about five times
-        the run's cost) and store the series ``kstar_error``, ``kstar_compensated_error``,
+        a fixed grid at dk/2 and at h/2, a band at step/2, at spacing/2 and remeshed twice as
+        often; 5-6 times the run's mode-steps) and store the series ``kstar_error``, ``kstar_compensated_error``,
         ``P_mean_error`` and ``kstar_robust_error`` in the run. With ``out``, the refined runs
         are kept as run files in ``<stem>.refined/`` beside it (``coarsen.resume(out)``
         continues them too).

@@ -89,8 +89,9 @@ def main():
               help="Wall-clock seconds between checkpoints.")
 @click.option("--error-estimate", is_flag=True,
               help="Also run the refinements that dominate the run's error (a fixed grid: dk/2 "
-                   "and h/2; a band: step/2 and spacing/2; ~5x the run's cost) to run files "
-                   "in OUT's folder, <stem>.refined/, and store the *_error series in --out.")
+                   "and h/2; a band: step/2, spacing/2 and remeshing twice as often; 5-6x the "
+                   "run's mode-steps) to run files <stem>.refined/*.h5 beside --out, and store "
+                   "the *_error series in --out.")
 def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, error_estimate):
     """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.
 

@@ -13,7 +13,8 @@ The estimate of a quantity q at an output time t is the sum over the refined run
 |q_r(t) - q(t)| / (1 - 2^(-p_r)): each difference (which is the run's error less the refined
 run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
 refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
-2, the order measured on a fixed grid's k*), then summed (an l1 norm, never smaller than its
+2, the order measured on a fixed grid's k*; none for remeshing twice as often, a change of the
+out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than its
 largest term, so two refinements whose changes have opposite signs do not cancel). Each refined run's series is read at
 the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
@@ -26,12 +27,16 @@ The refinements (``refinements``):
                       "h/2"        time.h_omega / 2
     remeshed band     "step/2"     remesh.h_omega / 2 (and remesh.early_h_omega / 2)
                       "spacing/2"  remesh.ppd x 2, remesh.phase / 2, remesh.dk_max / 2
+                      "remesh x2"  remesh.growth -> sqrt(growth): remeshes twice as often
 
-Each costs about twice the run (twice the steps, or twice the modes), so an estimated run costs
-about five times a plain one. The band's other refinements of the late-time error budget (a band
-twice as wide, a lower bottom, remeshing twice as often) are left out: a band twice as wide
-costs ~11x (twice the modes, a step 2^(5/2) shorter), and the others change k* far less than
-the step and the spacing.
+"dk/2", "h/2", "step/2" and "spacing/2" cost about twice the run each (twice the steps, or twice
+the modes); "remesh x2" about the run's steps and modes again plus twice its remeshes. It is the
+one that sees the out-band's error (a start whose modes leave the band still coherent, which the
+run's out-band check flags): on random-phase starts on k <= 3 the step and the spacing moved k*
+by 10-20x less than its error against brute force there, remeshing twice as often by 1.3-2x more
+(analysis/error_estimate_validation.py). The late-time budget's other refinements are left out:
+a band twice as wide costs ~11x (twice the modes, a step 2^(5/2) shorter) and changed k* less
+than remeshing twice as often where the out-band erred; a lower bottom changes k* by < 1e-6.
 
 Why a module of its own: the run loop does not know that it is being estimated. The job layer
 (``coarsen.job``) runs the refined configs to run files of their own beside the run file
@@ -58,7 +63,8 @@ ERROR_SERIES = tuple(f"{q}_error" for q in QUANTITIES)
 @dataclass(frozen=True)
 class Refinement:
     """One refined run: a name ("step/2"), the dotted config overrides, and the order of the
-    error it halves (its difference is scaled by 1 / (1 - 2^-order))."""
+    error it halves (its difference is scaled by 1 / (1 - 2^-order); order 0: no known order,
+    the difference counts once)."""
 
     name: str
     overrides: dict
@@ -66,7 +72,7 @@ class Refinement:
 
     @property
     def factor(self) -> float:
-        return 1.0 / (1.0 - 2.0 ** -self.order)
+        return 1.0 / (1.0 - 2.0 ** -self.order) if self.order > 0 else 1.0
 
     @property
     def slug(self) -> str:
@@ -84,7 +90,8 @@ def refinements(cfg) -> tuple[Refinement, ...]:
         return (Refinement("step/2", {"remesh.h_omega": p.h_omega / 2,
                                       "remesh.early_h_omega": p.early_h_omega / 2}, 2),
                 Refinement("spacing/2", {"remesh.ppd": p.ppd * 2, "remesh.phase": p.phase / 2,
-                                         "remesh.dk_max": p.dk_max / 2}, 1))
+                                         "remesh.dk_max": p.dk_max / 2}, 1),
+                Refinement("remesh x2", {"remesh.growth": p.growth ** 0.5}, 0))
     g = cfg.grid
     space = ({"grid.dk": g.dk / 2} if g.kind == "uniform" else {"grid.n_modes": 2 * g.n_modes})
     return (Refinement("dk/2", space, 1),
@@ -183,9 +190,10 @@ class ErrorEstimate:
 
 
 def relative_cost(cfg) -> float:
-    """The estimated run's compute relative to the run alone, by counting: each refinement
-    doubles either the steps or the modes of the run (1 + 2 + 2 = 5)."""
-    return 1.0 + 2.0 * len(refinements(cfg))
+    """The estimated run's mode-steps relative to the run alone, by counting: "remesh x2" takes
+    the run's, every other refinement doubles the steps or the modes (fixed grid 1 + 2 + 2 = 5,
+    band 1 + 2 + 2 + 1 = 6)."""
+    return 1.0 + sum(1.0 if r.order == 0 else 2.0 for r in refinements(cfg))
 
 
 __all__ = ["ErrorEstimate", "Refinement", "refinements", "refined_config", "sidecar",

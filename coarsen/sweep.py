@@ -7,7 +7,7 @@ A sweep file (TOML) names a base config and the changes of each run:
     workers = 2                  # local processes (default: number of CPUs)
     checkpoint_every = 60.0      # wall-clock seconds between each run's checkpoints
     error_estimate = false       # true: every run with its error estimate (coarsen.error_estimate;
-                                 # refined runs in out_dir/<name>.refined/, ~5x the cost)
+                                 # refined runs in out_dir/<name>.refined/, 5-6x the cost)
 
     [vary]                       # the cartesian product of these lists ...
     "initial.seed" = [1, 2]
