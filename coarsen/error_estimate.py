@@ -14,9 +14,9 @@ The estimate of a quantity q at an output time t is the sum over the refined run
 run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
 refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
 2, the order measured on a fixed grid's k*; none for remeshing twice as often, a change of the
-out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than its
-largest term, so two refinements whose changes have opposite signs do not cancel). Each refined run's series is read at
-the run's own output times by linear interpolation between its neighbouring rows (the output
+out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than
+its largest term, so two refinements whose changes have opposite signs do not cancel). Each
+refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
 nearest its output time, so the row times of runs with different steps differ by up to half a
 step, which would otherwise be read as an error of k*).
@@ -30,13 +30,13 @@ The refinements (``refinements``):
                       "remesh x2"  remesh.growth -> sqrt(growth): remeshes twice as often
 
 "dk/2", "h/2", "step/2" and "spacing/2" cost about twice the run each (twice the steps, or twice
-the modes); "remesh x2" about the run's steps and modes again plus twice its remeshes. It is the
-one that sees the out-band's error (a start whose modes leave the band still coherent, which the
-run's out-band check flags): on random-phase starts on k <= 3 the step and the spacing moved k*
-by 10-20x less than its error against brute force there, remeshing twice as often by 1.3-2x more
+the modes); "remesh x2" about the run's steps again, on bands of fewer nodes, plus twice its
+remeshes. It is the one that sees the out-band's error (a start whose modes leave the band still
+coherent, which the run's out-band check flags), which the step and the spacing do not change;
+the coverage against brute force is in docs/results/error_estimate.md
 (analysis/error_estimate_validation.py). The late-time budget's other refinements are left out:
-a band twice as wide costs ~11x (twice the modes, a step 2^(5/2) shorter) and changed k* less
-than remeshing twice as often where the out-band erred; a lower bottom changes k* by < 1e-6.
+a band twice as wide costs an order of magnitude more (twice the modes, a step 2^(5/2) shorter)
+and a lower bottom changes k* far less than these three.
 
 Why a module of its own: the run loop does not know that it is being estimated. The job layer
 (``coarsen.job``) runs the refined configs to run files of their own beside the run file

@@ -36,7 +36,8 @@ class RemeshParams:
     ``"fixed"`` keeps k_min for the whole run. The band's step is h_omega / K^2.5 with
     ``kernel``, for a band made before ``early_until`` min(h_omega, early_h_omega) / K^2.5
     (``band_h_omega``: the start's transient needs a shorter step than the late bands, whose
-    step the late-time error budget chose); the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
+    step the late-time error budget chose, and the error of a long early step stays in k*);
+    the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
     A bad value is a ValueError that names it.
     """
 
