@@ -89,7 +89,7 @@ def _config(config) -> RunConfig:
 def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os.PathLike | None = None,
         t_end: float | None = None, progress: bool | None = None, *, remesh: bool = True,
         overwrite: bool = False, checkpoint_every: float = 60.0,
-        max_wall: float | None = None) -> Run:
+        max_wall: float | None = None, error_estimate: bool = False) -> Run:
     """Integrate a config and return the run (what ``coarsen run`` does).
 
     Parameters
@@ -114,6 +114,13 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     max_wall : float, optional
         Stop, with a checkpoint of the state reached, before this many seconds of wall time
         (from this call) have passed.
+    error_estimate : bool
+        Also run the refinements that dominate the run's error (``coarsen.error_estimate``:
+        a fixed grid at dk/2 and at h/2, a band at step/2, at spacing/2 and remeshed twice as
+        often; 5-6 times the run's mode-steps) and store the series ``kstar_error``, ``kstar_compensated_error``,
+        ``P_mean_error`` and ``kstar_robust_error`` in the run. With ``out``, the refined runs
+        are kept as run files in ``<stem>.refined/`` beside it (``coarsen.resume(out)``
+        continues them too).
 
     Returns
     -------
@@ -138,13 +145,14 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
     if out is None:
         with tempfile.TemporaryDirectory(prefix="coarsen-run-") as tmp:
             return _run_and_read(run_to_file, cfg, Path(tmp) / "run.h5", progress, remesh, True,
-                                 checkpoint_every, keep_path=False, max_wall=max_wall)
+                                 checkpoint_every, keep_path=False, max_wall=max_wall,
+                                 error_estimate=error_estimate)
     return _run_and_read(run_to_file, cfg, Path(out), progress, remesh, overwrite, checkpoint_every,
-                         max_wall=max_wall)
+                         max_wall=max_wall, error_estimate=error_estimate)
 
 
 def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoint_every,
-                  keep_path=True, max_wall=None) -> Run:
+                  keep_path=True, max_wall=None, error_estimate=False) -> Run:
     def read():
         result = _open_run(path)
         if not keep_path:  # the temporary file is about to go
@@ -153,7 +161,8 @@ def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoin
 
     try:
         run_to_file(cfg, path, overwrite=overwrite, progress=progress,
-                    checkpoint_every=checkpoint_every, remesh=remesh, max_wall=max_wall)
+                    checkpoint_every=checkpoint_every, remesh=remesh, max_wall=max_wall,
+                    error_estimate=error_estimate)
     except (NumericalFailure, RunStopped) as exc:
         exc.run = read()
         if isinstance(exc, RunStopped) and not keep_path:
@@ -164,7 +173,7 @@ def _run_and_read(run_to_file, cfg, path, progress, remesh, overwrite, checkpoin
 
 def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any] | RunConfig | None = None,
            progress: bool | None = None, *, checkpoint_every: float = 60.0,
-           max_wall: float | None = None) -> Run:
+           max_wall: float | None = None, error_estimate: bool = False) -> Run:
     """Continue a run file from its last good checkpoint (what ``coarsen resume`` does).
 
     Parameters
@@ -181,6 +190,9 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
     max_wall : float, optional
         As for :func:`run`: ``RunStopped`` (``exc.run``, ``exc.t``) after a checkpoint taken
         before this many seconds; call ``resume`` again to go on.
+    error_estimate : bool
+        Add an error estimate (as ``run(..., error_estimate=True)``) to a run made without one;
+        a run that asks for one has it continued in any case.
 
     Returns
     -------
@@ -194,7 +206,8 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
     cfg = _config(config) if config is not None else None
     try:
         resume_file(path, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                    warn=lambda msg: warnings.warn(msg, stacklevel=3), max_wall=max_wall)
+                    warn=lambda msg: warnings.warn(msg, stacklevel=3), max_wall=max_wall,
+                    error_estimate=error_estimate)
     except RunStopped as exc:
         exc.run = _open_run(path)
         raise

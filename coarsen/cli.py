@@ -160,7 +160,13 @@ class _stoppable:
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True,
               help="Wall-clock seconds between checkpoints.")
 @click.option("--max-wall", type=float, default=None, help=MAX_WALL_HELP)
-def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, max_wall):
+@click.option("--error-estimate", is_flag=True,
+              help="Also run the refinements that dominate the run's error (a fixed grid: dk/2 "
+                   "and h/2; a band: step/2, spacing/2 and remeshing twice as often; 5-6x the "
+                   "run's mode-steps) to run files <stem>.refined/*.h5 beside --out, and store "
+                   "the *_error series in --out.")
+def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, max_wall,
+        error_estimate):
     """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.
 
     The equations and the set-ups are in docs/model.md part A.
@@ -173,7 +179,8 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, ma
     cfg = check_t_end(load_config(config), t_end)
     with _stoppable(max_wall):
         state = run_to_file(cfg, out, overwrite=overwrite, progress=progress,
-                            checkpoint_every=checkpoint_every, remesh=not no_remesh)
+                            checkpoint_every=checkpoint_every, remesh=not no_remesh,
+                            error_estimate=error_estimate)
     click.echo(f"wrote {out}: t = {state.t:.6g}, {state.step} steps, {state.grid.size} modes")
 
 
@@ -184,7 +191,10 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, ma
 @click.option("--progress/--no-progress", default=None)
 @click.option("--checkpoint-every", type=float, default=60.0, show_default=True)
 @click.option("--max-wall", type=float, default=None, help=MAX_WALL_HELP)
-def resume(runfile, config, progress, checkpoint_every, max_wall):
+@click.option("--error-estimate", is_flag=True,
+              help="Add an error estimate (as 'coarsen run --error-estimate') to a run that "
+                   "was made without one; one that asks for it continues it in any case.")
+def resume(runfile, config, progress, checkpoint_every, max_wall, error_estimate):
     """Continue RUNFILE from its last good checkpoint (bit for bit as if never stopped)."""
     from coarsen.config import load_config
     from coarsen.job import resume_file
@@ -192,7 +202,8 @@ def resume(runfile, config, progress, checkpoint_every, max_wall):
     cfg = load_config(config) if config else None
     with _stoppable(max_wall):
         state = resume_file(runfile, cfg, progress=progress, checkpoint_every=checkpoint_every,
-                            warn=lambda msg: click.echo(msg, err=True))
+                            warn=lambda msg: click.echo(msg, err=True),
+                            error_estimate=error_estimate)
     if state is None:
         click.echo(f"{runfile}: already finished, nothing to do")
     else:
@@ -289,7 +300,10 @@ def _stopped_sweep(done, reason, again: str) -> None:
 @click.option("--max-wall", type=float, default=None,
               help="Stop every seed's run, checkpointed, before this many seconds of wall time "
                    "(from the command's start); exit status 75, and the same command continues.")
-def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall):
+@click.option("--error-estimate", is_flag=True,
+              help="Every seed with its error estimate (as 'coarsen run --error-estimate'); "
+                   "the summary then holds each seed's numerical error beside the seed spread.")
+def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall, error_estimate):
     """Run a random-phase CONFIG for many seeds (skip finished, resume unfinished), then write
     summary.h5: mean, std and 95% bootstrap CI of k* t^(2/5), the robust k* t^(2/5) and
     P_mean t^(4/5) at every output time."""
@@ -306,7 +320,7 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall):
     cfg = load_config(config)
     check_config(cfg)
     out = Path(out_dir) if out_dir else Path(config).with_name(Path(config).stem + "_ensemble")
-    ens = Ensemble(cfg, tuple(seed_list), out)
+    ens = Ensemble(cfg, tuple(seed_list), out, error_estimate=error_estimate)
     with _stoppable(max_wall) as stoppable:
         done, summary = run_ensemble(ens, workers=workers, scheduler=scheduler,
                                      deadline=stoppable.deadline)
@@ -315,6 +329,12 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall):
         counts[what] = counts.get(what, 0) + 1
     click.echo(f"{len(done)} seeds: " + ", ".join(f"{n} {w}" for w, n in counts.items())
                + f"; {ens.summary_path}: {summary}")
+    if error_estimate:
+        from coarsen.ensemble import error_line
+
+        line = error_line(ens.summary_path)
+        if line:
+            click.echo(line)
     message = outband_warning(ens.summary_path)
     if message is not None:
         click.echo(f"coarsen: warning: {message}", err=True)

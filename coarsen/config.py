@@ -216,6 +216,13 @@ class RemeshConfig(BaseModel):
                            description="terms of the out-band's P-series, which converges like "
                                        "4^-j (the band top keeps K >= 2 taper sqrt(|P|)): 17 "
                                        "terms reach the 1e-10 the remesh checks")
+    early_h_omega: float = Field(default=0.1, gt=0, lt=MAX_H_OMEGA,
+                                 description="h omega of the bands made before early_until (the "
+                                             "smaller of it and time.h_omega): a long early step's "
+                                             "error stays in k*")
+    early_until: float = Field(default=10.0, ge=0, le=1e300,
+                               description="bands made before this time step at early_h_omega "
+                                           "(0: never)")
 
     def table(self) -> dict:
         """The band's keys (everything but ``enabled``), as ``coarsen.remesh.RemeshParams``
@@ -256,7 +263,7 @@ LEGACY_REMESH = dict(treatment="adiabatic", beta=10.0, follow="similarity", kapp
                      beta_min=4.0, taper=2.0, growth=2.0, phase=0.5, ppd=200.0, k_min=1e-7,
                      bottom="frozen", frozen_tol=1e-4, kernel="rattle", tau_omega=20.0,
                      t_first=2.0, n_moments=24, ticks_per_decade=20, h_omega=0.1,
-                     dk_max=1.0 / 400.0)
+                     dk_max=1.0 / 400.0, early_h_omega=0.1, early_until=0.0)
 """What an unset [remesh] key meant in a run file written before the study's band became the
 default (a stored config with null [remesh] values, or one that holds a moved key)."""
 

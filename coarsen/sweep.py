@@ -8,6 +8,8 @@ A sweep file (TOML) names a base config and the changes of each run:
     checkpoint_every = 60.0      # wall-clock seconds between each run's checkpoints
     max_wall = 3500              # optional: stop the sweep, checkpointed, before this many
                                  # seconds (or --max-wall); the same command continues it
+    error_estimate = false       # true: every run with its error estimate (coarsen.error_estimate;
+                                 # refined runs in out_dir/<name>.refined/, 5-6x the cost)
 
     [vary]                       # the cartesian product of these lists ...
     "initial.seed" = [1, 2]
@@ -66,7 +68,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 SWEEP_KEYS = {"base", "out_dir", "workers", "vary", "run", "similarity", "checkpoint_every",
-              "max_wall"}
+              "max_wall", "error_estimate"}
 
 POOL_RESTARTS = 3
 """Times a local process pool whose worker died is rebuilt to finish the runs left."""
@@ -79,6 +81,7 @@ class SweepRun:
     out: str
     checkpoint_every: float = 60.0  # recorder.DEFAULT_CHECKPOINT_EVERY
     max_wall: float | None = None   # the sweep file's max_wall (seconds for the whole sweep)
+    error_estimate: bool = False  # run (or add) the run's error estimate (coarsen.error_estimate)
 
 
 @dataclass(frozen=True)
@@ -144,6 +147,9 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
     if max_wall is not None and (isinstance(max_wall, bool) or not isinstance(max_wall, (int, float))
                                  or not (0 < max_wall < float("inf"))):
         raise ConfigError(f"{path}: max_wall = {max_wall!r} must be a positive number of seconds")
+    estimate = spec.get("error_estimate", False)
+    if not isinstance(estimate, bool):
+        raise ConfigError(f"{path}: error_estimate = {estimate!r} must be true or false")
     variations = []
     vary = spec.get("vary", {})
     if not isinstance(vary, dict):
@@ -174,7 +180,8 @@ def load_sweep(path) -> tuple[list[SweepRun], int | None]:
         except ConfigError as exc:
             raise ConfigError(f"{path}: run {name!r}: {exc}") from None
         runs.append(SweepRun(name, cfg.canonical_json(), str(out_dir / f"{name}.h5"),
-                             float(every), None if max_wall is None else float(max_wall)))
+                             float(every), None if max_wall is None else float(max_wall),
+                             estimate))
     return runs, workers
 
 
@@ -239,7 +246,7 @@ def _run_one(run) -> str:
     from coarsen.io import checkpoint as ckpt
     from coarsen.io.runfile import load_latest
     from coarsen.config import stored_config
-    from coarsen.job import resume_file, run_to_file
+    from coarsen.job import estimate_pending, resume_file, run_to_file
 
     cfg = parse_config(json.loads(run.config_json))
     out = Path(run.out)
@@ -252,17 +259,18 @@ def _run_one(run) -> str:
     try:
         if not exists:
             run_to_file(cfg, out, progress=False, checkpoint_every=run.checkpoint_every,
-                        warn=lambda m: None, writer=writer)
+                        warn=lambda m: None, writer=writer, error_estimate=run.error_estimate)
             return "ran"
         record, _, _ = load_latest(out)  # reading needs no lock
         if stored_config(record, out).hash() != cfg.hash():
             return "refused: the existing file was made with another config"
-        if record.status == "finished":
+        wants = estimate_pending(record) or (run.error_estimate and not record.error_estimate)
+        if record.status == "finished" and not wants:
             return "skipped (finished)"
         if record.status == "failed":
             return f"failed earlier: {record.message}"
         resume_file(out, cfg, progress=False, checkpoint_every=run.checkpoint_every,
-                    warn=lambda m: None, writer=writer)
+                    warn=lambda m: None, writer=writer, error_estimate=run.error_estimate)
         return "resumed"
     except RunFileLocked as exc:
         return f"locked: {exc}"

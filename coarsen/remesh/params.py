@@ -46,7 +46,10 @@ class RemeshParams:
     ``bottom = "frozen"`` puts it where the modes below are still their initial state to
     ``frozen_tol`` (it falls like t^(-2/5), ``coarsen.remesh.band.band_bottom``), and
     ``"fixed"`` keeps k_min for the whole run. The band's step is h_omega / K^2.5 with
-    ``kernel``; the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
+    ``kernel``, for a band made before ``early_until`` min(h_omega, early_h_omega) / K^2.5
+    (``band_h_omega``: the start's transient needs a shorter step than the late bands, whose
+    step the late-time error budget chose, and the error of a long early step stays in k*);
+    the out-band's P filter has time tau_omega / K^2.5 and its share n_moments terms.
 
     Defaults and bounds are those of ``coarsen.config.RemeshConfig`` (and of [time] h_omega,
     [grid] dk and k_max, [initial] k_cut for the shared fields); a bad value is a ValueError
@@ -68,6 +71,8 @@ class RemeshParams:
     frozen_tol: float = _D["frozen_tol"]  # "frozen": the modes below the bottom differ from their start by < this
     dk_max: float = 1.0 / 400.0       # largest node spacing of every band ([grid] dk)
     h_omega: float = TimeConfig.model_fields["h_omega"].default  # h = h_omega / K^2.5 ([time] h_omega)
+    early_h_omega: float = _D["early_h_omega"]  # min(h_omega, this) for bands made before early_until
+    early_until: float = _D["early_until"]      # (0: no early step)
     kernel: str = _D["kernel"]        # how the band is stepped: BAND_KERNELS
     tau_omega: float = _D["tau_omega"]  # out-band filter time tau = tau_omega / K^2.5
     t_first: float = _D["t_first"]    # no remesh before this time
@@ -102,6 +107,11 @@ class RemeshParams:
         """The top of the first band (``k_max``, default ``k_cut``)."""
         return self.k_cut if self.k_max is None else self.k_max
 
+    def band_h_omega(self, t: float) -> float:
+        """h omega of a band made at time t: min(h_omega, early_h_omega) before early_until,
+        h_omega from then on."""
+        return min(self.h_omega, self.early_h_omega) if t < self.early_until else self.h_omega
+
     @classmethod
     def from_config(cls, cfg) -> "RemeshParams":
         """The band of a run config (``coarsen.config.RunConfig`` with a [remesh] table): its
@@ -121,7 +131,6 @@ def shared_from_config(cfg) -> dict:
 LEGACY = {k: v for k, v in LEGACY_REMESH.items()}
 """The RemeshParams defaults of run files written before the study's band became the default
 (``coarsen.config.LEGACY_REMESH``): ``RemeshParams(**LEGACY)`` is that band."""
-
 
 def params_from_config(table: dict | None) -> RemeshParams:
     """RemeshParams from a [remesh]-like table (keys: the RemeshParams fields; ``enabled``
