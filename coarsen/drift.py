@@ -186,7 +186,7 @@ def drift_test(t, y, sigma, gamma: float = 0.4, alpha: float = 0.01,
 
 
 WINDOWS = ((1e3, 1e100), (1e10, 1e100), (1e30, 1e100), (1e60, 1e100))
-"""The late-time windows of the drift study (issue 13)."""
+"""The late-time windows of the drift study."""
 
 
 def fit_windows(t, y, sigma, windows=WINDOWS, gamma: float = 0.4, series: str | None = None,

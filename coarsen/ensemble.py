@@ -404,7 +404,7 @@ def outband_warning(path, tol: float = OUTBAND_TOL) -> str | None:
     worst = int(np.nanargmax(ind))
     return (f"out-band indicator above {tol:g} in {int(np.sum(ind > tol))} of {ind.size} seeds "
             f"(max {ind[worst]:.1e}, seed {int(summary['seed'][worst])}): their k* may be off a "
-            f"brute-force run by about that much (coarsen.remesh.check; README, 'Random initial "
+            f"brute-force run by about that much (coarsen.remesh.check; docs/science/random_starts.md, 'Random initial "
             f"wrinkles'); compare it with the spread between seeds before reading the mean")
 
 

@@ -67,4 +67,4 @@ def fixed_grid_warning(grid_k, series: dict, tol: float = PHASE_TOL) -> str | No
     return (f"the fixed grid's neighbour phase step at k* passed {tol:g} rad at t = {t[i]:.4g} "
             f"(k* = {ks[i]:.4g}; {ph.max():.2f} rad by the end): k* errors above 1e-2 were "
             f"measured from 0.43-0.75 rad on, and nothing else in the run fails; refine the grid "
-            f"or remesh (coarsen.resolution; README, 'Guards')")
+            f"or remesh (coarsen.resolution; docs/guide/reliability.md, 'Guards on the numerics')")

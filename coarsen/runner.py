@@ -50,7 +50,7 @@ On the n = 3/2 set-up at h omega_max = 1.99 (dk = 0.05, tests/data) the residual
 0.4-2% of E to t = 8, k* within 1e-3 of the default step's, and the run stops at t = 9.5 (no
 real multiplier); relative to E0 it had stopped it at t = 3.2, by the accident of E's growth.
 (Its instantaneous P there is 20-40% off the default step's, and the default step's is itself
-up to 46% off h omega 0.05 on this coarse grid: read P_mean, README "Work-precision".)"""
+up to 46% off h omega 0.05 on this coarse grid: read P_mean, docs/results/work_precision.md.)"""
 
 LAST_OUTPUT = "last_output"
 """``state.extra`` entry of a state stopped between outputs: (t, int P dt) at the last output,

@@ -15,7 +15,7 @@ with other per-mode coefficients. The constraint (A2) and its rate hold to round
 whatever h is.
 
 Flavours, all with the contract of ``rattle.advance``. Only ``advance`` and ``advance_composed``
-are public here: they pay in the issue 8 work-precision (the spectrum a(10) to 1e-3 about 20 times
+are public here: they pay in the work-precision study (the spectrum a(10) to 1e-3 about 20 times
 faster than RATTLE). The filtered and frozen-P flavours did not pay; their wrappers live in
 analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
 

@@ -54,7 +54,7 @@ def outband_warning(remeshes, tol: float = OUTBAND_TOL) -> str | None:
             f"{value:.1e} (out-band indicator, above {tol:g}): the modes it moved out were "
             f"still coherent (a rough start, or a band top close to k*), which the adiabatic "
             f"out-band does not follow; "
-            f"expect k* off a brute-force run by about that much (README, 'Random initial "
+            f"expect k* off a brute-force run by about that much (docs/science/random_starts.md, 'Random initial "
             f"wrinkles')")
 
 

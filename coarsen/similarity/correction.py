@@ -1,4 +1,4 @@
-"""First correction to the transverse-wave similarity solution (issue 6, the source's appendix).
+"""First correction to the transverse-wave similarity solution (the source's appendix).
 
 What: with ``w = t H0 + t^(3/2) H1``, ``phi = t^(1/2) f0 + t f1`` and
 ``xi_c = t^(1/2) xi_c0 + t xi_c1``, the neglected nonlinear terms (the surface conditions

@@ -1,4 +1,4 @@
-"""Impactor deceleration on the similarity solution (issue 6).
+"""Impactor deceleration on the similarity solution.
 
 Newton's law for the sphere (mass ``(4/3) pi alpha^3 rho_s/rho`` in units ``rho l*^3``) under the
 liquid pressure on the contact disc, ``p = -phi_t = -(1/2) t^(-1/2) (f0 - xi f0_xi)``, the

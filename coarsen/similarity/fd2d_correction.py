@@ -1,4 +1,4 @@
-"""Finite-difference cross-check of the first correction (issue 6).
+"""Finite-difference cross-check of the first correction.
 
 What: the leading order and the first correction (:mod:`.correction`) for the point impactor
 and for a sphere (at the ring-kernel contact radius ``xi_c0``, which the FD leading order then
