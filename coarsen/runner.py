@@ -289,9 +289,16 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     infos: list[dict] = []
     i, at_output = start, False
     try:
+        pending_spectrum = False
         for i in range(start, len(times)):
-            t_target, spectrum = times[i], spectra[i]
+            t_target, spectrum = times[i], spectra[i] or pending_spectrum
             final = i == len(times) - 1
+            if not final and t_target >= t_last_output - 0.5 * state.h:
+                # an output within half a step of t_end is the last output's row (rounded to
+                # the nearest step it would lie past t_end, and t must not run backwards)
+                pending_spectrum = spectrum
+                continue
+            pending_spectrum = False
             state, stepper, n, remesh_after = remeshes_before(
                 state, t_target, t_last_output, stepper, remesher, constraint, make_stepper, infos,
                 floor=final)
