@@ -46,18 +46,19 @@ API_CALL = ("import time, resource, coarsen\n"
             "print(time.perf_counter() - t0, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)")
 
 
-def cases(work: Path) -> dict[str, list[str]]:
+def cases(work: Path, root: Path = ROOT) -> dict[str, list[str]]:
+    """The commands, with the configs of the checkout ``root`` (each version reads its own)."""
     py = sys.executable
-    paper = str(ROOT / "runs" / "paper_coarsening.toml")
+    paper = str(root / "runs" / "paper_coarsening.toml")
     return {
         "run paper": [py, "-m", "coarsen", "run", paper, "--out", str(work / "paper.h5"),
                       "--overwrite"],
-        "run late": [py, "-m", "coarsen", "run", str(ROOT / "runs" / "paper_late.toml"), "--out",
+        "run late": [py, "-m", "coarsen", "run", str(root / "runs" / "paper_late.toml"), "--out",
                      str(work / "late.h5"), "--overwrite"],
         "plot": [py, "-m", "coarsen", "plot", str(work / "paper.h5"), "--out", str(work / "plots")],
         "api 1e4": [py, "-c", API.format(cfg=paper)],
         "api 1e4 call": [py, "-c", API_CALL.format(cfg=paper)],
-        "run quick": [py, "-m", "coarsen", "run", str(ROOT / "runs" / "quick.toml"), "--out",
+        "run quick": [py, "-m", "coarsen", "run", str(root / "runs" / "quick.toml"), "--out",
                       str(work / "quick.h5"), "--overwrite"],
         "similarity": [py, "-m", "coarsen", "similarity", "--alpha", "1.4"],
     }
@@ -67,13 +68,13 @@ INSIDE = {"api 1e4 call"}
 """Cases that time themselves (wall and CPU printed on their last line), not the process."""
 
 
-def timed(cmd: list[str], env: dict, inside: bool = False) -> tuple[float, float]:
+def timed(cmd: list[str], env: dict, inside: bool = False, cwd=None) -> tuple[float, float]:
     """(wall, CPU) seconds of one command: CPU from the kernel's accounting of the children;
     ``inside``: the two numbers the command printed last (it timed itself)."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                          text=True)
+                          text=True, cwd=cwd)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -93,17 +94,18 @@ def measure(checkouts: dict[str, Path], repeats: int, work: Path) -> dict:
     for rep in range(repeats):
         for case in cases(work):
             for label, root in checkouts.items():
+                # run in the checkout (python -m puts the working folder first on sys.path)
                 env = dict(os.environ, PYTHONPATH=str(root))
-                cmd = cases(work / label)[case]
+                cmd = cases(work / label, root)[case]
                 if case not in ("plot", "similarity"):  # no kernels to compile
                     cold = Path(tempfile.mkdtemp(prefix="numba-cold-", dir=work))
                     results.setdefault((label, case, "cold"), []).append(
-                        timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold)), case in INSIDE))
+                        timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold)), case in INSIDE, root))
                 warm_env = dict(env, NUMBA_CACHE_DIR=str(work / label / "numba-warm"))
                 if rep == 0 and case == "run paper":  # fill the warm cache (not counted)
-                    timed(cmd, warm_env)
+                    timed(cmd, warm_env, cwd=root)
                 results.setdefault((label, case, "warm"), []).append(
-                    timed(cmd, warm_env, case in INSIDE))
+                    timed(cmd, warm_env, case in INSIDE, root))
                 print(f"# {rep + 1}/{repeats} {label} {case}", file=sys.stderr, flush=True)
     return results
 
