@@ -163,8 +163,8 @@ class _stoppable:
 @click.option("--error-estimate", is_flag=True,
               help="Also run the refinements that dominate the run's error (a fixed grid: dk/2 "
                    "and h/2; a band: step/2, spacing/2 and remeshing twice as often; 5-6x the "
-                   "run's mode-steps) to run files <stem>.refined/*.h5 beside --out, and store "
-                   "the *_error series in --out.")
+                   "run's mode-steps) to run files in the folder <stem>.refined beside --out, and store "
+                   "the error series (kstar_error, P_mean_error, ...) in --out.")
 def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, max_wall,
         error_estimate):
     """Integrate CONFIG (TOML) and write series, spectra and checkpoints to --out.

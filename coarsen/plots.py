@@ -292,6 +292,26 @@ def caption(fig: "Figure", title: str, text: str) -> None:
     fig.supxlabel("\n".join(textwrap.wrap(text, width)), fontsize=7.5, ha="left", x=0.01)
 
 
+def _decades_to_t(x):
+    """log10 t -> t (the secondary axis' forward map; module-level so that a figure pickles)."""
+    return 10.0 ** np.asarray(x, float)
+
+
+def _t_to_decades(d):
+    """t -> log10 t (its inverse)."""
+    return np.log10(np.maximum(np.asarray(d, float), 1e-300))
+
+
+def _decade_label(d, _pos):
+    return f"1e{d:.0f}"
+
+
+def _one_two_three_five(v, _pos):
+    """A log axis' tick label at 1, 2, 3 and 5 of each decade, none elsewhere."""
+    ok = v > 0 and round(v / 10 ** math.floor(math.log10(v) + 1e-9)) in (1, 2, 3, 5)
+    return f"{v:g}" if ok else ""
+
+
 def t_axis(ax, loglog: bool, x_lo: float, x_hi: float):
     """On a log10(log10 t) axis spanning [x_lo, x_hi], a secondary axis on top that reads it
     as t: ticks at t = 1e1, 1e2, 1e3, 1e5, 1e10, 1e20, ... (1-2-3-5 steps in the decade
@@ -300,9 +320,7 @@ def t_axis(ax, loglog: bool, x_lo: float, x_hi: float):
 
     if not loglog or not x_hi > x_lo:
         return
-    top = ax.secondary_xaxis("top", functions=(
-        lambda x: 10.0 ** np.asarray(x, float),
-        lambda d: np.log10(np.maximum(np.asarray(d, float), 1e-300))))
+    top = ax.secondary_xaxis("top", functions=(_decades_to_t, _t_to_decades))
     nice = sorted({m * 10 ** e for e in range(0, 6) for m in (1, 2, 3, 5)})
     kept = []
     for d in nice:
@@ -311,7 +329,7 @@ def t_axis(ax, loglog: bool, x_lo: float, x_hi: float):
         if x_lo - tol <= x <= x_hi + tol and (not kept or x - math.log10(kept[-1]) >= (x_hi - x_lo) / 12):
             kept.append(d)
     top.xaxis.set_major_locator(FixedLocator(kept))
-    top.xaxis.set_major_formatter(FuncFormatter(lambda d, _: f"1e{d:.0f}"))
+    top.xaxis.set_major_formatter(FuncFormatter(_decade_label))
     top.set_xlabel("t", fontsize=8, labelpad=1)
     top.tick_params(labelsize=7)
 
@@ -384,9 +402,7 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
             bottom.loglog(t[p], ref, "k--", lw=0.8,
                           label=f"t^(-{'2' if which == 'kstar' else '4'}/5) through the last row")
             if raw[p].max() / raw[p].min() < 30:  # under 1.5 decades: label the minor ticks too
-                plain = FuncFormatter(  # 1, 2, 3, 5 of each decade
-                    lambda v, _: f"{v:g}" if v > 0 and round(v / 10 ** math.floor(math.log10(v) + 1e-9))
-                    in (1, 2, 3, 5) else "")
+                plain = FuncFormatter(_one_two_three_five)
                 bottom.yaxis.set_major_formatter(plain)
                 bottom.yaxis.set_minor_formatter(plain)
             bottom.legend(fontsize=8)
