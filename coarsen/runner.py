@@ -218,7 +218,8 @@ LAND_TINY = 1e-9
 def land(state: ModeState, stepper: Stepper, t_target: float) -> None:
     """Bring ``state`` onto ``t_target`` (the last output, t_end): from the state's time, a new
     step lattice of m = ceil(gap / h) equal steps gap / m <= h that ends on ``t_target``
-    (none if the gap is within rounding of zero), then ``t_start`` nudged so that
+    (none if the gap is within rounding of zero; the step count goes on, ``t_start`` moves
+    with the new step), then ``t_start`` nudged so that
     ``t_start + step h`` is ``t_target`` to the last bit. The state keeps that step for any
     continuation (a longer run's next remesh sets its own).
 
@@ -235,7 +236,9 @@ def land(state: ModeState, stepper: Stepper, t_target: float) -> None:
         x = gap / state.h
         k = max(1, math.ceil(x - LAND_TINY))
         if abs(x - round(x)) > LAND_TINY:  # not yet on a lattice that ends on t_target
-            state.t_start, state.step, state.h = state.t, 0, gap / k
+            t_now = state.t  # the step count goes on ("steps on the current grid")
+            state.h = gap / k
+            state.t_start = t_now - state.step * state.h
         stepper.advance(state, k)
     for _ in range(8):  # t_start + step h is t_target to rounding; make it the same double
         off = t_target - state.t
