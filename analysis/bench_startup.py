@@ -102,8 +102,8 @@ def measure(checkouts: dict[str, Path], repeats: int, work: Path) -> dict:
                     results.setdefault((label, case, "cold"), []).append(
                         timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold)), case in INSIDE, root))
                 warm_env = dict(env, NUMBA_CACHE_DIR=str(work / label / "numba-warm"))
-                if rep == 0 and case == "run paper":  # fill the warm cache (not counted)
-                    timed(cmd, warm_env, cwd=root)
+                if rep == 0:  # fill the warm cache with this case's kernels (not counted)
+                    timed(cmd, warm_env, case in INSIDE, root)
                 results.setdefault((label, case, "warm"), []).append(
                     timed(cmd, warm_env, case in INSIDE, root))
                 print(f"# {rep + 1}/{repeats} {label} {case}", file=sys.stderr, flush=True)
