@@ -26,6 +26,7 @@ from coarsen.io.lock import holder, lock_path
 from coarsen.io.runfile import read_record
 from coarsen.stepper import CALL_SECONDS_ENV, STRETCH_KEYS
 from test_checkpoint import NUMBA_ENV, assert_same_run
+from test_dask_cluster import BASE as DASK_BASE
 
 SHORT_CALLS = {CALL_SECONDS_ENV: "1e-4"}
 LINE = re.compile(r"coarsen: (?P<what>.+) at t = (?P<t>\S+); checkpoint written to (?P<file>\S+): "
@@ -187,19 +188,7 @@ def test_max_wall_from_python_stops_in_time_and_resumes(tmp_path):
     assert_same_run(out, ref.path)
 
 
-SWEEP_BASE = """
-[grid]
-dk = 0.02
-k_max = 10.0
-[initial]
-kind = "random_phase"
-k_cut = 10.0
-seed = 1
-[time]
-t_end = 10.0
-[output]
-per_decade = 10
-"""
+SWEEP_BASE = DASK_BASE  # the random-phase sweep the dask-cluster tests run
 
 
 def _proc_state(pid) -> str:
