@@ -125,6 +125,20 @@ class Stretch:
         self.done += done
         self.left -= done
 
+    def call(self, state, clock: CallClock, out, kernel_call) -> int:
+        """One kernel call of the stretch: ``kernel_call(m)`` for the m steps ``clock`` sizes
+        (the kernel writes its status and steps done to ``out``), timed for the clock; the
+        steps done are counted in ``state.step`` and the stretch. Returns them."""
+        m = clock.steps(self.left)
+        out[:] = 0.0
+        t_wall = time.perf_counter()
+        kernel_call(int(m))
+        clock.measured(m, time.perf_counter() - t_wall)
+        done = int(out[1])
+        state.step += done
+        self.after(done)
+        return done
+
     def boundary(self, state) -> None:
         """Between two calls: ``RunStopped`` (the stretch left in ``state.extra``) if a stop
         was requested."""
@@ -161,15 +175,9 @@ class RattleStepper:
         out = self._out
         run = Stretch(state, nsteps, (state.work, state.P_integral), rattle.CARRY)
         while True:
-            m = self.clock.steps(run.left)
-            out[:] = 0.0
-            t_wall = time.perf_counter()
-            self.kernel(state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t,
-                        int(m), self.constraint.c0, self.constraint.n, state.P, out, run.carry)
-            self.clock.measured(m, time.perf_counter() - t_wall)
-            done = int(out[1])
-            state.step += done
-            run.after(done)
+            done = run.call(state, self.clock, out, lambda m: self.kernel(
+                state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, m,
+                self.constraint.c0, self.constraint.n, state.P, out, run.carry))
             if done > 0:
                 state.P = float(out[2])
             state.work = run.base[0] + float(out[4])

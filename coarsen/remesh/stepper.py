@@ -22,7 +22,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 
@@ -109,20 +108,16 @@ class BandStepper:
         trig = self.stages is not None
         run = Stretch(state, nsteps, (state.work, state.P_integral, state.res_I1, state.res_I2,
                                       state.mode_steps), ob.CARRY, arrays=trig)
-        while True:
-            m = self.clock.steps(run.left)
-            out[:] = 0.0
-            args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, int(m),
+        def kernel_call(m):
+            args = (state.a, state.v, c.k3, c.k5, c.q2, c.q5, state.h, state.t, m,
                     tg, state.P, state.M_last, state.Cp_last, state.Pbar, state.smom)
-            t_wall = time.perf_counter()
             if trig:
                 ob.advance_band_trig(*args, self.stages, out, run.carry, *run.pend)
             else:
                 ob.advance_band(*args, out, run.carry)
-            self.clock.measured(m, time.perf_counter() - t_wall)
-            done = int(out[1])
-            state.step += done
-            run.after(done)
+
+        while True:
+            done = run.call(state, self.clock, out, kernel_call)
             if done > 0:
                 state.P = float(out[2])
                 state.Pbar = float(out[7])
