@@ -30,7 +30,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--config", default=str(ROOT / "runs" / "random_phase.toml"))
     args = ap.parse_args()
-    from coarsen.ensemble import parse_seeds
+    from coarsen.workflow.ensemble import parse_seeds
     n = len(parse_seeds(args.seeds))
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
     try:

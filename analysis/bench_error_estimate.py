@@ -19,7 +19,7 @@ from pathlib import Path
 import h5py
 
 import coarsen
-from coarsen.error_estimate import ErrorEstimate, sidecar
+from coarsen.workflow.error_estimate import ErrorEstimate, sidecar
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "runs" / "paper_coarsening.toml"

@@ -15,10 +15,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from coarsen import recorder
+from coarsen.io import recorder
 from coarsen.api import load_config
 from coarsen.io import netcdf, runfile
-from coarsen.job import run_to_file
+from coarsen.workflow.job import run_to_file
 
 REPO = Path(__file__).resolve().parents[1]
 

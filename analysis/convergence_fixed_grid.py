@@ -16,7 +16,9 @@ import time
 
 import numpy as np
 
-from coarsen import problem, runner
+from coarsen.workflow import problem
+
+from coarsen.engine import loop as runner
 from coarsen.config import load_config, parse_config
 
 

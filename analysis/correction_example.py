@@ -17,7 +17,7 @@ import json
 
 import numpy as np
 
-from coarsen.physical import Experiment
+from coarsen.experiment.physical import Experiment
 from coarsen.similarity.summary import correction_summary
 
 
@@ -73,7 +73,7 @@ def main(argv=None):
     if args.json:
         print(json.dumps(s, indent=1, default=float))
     if args.fd:
-        from coarsen.similarity.fd2d_correction import (solve_point_correction_fd,
+        from coarsen.reference.fd2d_correction import (solve_point_correction_fd,
                                                         solve_sphere_correction_fd)
         from coarsen.similarity.correction import solve_correction
 

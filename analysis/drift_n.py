@@ -15,7 +15,7 @@ against brute force, runs to t = 1e100, per-decade tables with error bars, the t
     python analysis/drift_n.py analyze [--out docs/results/drift_n.md]
         the tables: the band against brute force; per decade k* t^(2/5), -P t^(4/5) with error
         bars (largest change under the refinements, floored by the band's brute-force error),
-        local exponents, the fits of coarsen.drift, the n > 0 law of coarsen.theory beside them
+        local exponents, the fits of coarsen.science.drift, the n > 0 law of coarsen.science.theory beside them
         (c fitted, and c predicted from the start); written to the results file (markdown) and
         a JSON beside it, and printed
 
@@ -231,7 +231,7 @@ def _compensated(d):
 
 def analyze_late(brute_floor: dict):
     """Per (n, start): decade table, error bars, local exponents, fits, theory."""
-    from coarsen import drift, theory
+    from coarsen.science import drift, theory
 
     out = {}
     for ntag, n in {"0": 0.0, **NS}.items():
@@ -354,7 +354,7 @@ def _start_velocity(n, st):
 
 
 def _predicted_c(n, st, c0=1.0, k_cut=15.0, t0=0.1):
-    from coarsen import theory
+    from coarsen.science import theory
 
     a0 = (3 * c0 * t0 ** n / k_cut ** 3) ** 0.5
     af = a0 * (1.0 - (n / 2 if st == "exp" else 0.0))
@@ -363,7 +363,7 @@ def _predicted_c(n, st, c0=1.0, k_cut=15.0, t0=0.1):
 
 def _kappa_of_p_n(p, n, v, t, c):
     """k* t^(2/5) from the measured p: the peak kappa_pk(p) (1 + K1 eps) with the law's eps."""
-    from coarsen import theory
+    from coarsen.science import theory
 
     h = theory._hist()
     if not (h.lo <= p <= h.hi):
@@ -376,12 +376,12 @@ def _kappa_of_p_n(p, n, v, t, c):
 
 
 def _fit_law0(t, y, sigma):
-    """(c, gamma) of the n = 0 law (coarsen.drift's "theory_gamma") fitted to k* t^(2/5)."""
-    from coarsen import drift
+    """(c, gamma) of the n = 0 law (coarsen.science.drift's "theory_gamma") fitted to k* t^(2/5)."""
+    from coarsen.science import drift
 
     sel = np.unique(np.round(np.log10(t) * 4) / 4, return_index=True)[1]
     f = drift.fit_laws(t[sel], y[sel], sigma[sel], series="kstar", laws=["theory_gamma"])["theory_gamma"]
-    from coarsen import theory
+    from coarsen.science import theory
     dev = np.nanmax(np.abs(theory.law_kappa(t[sel], f.params["c"], f.params["gamma"]) / y[sel] - 1))
     return {"c": f.params["c"], "c_err": f.errors["c"], "gamma": f.params["gamma"],
             "gamma_err": f.errors["gamma"], "chi2_dof": f.chi2 / max(f.n - f.p, 1), "n_points": f.n,
@@ -392,7 +392,7 @@ def _fit_law(t, y, sigma, n, v):
     """c of the n > 0 law fitted to k* t^(2/5) (weighted least squares, one parameter)."""
     from scipy import optimize
 
-    from coarsen import theory
+    from coarsen.science import theory
 
     sel = np.unique(np.round(np.log10(t) * 4) / 4, return_index=True)[1]  # ~4 points per decade
     t, y, sigma = t[sel], y[sel], sigma[sel]
@@ -447,9 +447,9 @@ def report(path: Path):
         L += ["", f"## n = {d['n']:g}, {'flat start at rest' if d['start'] == 'rest' else 'experiment start (consistent velocity)'}"
               + (" (runs/paper_late.toml, t0 = 0)" if d["n"] == 0 else " (t0 = 0.1)"), "",
               f"Run: status {d['status']}, last output t = {d['t_last']:.4g}" + (f" ({d['message']})" if d["message"] else "") + ".",
-              (f"Law (coarsen.theory.law_kappa_n, v = {d['v']:.4g}): c fitted to k* t^(2/5) on t >= 1e3 = "
+              (f"Law (coarsen.science.theory.law_kappa_n, v = {d['v']:.4g}): c fitted to k* t^(2/5) on t >= 1e3 = "
                f"{fit['c']:.4g} +- {fit['c_err']:.2g}" if d["n"] > 0 else
-               f"Law (coarsen.theory.law_kappa, n = 0, with its next order gamma): c, gamma fitted to k* t^(2/5) "
+               f"Law (coarsen.science.theory.law_kappa, n = 0, with its next order gamma): c, gamma fitted to k* t^(2/5) "
                f"on t >= 1e3 = {fit['c']:.4g} +- {fit['c_err']:.2g}, {fit['gamma']:.4g} +- {fit['gamma_err']:.2g}")
               + f" (chi^2/dof {fit['chi2_dof']:.3g}, largest relative "
               f"deviation {fit['max_rel_dev']:.2g}); c predicted from the start {d['c_predicted']:.4g}.", "",
@@ -462,7 +462,7 @@ def report(path: Path):
                      f"{_fmt(r['ep'], '{:.1e}')} | {_fmt(r['law_p'], '{:.4f}')} | "
                      f"{_fmt(r['beta_k'], '{:.3f}')} +- {_fmt(r['beta_k_err'], '{:.3f}')} | {_fmt(r.get('law_beta_k'), '{:.3f}')} | "
                      f"{_fmt(r['beta_p'], '{:.3f}')} +- {_fmt(r['beta_p_err'], '{:.3f}')} | {_fmt(r.get('law_beta_p'), '{:.3f}')} |")
-        L += ["", "Fits of coarsen.drift (k* t^(2/5); -P t^(4/5)), per window: best law by AIC, "
+        L += ["", "Fits of coarsen.science.drift (k* t^(2/5); -P t^(4/5)), per window: best law by AIC, "
               "A (ln t + c)^beta's beta, chi^2/dof of the shifted logarithm:", ""]
         for wk, wp in zip(d["windows_kstar"], d["windows_P"]):
             def sl(w):
@@ -492,7 +492,7 @@ def figure(results: Path, path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from coarsen import theory
+    from coarsen.science import theory
 
     late = json.loads(results.with_suffix(".json").read_text())["late"]
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.4))

@@ -1,4 +1,4 @@
-"""The asymptotic theory of the drift (docs/drift_theory.md, coarsen/theory.py) against the runs.
+"""The asymptotic theory of the drift (docs/drift_theory.md, coarsen/science/theory.py) against the runs.
 
     python analysis/drift_theory.py --run late.h5 [--universality A.h5 ...] [--kcut A.h5=8 ...]
         [--error-budget B.json] --out DIR
@@ -11,7 +11,7 @@ Writes DIR/theory.json and DIR/theory.png and prints the tables:
   amplification Gamma_eff(p); the constant c(t) = Gamma_eff(p) / (2/5) - ln t that the law
   takes constant; the amplitude exponent d ln a_k* / d ln t (theory: 2/5) and the band's share
   of (A2) times t^(2/5) (theory: constant);
-* the one-parameter law fitted over the windows of coarsen.drift.WINDOWS (chi^2 against the
+* the one-parameter law fitted over the windows of coarsen.science.drift.WINDOWS (chi^2 against the
   error bars) and its local exponents against the measured ones;
 * the exact cut-off shift: a run with k_cut = k' against the k_cut = 15 run read at
   t (k'/15)^(5/2) (``--kcut FILE=K``);
@@ -36,8 +36,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen import theory  # noqa: E402
-from coarsen.drift import WINDOWS, fit_windows, local_exponents  # noqa: E402
+from coarsen.science import theory  # noqa: E402
+from coarsen.science.drift import WINDOWS, fit_windows, local_exponents  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
 
 

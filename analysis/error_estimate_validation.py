@@ -1,4 +1,4 @@
-"""The per-run error estimate (coarsen.error_estimate) against brute force, on scenes it was not
+"""The per-run error estimate (coarsen.workflow.error_estimate) against brute force, on scenes it was not
 tuned on: every scene's remeshed run (the study's band, runs/paper_coarsening.toml's [remesh])
 with ``error_estimate=True`` against a fixed-grid reference refined until converged.
 

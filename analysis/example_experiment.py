@@ -12,7 +12,7 @@ times (global t and wrinkle t~) of the camera times 0.5, 1, 2, 2.5 ms (measured 
 import json
 import sys
 
-from coarsen.physical import Experiment
+from coarsen.experiment.physical import Experiment
 
 CAMERA_MS = (0.5, 1.0, 2.0, 2.5)
 MEASURED_MM = (0.3, 0.6)

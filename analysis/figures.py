@@ -23,7 +23,7 @@ Every figure carries a title and a caption that says what it shows. Rows without
 spectrum without an interior peak, the flat start's t0 row: series kstar_status) are left out.
 P_mean (the time average of P over each output interval) is placed at the interval midpoint.
 figures.json holds k* t^(2/5) and P_mean t_mid^(4/5) at each decade (with the error bar), the
-drift test's verdict (coarsen.drift) for both over t >= --t-fit, the local exponents
+drift test's verdict (coarsen.science.drift) for both over t >= --t-fit, the local exponents
 d ln y / d ln ln t per decade, and the universality spread of the robust k* t^(2/5) per decade.
 """
 
@@ -39,9 +39,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen import theory  # noqa: E402
-from coarsen.drift import GAMMA, WINDOWS, beta_limit, drift_test, fit_windows  # noqa: E402
-from coarsen.drift import local_exponents as windowed_exponents  # noqa: E402
+from coarsen.science import theory  # noqa: E402
+from coarsen.science.drift import GAMMA, WINDOWS, beta_limit, drift_test, fit_windows  # noqa: E402
+from coarsen.science.drift import local_exponents as windowed_exponents  # noqa: E402
 from coarsen.io.runfile import read_series, read_spectra  # noqa: E402
 from coarsen.plots import T_LATE, caption, envelope, t_axis, time_axis  # noqa: E402
 
@@ -112,7 +112,7 @@ def at_decades(s, rel_err):
 
 
 LAW_FROM = WINDOWS[0][0]
-"""The law's constants are fitted from here on (the first window of coarsen.drift.WINDOWS)."""
+"""The law's constants are fitted from here on (the first window of coarsen.science.drift.WINDOWS)."""
 
 
 def fig_compensated(s, key, path, rel_err, law=None, t0=0.0, name="run"):
@@ -143,7 +143,7 @@ def fig_compensated(s, key, path, rel_err, law=None, t0=0.0, name="run"):
         bx.axvline(np.log10(np.log10(LAW_FROM)), color="gray", ls=":", lw=1)
         bx.set_ylabel("(run - law) / error bar")
         words.append("Dashed: the late-time law of docs/drift_theory.md with its constants c and "
-                     "gamma fitted over t >= 1e3 (coarsen.drift, theory_gamma; dotted line). Below: "
+                     "gamma fitted over t >= 1e3 (coarsen.science.drift, theory_gamma; dotted line). Below: "
                      "the residual in units of the error bar (shaded: +-1).")
     else:
         bx.text(0.5, 0.5, "no law fitted (run too short)", transform=bx.transAxes, ha="center")
@@ -183,7 +183,7 @@ def fig_exponents(s, rel_err, path, law=None):
     caption(fig, "Local exponents of the compensated series",
             "d ln y / d ln ln t of y = k* t^(2/5) (left) and -P_mean t_mid^(4/5) (right), each a "
             "weighted straight-line fit over +-0.1 in ln ln t around each decade from t = 1e3 "
-            "(coarsen.drift.local_exponents), error bars from the numerical error bar "
+            "(coarsen.science.drift.local_exponents), error bars from the numerical error bar "
             f"({rel_err.caption()}). A law y ~ (ln t)^beta is a horizontal line; the naive "
             "similarity solution has 0 (no drift), the viscous analogue's logarithm 2/5 and 4/5 "
             "(grey). Dashed: the late-time law of docs/drift_theory.md.")
@@ -266,7 +266,7 @@ def fig_conservation(s, path, name="run"):
 
 
 def robust(s):
-    """The series kstar_robust (coarsen.wavenumber: k* made continuous where two lobes trade
+    """The series kstar_robust (coarsen.engine.wavenumber: k* made continuous where two lobes trade
     places; k* itself where one lobe dominates), or kstar for a file written before it existed."""
     kr = s.get("kstar_robust")
     if kr is None or not np.all(np.isfinite(kr[s["t"] > 1.0])):
@@ -318,7 +318,7 @@ def fig_universality_law(files, path, law, rel_err):
     """k* t^(2/5) of every run (to their latest time) with the theory's law over it: gamma from
     the paper run, c fitted to each run over t >= 1e3 (the law's one constant is the memory of
     the start, docs/drift_theory.md section 5); the right panel is each run against its law."""
-    from coarsen.drift import fit_laws
+    from coarsen.science.drift import fit_laws
 
     c0, g = law
     fig, (ax, bx) = _figure(11, 4.8, 1, 2)
@@ -420,7 +420,7 @@ def spread(numbers):
 
 
 def window_fits(s, rel_err):
-    """Every candidate law (with the theory's) over the windows of coarsen.drift.WINDOWS, and
+    """Every candidate law (with the theory's) over the windows of coarsen.science.drift.WINDOWS, and
     whether the shifted logarithm's exponent tends to a limit as the window moves later."""
     out = {}
     for key, tt, y in compensated(s):

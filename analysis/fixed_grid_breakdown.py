@@ -3,7 +3,7 @@
 A flat start at rest (n = 0) on k <= KMAX on uniform grids dk, against a converged reference
 (a finer fixed grid, --ref-dk, or the remeshed band), 40 outputs per decade: for each dk the
 first time t > 1 where k* is off the reference by more than 1e-3, 1e-2, 1e-1, and the
-neighbour phase step 2.5 k*^1.5 t dk at k* there (``coarsen.resolution``). README "Guards".
+neighbour phase step 2.5 k*^1.5 t dk at k* there (``coarsen.engine.resolution``). README "Guards".
 
     python analysis/fixed_grid_breakdown.py --k-max 3 --t-end 1e4 --dks 0.04,0.02,0.01,0.005,0.0025 --ref-dk 0.000625
     python analysis/fixed_grid_breakdown.py --k-max 15 --t-end 2e3 --dks 0.04,0.02,0.01     (band reference)
@@ -16,11 +16,11 @@ import time
 
 import numpy as np
 
-from coarsen import runner
+from coarsen.engine import loop as runner
 from coarsen.config import parse_config
-from coarsen.job import Engine
-from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
-from coarsen.schedule import output_times
+from coarsen.workflow.job import Engine
+from coarsen.engine.resolution import PHASE_TOL, phase_step_at_kstar
+from coarsen.engine.outputs import output_times
 
 
 def kstar_series(k_max, t_end, dk, remesh=None):

@@ -187,14 +187,14 @@ def cmd_bench(args):
 def cpu_per_decade():
     """Process time per decade of the late run, in-process (the runner with a handler that
     reads time.process_time at each output; no file written)."""
-    from coarsen import runner
+    from coarsen.engine import loop as runner
     from coarsen.config import load_config
-    from coarsen.job import Engine, schedule
+    from coarsen.workflow.job import Engine, output_plan
 
     cfg = load_config(BASE)
     eng = Engine(cfg)
     st = eng.initial_state()
-    times, spectra = schedule(cfg)
+    times, spectra = output_plan(cfg)
     marks = {}
 
     class Clock:

@@ -28,7 +28,7 @@ import sys
 from pathlib import Path
 
 from coarsen.config import load_config
-from coarsen.sweep import SweepRun, load_sweep, run_sweep
+from coarsen.workflow.sweep import SweepRun, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 

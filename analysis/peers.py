@@ -48,8 +48,8 @@ import numba as nb
 import numpy as np
 
 from coarsen.config import parse_config
-from coarsen.modes.grid import ModeArrays
-from coarsen.problem import build_constraint, build_grid, build_state
+from coarsen.engine.modes.grid import ModeArrays
+from coarsen.workflow.problem import build_constraint, build_grid, build_state
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {"coarsening": ROOT / "runs" / "paper_coarsening.toml",

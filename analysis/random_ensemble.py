@@ -9,7 +9,7 @@
         from the summaries (numbers to study_out/ensemble/science.json):
         * per decade 1 .. 1e10 (and 1e20 .. 1e100 with --late): ensemble mean and 95% CI of k* t^(2/5), the robust k* t^(2/5) and
           P_mean t^(4/5), the uniform start's value, and (mean - uniform) / CI half-width;
-        * the late-time law: coarsen.drift's fits (t >= --t-fit) of the ensemble mean, with error
+        * the late-time law: coarsen.science.drift's fits (t >= --t-fit) of the ensemble mean, with error
           bars sqrt(sem^2 + (SYS y)^2) (--sys-err SYS, default 3e-3: the early out-band error of
           random-phase runs that survives to late times, analysis/random_phase_study.py late), beside the same fits of the
           uniform run (error bars 2e-4 y); the points share their seeds, so they are correlated
@@ -18,7 +18,7 @@
           and in ln t over t >= --t-fit;
         * seeds for a 1% CI: the n with t_(0.975, n-1) s / sqrt(n) <= 0.01 mean, per decade;
         * the memory of the start (docs/drift_theory.md): each seed's constant c of the theory's
-          law (coarsen.drift "theory" fit of -P_mean t^(4/5) and of k* t^(2/5), t = 1e3 .. t_end,
+          law (coarsen.science.drift "theory" fit of -P_mean t^(4/5) and of k* t^(2/5), t = 1e3 .. t_end,
           error bars 1e-3 y) against the c predicted from its frozen amplitude a_0 at k -> 0,
           c_uniform - (5/2) ln(a_0 / a_0,uniform); and (mean / uniform - 1) ln t per decade,
           constant if the ensemble mean's offset decays like 1/ln t.
@@ -54,8 +54,8 @@ def cmd_run(args):
     import time
 
     from coarsen.config import load_config
-    from coarsen.ensemble import Ensemble, parse_seeds, plot_summary, run_ensemble
-    from coarsen.job import run_to_file
+    from coarsen.workflow.ensemble import Ensemble, parse_seeds, plot_summary, run_ensemble
+    from coarsen.workflow.job import run_to_file
 
     OUT.mkdir(parents=True, exist_ok=True)
     uni = OUT / "uniform.h5"
@@ -93,8 +93,8 @@ def at(t, y, tc):
 
 
 def cmd_analyze(args):
-    from coarsen.drift import GAMMA, drift_test
-    from coarsen.ensemble import read_summary
+    from coarsen.science.drift import GAMMA, drift_test
+    from coarsen.workflow.ensemble import read_summary
     from coarsen.io.runfile import read_series
 
     u = read_series(OUT / "uniform.h5")
@@ -172,7 +172,7 @@ def start_amplitude(path):
 
 
 def theory_c(t, y, key, t_min=1e3, thin=1):
-    from coarsen.drift import fit_laws
+    from coarsen.science.drift import fit_laws
     m = (t >= t_min) & np.isfinite(y) & (y > 0) & every(t.size, thin)
     f = fit_laws(t[m], y[m], 1e-3 * y[m], gamma=0.4 if key == "kstar" else 0.8, series=key)
     return f["theory"].params["c"] if "theory" in f else math.nan

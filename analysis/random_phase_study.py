@@ -15,7 +15,7 @@ with outputs at the check times 1, 3, 10, 30, 100, 300 and ``per_decade`` log-sp
     python analysis/random_phase_study.py compare [--ref-dk 6400] [--tags a,b,...] [--p-window 0.1]
         every remeshed run against the reference of the same start, relative errors at the check
         times of: k* (argmax, series ``kstar``), the robust wavenumber (series ``kstar_robust``,
-        and ``coarsen.wavenumber.robust_wavenumber`` recomputed from both runs' stored spectra
+        and ``coarsen.engine.wavenumber.robust_wavenumber`` recomputed from both runs' stored spectra
         without the caller's k*, so both sides are refined by the same spline) and P averaged
         over the trailing window (t 10^-w, t] (w = --p-window decades, from P_integral); and the
         reference's second lobe over its tallest (robust = argmax where it is below 0.75)
@@ -89,9 +89,9 @@ class Rows:
 
 def integrate(cfg, per_decade=100, spectra=True, callback=None):
     """Run cfg (remeshed if it has [remesh]) with dense outputs; a dict of arrays."""
-    from coarsen import runner
-    from coarsen.job import Engine
-    from coarsen.schedule import log_times
+    from coarsen.engine import loop as runner
+    from coarsen.workflow.job import Engine
+    from coarsen.engine.outputs import log_times
     t_end = cfg.time.t_end
     eng = Engine(cfg)
     st = eng.initial_state()
@@ -173,10 +173,10 @@ def errors(out, ref, times=CHECK_TIMES, key="kstar"):
 
 
 def robust_from_spectra(out, times=CHECK_TIMES):
-    """{t: robust wavenumber of the stored spectrum at t}, by coarsen.wavenumber alone (its own
+    """{t: robust wavenumber of the stored spectrum at t}, by coarsen.engine.wavenumber alone (its own
     spline-refined argmax, not the run's k*), so a reference and a remeshed run are measured the
     same way."""
-    from coarsen.wavenumber import robust_wavenumber
+    from coarsen.engine.wavenumber import robust_wavenumber
     return {tc: robust_wavenumber(out[f"k_{tc:g}"], out[f"a_{tc:g}"])
             for tc in times if f"a_{tc:g}" in out}
 
@@ -185,7 +185,7 @@ def second_lobe(out, times=CHECK_TIMES):
     """{t: height of the second-tallest lobe of |a_k| over the tallest} of the stored spectra
     (0 when no other lobe reaches 0.4 of the tallest): below 1 - BLEND (0.75) the robust
     wavenumber is k* itself."""
-    from coarsen.wavenumber import lobes
+    from coarsen.engine.wavenumber import lobes
     res = {}
     for tc in times:
         if f"a_{tc:g}" in out:  # floor 0.4: the lobes that matter (all of them: slow)
@@ -326,8 +326,8 @@ def cmd_indicator(args):
 
 def _brute_outputs(seed, corr, kind, t_end, dk, times, record):
     """A brute-force run (h omega 0.175) with outputs at ``times``; ``record(state, row)`` at each."""
-    from coarsen import runner
-    from coarsen.job import Engine
+    from coarsen.engine import loop as runner
+    from coarsen.workflow.job import Engine
 
     cfg = config(seed, corr, t_end, dk=dk, h_omega=0.175, kind=kind)
     eng = Engine(cfg)
@@ -378,7 +378,7 @@ def cmd_lines(args):
         return
     # the modes of the lines in the reference's stored spectra: action over the start's a_0^2,
     # against its median over 3 < k < 12 (the start is at rest: J0 ~ omega a_0^2 / 2)
-    from coarsen.modes.initial import random_phase
+    from coarsen.engine.modes.initial import random_phase
     d = ref[1]
     for tc in CHECK_TIMES:
         if f"k_{tc:g}" not in d:
@@ -412,7 +412,7 @@ def cmd_slab(args):
         rec.append((st.t, np.sum(w[m] * k[m] ** 2 * a[m] ** 2), np.sum(w[m] * k[m] ** 2 * J / om),
                     np.sum(w[m] * J), np.sum(w * k ** 2 * a ** 2)))
 
-    from coarsen.schedule import log_times
+    from coarsen.engine.outputs import log_times
     times = np.unique(np.concatenate(([0.0], log_times(0.01, args.t_end, 2000))))
     _brute_outputs(args.seed, args.corr, args.kind, args.t_end, args.dk, times, record)
     r = np.array(rec)

@@ -27,16 +27,17 @@ CHECK_TIMES = (10.0, 100.0, 300.0, 1000.0)
 
 
 def sample_times(t_first, t_end, per_decade):
-    from coarsen.schedule import log_times
+    from coarsen.engine.outputs import log_times
     return log_times(t_first, t_end, per_decade)
 
 
 def paper_state(dk, n=0.0, k_cut=15.0, t0=None):
     """The paper set-up (n = 0: rest; n = 3/2: uniform amplitude and consistent velocity from t0)."""
-    from coarsen.modes import initial
-    from coarsen.modes.constraint import Constraint
-    from coarsen.modes.grid import ModeGrid
-    from coarsen.stepper import initial_state, step_size
+    from coarsen.engine.modes import initial
+    from coarsen.engine.modes.constraint import Constraint
+    from coarsen.engine.modes.grid import ModeGrid
+    from coarsen.engine.state import initial_state
+    from coarsen.engine.fixed import step_size
     g = ModeGrid.uniform(dk, k_cut)
     c = Constraint(n=n)
     if t0 is None:
@@ -48,8 +49,8 @@ def paper_state(dk, n=0.0, k_cut=15.0, t0=None):
 
 
 def cmd_brute(args):
-    from coarsen.diagnostics import dominant_wavenumber
-    from coarsen.stepper import RattleStepper
+    from coarsen.engine.diagnostics import dominant_wavenumber
+    from coarsen.engine.fixed import RattleStepper
     dk = 1.0 / args.dk
     state, c = paper_state(dk, args.n)
     stepper = RattleStepper(state.grid, c)
@@ -89,8 +90,43 @@ def remeshed(treatment="adiabatic", t_end=1000.0, n=0.0, per_decade=2000, **kw):
     base = {k: v for k, v in LEGACY.items() if k in R.RemeshParams.__dataclass_fields__}
     p = R.RemeshParams(**{**base, "treatment": treatment, **kw})
     extra = [t for t in CHECK_TIMES if t <= t_end] + [10.0 ** m for m in range(1, 11) if 10.0 ** m <= t_end]
-    out = R.run(p, t_end, n=n, per_decade=per_decade, extra_times=extra)
+    out = band_run(p, t_end, n=n, per_decade=per_decade, extra_times=extra)
     return out, p
+
+
+def band_run(params, t_end, n=0.0, per_decade=200, t_first_out=1e-2, extra_times=()):
+    """The paper set-up on the band of ``params`` through the engine's run loop, without files:
+    a dict of arrays t, P, Pbar, kstar, n_modes, wall, cpu (process seconds since the start),
+    energy (band plus out-band), residual (of (A2), relative to C), K, h, and ``remesh``
+    (the infos) and ``state`` (the final state)."""
+    from coarsen import remesh as R
+    from coarsen.engine import loop
+    from coarsen.engine.handlers import MemoryHandler
+    from coarsen.engine.modes.constraint import Constraint
+    from coarsen.engine.outputs import log_times
+
+    constraint = Constraint(n=n)
+    t0 = 0.0 if n == 0 else 0.01
+    rem = R.Remesher(params, constraint)
+    state = rem.initial_state(t0, "rest" if n == 0 else "consistent")
+    ts = log_times(max(t_first_out, t0 * 1.0001), t_end, per_decade)
+    ts = np.unique(np.concatenate((ts, [x for x in extra_times if t0 < x <= t_end])))
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+
+    class Columns(MemoryHandler):
+        def on_output(self, st, row, spectrum):
+            super().on_output(st, row, spectrum)
+            self.rows[-1].update(Pbar=st.Pbar, K=st.K, h=st.h, energy=R.total_energy(st),
+                                 wall=time.perf_counter() - wall0, cpu=time.process_time() - cpu0,
+                                 residual=row["constraint_residual"]
+                                 * rem.constraint.value(st.t) / constraint.value(st.t))
+
+    keep = Columns()
+    loop.run(state, rem.constraint, ts, [False] * ts.size, [keep], remesher=rem)
+    out = keep.series()
+    out["remesh"] = keep.remeshes
+    out["state"] = keep.final
+    return out
 
 
 def summary(out):

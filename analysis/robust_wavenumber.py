@@ -1,4 +1,4 @@
-"""Issue 17, item 2: the robust dominant wavenumber (coarsen.wavenumber) on real runs.
+"""Issue 17, item 2: the robust dominant wavenumber (coarsen.engine.wavenumber) on real runs.
 
     python analysis/robust_wavenumber.py [--seeds 1,2] [--out study_out/robust]
 
@@ -40,7 +40,7 @@ def config(kind, seed=None, remesh=None, t_end=1e10, spectra=10):
 
 
 def run(cfg, path):
-    from coarsen.job import run_to_file
+    from coarsen.workflow.job import run_to_file
     if not Path(path).exists():
         run_to_file(cfg, path, progress=False)
     from coarsen.io.runfile import read_series, read_spectra
@@ -69,9 +69,9 @@ def decade_rows(s, key):
 
 
 def main():
-    from coarsen.modes import initial
-    from coarsen.modes.grid import ModeGrid
-    from coarsen.wavenumber import lobes
+    from coarsen.engine.modes import initial
+    from coarsen.engine.modes.grid import ModeGrid
+    from coarsen.engine.wavenumber import lobes
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="1,2")
     ap.add_argument("--out", default=str(ROOT / "study_out" / "robust"))

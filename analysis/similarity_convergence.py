@@ -34,7 +34,7 @@ import sys
 import time
 
 from coarsen.similarity import Resolution, solve, solve_point, wagner_contact_constant
-from coarsen.similarity.fd2d import solve_point_fd
+from coarsen.reference.fd2d import solve_point_fd
 
 KEYS = ("xi_m", "retraction_noslip", "H_prime_0")
 SKEYS = ("xi_c", "xi_m", "retraction_wrap")

@@ -42,12 +42,12 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from coarsen import diagnostics as dg  # noqa: E402
-from coarsen.kernels import rattle, trig  # noqa: E402
+from coarsen.engine import diagnostics as dg  # noqa: E402
+from coarsen.engine.kernels import rattle, trig  # noqa: E402
 from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
-from coarsen.modes import initial  # noqa: E402
-from coarsen.modes.constraint import Constraint  # noqa: E402
-from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
+from coarsen.engine.modes import initial  # noqa: E402
+from coarsen.engine.modes.constraint import Constraint  # noqa: E402
+from coarsen.engine.modes.grid import ModeArrays, ModeGrid  # noqa: E402
 
 import peers  # noqa: E402  (same folder: the problem set-up and the peer solvers)
 import work_precision as wp  # noqa: E402  (same folder)

@@ -11,8 +11,8 @@ omega_max = 15^2.5 = 871 and the same step counts), fewer settings, an 8 s cap p
 repeat; it finishes in under 3 minutes on this machine.
 
 Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or tolerances rtol):
-  rattle, rattle_plain     the engine (coarsen.kernels.rattle.advance / advance_plain)
-  trig                     trigonometric RATTLE (coarsen.kernels.trig.advance)
+  rattle, rattle_plain     the engine (coarsen.engine.kernels.rattle.advance / advance_plain)
+  trig                     trigonometric RATTLE (coarsen.engine.kernels.trig.advance)
   trig_ref, trig_filt      its frozen-P and filtered flavours (analysis/variants/trig_extra.py)
   trig_comp                Suzuki 4th-order composition of the trigonometric step
                            (trig.advance_composed)
@@ -51,7 +51,7 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
                            rows are not meaningful: the dk = 1/100 reference has a grid error of
                            ~1e-3 in k*, which the band (finer) does not share.
   trig_remesh              the same remeshing with the band stepped by the trigonometric RATTLE
-                           step ([remesh] kernel = "trig", coarsen.kernels.outband.advance_band_trig)
+                           step ([remesh] kernel = "trig", coarsen.engine.kernels.band.advance_band_trig)
   trig_comp_remesh         ... by Suzuki's 4th-order composition of it (analysis/variants/
                            band_trig_comp.py; did not pay: 4th order only for h K^2.5 -> 0)
 The right-hand sides and residuals of the peers are numba-compiled single passes (the fastest a
@@ -150,12 +150,12 @@ from pathlib import Path
 import numpy as np
 
 import peers  # analysis/peers.py: the problem set-up and the peer solvers
-from coarsen import diagnostics as dg
+from coarsen.engine import diagnostics as dg
 from coarsen import remesh
 from coarsen.errors import NumericalFailure
-from coarsen.kernels import rattle, trig
+from coarsen.engine.kernels import rattle, trig
 from variants import band_trig_comp, compose_rattle as compose, trig_extra  # analysis/variants (did not pay)
-from coarsen.modes.constraint import Constraint
+from coarsen.engine.modes.constraint import Constraint
 from peers import Failure, load_problem
 
 REMESHED = {"rattle_remesh": "rattle", "trig_remesh": "trig", "trig_comp_remesh": "suzuki"}

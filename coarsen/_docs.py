@@ -263,3 +263,61 @@ def runfile_reference() -> str:
                       f"     - ``{attrs['units']}``", f"     - {_rst_escape(other)}"]
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def _summary(path) -> str:
+    """The first sentence of a module's docstring (one line)."""
+    import ast
+
+    doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+    first = " ".join(doc.split("\n\n")[0].split())
+    cut = re.search(r"(?<=[a-z0-9)`])\.(\s|$)", first)
+    return first[:cut.start() + 1] if cut else first
+
+
+def _prose(text: str) -> str:
+    """Docstring prose as reStructuredText: its ````literal```` spans kept, every other character
+    that reST would read as markup escaped."""
+    parts = re.split(r"(``[^`]+``)", text)
+    return "".join(x if x.startswith("``") and x.endswith("``") else _rst_escape(x)
+                   for x in parts)
+
+
+def layout_entries() -> list[tuple[int, str, int, str]]:
+    """(layer index, module, lines, first sentence) of every module of the package, walked from
+    the installed source, in layer order and then by name."""
+    from pathlib import Path
+
+    import coarsen
+    from coarsen._layers import rank
+
+    root = Path(coarsen.__file__).parent
+    rows = []
+    for path in sorted(root.rglob("*.py")):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        if name == "coarsen":
+            continue
+        lines = len(path.read_text().splitlines())
+        rows.append((rank(name), name, lines, _summary(path)))
+    return sorted(rows)
+
+
+def layout_reference() -> str:
+    """The package layout by layer (``coarsen._layers``), with each module's size and the first
+    sentence of its docstring, as reStructuredText."""
+    from coarsen._layers import LAYERS
+
+    rows = layout_entries()
+    out = []
+    for i, (name, what, prefixes) in enumerate(LAYERS):
+        mine = [r for r in rows if r[0] == i]
+        total = sum(r[2] for r in mine)
+        out += [f"{name}", "-" * len(name), "", f"{what} ({len(mine)} modules, {total} lines; "
+                f"{', '.join('``' + p + '``' for p in prefixes)}).", "",
+                ".. list-table::", "   :header-rows: 1", "   :widths: 30 8 62", "",
+                "   * - module", "     - lines", "     - what it is"]
+        for _, module, lines, summary in mine:
+            out += [f"   * - ``{module}``", f"     - {lines}", f"     - {_prose(summary) or ' '}"]
+        out.append("")
+    return "\n".join(out)

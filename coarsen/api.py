@@ -10,7 +10,7 @@
 Every bad input raises ``ConfigError`` (a ``ValueError``) with the one-line message the CLI
 prints; a missing or damaged run file ``RunFileError`` (a ``ConfigError``); a numerical failure
 ``NumericalFailure`` after the run file was written up to the failure; a run stopped by its
-``max_wall`` limit (or a stop request, ``coarsen.stop``) ``RunStopped`` after a checkpoint of
+``max_wall`` limit (or a stop request, ``coarsen.engine.stop``) ``RunStopped`` after a checkpoint of
 the state reached was written: ``coarsen.resume(path)`` continues it bit for bit.
 
     try:
@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 from coarsen.config import (RunConfig, check_t_end, load_config as _load_toml, parse_config,
                             resolve_initial_file, with_overrides)
 from coarsen.errors import ConfigError, NumericalFailure, RunStopped
-from coarsen.results import Run, open_run as _open_run
+from coarsen.io.reader import Run, open_run as _open_run
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -115,7 +115,7 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
         Stop, with a checkpoint of the state reached, before this many seconds of wall time
         (from this call) have passed.
     error_estimate : bool
-        Also run the refinements that dominate the run's error (``coarsen.error_estimate``:
+        Also run the refinements that dominate the run's error (``coarsen.workflow.error_estimate``:
         a fixed grid at dk/2 and at h/2, a band at step/2, at spacing/2 and remeshed twice as
         often; 5-6 times the run's mode-steps) and store the series ``kstar_error``, ``kstar_compensated_error``,
         ``P_mean_error`` and ``kstar_robust_error`` in the run. With ``out``, the refined runs
@@ -139,7 +139,7 @@ def run(config: str | os.PathLike | Mapping[str, Any] | RunConfig, out: str | os
         ``exc.t``, status "running"; ``exc.run`` is the run so far, ``coarsen.resume(out)``
         continues it (without ``out`` there is nothing to continue: the temporary file is gone).
     """
-    from coarsen.job import run_to_file
+    from coarsen.workflow.job import run_to_file
 
     cfg = check_t_end(_config(config), t_end)
     if out is None:
@@ -201,7 +201,7 @@ def resume(path: str | os.PathLike, config: str | os.PathLike | Mapping[str, Any
     """
     import warnings
 
-    from coarsen.job import resume_file
+    from coarsen.workflow.job import resume_file
 
     cfg = _config(config) if config is not None else None
     try:
@@ -300,13 +300,13 @@ class Prediction:
         return copy.deepcopy(self.raw)
 
     def __str__(self) -> str:
-        from coarsen.prediction import format_prediction
+        from coarsen.experiment.prediction import format_prediction
 
         return format_prediction(self.raw)
 
     def plot(self, out: str | os.PathLike) -> list[Path]:
         """PNGs of the wavefront and the wavelength against time in folder ``out``."""
-        from coarsen.prediction import plot_prediction
+        from coarsen.experiment.prediction import plot_prediction
 
         return plot_prediction(self.raw, out)
 
@@ -340,7 +340,7 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
         Phase correlation length (in k) of those random starts.
     law : bool
         Also the late-time drift law's k*, wavelength and wrinkle count in every row
-        (``coarsen predict --law``; ``coarsen.prediction.law_kstar``).
+        (``coarsen predict --law``; ``coarsen.experiment.prediction.law_kstar``).
     **materials : float
         ``rho_s``, ``rho``, ``gamma``, ``E``, ``nu``, ``rho_e``, ``g`` (SI; defaults: steel sphere,
         water, the source's sheet; see docs/model.md part C).
@@ -358,8 +358,8 @@ def predict(R_f: float = 13.30e-3, h: float = 450e-9, R_s: float = 1.25e-3, V: f
     """
     import pandas as pd
 
-    from coarsen.physical import Experiment, ParameterError
-    from coarsen.prediction import predict as _predict
+    from coarsen.experiment.physical import Experiment, ParameterError
+    from coarsen.experiment.prediction import predict as _predict
 
     try:
         if not (t0 > 0):

@@ -32,7 +32,7 @@ import click
 from coarsen.errors import CoarsenError, ConfigError, RunFileLocked, RunStopped, WriteFailure
 
 EXIT_REFUSED, EXIT_FAILED, EXIT_WRITE, EXIT_INTERRUPTED = 2, 3, 4, 130
-EXIT_UNFINISHED = 75  # coarsen.stop.EXIT_UNFINISHED
+EXIT_UNFINISHED = 75  # coarsen.engine.stop.EXIT_UNFINISHED
 
 
 def _process_start() -> float:
@@ -115,10 +115,10 @@ def main():
 
 class _stoppable:
     """SIGTERM, SIGINT and SIGHUP stop the runs of this command at a kernel-call boundary,
-    checkpointed (``coarsen.stop``); ``max_wall`` seconds from the command's start likewise."""
+    checkpointed (``coarsen.engine.stop``); ``max_wall`` seconds from the command's start likewise."""
 
     def __init__(self, max_wall, share=None):
-        from coarsen.job import check_max_wall
+        from coarsen.workflow.job import check_max_wall
 
         self.max_wall = check_max_wall(max_wall)
         self.share = share
@@ -127,13 +127,13 @@ class _stoppable:
     @staticmethod
     def reason():
         """Why this command's runs were stopped (None: no signal and no limit reached)."""
-        from coarsen import stop
+        from coarsen.engine import stop
 
         return stop.requested()
 
     def __enter__(self):
-        from coarsen import stop
-        from coarsen.job import wall_limit
+        from coarsen.engine import stop
+        from coarsen.workflow.job import wall_limit
 
         self._handling = stop.handling(self.share)
         self._handling.__enter__()
@@ -172,7 +172,7 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, ma
     The equations and the set-ups are in docs/model.md part A.
     """
     from coarsen.config import check_t_end, load_config
-    from coarsen.job import run_to_file
+    from coarsen.workflow.job import run_to_file
 
     if t_end is not None and not (math.isfinite(t_end) and t_end > 0):
         raise ConfigError(f"--t-end = {t_end!r} must be a finite positive time")
@@ -197,7 +197,7 @@ def run(config, out, t_end, no_remesh, overwrite, progress, checkpoint_every, ma
 def resume(runfile, config, progress, checkpoint_every, max_wall, error_estimate):
     """Continue RUNFILE from its last good checkpoint (bit for bit as if never stopped)."""
     from coarsen.config import load_config
-    from coarsen.job import resume_file
+    from coarsen.workflow.job import resume_file
 
     cfg = load_config(config) if config else None
     with _stoppable(max_wall):
@@ -230,8 +230,8 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every, max_wall):
     import math
 
     from coarsen.config import parse_stored
-    from coarsen.job import file_warnings, schedule_warnings
-    from coarsen.sweep import SWEEP_DONE, SweepRun, load_sweep, run_sweep
+    from coarsen.workflow.job import file_warnings, schedule_warnings
+    from coarsen.workflow.sweep import SWEEP_DONE, SweepRun, load_sweep, run_sweep
 
     every = checkpoint_every
     if every is not None and not (every > 0 and math.isfinite(every)):
@@ -273,8 +273,8 @@ def sweep(sweepfile, scheduler, workers, dry_run, checkpoint_every, max_wall):
 
 def _stopped_sweep(done, reason, again: str) -> None:
     """A sweep some of whose runs were stopped: one line, and the stop's exit status."""
-    from coarsen import stop
-    from coarsen.sweep import NOT_STARTED, STOPPED
+    from coarsen.engine import stop
+    from coarsen.workflow.sweep import NOT_STARTED, STOPPED
 
     stopped = sum(what.startswith(STOPPED) for _, what in done)
     left = sum(what == NOT_STARTED for _, what in done)
@@ -310,7 +310,7 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall, err
     from pathlib import Path
 
     from coarsen.config import load_config
-    from coarsen.ensemble import (Ensemble, check_config, outband_warning, parse_seeds,
+    from coarsen.workflow.ensemble import (Ensemble, check_config, outband_warning, parse_seeds,
                                   plot_summary, run_ensemble)
 
     seed_list = parse_seeds(seeds)
@@ -330,7 +330,7 @@ def ensemble(config, seeds, workers, scheduler, out_dir, plot_png, max_wall, err
     click.echo(f"{len(done)} seeds: " + ", ".join(f"{n} {w}" for w, n in counts.items())
                + f"; {ens.summary_path}: {summary}")
     if error_estimate:
-        from coarsen.ensemble import error_line
+        from coarsen.workflow.ensemble import error_line
 
         line = error_line(ens.summary_path)
         if line:
@@ -373,8 +373,8 @@ def predict(R_f, h, R_s, V, rho_s, E, gamma, times_ms, r_frac, t0, as_json, plot
     import json
 
     from coarsen.api import predict as run_predict
-    from coarsen.physical import ParameterError
-    from coarsen.prediction import check_ensemble_size
+    from coarsen.experiment.physical import ParameterError
+    from coarsen.experiment.prediction import check_ensemble_size
 
     if ensemble is not None:
         try:
@@ -408,7 +408,7 @@ def plot(runfile, out_dir):
     are the naive similarity ones, the same for every n (docs/model.md part A)."""
     from pathlib import Path
 
-    from coarsen.results import open_run
+    from coarsen.io.reader import open_run
 
     run_ = open_run(runfile)
     out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
@@ -427,7 +427,7 @@ def plot(runfile, out_dir):
 @click.argument("runfile", type=click.Path(dir_okay=False))
 def inspect(runfile):
     """One screen on a run file: config, progress, last values, checkpoints, status."""
-    from coarsen.inspect import describe
+    from coarsen.workflow.inspection import describe
 
     click.echo(describe(runfile))
 

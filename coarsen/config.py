@@ -42,7 +42,7 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coarsen.errors import CoarsenError, ConfigError
-from coarsen.kernels.steps import DEFAULT_H_OMEGA, MAX_H_OMEGA
+from coarsen.engine.kernels.steps import DEFAULT_H_OMEGA, MAX_H_OMEGA
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -93,6 +93,14 @@ class GridConfig(BaseModel):
             if self.dk is not None:
                 raise ValueError("grid.dk belongs to kind = \"uniform\"")
         return self
+
+    def build(self):
+        """The fixed grid this table describes (a ``coarsen.engine.modes.grid.ModeGrid``)."""
+        from coarsen.engine.modes.grid import ModeGrid
+
+        if self.kind == "uniform":
+            return ModeGrid.uniform(self.dk, self.k_max)
+        return ModeGrid.geometric(self.k_min, self.k_max, self.n_modes)
 
 
 class InitialConfig(BaseModel):

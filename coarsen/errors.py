@@ -44,7 +44,7 @@ class RunStopped(CoarsenError):
     written to its file (``status = "running"``): ``coarsen resume`` continues it, bit for bit
     as if never stopped.
 
-    Attributes: ``reason`` (a ``coarsen.stop.Reason``: ``kind`` "signal", "wall" or
+    Attributes: ``reason`` (a ``coarsen.engine.stop.Reason``: ``kind`` "signal", "wall" or
     "worker"), ``path`` and ``t`` (the file and the time of its checkpoint, once written),
     ``exit_status`` (the CLI's: 75 for the wall-time limit, 128 + the signal for a signal),
     and, from ``coarsen.run`` / ``coarsen.resume``, ``run``: the file read back."""

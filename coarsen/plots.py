@@ -27,9 +27,9 @@ The rules, as functions the tests check by their numbers:
 * error band (``error_series``): drawn from the series ``kstar_compensated_error`` (or
   ``kstar_error`` times t^(2/5)) and ``P_mean_compensated_error`` (or ``P_mean_error`` times
   t_mid^(4/5)) when the file has them; none is drawn, and the caption says so, when it has not.
-* law (``law_fit``): for n = 0 the late-time law of ``coarsen.theory`` (k* t^(2/5) =
+* law (``law_fit``): for n = 0 the late-time law of ``coarsen.science.theory`` (k* t^(2/5) =
   law_kappa(t, c), -P t^(4/5) = law_p(t, c)), its one constant c fitted to the drawn rows by
-  ``coarsen.drift.fit_laws``; the residual is (y - law) / error in units of the error bar
+  ``coarsen.science.drift.fit_laws``; the residual is (y - law) / error in units of the error bar
   when there is one, else y / law - 1. The theory is for n = 0: for other n (or when the fit
   fails) the second panel is k* (or -P_mean) against t on log-log axes with the t^(-2/5)
   (t^(-4/5)) line instead.
@@ -51,7 +51,8 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
-    from coarsen.results import Run
+# ``run`` arguments are ``coarsen.Run`` objects (``coarsen.io.reader``, a layer above this
+# module, which calls it: the type is named here, not imported)
 
 T_LATE = 10.0
 """The late-time axis starts at t_from = max(T_LATE, START_FACTOR t0)."""
@@ -123,7 +124,7 @@ def time_axis(t, y, t0: float) -> Axis:
     return Axis(ok, t[ok], False, "log", first, "t", rule)
 
 
-def compensated_rows(run: "Run", which: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def compensated_rows(run: "coarsen.Run", which: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, raw, compensated) along every row: "kstar": (t, k*, k* t^(2/5)); "P": (t_mid,
     -P_mean, -P_mean t_mid^(4/5)). Rows without a k* are NaN in "kstar" (and left so)."""
     comp = run.compensated()
@@ -134,7 +135,7 @@ def compensated_rows(run: "Run", which: str) -> tuple[np.ndarray, np.ndarray, np
     return t, -run.series["P_mean"].values, comp["P_mean_compensated"].values
 
 
-def error_series(run: "Run", which: str) -> np.ndarray | None:
+def error_series(run: "coarsen.Run", which: str) -> np.ndarray | None:
     """The absolute error bar of the compensated series along every row, from the file's error
     series (module docstring), or None when the file carries none (or only NaN / zeros)."""
     s = run.series
@@ -166,13 +167,13 @@ class LawFit:
 
 
 def law_fit(t, y, err, which: str) -> LawFit | None:
-    """The law of ``coarsen.theory`` for "kstar" (law_kappa) or "P" (law_p), its constant c
+    """The law of ``coarsen.science.theory`` for "kstar" (law_kappa) or "P" (law_p), its constant c
     fitted to the rows (t, y) with t > 10 (at most ``FIT_POINTS`` of them, evenly spread), by
     weighted least squares with the error bar ``err`` (or a common relative weight without);
     retried over t >= 1e3 when the law is undefined on the early rows. None when no fit holds.
     The residual is evaluated on every row given."""
-    from coarsen import theory
-    from coarsen.drift import GAMMA, fit_laws
+    from coarsen.science import theory
+    from coarsen.science.drift import GAMMA, fit_laws
 
     t = np.asarray(t, float)
     y = np.asarray(y, float)
@@ -251,7 +252,7 @@ def envelope(x, y, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
     return x[idx], y[idx]
 
 
-def chosen_spectra(run: "Run", count: int = SPECTRA_SHOWN) -> list[int]:
+def chosen_spectra(run: "coarsen.Run", count: int = SPECTRA_SHOWN) -> list[int]:
     """Indices of up to ``count`` snapshots with a k* in the range the k* figure draws
     (``time_axis``), log-spaced in t, the last included."""
     t, _, y = compensated_rows(run, "kstar")
@@ -277,7 +278,7 @@ def _figure(width: float, height: float) -> "Figure":
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _run_name(run: "Run") -> str:
+def _run_name(run: "coarsen.Run") -> str:
     c = run.config
     grid = "remeshed" if c.remeshing else "fixed grid"
     name = run.path.name if run.path is not None else "run"
@@ -348,7 +349,7 @@ def _no_rows(ax, what: str):
     ax.text(0.5, 0.5, f"no rows with {what} to draw", transform=ax.transAxes, ha="center")
 
 
-def _compensated_figure(run: "Run", which: str) -> "Figure":
+def _compensated_figure(run: "coarsen.Run", which: str) -> "Figure":
     comp_label, raw_label, t_label = NAMES[which]
     t, raw, y = compensated_rows(run, which)
     err = error_series(run, which)
@@ -388,7 +389,7 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
         bottom.set_ylabel("(run - law) / error bar" if fit.in_error_bars else "run / law - 1")
         bottom.set_xlabel(axis.label)
         top.legend(fontsize=8)
-        words.append(f"Dashed: the late-time law of coarsen.theory (docs/drift_theory.md), its one "
+        words.append(f"Dashed: the late-time law of coarsen.science.theory (docs/drift_theory.md), its one "
                      f"constant c = {fit.c:.4g} +- {fit.c_error:.2g} fitted to these rows. Below: "
                      + ("the residual in units of the error bar (shaded: +-1)." if fit.in_error_bars
                         else "the relative residual run / law - 1 (no error bar in the file)."))
@@ -410,7 +411,7 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
             _no_rows(bottom, raw_label)
         bottom.set_xlabel(t_label)
         bottom.set_ylabel(raw_label)
-        why = (f"the late-time law of coarsen.theory is for n = 0 (this run: n = "
+        why = (f"the late-time law of coarsen.science.theory is for n = 0 (this run: n = "
                f"{run.config.constraint.n:g})" if run.config.constraint.n != 0 else
                "the run has no late decades to fit the late-time law to" if not axis.loglog else
                "the late-time law could not be fitted to these rows")
@@ -427,21 +428,21 @@ def _compensated_figure(run: "Run", which: str) -> "Figure":
     return fig
 
 
-def kstar_figure(run: "Run") -> "Figure":
+def kstar_figure(run: "coarsen.Run") -> "Figure":
     """k* t^(2/5) against log10(log10 t) over the late decades (``time_axis``), with the error
     band and the residual against the late-time law (``law_fit``)."""
     return _compensated_figure(run, "kstar")
 
 
-def multiplier_figure(run: "Run") -> "Figure":
+def multiplier_figure(run: "coarsen.Run") -> "Figure":
     """-P_mean t_mid^(4/5), as ``kstar_figure``."""
     return _compensated_figure(run, "P")
 
 
-def exponents_figure(run: "Run") -> "Figure":
+def exponents_figure(run: "coarsen.Run") -> "Figure":
     """The local exponents d ln k* / d ln t and d ln(-P_mean) / d ln t_mid against the time
     axis of ``time_axis``, with the naive -2/5 and -4/5 and, for n = 0, the law's."""
-    from coarsen import theory
+    from coarsen.science import theory
 
     fig = _figure(11.0, 4.6)
     axes = fig.subplots(1, 2)
@@ -485,7 +486,7 @@ def exponents_figure(run: "Run") -> "Figure":
     return fig
 
 
-def spectra_figure(run: "Run") -> "Figure":
+def spectra_figure(run: "coarsen.Run") -> "Figure":
     """a_k / a_k* against k / k* of up to SPECTRA_SHOWN snapshots over the drawn range: linear
     around the peak and log-log."""
     from matplotlib import colormaps
@@ -536,7 +537,7 @@ FIGURES = {"kstar": kstar_figure, "multiplier": multiplier_figure,
 """Name (and PNG file stem) of each figure, and the function that draws it (in this order)."""
 
 
-def plot_run(run: "Run", out: str | Path | None = None, dpi: int = 130) -> dict[str, "Figure"]:
+def plot_run(run: "coarsen.Run", out: str | Path | None = None, dpi: int = 130) -> dict[str, "Figure"]:
     """All figures of ``run``; with ``out`` (a folder, made if missing) also ``out/<name>.png``."""
     figs = {name: make(run) for name, make in FIGURES.items()}
     if out is not None:

@@ -10,10 +10,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from coarsen.modes import initial  # noqa: E402
-from coarsen.modes.constraint import Constraint  # noqa: E402
-from coarsen.modes.grid import ModeGrid  # noqa: E402
-from coarsen.stepper import RattleStepper, initial_state  # noqa: E402
+from coarsen.engine.modes import initial  # noqa: E402
+from coarsen.engine.modes.constraint import Constraint  # noqa: E402
+from coarsen.engine.modes.grid import ModeGrid  # noqa: E402
+from coarsen.engine.fixed import RattleStepper  # noqa: E402
+from coarsen.engine.state import initial_state  # noqa: E402
 
 
 def make_state(n=0.0, dk=0.05, k_max=6.0, t0=0.0, h=None, h_omega=0.2, velocity="rest"):

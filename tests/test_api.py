@@ -246,7 +246,7 @@ def test_load_config_overrides_as_in_sweeps_and_the_clis_errors(tmp_path, cli_ru
 
 def _fixture_roundoff() -> float:
     """1e-11 of a series' scale. The schema-2 fixtures' rows were computed by kernels compiled
-    in the process that ran them (the versions before ``coarsen.kernels.compiled``); this
+    in the process that ran them (the versions before ``coarsen.engine.kernels.compiled``); this
     version runs numba's cached object code, which rounds the vectorised sums differently even
     under the libraries that wrote the fixtures (tests/data/schema2_machine.json), as the
     kernels' machine code also differs between numba versions (measured with fixtures of numba

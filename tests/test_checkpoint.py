@@ -66,7 +66,7 @@ def make_reference(tmp_path_factory):
     first run after an install: a child process compiles the kernels, this one loads them); the
     runs it is compared with load the cache it left. Numba's cached object code can differ from
     code compiled and run in one process, which is why no engine process runs code it compiled
-    itself (coarsen.kernels.compiled).
+    itself (coarsen.engine.kernels.compiled).
     The ``reference`` fixture (conftest.py, one per test session) returns (config, file)."""
     d = tmp_path_factory.mktemp("ref")
     cfg = d / "c.toml"
@@ -255,7 +255,7 @@ def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     assert coarsen_cmd("run", str(cfg), "--out", str(ref)).returncode == 0
     with h5py.File(ref, "r") as f:
         t_remesh, t_out = f["remesh/t"][()], f["series/t"][()]
-        assert f["checkpoint"].attrs["state_class"].endswith(":BandState")
+        assert f["checkpoint"].attrs["state_class"] == "band"
     between = [t for t in t_remesh if np.min(np.abs(t_out - t)) > 1e-9 * t]
     assert len(t_remesh) >= 8 and len(between) >= 6 and len(t_out) <= 8
     out = kill_at_output_then_resume(cfg, tmp_path / "run.h5", 3, ref)
@@ -307,29 +307,44 @@ def test_continued_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     kill_at_output_then_resume(cfg, tmp_path / "run.h5", 6, ref)
 
 
-PRE_PACKAGE_BAND_STATE = "coarsen.remesh:BandState"
-"""The state_class run files stored when coarsen.remesh was one module (before it became a
-package); they must resume."""
+def _band_run(params, t_end):
+    """A band run through the engine's loop, in memory: the final state."""
+    from coarsen import remesh
+    from coarsen.engine import loop
+    from coarsen.engine.handlers import MemoryHandler
+    from coarsen.engine.modes.constraint import Constraint
+    from coarsen.engine.outputs import log_times
+
+    rem = remesh.Remesher(params, Constraint())
+    times = log_times(0.01, t_end, 20)
+    keep = MemoryHandler()
+    loop.run(rem.initial_state(0.0), rem.constraint, times, [False] * times.size, [keep],
+             remesher=rem)
+    return keep.final
 
 
-def test_band_state_checkpoint_keeps_its_public_name_and_restores():
-    """A remeshed state is stored as coarsen.remesh:BandState (whatever file of the package
-    defines the class) and a checkpoint naming it so, or naming the defining module, restores
-    to an equal state; a name that is not a coarsen state is refused with a message naming it."""
+def test_band_state_checkpoint_keeps_its_tag_and_restores():
+    """A remeshed state is stored under its tag "band" (``coarsen.io.tags``) and a checkpoint
+    naming it so, or by any name earlier versions stored (``module:qualname`` of the flat
+    package, of the single-module remesh, of the remesh package), restores to an equal state;
+    a name that is not a coarsen state is refused with a message naming it."""
     import dataclasses
     import re
 
     from coarsen import remesh
     from coarsen.errors import CoarsenError
     from coarsen.io.runfile import restore_state, state_snapshot
+    from coarsen.io.tags import LEGACY
 
     params = remesh.RemeshParams(k_cut=6.0, t_first=1.5, beta=8.0, ppd=60.0, dk_max=1 / 200,
                                  h_omega=0.1, kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
-    state = remesh.run(params, 8.0, per_decade=20)["state"]
+    state = _band_run(params, 8.0)
     assert state.n_remesh >= 3 and state.out_k.size > 0 and state.smom.size > 1
     c = state_snapshot(state, next_output=7, wall_seconds=1.0)
-    assert c["state_class"] == PRE_PACKAGE_BAND_STATE
-    for name in (PRE_PACKAGE_BAND_STATE, f"{remesh.state.__name__}:BandState"):
+    assert c["state_class"] == "band"
+    names = ["band"] + [name for name, tag in LEGACY.items() if tag == "band"]
+    assert "coarsen.remesh:BandState" in names
+    for name in names:
         back = restore_state({**c, "state_class": name})
         assert type(back) is remesh.BandState
         assert np.array_equal(back.grid.k, state.grid.k) and np.array_equal(back.grid.w, state.grid.w)
@@ -338,7 +353,7 @@ def test_band_state_checkpoint_keeps_its_public_name_and_restores():
                 x, y = getattr(back, f.name), getattr(state, f.name)
                 assert (x.keys() == y.keys()) if f.name == "extra" else np.array_equal(x, y), f.name
     for bad in ("coarsen.remesh:NoSuchState", "coarsen.remesh:Remesher", "os.path:join", "BandState",
-                "coarsen.nosuchmodule:BandState"):
+                "coarsen.nosuchmodule:BandState", "fixed"):
         with pytest.raises(CoarsenError, match=re.escape(repr(bad))):
             restore_state({**c, "state_class": bad})
     with pytest.raises(CoarsenError, match="from_the_future"):

@@ -14,11 +14,11 @@ from coarsen.cli import main
 from coarsen.config import RunConfig, parse_config
 from coarsen.errors import ConfigError, NumericalFailure
 from coarsen.io.runfile import SERIES, RunRecord, read_series
-from coarsen.recorder import RunRecorder
-from coarsen import problem, runner
-from coarsen.schedule import output_times
-from coarsen.stepper import RattleStepper
-
+from coarsen.io.recorder import RunRecorder
+from coarsen.workflow import problem
+from coarsen.engine import loop as runner
+from coarsen.engine.outputs import output_times
+from coarsen.engine.fixed import RattleStepper
 SMALL = """
 [grid]
 kind = "uniform"

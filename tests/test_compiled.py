@@ -1,4 +1,4 @@
-"""Kernels compiled once and loaded everywhere (``coarsen.kernels.compiled``): a process that
+"""Kernels compiled once and loaded everywhere (``coarsen.engine.kernels.compiled``): a process that
 makes the kernels ready compiles nothing itself, whether numba's cache was there or not, and
 two compilations from empty caches give the same code (the same run, bit for bit)."""
 
@@ -10,11 +10,11 @@ import sys
 import numpy as np
 import pytest
 
-from coarsen.kernels import compiled
+from coarsen.engine.kernels import compiled
 
 PROBE = """
 import json
-from coarsen.kernels import compiled
+from coarsen.engine.kernels import compiled
 names = {names!r}
 compiled.ready(*[compiled.dispatcher(n) for n in names])
 stats = {{}}
@@ -74,7 +74,7 @@ def test_two_compilations_from_empty_caches_run_the_same_code(tmp_path):
 
 ENGINE = """
 import json, coarsen
-from coarsen.kernels import compiled
+from coarsen.engine.kernels import compiled
 root = {root!r}
 for path, over in ((root + "/runs/quick.toml", {{"time.t_end": 0.5, "grid.dk": 0.05}}),
                    (root + "/runs/paper_coarsening.toml", {{"time.t_end": 30.0}}),
@@ -95,13 +95,13 @@ def test_the_engines_calls_run_the_loaded_code():
                           text=True)
     assert proc.returncode == 0, proc.stderr
     used = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert set(used) == {"rattle.advance", "outband.advance_band_trig", "outband.advance_band"}
+    assert set(used) == {"rattle.advance", "band.advance_band_trig", "band.advance_band"}
     assert all(v == [1, 0] for v in used.values()), used
 
 
 def test_only_entry_points_are_made_ready():
     for n in compiled.ENTRY_POINTS:
         assert compiled.name_of(compiled.dispatcher(n)) == n
-    from coarsen.kernels import rattle
+    from coarsen.engine.kernels import rattle
     with pytest.raises(ValueError, match="_multipliers"):
         compiled.ready(rattle._multipliers)  # a callee: compiled inside its entry points only

@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from coarsen import runner
+from coarsen.engine import loop as runner
 from coarsen.config import (LEGACY_REMESH, RemeshConfig, RunConfig, migrate_stored, parse_config,
                             parse_stored)
 from coarsen.errors import ConfigError
-from coarsen.job import Engine, schedule
+from coarsen.workflow.job import Engine, output_plan
 from coarsen.remesh import RemeshParams
 
 FIXED = {"grid": {"kind": "uniform", "dk": 0.1, "k_max": 3.0}, "initial": {"k_cut": 3.0},
@@ -61,7 +61,7 @@ class Rows(list):
 def run_rows(cfg: RunConfig) -> Rows:
     engine = Engine(cfg)
     state = engine.initial_state()
-    times, spectra = schedule(cfg)
+    times, spectra = output_plan(cfg)
     rows = Rows()
     runner.run(state, engine.constraint, times, spectra, handlers=[rows], remesher=engine.remesher)
     return rows
@@ -350,7 +350,7 @@ def test_a_run_ends_at_t_end_and_outputs_sit_within_half_a_step(base):
     cfg = parse_config(data)
     rows = run_rows(cfg)
     assert rows[-1]["t"] == 5.123456789 and rows.final.t == 5.123456789
-    times, _ = schedule(cfg)
+    times, _ = output_plan(cfg)
     got = np.array([r["t"] for r in rows])
     h = max(rows.final.h, Engine(cfg).initial_state().h)  # the largest step of the run
     # each row at the step time nearest a requested one (two on one step: one row)
@@ -361,13 +361,13 @@ def test_a_run_ends_at_t_end_and_outputs_sit_within_half_a_step(base):
 def test_a_band_top_that_kappa_top_did_not_set_is_said():
     """kappa_top below beta_min k* t^(2/5): the band top follows beta_min k*, and the run says
     that kappa_top did not set it; at the base's kappa_top it says nothing."""
-    from coarsen.job import end_warnings
+    from coarsen.workflow.job import end_warnings
 
     for kappa_top, said in ((5.0, False), (0.02, True)):
         cfg = parse_config(_merge(REMESHED, {"remesh.kappa_top": kappa_top}))
         engine = Engine(cfg)
         state = engine.initial_state()
-        times, spectra = schedule(cfg)
+        times, spectra = output_plan(cfg)
         runner.run(state, engine.constraint, times, spectra, remesher=engine.remesher)
         log = engine.remesher.log
         assert len(log) >= 2

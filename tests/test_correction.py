@@ -27,7 +27,7 @@ from coarsen.similarity.deceleration import (
     impactor_height,
     speed_lost,
 )
-from coarsen.similarity.fd2d_correction import (
+from coarsen.reference.fd2d_correction import (
     solve_point_correction_fd,
     solve_sphere_correction_fd,
 )

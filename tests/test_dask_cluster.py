@@ -7,7 +7,7 @@ The kill is deterministic: worker "a" runs with the ``output:20:stop`` test hook
 takes stops itself (SIGSTOP) at its 20th output, holding its lock; the test then SIGKILLs that
 process, named by the lock file, as a machine fault would. Or it sends it SIGTERM, as a batch
 system ending the worker's job does: the worker closes, and its run first writes a checkpoint
-of the state it reached (``coarsen.dask_plugin.CheckpointOnClose``), from which worker "b"
+of the state it reached (``coarsen.workflow.dask_plugin.CheckpointOnClose``), from which worker "b"
 resumes it."""
 
 import os
@@ -23,7 +23,7 @@ import pytest
 
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import holder, lock_path
-from coarsen.sweep import load_sweep, run_sweep
+from coarsen.workflow.sweep import load_sweep, run_sweep
 from test_sweep import same_content
 
 BASE = """

@@ -110,3 +110,29 @@ def test_no_issue_numbers_in_user_facing_docs():
            for i, line in enumerate(f.read_text().splitlines(), 1)
            if re.search(r"issue [0-9]", line, flags=re.I)]
     assert not bad, bad
+
+
+def test_layout_page_lists_every_module_once():
+    """The generated layout page names every module of the installed package exactly once,
+    under the layer ``coarsen._layers`` puts it in."""
+    import re
+    from pathlib import Path
+
+    import coarsen
+    from coarsen._layers import LAYERS, rank
+
+    root = Path(coarsen.__file__).parent
+    want = set()
+    for path in root.rglob("*.py"):
+        parts = path.relative_to(root.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        if name != "coarsen":
+            want.add(name)
+    text = _docs.layout_reference()
+    listed = re.findall(r"^   \* - ``(coarsen[\w.]*)``$", text, re.M)
+    assert sorted(listed) == sorted(want)
+    sections = re.split(r"^(\w+)\n-+\n", text, flags=re.M)[1:]
+    for title, body in zip(sections[::2], sections[1::2]):
+        index = [name for name, _, _ in LAYERS].index(title)
+        for module in re.findall(r"^   \* - ``(coarsen[\w.]*)``$", body, re.M):
+            assert rank(module) == index, module

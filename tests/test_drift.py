@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from coarsen.drift import drift_test, fit_laws
+from coarsen.science.drift import drift_test, fit_laws
 
 T = np.logspace(2, 10, 33)
 
@@ -106,8 +106,8 @@ def test_fixed_exponent_shifted_law_rejects_a_wrong_exponent():
 
 
 def test_theory_law_recovers_its_constant_and_windows_and_limit():
-    from coarsen import theory
-    from coarsen.drift import beta_limit, fit_windows
+    from coarsen.science import theory
+    from coarsen.science.drift import beta_limit, fit_windows
 
     rel, c = 2e-4, 5.0
     t = TL[TL >= 1e4]
@@ -129,7 +129,7 @@ def test_theory_law_recovers_its_constant_and_windows_and_limit():
 
 
 def test_local_exponents_of_a_power_of_log():
-    from coarsen.drift import local_exponents
+    from coarsen.science.drift import local_exponents
 
     rel = 1e-4
     t = np.logspace(2, 60, 400)

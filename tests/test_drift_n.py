@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from coarsen import theory
+from coarsen.science import theory
 
 
 @pytest.mark.parametrize("p", [10.0, 30.0, 100.0])
@@ -103,8 +103,8 @@ def test_band_for_n_three_halves_against_brute_force():
 
 def test_predict_law_columns_are_the_theory_in_mm():
     from coarsen.cli import main
-    from coarsen.physical import Experiment
-    from coarsen.prediction import law_constant, law_velocity
+    from coarsen.experiment.physical import Experiment
+    from coarsen.experiment.prediction import law_constant, law_velocity
 
     res = CliRunner().invoke(main, ["predict", "--json", "--law", "--times-ms", "0.5,2.5"])
     assert res.exit_code == 0, res.output
@@ -120,7 +120,7 @@ def test_predict_law_columns_are_the_theory_in_mm():
         assert r["wavelength_law_mm"] == pytest.approx(2 * np.pi * sc.delta * sc.l_star / k * 1e3, rel=1e-12)
         assert r["n_wrinkles_law"] == pytest.approx(2 * np.pi * p["radius_mm"] / r["wavelength_law_mm"], rel=1e-12)
     # the text table (what `coarsen predict --law` prints) holds the same law column
-    from coarsen.prediction import format_prediction
+    from coarsen.experiment.prediction import format_prediction
 
     text = format_prediction(p)
     assert "law/model-1" in text

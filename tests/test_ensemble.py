@@ -1,4 +1,4 @@
-"""Ensembles over random initial phases (coarsen.ensemble, ``coarsen ensemble``): a re-run does
+"""Ensembles over random initial phases (coarsen.workflow.ensemble, ``coarsen ensemble``): a re-run does
 nothing, a killed ensemble resumes to the same summary, a dask LocalCluster gives the same
 summary, the summary's statistics are those of the run files, the bootstrap interval covers the
 true mean at the stated rate, bad input is refused before any work."""
@@ -14,7 +14,7 @@ from click.testing import CliRunner
 
 from coarsen.cli import main
 from coarsen.config import load_config
-from coarsen.ensemble import (QUANTITIES, Ensemble, bootstrap_ci, nominal_times, read_summary,
+from coarsen.workflow.ensemble import (QUANTITIES, Ensemble, bootstrap_ci, nominal_times, read_summary,
                               run_ensemble)
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import read_series

@@ -1,4 +1,4 @@
-"""The per-run error estimate (coarsen.error_estimate): its series are in the run file, labelled,
+"""The per-run error estimate (coarsen.workflow.error_estimate): its series are in the run file, labelled,
 survive a kill anywhere (in the run or in a refined run) and a resume bit for bit, and on a
 small fixed grid they bound the true error against a much finer reference."""
 
@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 
 import coarsen
-from coarsen.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, sidecar
+from coarsen.workflow.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, sidecar
 from coarsen.io import checkpoint as ckpt
 from coarsen.io import runfile
 from coarsen.io.runfile import read_series
@@ -132,8 +132,8 @@ def test_ensemble_summary_separates_seed_spread_from_numerical_error(tmp_path):
     of the seeds' own *_error series (compensated like the values), numerical_error_max their
     largest, beside the std over seeds; a sweep file's error_estimate key is what carries it
     (the ensemble's runs are a sweep's)."""
-    from coarsen.ensemble import Ensemble, error_line, read_summary, run_ensemble
-    from coarsen.sweep import load_sweep
+    from coarsen.workflow.ensemble import Ensemble, error_line, read_summary, run_ensemble
+    from coarsen.workflow.sweep import load_sweep
 
     cfg = coarsen.load_config({"grid": {"dk": 0.05, "k_max": 4.0},
                                "initial": {"kind": "random_phase", "k_cut": 4.0, "seed": 1,

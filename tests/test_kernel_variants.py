@@ -6,14 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coarsen import diagnostics as dg
-from coarsen.kernels import rattle, trig
+from coarsen.engine import diagnostics as dg
+from coarsen.engine.kernels import rattle, trig
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
 from variants import compose_rattle as compose, trig_extra  # noqa: E402  (did not pay: analysis/)
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeArrays, ModeGrid
+from coarsen.engine.modes import initial
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeArrays, ModeGrid
 
 VARIANTS = {
     "trig": (trig.advance, 2),
@@ -107,7 +107,7 @@ def test_band_composition_without_outband_is_trig_composed():
     implementation."""
     from variants import band_trig_comp
     from coarsen import remesh as R
-    from coarsen.stepper import initial_state
+    from coarsen.engine.state import initial_state
     grid, con, t0, a0, v0 = _problem(1.5)
     h = 0.7 / grid.k_max ** 2.5
     a, v, _ = _run(trig.advance_composed, grid, con, t0, a0, v0, t0 + 300 * h, 300)

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from coarsen import remesh as R
-from coarsen import runner
-from coarsen.modes.constraint import Constraint
+from coarsen.engine import loop as runner
+from coarsen.engine.modes.constraint import Constraint
 from coarsen.remesh import reservoir
-from coarsen.schedule import log_times
+from coarsen.engine.outputs import log_times
 
 
 def small(**kw):
@@ -133,7 +133,7 @@ def test_frozen_modes_below_the_band_are_the_evolved_modes():
 def test_reservoir_at_the_start_is_the_first_band():
     """At t0 the model of a random-phase start reproduces the first band's projected (a, a')."""
     from coarsen.config import parse_config
-    from coarsen.job import Engine
+    from coarsen.workflow.job import Engine
 
     cfg = parse_config({
         "grid": {"kind": "uniform", "dk": 0.01, "k_max": 6.0},
@@ -288,14 +288,14 @@ def test_continued_start_at_rest_has_frozen_modes_at_rest():
 
 
 def test_uniform_fixed_grid_taken_too_far_says_so_before_kstar_leaves_the_law(tmp_path):
-    """coarsen.resolution: a flat start on k <= 3 at dk = 0.04 breaks down without failing (k* off
+    """coarsen.engine.resolution: a flat start on k <= 3 at dk = 0.04 breaks down without failing (k* off
     a dk = 0.0025 reference by > 1e-2 from t ~ 34); the run's warning (neighbour phase step at k*
     past 0.3 rad) comes before that, and the reference itself, over the same span, stays below
     the tolerance and is not warned."""
     from coarsen.config import parse_config
     from coarsen.io.runfile import read_series
-    from coarsen.job import run_to_file
-    from coarsen.resolution import PHASE_TOL
+    from coarsen.workflow.job import run_to_file
+    from coarsen.engine.resolution import PHASE_TOL
 
     def run(dk, name):
         cfg = parse_config({"grid": {"kind": "uniform", "dk": dk, "k_max": 3.0},
@@ -309,7 +309,7 @@ def test_uniform_fixed_grid_taken_too_far_says_so_before_kstar_leaves_the_law(tm
     fine, said_fine = run(0.0025, "fine.h5")
     assert said_fine == []
     from coarsen import open_run
-    from coarsen.inspect import describe
+    from coarsen.workflow.inspection import describe
 
     for name, over in (("coarse.h5", True), ("fine.h5", False)):  # the file says the same
         ph = open_run(tmp_path / name).kstar_phase_step

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from coarsen import diagnostics as dg
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid, cell_weights
+from coarsen.engine import diagnostics as dg
+from coarsen.engine.modes import initial
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid, cell_weights
 
 
 def test_uniform_grid_weights_are_dk_and_integrate_smooth_spectra():
@@ -94,9 +94,9 @@ def test_constraint_derivatives_match_finite_differences():
 
 
 def test_config_initial_spectra_from_files_and_seeds(tmp_path):
-    from coarsen import problem
+    from coarsen.workflow import problem
     from coarsen.config import parse_config
-    from coarsen.job import run_to_file
+    from coarsen.workflow.job import run_to_file
 
     base = {"grid": {"dk": 0.05, "k_max": 4.0}, "time": {"t_end": 1.0}}
     k = np.linspace(0.0, 3.0, 31)

@@ -1,4 +1,4 @@
-"""Tests of the dimensional bridge (coarsen.physical, docs/model.md part C)."""
+"""Tests of the dimensional bridge (coarsen.experiment.physical, docs/model.md part C)."""
 
 import itertools
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from coarsen.physical import (
+from coarsen.experiment.physical import (
     PLAUSIBLE_RANGES,
     Experiment,
     ParameterError,

@@ -18,12 +18,15 @@ import pytest
 import xarray as xr
 
 import coarsen
-from coarsen import diagnostics, plots, problem, runner, theory
+from coarsen import plots
+from coarsen.engine import diagnostics, loop as runner
+from coarsen.workflow import problem
+from coarsen.science import theory
 from coarsen.config import parse_config
-from coarsen.drift import fit_laws
-from coarsen.inspect import _kstar_text
+from coarsen.science.drift import fit_laws
+from coarsen.workflow.inspection import _kstar_text
 from coarsen.io.runfile import SERIES, RunRecord
-from coarsen.results import Run
+from coarsen.io.reader import Run
 
 SMALL = {"grid": {"dk": 0.05, "k_max": 6.0}, "initial": {"kind": "uniform", "k_cut": 6.0},
          "constraint": {"n": 0.0}, "time": {"t0": 0.0, "t_end": 0.5},

@@ -7,8 +7,8 @@ import pytest
 from click.testing import CliRunner
 
 from coarsen.cli import main
-from coarsen.physical import Experiment
-from coarsen.prediction import ensemble_rows, wrinkle_ensemble, wrinkle_kstar
+from coarsen.experiment.physical import Experiment
+from coarsen.experiment.prediction import ensemble_rows, wrinkle_ensemble, wrinkle_kstar
 
 
 @pytest.mark.parametrize("args,needle", [
@@ -68,7 +68,7 @@ def test_ensemble_size_is_refused_with_one_line_before_any_work(n, monkeypatch):
         raise AssertionError("work started")
 
     monkeypatch.setattr(solve_mod, "solve", no_work)
-    monkeypatch.setattr("coarsen.prediction.wrinkle_kstar", no_work)
+    monkeypatch.setattr("coarsen.experiment.prediction.wrinkle_kstar", no_work)
     res = CliRunner().invoke(main, ["predict", "--ensemble", n])
     assert res.exit_code == 2 and "ensemble" in res.output and "Traceback" not in res.output
     assert len(res.output.strip().splitlines()) == 1
@@ -96,12 +96,12 @@ def test_wrinkle_ensemble_is_its_seeds_and_its_bands_contain_them():
 
 
 def test_wavelengths_past_the_engine_grids_resolution_are_flagged(monkeypatch):
-    """coarsen.resolution in predict: rows whose neighbour phase step at k* (dk = 1/400) passes
+    """coarsen.engine.resolution in predict: rows whose neighbour phase step at k* (dk = 1/400) passes
     PHASE_TOL are marked kstar_resolved = False and a warning names the first such time; the
     default times are all resolved (measured: 0.055 rad at 3 ms, 0.15 at 30 ms)."""
-    from coarsen import prediction
-    from coarsen.modes.grid import ModeGrid
-    from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
+    from coarsen.experiment import prediction
+    from coarsen.engine.modes.grid import ModeGrid
+    from coarsen.engine.resolution import PHASE_TOL, phase_step_at_kstar
 
     tt = Experiment().scales().seconds_to_wrinkle_time(np.array(prediction.DEFAULT_TIMES_MS) * 1e-3)
     k, _ = wrinkle_kstar(tt)  # what predict runs at its default times

@@ -3,12 +3,13 @@
 import numpy as np
 import pytest
 
-from coarsen import diagnostics as dg
+from coarsen.engine import diagnostics as dg
 from coarsen.errors import NumericalFailure
-from coarsen.kernels import rattle
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.stepper import RattleStepper, initial_state
+from coarsen.engine.kernels import rattle
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
+from coarsen.engine.fixed import RattleStepper
+from coarsen.engine.state import initial_state
 from conftest import integrate, make_state
 
 
@@ -176,7 +177,7 @@ def test_nan_stops_the_run():
 def test_time_averaged_multiplier_matches_the_closed_form():
     """P_mean between outputs is int P dt / dt; for one mode with n = 3/2,
     int P dt = -k^2 dt + c (1/t2 - 1/t1) with c = (n/2)(n/2 - 1)/k^3."""
-    from coarsen import runner
+    from coarsen.engine import loop as runner
 
     k, w, n, t0 = 1.3, 0.5, 1.5, 1.0
     grid = ModeGrid(np.array([k]), np.array([w]))
@@ -205,7 +206,7 @@ def test_time_averaged_multiplier_matches_the_closed_form():
 
 def test_runner_stops_a_run_whose_energy_balance_breaks():
     """A step far outside the stability region but with real multipliers: stopped, not kept."""
-    from coarsen import runner
+    from coarsen.engine import loop as runner
 
     s, c = make_state(n=1.5, t0=0.1, velocity="consistent", dk=0.02, k_max=15.0, h_omega=1.99)
     times = np.linspace(0.1, 5.0, 60)
@@ -226,3 +227,38 @@ def test_runner_stops_a_run_whose_energy_balance_breaks():
                        match="energy balance violated|no real position|cannot represent the spectral peak"):
         runner.run(s, c, times, [False] * times.size, handlers=[Keep()])
     assert all(abs(r["energy_balance_residual"]) <= runner.ENERGY_TOLERANCE for r in Keep.rows)
+
+
+def test_named_result_slots_hold_what_they_name():
+    """The kernels' ``out`` read by name (``coarsen.engine.kernels.slots``): on a real call of
+    the fixed-grid kernel, DONE is the steps asked for, P the index-reduced multiplier of the
+    final state (to the scheme's O(h^2)), WORK closes the energy balance E - E0 + WORK ~ 0,
+    P_INTEGRAL / (steps h) lies between the smallest and largest P met; the band kernels'
+    result array is as long as BandOut says."""
+    from coarsen.engine.kernels import band
+    from coarsen.engine.kernels.slots import BandOut, FixedOut
+
+    assert rattle.N_OUT == FixedOut.SIZE and band.N_OUT == BandOut.SIZE
+    s, c = make_state(n=1.5, t0=0.1, velocity="consistent")
+    from coarsen.engine.modes.grid import ModeArrays
+    co = ModeArrays.of(s.grid)
+    out = np.zeros(FixedOut.SIZE)
+    carry = np.zeros(rattle.CARRY)
+    Ps = []
+    a, v, t, P = s.a.copy(), s.v.copy(), s.t, s.P
+    m = 50
+    E0 = dg.energy(s.grid, a, v)
+    for _ in range(m):  # the same steps one at a time, to see every P
+        rattle.advance(a, v, co.k3, co.k5, co.q2, co.q5, s.h, t, 1, c.c0, c.n, P, out, np.zeros(rattle.CARRY))
+        P, t = float(out[FixedOut.P]), t + s.h
+        Ps.append(P)
+    a2, v2 = s.a.copy(), s.v.copy()
+    rattle.advance(a2, v2, co.k3, co.k5, co.q2, co.q5, s.h, s.t, m, c.c0, c.n, s.P, out, carry)
+    assert out[FixedOut.STATUS] == rattle.OK and out[FixedOut.DONE] == m
+    assert np.allclose(a2, a, rtol=1e-10, atol=0) and abs(out[FixedOut.P] - Ps[-1]) < 1e-8 * abs(Ps[-1])
+    P_ir = dg.multiplier_index_reduced(s.grid, a2, v2, c, s.t + m * s.h)
+    assert abs(out[FixedOut.P] - P_ir) < 1e-2 * abs(P_ir)
+    E = dg.energy(s.grid, a2, v2)
+    assert abs(E - E0 + out[FixedOut.WORK]) < 1e-3 * abs(E)
+    mean = out[FixedOut.P_INTEGRAL] / (m * s.h)
+    assert min(Ps) - 1e-12 <= mean <= max(Ps) + 1e-12

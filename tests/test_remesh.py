@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from coarsen import diagnostics
+from coarsen.engine import diagnostics
 from coarsen import remesh as R
-from coarsen.kernels import outband as ob
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.stepper import RattleStepper, initial_state, step_size
-
+from coarsen.engine.kernels import band as ob
+from coarsen.engine.modes import initial
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
+from coarsen.engine.fixed import RattleStepper, step_size
+from coarsen.engine.state import initial_state
 LEGACY_BAND = dict(kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
 """The band these tests were written for (the defaults before the late study's band)."""
 
@@ -123,7 +123,7 @@ def test_band_kernel_without_outband_is_rattle():
 def test_trig_band_kernel_without_outband_is_trig():
     """kernel = "trig" with no out-band takes the fixed-grid trigonometric steps (an independent
     implementation: trig.advance's own pass, not the band's)."""
-    from coarsen.kernels import trig
+    from coarsen.engine.kernels import trig
     g = ModeGrid.uniform(1 / 100, 5.0)
     c = Constraint(n=1.5)
     a = initial.uniform(g, 5.0)
@@ -239,14 +239,15 @@ def test_remeshed_run_matches_brute_force():
 
 @pytest.mark.parametrize("kernel", ["rattle", "trig"])
 def test_runner_integration_from_config(kernel):
-    """from_config + runner.run: the runner's residual checks pass across remeshes."""
-    from coarsen import runner
+    """build_remesher + the run loop: the loop's residual checks pass across remeshes."""
+    from coarsen.engine import loop as runner
+    from coarsen.workflow.problem import build_remesher
     from coarsen.config import parse_config
-    from coarsen.schedule import output_times
+    from coarsen.engine.outputs import output_times
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 30.0}})
-    rem = R.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "h_omega": 0.1,
+    rem = build_remesher(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "h_omega": 0.1,
                               **LEGACY_BAND, "kernel": kernel})
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
@@ -318,9 +319,9 @@ def _cfg(**over):
 def test_remeshed_random_phase_run_matches_brute_force():
     """Correlated random phases (l = 1) on k <= 6 to t = 12: the remeshed run against a fixed
     fine grid: k* within 1e-3 and the exact time average of P over the last output within 1e-2."""
-    from coarsen.job import Engine
-    from coarsen import runner
-    from coarsen.schedule import output_times
+    from coarsen.workflow.job import Engine
+    from coarsen.engine import loop as runner
+    from coarsen.engine.outputs import output_times
     rp = {"initial.kind": "random_phase", "initial.seed": 3, "initial.correlation": 1.0}
     res = {}
     for name, cfg in (("remesh", _cfg(**rp)), ("brute", _cfg(**rp, **{"grid.dk": 1 / 2000}).without_remesh())):
@@ -341,7 +342,7 @@ def test_continued_run_equals_uninterrupted_and_rescales(tmp_path):
     starts a band of its own at t0, so its remeshes differ), and under c0 = 4 (C four times larger) gives the same k* and
     P to rounding, with amplitudes doubled (the mode equations are linear)."""
     from coarsen.io.runfile import read_series, read_spectra
-    from coarsen.job import run_to_file
+    from coarsen.workflow.job import run_to_file
     whole, first = tmp_path / "whole.h5", tmp_path / "first.h5"
     run_to_file(_cfg(**{"time.t_end": 16.0}), whole, progress=False)
     run_to_file(_cfg(**{"time.t_end": 8.0}), first, progress=False)
@@ -408,7 +409,7 @@ def test_energy_balance_is_relative_to_the_energies_it_balances(tmp_path):
     from pathlib import Path
 
     import coarsen
-    from coarsen import runner
+    from coarsen.engine import loop as runner
 
     cfg = Path(__file__).resolve().parents[1] / "runs" / "experiment_remeshed.toml"
     run = coarsen.run(cfg, t_end=1e4, progress=False)

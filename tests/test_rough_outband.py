@@ -6,10 +6,10 @@ out-band, not the transfer (docs/science/random_starts.md, analysis/random_phase
 import numpy as np
 import pytest
 
-from coarsen import runner
+from coarsen.engine import loop as runner
 from coarsen.config import parse_config
-from coarsen.job import Engine
-from coarsen.schedule import output_times
+from coarsen.workflow.job import Engine
+from coarsen.engine.outputs import output_times
 
 
 class Rows(list):
@@ -99,9 +99,9 @@ def test_a_run_whose_outband_is_not_exact_says_so(tmp_path):
     """coarsen run's end: one warning line for a rough start (none for the uniform one), the
     same number in Run.outband_indicator, coarsen inspect and an ensemble's summary."""
     from coarsen import open_run
-    from coarsen.ensemble import Ensemble, outband_warning, read_summary, run_ensemble
-    from coarsen.inspect import describe
-    from coarsen.job import run_to_file
+    from coarsen.workflow.ensemble import Ensemble, outband_warning, read_summary, run_ensemble
+    from coarsen.workflow.inspection import describe
+    from coarsen.workflow.job import run_to_file
     from coarsen.remesh.check import OUTBAND_TOL
 
     said = {}

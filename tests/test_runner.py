@@ -1,4 +1,4 @@
-"""The run loop's contract with the grid (``runner.Remesher``): a fixed grid and the remeshing
+"""The run loop's contract with the grid (``coarsen.engine.base.GridPolicy``): a fixed grid and the remeshing
 band both satisfy it, the loop drives either through the same calls in the same order, and a
 wrapper that offers nothing but those calls changes no result, bit for bit."""
 
@@ -7,14 +7,18 @@ import inspect
 import numpy as np
 import pytest
 
-from coarsen import remesh, runner
-from coarsen.config import parse_config
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.schedule import output_times
-from coarsen.stepper import initial_state, step_size
+from coarsen import remesh
 
+from coarsen.engine import loop as runner
+from coarsen.config import parse_config
+from coarsen.engine.modes import initial
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
+from coarsen.engine.outputs import output_times
+from coarsen.engine.state import initial_state
+from coarsen.engine.base import GridPolicy
+from coarsen.engine.fixed import FixedGrid, step_size
+from coarsen.workflow.problem import build_remesher
 METHODS = ("next_remesh", "remesh", "energy", "kstar", "stepper_factory")
 PER_OUTPUT = ["next_remesh", "energy", "kstar", "conserves_energy"]
 
@@ -82,7 +86,7 @@ def _band():
     cfg = parse_config({"grid": {"kind": "uniform", "dk": 0.005, "k_max": 6.0},
                         "initial": {"kind": "uniform", "k_cut": 6.0},
                         "time": {"t0": 0.0, "t_end": 12.0}})
-    return remesh.from_config(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0,
+    return build_remesher(cfg, {"t_first": 1.0, "ppd": 60.0, "dk_max": 1 / 200, "beta": 8.0,
                                     "h_omega": 0.1, "kernel": "rattle", "kappa_top": 0.0,
                                     "beta_min": 4.0, "taper": 2.0})
 
@@ -98,17 +102,17 @@ def _band_run(wrap, per_decade=7):
 
 
 def test_fixed_grid_and_band_satisfy_the_protocol():
-    """Both have every member of runner.Remesher, with the protocol's parameters."""
-    for impl in (runner.FixedGrid(), _band()):
-        assert isinstance(impl, runner.Remesher)
+    """Both have every member of coarsen.engine.base.GridPolicy, with the protocol's parameters."""
+    for impl in (FixedGrid(), _band()):
+        assert isinstance(impl, GridPolicy)
         assert isinstance(impl.conserves_energy, bool)
         for name in METHODS:
-            want = list(inspect.signature(getattr(runner.Remesher, name)).parameters)[1:]
+            want = list(inspect.signature(getattr(GridPolicy, name)).parameters)[1:]
             have = list(inspect.signature(getattr(impl, name)).parameters)
             assert have == want, (type(impl).__name__, name)
-    assert runner.FixedGrid().next_remesh(None) == float("inf")
+    assert FixedGrid().next_remesh(None) == float("inf")
     with pytest.raises(RuntimeError):
-        runner.FixedGrid().remesh(None, None)
+        FixedGrid().remesh(None, None)
 
 
 def _same_rows(a, b):
@@ -127,7 +131,7 @@ def test_runner_drives_fixed_grid_and_band_through_the_same_calls():
     bit-identical to the plain run (the fixed grid's plain run: no remesher given, the
     default)."""
     plain_rows, plain_state = _fixed_grid_run(None)
-    rec = Recording(runner.FixedGrid())
+    rec = Recording(FixedGrid())
     rows, state = _fixed_grid_run(rec)
     _same_rows(rows, plain_rows)
     assert np.array_equal(state.a, plain_state.a) and np.array_equal(state.v, plain_state.v)

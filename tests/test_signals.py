@@ -18,13 +18,13 @@ import h5py
 import numpy as np
 import pytest
 
-from coarsen import stop
+from coarsen.engine import stop
 from coarsen.cli import EXIT_UNFINISHED
 from coarsen.errors import RunStopped
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.lock import holder, lock_path
 from coarsen.io.runfile import read_record
-from coarsen.stepper import CALL_SECONDS_ENV, STRETCH_KEYS
+from coarsen.engine.stretch import CALL_SECONDS_ENV, STRETCH_KEYS
 from test_checkpoint import NUMBA_ENV, assert_same_run
 from test_dask_cluster import BASE as DASK_BASE
 
@@ -120,7 +120,7 @@ def test_stop_between_calls_resumes_bit_for_bit_on_every_kernel(tmp_path, monkey
     stretch (the state checkpointed with the kernel's hand-over), then resumed, equals the run
     made with the default calls, bit for bit."""
     from coarsen.config import parse_config
-    from coarsen.job import resume_file, run_to_file
+    from coarsen.workflow.job import resume_file, run_to_file
 
     base = {"grid": {"kind": "uniform", "dk": 0.01, "k_max": 15.0},
             "initial": {"kind": "uniform", "k_cut": 15.0},
@@ -204,7 +204,7 @@ def test_sweep_stopped_by_sigterm_resumes_to_the_same_files(tmp_path):
     and checkpoint (the workers get the stop from their parent), the sweep exits 143 with a
     line per run and one saying how to continue; running it again resumes both from their
     checkpoints to the files of a serial sweep, bit for bit."""
-    from coarsen.sweep import load_sweep, run_sweep
+    from coarsen.workflow.sweep import load_sweep, run_sweep
     from test_sweep import same_content
 
     (tmp_path / "base.toml").write_text(SWEEP_BASE)

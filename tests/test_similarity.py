@@ -223,7 +223,7 @@ def test_sweep_writes_table_and_figure(tmp_path, point):
 # independent 2-D finite-difference cross-check (point impactor)
 # ---------------------------------------------------------------------------------------------
 def test_fd_crosscheck_second_order(point):
-    from coarsen.similarity.fd2d import solve_point_fd
+    from coarsen.reference.fd2d import solve_point_fd
 
     coarse, fine = solve_point_fd(scale=2.0), solve_point_fd(scale=1.0)
     for key in ("xi_m", "H_prime_0"):

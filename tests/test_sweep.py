@@ -7,7 +7,7 @@ from click.testing import CliRunner
 from coarsen.cli import main
 from coarsen.errors import ConfigError
 from coarsen.io.runfile import read_series, read_spectra
-from coarsen.sweep import load_sweep, run_sweep
+from coarsen.workflow.sweep import load_sweep, run_sweep
 
 BASE = """
 [grid]
@@ -75,10 +75,10 @@ def test_unfinished_run_is_resumed_by_the_sweep(tmp_path):
 
 def test_sweep_report_carries_each_runs_accuracy_warning_also_when_skipped(tmp_path):
     """A sweep prints, under a run's line, the warnings its file carries (here a fixed grid
-    taken past its resolution, coarsen.resolution: the same line as ``coarsen run``'s) and
+    taken past its resolution, coarsen.engine.resolution: the same line as ``coarsen run``'s) and
     counts the warned runs on stderr; a re-run, which skips the finished files, says the same;
     the run on a grid fine enough gets none."""
-    from coarsen.job import file_warnings
+    from coarsen.workflow.job import file_warnings
 
     (tmp_path / "flat.toml").write_text(
         '[grid]\nkind = "uniform"\ndk = 0.01\nk_max = 3.0\n[initial]\nkind = "uniform"\nk_cut = 3.0\n'

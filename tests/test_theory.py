@@ -1,4 +1,4 @@
-"""The asymptotic theory of the drift (coarsen/theory.py, docs/drift_theory.md): its universal
+"""The asymptotic theory of the drift (coarsen/science/theory.py, docs/drift_theory.md): its universal
 functions against direct integration of the mode equation, and the exact symmetries it rests
 on against the engine."""
 
@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from coarsen import theory as th
-from coarsen.kernels import rattle
-from coarsen.modes import initial
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.stepper import RattleStepper, initial_state
-from coarsen import diagnostics
+from coarsen.science import theory as th
+from coarsen.engine.kernels import rattle
+from coarsen.engine.modes import initial
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
+from coarsen.engine.fixed import RattleStepper
+from coarsen.engine.state import initial_state
+from coarsen.engine import diagnostics
 
 
 def test_frozen_modes_follow_the_bessel_series():

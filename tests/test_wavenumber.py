@@ -1,14 +1,16 @@
-"""The robust dominant wavenumber (coarsen.wavenumber, series kstar_robust): equal to k* where
+"""The robust dominant wavenumber (coarsen.engine.wavenumber, series kstar_robust): equal to k* where
 one lobe dominates, continuous where two lobes trade places, convergent under refinement."""
 
 import numpy as np
 import pytest
 
-from coarsen import problem, runner
+from coarsen.workflow import problem
+
+from coarsen.engine import loop as runner
 from coarsen.config import parse_config
-from coarsen.diagnostics import dominant_wavenumber
-from coarsen.schedule import output_times
-from coarsen.wavenumber import BLEND, robust_wavenumber
+from coarsen.engine.diagnostics import dominant_wavenumber
+from coarsen.engine.outputs import output_times
+from coarsen.engine.wavenumber import BLEND, robust_wavenumber
 
 
 def two_lobes(k, s, k1=1.0, k2=1.6, width=0.08):
@@ -100,7 +102,7 @@ def test_spline_peak_is_the_maximum_of_scipys_not_a_knot_spline():
     to rounding, and None only where that spline has no maximum next to the node."""
     from scipy.interpolate import CubicSpline
 
-    from coarsen.diagnostics import spline_peak
+    from coarsen.engine.diagnostics import spline_peak
 
     rng = np.random.default_rng(7)
     compared = 0

@@ -1,8 +1,8 @@
 """Fourth-order symmetric compositions of the RATTLE step (same contract as ``rattle.advance``).
 
-Kept under analysis/ and not in coarsen.kernels because it does not pay (issue 8 work-precision):
+Kept under analysis/ and not in coarsen.engine.kernels because it does not pay (issue 8 work-precision):
 on k*(10) plain RATTLE at h omega_max = 0.35 is as fast at 1e-4, and on the spectrum the
-trigonometric kernels (coarsen.kernels.trig.advance / advance_composed) are 4x faster at 1e-3.
+trigonometric kernels (coarsen.engine.kernels.trig.advance / advance_composed) are 4x faster at 1e-3.
 It is the independent reference method of analysis/work_precision.py.
 
 A step of size h is the composition Phi_{g_s h} o ... o Phi_{g_1 h} of RATTLE steps (each one
@@ -30,9 +30,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from coarsen.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT, _multipliers  # noqa: F401
-from coarsen.kernels.rattle import ZERO_SUMS, accumulate, store
-from coarsen.kernels.trig import _p_index_reduced  # the final state's P (same formula)
+from coarsen.engine.kernels.rattle import NO_REAL_ROOT, NOT_FINITE, OK, N_OUT, _multipliers  # noqa: F401
+from coarsen.engine.kernels.rattle import ZERO_SUMS, accumulate, store
+from coarsen.engine.kernels.trig import _p_index_reduced  # the final state's P (same formula)
 
 _FM = {"reassoc", "contract", "nsz"}
 

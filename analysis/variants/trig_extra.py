@@ -1,6 +1,6 @@
 """Trigonometric RATTLE flavours that did not pay in the issue 8 work-precision (kept for the record).
 
-Same contract as ``coarsen.kernels.rattle.advance``; see ``coarsen.kernels.trig`` for the method.
+Same contract as ``coarsen.engine.kernels.rattle.advance``; see ``coarsen.engine.kernels.trig`` for the method.
 
 * ``advance_filtered``: force direction filtered by psi = sinc(Omega h / 2)^2. Less accurate than
   ``trig.advance`` at every step size measured and fails at the same h omega_max (~2).
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from coarsen.kernels.trig import PSI_NONE, PSI_SINC2, REFRESH, _run
+from coarsen.engine.kernels.trig import PSI_NONE, PSI_SINC2, REFRESH, _run
 
 
 @nb.njit(cache=True)

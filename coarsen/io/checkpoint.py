@@ -27,15 +27,7 @@ import h5py
 import numpy as np
 
 from coarsen.errors import RunFileLocked, WriteFailure
-
-CRASH_HOOK_ENV = "COARSEN_TEST_CRASH"
-"""Test hook, a comma-separated list of ``STAGE:N[:ACTION]``: at ``checkpoint:N`` half-way
-through writing the Nth checkpoint's temporary file, at ``output:N`` right after the Nth output
-row, at ``call:N`` at the Nth boundary between two kernel calls of one stretch of steps
-(``coarsen.stop.boundary``). ACTION is ``kill`` (default: SIGKILL), ``stop`` (SIGSTOP: the
-process waits, holding its lock, until SIGCONT), ``eio`` (the write fails with EIO, as on a
-failing disk), or ``term``, ``int``, ``hup`` (the process sends itself SIGTERM, SIGINT, SIGHUP
-and goes on). Never set in normal use."""
+from coarsen.faults import CRASH_HOOK_ENV, crash_hook  # noqa: F401  (the hooks this module calls)
 
 class CorruptFile(Exception):
     """A run file that cannot be read or whose digest does not match."""
@@ -95,24 +87,6 @@ def digest(f: h5py.File) -> str:
             h.update(f"{name}:{data.dtype.str}:{data.shape};".encode())
             h.update(data.tobytes())
     return h.hexdigest()
-
-
-def crash_hook(stage: str, count: int) -> None:
-    hook = os.environ.get(CRASH_HOOK_ENV)
-    if not hook:
-        return
-    import signal
-
-    for item in hook.split(","):
-        parts = item.split(":")
-        if parts[:2] != [stage, str(count)]:
-            continue
-        action = parts[2] if len(parts) > 2 else "kill"
-        if action == "eio":
-            raise OSError(errno.EIO, os.strerror(errno.EIO))
-        sent = {"stop": signal.SIGSTOP, "term": signal.SIGTERM, "int": signal.SIGINT,
-                "hup": signal.SIGHUP}.get(action, signal.SIGKILL)
-        os.kill(os.getpid(), sent)
 
 
 def image(path, fill, sequence: int) -> bytes:

@@ -30,7 +30,7 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-from coarsen.diagnostics import EDGE_NODES, KSTAR_STATUS
+from coarsen.engine.diagnostics import EDGE_NODES, KSTAR_STATUS
 
 CONVENTIONS = "CF-1.10"
 TITLE = "coarsen run: wrinkle-mode dynamics of a floating elastic sheet after impact"
@@ -64,7 +64,7 @@ VARIABLES: dict[str, dict[str, dict]] = {
                        f"{EDGE_NODES} nodes of the grid's end. NaN: not recorded (a file "
                        "written before this series existed)"},
         "kstar_robust": {"long_name": "robust dominant wavenumber: k* made continuous where two "
-                                      "lobes of |a_k| trade places (coarsen.wavenumber)"},
+                                      "lobes of |a_k| trade places (coarsen.engine.wavenumber)"},
         "energy": {"long_name": "energy E = sum w [(da/dt)^2/(2k) + k^4 a^2/2]"},
         "energy_balance_residual": {
             "long_name": "relative energy-balance residual (E - E0 + int (P/2) dC/dt dt) / E0"},
@@ -75,16 +75,16 @@ VARIABLES: dict[str, dict[str, dict]] = {
         "n_modes": {"long_name": "number of modes on the grid", "units": COUNT},
         "step": {"long_name": "steps taken on the current grid", "units": COUNT},
         "kstar_error": {"long_name": "error estimate of k*: sum over the refined runs of |k*_r - k*| "
-                                     "/ (1 - 2^-order) (coarsen.error_estimate)"},
+                                     "/ (1 - 2^-order) (coarsen.workflow.error_estimate)"},
         "kstar_compensated_error": {
             "long_name": "error estimate of k* t^(2/5): sum over the refined runs of "
-                         "|k*_r - k*| t^(2/5) / (1 - 2^-order) (coarsen.error_estimate)"},
+                         "|k*_r - k*| t^(2/5) / (1 - 2^-order) (coarsen.workflow.error_estimate)"},
         "P_mean_error": {"long_name": "error estimate of P_mean: sum over the refined runs of "
                                       "|P_mean_r - P_mean| / (1 - 2^-order) "
-                                      "(coarsen.error_estimate)"},
+                                      "(coarsen.workflow.error_estimate)"},
         "kstar_robust_error": {"long_name": "error estimate of the robust k*: sum over the refined "
                                             "runs of |k_r,r - k_r| / (1 - 2^-order) "
-                                            "(coarsen.error_estimate)"},
+                                            "(coarsen.workflow.error_estimate)"},
     },
     "spectrum": {
         "k": {"long_name": "wavenumber k"},

@@ -7,7 +7,7 @@ Layout (schema ``coarsen-run/3``; netCDF-4 compatible, see ``io.netcdf``):
                           sequence (checkpoint number), checksum (SHA-256, see io.checkpoint);
                           Conventions, title, model, source, references, comment;
                           error_estimate (only in a run asked for an error estimate: JSON of its
-                          refinements, ``coarsen.error_estimate``)
+                          refinements, ``coarsen.workflow.error_estimate``)
     /series/<name>        1-D float64 along the coordinate t, one entry per output time; names
                           in SERIES, and in a run with an error estimate once its refined runs
                           are finished, ERROR_SERIES (kstar_error, kstar_compensated_error,
@@ -37,9 +37,9 @@ from dataclasses import dataclass, field
 import h5py
 import numpy as np
 
-from coarsen import __version__
+from coarsen._version import __version__
 from coarsen.io import checkpoint as ckpt
-from coarsen.io import netcdf
+from coarsen.io import netcdf, tags
 
 SCHEMA = "coarsen-run/3"
 READABLE_SCHEMAS = ("coarsen-run/2", SCHEMA)
@@ -50,7 +50,7 @@ SERIES = ("t", "P", "P_mean", "P_integral", "kstar", "kstar_robust", "kstar_stat
 """A series missing from a file (one written before it existed, e.g. kstar_robust or
 kstar_status) reads as NaN (for kstar_status: not recorded)."""
 ERROR_SERIES = ("kstar_error", "kstar_compensated_error", "P_mean_error", "kstar_robust_error")
-"""Series a file holds only when its run's error estimate is complete (``coarsen.error_estimate``);
+"""Series a file holds only when its run's error estimate is complete (``coarsen.workflow.error_estimate``);
 absent otherwise, and absent from files of earlier versions."""
 CHECKPOINT_ATTRS = ("state_class", "next_output", "n_rows", "n_spectra", "n_remeshes",
                     "wall_seconds")
@@ -93,49 +93,18 @@ def state_snapshot(state, next_output: int, wall_seconds: float) -> dict:
         elif isinstance(val, np.ndarray):
             val = val.copy()
         fields[f.name] = val
-    cls = type(state)
-    return {"state_class": f"{cls.__module__}:{cls.__qualname__}", "fields": fields,
+    return {"state_class": tags.tag_of(type(state)), "fields": fields,
             "k": state.grid.k.copy(), "w": state.grid.w.copy(),
             "next_output": int(next_output), "wall_seconds": float(wall_seconds)}
-
-
-def state_class(name: str) -> type:
-    """The state class a checkpoint names as ``"module:qualname"``.
-
-    Run files store a class under its public name (``coarsen.stepper:ModeState``,
-    ``coarsen.remesh:BandState``), which stays importable when the code behind it moves, so a
-    file from an earlier version resumes. Only dataclass ``ModeState`` classes of this package
-    are accepted: anything else (a name that does not resolve, or one outside ``coarsen``) is a
-    ``CoarsenError`` that names it.
-    """
-    import importlib
-
-    from coarsen.errors import CoarsenError
-    from coarsen.stepper import ModeState
-
-    module, sep, qualname = name.partition(":")
-    if not sep or not qualname or module.split(".")[0] != "coarsen":
-        raise CoarsenError(f"checkpoint state_class = {name!r} is not a coarsen state class "
-                           "(module:Class)")
-    try:
-        cls = importlib.import_module(module)
-        for part in qualname.split("."):
-            cls = getattr(cls, part)
-    except (ImportError, AttributeError):
-        raise CoarsenError(f"checkpoint state_class = {name!r} is not known to coarsen "
-                           f"{__version__}") from None
-    if not (isinstance(cls, type) and issubclass(cls, ModeState) and dataclasses.is_dataclass(cls)):
-        raise CoarsenError(f"checkpoint state_class = {name!r} is not a state (a ModeState)")
-    return cls
 
 
 def restore_state(c: dict):
     """The state a checkpoint dict describes, of the class it was saved from (``state_class``);
     a field this version's class does not have is a ``CoarsenError`` that names it."""
     from coarsen.errors import CoarsenError
-    from coarsen.modes.grid import ModeGrid
+    from coarsen.engine.modes.grid import ModeGrid
 
-    cls = state_class(c["state_class"])
+    cls = tags.class_of(c["state_class"])
     kwargs = dict(c["fields"])
     unknown = sorted(set(kwargs) - ({f.name for f in dataclasses.fields(cls)} - {"grid"}))
     if unknown:

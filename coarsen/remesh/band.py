@@ -36,7 +36,6 @@ import numpy as np
 
 if TYPE_CHECKING:
     from coarsen.remesh.params import RemeshParams
-    from coarsen.remesh.state import BandState
 
 VALID_FACTOR = 1.6
 """A band grid may be used up to VALID_FACTOR times its design time (phase step <= 1.6 phase)."""
@@ -63,7 +62,7 @@ FROZEN_COEF = 25.0 / 6.0
 """a = a0 (1 + (25/6) p kappa^3 + ...) for a mode started at rest under P = -p t^(-4/5)."""
 
 
-def band_bottom(params: RemeshParams, state: BandState, t: float) -> float:
+def band_bottom(params: RemeshParams, state, t: float) -> float:
     """The lowest node of the band built at a remesh at time t (see the module docstring)."""
     p = params
     if p.bottom == "fixed":
@@ -75,7 +74,7 @@ def band_bottom(params: RemeshParams, state: BandState, t: float) -> float:
     return (p.frozen_tol / (FROZEN_COEF * P * t ** 0.8 * t_d ** 1.2)) ** (1.0 / 3.0)
 
 
-def band_top(params: RemeshParams, state: BandState, kstar: float, t: float) -> tuple[float, float]:
+def band_top(params: RemeshParams, state, kstar: float, t: float) -> tuple[float, float]:
     """(K, kappa_top): the band top at a remesh at time t, never above the current top.
 
     "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2

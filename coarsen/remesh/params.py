@@ -8,7 +8,7 @@ The treatments are
     "frozen"     taper + out-band share frozen at its value at removal
     "plain"      no taper: drop the modes above K, keep their instantaneous share of (A2) frozen,
                  no velocity re-projection
-    "schedule"   the source's procedure (``coarsen.remesh.schedule``): uniform grids shrunk and
+    "schedule"   the source's procedure (``coarsen.remesh.source``): uniform grids shrunk and
                  refined once per decade, modes outside dropped
 """
 

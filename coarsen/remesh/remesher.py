@@ -1,8 +1,9 @@
 """The remesher: when to move to a new band (the rule), and how (the treatments).
 
 * Rule (``Remesher.due``): remesh when t >= growth * t_last (and t >= t_first). Between remeshes
-  the phase step grows from phase / growth to phase. The source's schedule has its own rule
-  (once per decade, ``coarsen.remesh.schedule``). When (``Remesher.next_remesh``): at the first
+  the phase step grows from phase / growth to phase. The source's procedure is a second
+  implementation of the same contract, with its own rule and move
+  (``coarsen.remesh.source.SourceProcedure``). When (``Remesher.next_remesh``): at the first
   time of the remesh clock 10^(j / ticks_per_decade) where the rule holds; the clock is the
   band's own, so the output schedule never moves a remesh. With the defaults (growth 2, 20 ticks
   per decade, t_first 2) the remeshes fall every 7 ticks, at 10^(0.35 m) (growth 2.24 in
@@ -16,7 +17,9 @@
       "frozen"     taper + out-band share frozen at its value at removal
       "plain"      no taper: drop the modes above K, keep their instantaneous share of (A2)
                    frozen, no velocity re-projection
-      "schedule"   the source's procedure (``coarsen.remesh.schedule``)
+
+  (``treatment = "schedule"`` is not a treatment of this band: ``coarsen.remesh.build`` makes a
+  ``SourceProcedure`` for it.)
 
   With the taper the part (1 - f^2) of every old mode's action goes to the out-band on the *old*
   grid, where it was resolved; the band keeps f times each mode's (a, a') on the new nodes.
@@ -25,10 +28,10 @@
   out-band's share of (A2), the total energy before and after and its relative change
   ``energy_change``, the residuals of (A2) and its rate, the scale and projection corrections,
   the share moved, the wall time.
-* What the run loop asks of it (the protocol ``coarsen.runner.Remesher``, which a fixed grid's
-  ``runner.FixedGrid`` implements too): ``next_remesh``, ``remesh``, ``energy`` (band plus out-band),
-  ``kstar`` (spline-refined on the non-uniform nodes), ``conserves_energy`` (False for the
-  source's schedule) and ``stepper_factory`` (the band's kernel).
+* What the run loop asks of it (the contract ``coarsen.engine.base.GridPolicy``, which a fixed
+  grid's ``coarsen.engine.fixed.FixedGrid`` implements too): ``next_remesh``, ``remesh``,
+  ``energy`` (band plus out-band), ``kstar`` (spline-refined on the non-uniform nodes),
+  ``conserves_energy`` and ``stepper_factory`` (the band's kernel).
 """
 
 from __future__ import annotations
@@ -38,18 +41,17 @@ import time
 
 import numpy as np
 
-from coarsen import diagnostics
+from coarsen.engine import diagnostics
 from coarsen.errors import NumericalFailure
-from coarsen.kernels import outband as ob
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.remesh import schedule
+from coarsen.engine.kernels import band as ob
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
 from coarsen.remesh.band import band_bottom, band_nodes, band_top, taper
 from coarsen.remesh.outband import actions, energy_moments, moments, share_exact
 from coarsen.remesh.params import RemeshParams
 from coarsen.remesh.state import (BandState, band_state_on, continued, initial_band_state,
                                   kstar_refined, total_energy)
-from coarsen.remesh.stepper import BandStepper
+from coarsen.remesh.band_stepper import BandStepper
 from coarsen.remesh.target import (EffectiveConstraint, band_target, base_constraint,
                                    rescaled_moments)
 from coarsen.remesh import reservoir
@@ -59,13 +61,14 @@ from coarsen.remesh.transfer import demod_interp, onto_rate
 
 def remesh_clock(j: int, ticks_per_decade: int) -> float:
     """Tick j of the remesh clock, 10^(j / ticks_per_decade) (the output schedule's lattice,
-    ``coarsen.schedule.log_times``, for the same count per decade)."""
+    ``coarsen.engine.outputs.log_times``, for the same count per decade)."""
     return 10.0 ** (j / ticks_per_decade)
 
 
 class Remesher:
     """A band that follows k*: ``next_remesh(state)`` and ``remesh(state, constraint) ->
-    (new_state, info)``, with the band's energy, k* and stepper: a ``coarsen.runner.Remesher``.
+    (new_state, info)``, with the band's energy, k* and stepper: a
+    ``coarsen.engine.base.GridPolicy``.
 
     Parameters
     ----------
@@ -93,7 +96,7 @@ class Remesher:
         base = self.constraint.base
         kind, payload = self.start or ("spectrum", None)
         if kind == "spectrum":
-            st = initial_band_state(self.params, base, t0, velocity, payload)
+            st = self._first_state(base, t0, velocity, payload)
         elif kind == "grid":
             grid, a, v = payload
             first = band_state_on(grid, a, v, base, t0, self.params)
@@ -108,6 +111,10 @@ class Remesher:
         self.constraint.bind(st)
         return st
 
+    def _first_state(self, base: Constraint, t0: float, velocity: str, spectrum) -> BandState:
+        """The state on the first grid of a start given as a spectrum (None: uniform)."""
+        return initial_band_state(self.params, base, t0, velocity, spectrum)
+
     def start_function(self):
         """f(grid) -> (a_raw, v_raw) of the run's start, or None (the default uniform start, or
         a start given on nodes); what the frozen modes below the band are made of."""
@@ -119,11 +126,8 @@ class Remesher:
         return BandStepper(grid, constraint, self.params.kernel)
 
     # what the run loop measures ------------------------------------------------------------
-    @property
-    def conserves_energy(self) -> bool:
-        """False for the source's schedule, which drops the modes outside its domain (and
-        with them most of the energy) by design: the runner then does not check energy."""
-        return self.params.treatment != "schedule"
+    conserves_energy = True
+    """The band hands what leaves it to the out-band, so the total energy is checked."""
 
     @staticmethod
     def energy(state: BandState) -> tuple[float, float]:
@@ -143,12 +147,9 @@ class Remesher:
     # the rule ------------------------------------------------------------------------------
     def due(self, state: BandState, t: float | None = None) -> bool:
         """Whether a remesh is due at time t (default: now): t has grown by ``growth`` since the
-        last remesh (and is past ``t_first``), or, for the source's schedule, entered a new
-        decade."""
+        last remesh (and is past ``t_first``)."""
         p = self.params
         t = state.t if t is None else t
-        if p.treatment == "schedule":
-            return schedule.due(t, state.t_last)
         # one step of slack: a time rounded to the step grid may land just short of the mark
         return t >= p.t_first and t >= p.growth * state.t_last - state.h
 
@@ -159,10 +160,7 @@ class Remesher:
         uninterrupted one did."""
         p = self.params
         h, t0, step = state.h, state.t_start, state.step
-        if p.treatment == "schedule":
-            floor = 10.0 * (1 - 1e-12)
-        else:
-            floor = max(p.t_first, p.growth * state.t_last - state.h)
+        floor = self._earliest(state)
         j = math.floor(p.ticks_per_decade * math.log10(max(state.t, floor, 1e-300))) - 1
         for _ in range(100 * p.ticks_per_decade):
             tick = remesh_clock(j, p.ticks_per_decade)
@@ -175,6 +173,11 @@ class Remesher:
         raise NumericalFailure(f"no remesh due within 100 decades of t = {state.t:.6g} "
                                f"(remesh.growth = {p.growth:g})")
 
+    def _earliest(self, state: BandState) -> float:
+        """No remesh is due before this time (the search of ``next_remesh`` starts there)."""
+        p = self.params
+        return max(p.t_first, p.growth * state.t_last - state.h)
+
     # the move ------------------------------------------------------------------------------
     def remesh(self, state: BandState, constraint) -> tuple[BandState, dict]:
         """The state on a new band at the same t (t_start = t, step = 0, its own h) and the
@@ -186,15 +189,10 @@ class Remesher:
         g_old = state.grid
         E_before = total_energy(state)
         kstar = diagnostics.dominant_wavenumber(g_old.k, state.a)
-        if p.treatment == "schedule":
-            new, transfer_info = _source_schedule(p, state, base, t)
-        elif p.treatment == "plain":
-            new, transfer_info = _plain(p, state, base, t, kstar, self.start_function())
-        else:
-            new, transfer_info = _tapered(p, state, base, t, kstar, self.start_function())
+        new, transfer_info = self._move(state, base, t, kstar)
         new.t_last = t
         new.n_remesh = state.n_remesh + 1
-        new.t_design = p.growth * t if p.treatment != "schedule" else 0.0
+        new.t_design = self._design_time(t)
         E_after = total_energy(new)
         Cb = band_target(new, base, t)
         if not Cb > 0:
@@ -223,6 +221,19 @@ class Remesher:
         if self.constraint is not None:
             self.constraint.bind(new)
         return new, info
+
+
+    def _move(self, state: BandState, base: Constraint, t: float,
+              kstar: float) -> tuple[BandState, dict]:
+        """The new band state and the treatment's part of the info."""
+        p = self.params
+        if p.treatment == "plain":
+            return _plain(p, state, base, t, kstar, self.start_function())
+        return _tapered(p, state, base, t, kstar, self.start_function())
+
+    def _design_time(self, t: float) -> float:
+        """The time the new band is laid out for (its phase resolution holds to there)."""
+        return self.params.growth * t
 
 
 # ------------------------------------------------------------------------------------------
@@ -385,15 +396,4 @@ def _tapered(p: RemeshParams, state: BandState, base: Constraint, t: float,
                                             / max(float(np.dot(q2, new.v * new.v)), 1e-300)),
                 moved=moved_inst / base.value(t),
                 moved_mean_minus_inst=(S_mean_moved - moved_inst) / base.value(t))
-    return new, info
-
-
-def _source_schedule(p: RemeshParams, state: BandState, base: Constraint,
-                     t: float) -> tuple[BandState, dict]:
-    """The source's procedure (``coarsen.remesh.schedule.move``) as a band state with an empty
-    out-band."""
-    grid, a_n, v_n, P, K, info = schedule.move(state.grid, state.a, state.v, base, t)
-    new = BandState(grid, a_n, v_n, t_start=t, h=p.band_h_omega(t) / K ** 2.5, step=0, P=P,
-                    work=state.work, energy0=state.energy0, smom=np.zeros(1), Pbar=P, tau=0.0,
-                    K=K, t_last=t, deficit=base.value(t), share0=0.0, t_ref=t, mom_scale=K * K)
     return new, info

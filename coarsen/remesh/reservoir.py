@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from coarsen.modes.grid import ModeGrid
+from coarsen.engine.modes.grid import ModeGrid
 
 KINDS = ("start", "flat")
 FIELDS = ("res_t", "res_kind", "res_scale", "res_beta", "res_a0", "res_v0", "res_a3", "res_v3",

@@ -30,18 +30,16 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from coarsen import diagnostics
-from coarsen.kernels import outband as ob
-from coarsen.modes.constraint import Constraint
-from coarsen.modes.grid import ModeGrid
-from coarsen.remesh import reservoir, schedule
+from coarsen.engine import diagnostics
+from coarsen.engine.kernels import band as ob
+from coarsen.engine.modes.constraint import Constraint
+from coarsen.engine.modes.grid import ModeGrid
+from coarsen.remesh import reservoir
 from coarsen.remesh.band import band_nodes
 from coarsen.remesh.params import RemeshParams
 from coarsen.remesh.target import EffectiveConstraint, base_constraint, out_share_dP
 from coarsen.remesh.transfer import onto_rate
-from coarsen.stepper import ModeState
-
-
+from coarsen.engine.state import ModeState
 @dataclass
 class BandState(ModeState):
     """A ModeState of the band plus the out-band: moments of S(P), filtered P, bookkeeping."""
@@ -75,11 +73,6 @@ class BandState(ModeState):
     res_v3: float = 0.0
     res_I1: float = 0.0            #   int_{t0}^t P dt,
     res_I2: float = 0.0            #   int_{t0}^t (int P) dt
-
-
-BandState.__module__ = "coarsen.remesh"
-"""The name run files store (``state_class = "coarsen.remesh:BandState"``), independent of the
-file the class lives in."""
 
 
 # ------------------------------------------------------------------------------------------
@@ -145,16 +138,17 @@ def kstar_refined(k: np.ndarray, a: np.ndarray, half: int = 4) -> float:
 # starts
 
 def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float = 0.0,
-                       velocity: str = "rest", spectrum=None) -> BandState:
+                       velocity: str = "rest", spectrum=None, grid: ModeGrid | None = None) -> BandState:
     """The first band grid (k_min <= k <= k_max, the run's grid.k_max, default k_cut;
     phase-resolved to growth * t_first) with the paper set-up's uniform spectrum on k <= k_cut,
-    or ``spectrum(grid) -> (a, a')`` (unprojected) if given."""
-    from coarsen.modes import initial
+    or ``spectrum(grid) -> (a, a')`` (unprojected) if given. ``grid``, if given, replaces the
+    first band grid: a grid policy with grids of its own (``coarsen.remesh.source``), which then
+    has no frozen-mode model below the grid and no design time."""
+    from coarsen.engine.modes import initial
     p = params
     constraint = base_constraint(constraint)
-    if p.treatment == "schedule":
-        grid = schedule.first_grid(p.dk_max, p.top)
-    else:
+    own = grid is None
+    if own:
         nodes = band_nodes(p.k_min, p.top, p.growth * max(p.t_first, t0), p.phase, p.ppd, p.dk_max)
         grid = ModeGrid.from_nodes(nodes)
     vratio = 0.0
@@ -165,12 +159,12 @@ def initial_band_state(params: RemeshParams, constraint: Constraint, t0: float =
     else:
         a, v = spectrum(grid)
     st = band_state_on(grid, a, v, constraint, t0, p)
-    if p.bottom == "frozen" and p.treatment != "schedule":
+    if p.bottom == "frozen" and own:
         model = reservoir.from_start(t0, *reservoir.projection(grid, a, v, constraint, t0), vratio)
         for name, val in model.items():
             setattr(st, name, val)
     st.tau = p.tau_omega / st.K ** 2.5
-    st.t_design = p.growth * max(p.t_first, t0) if p.treatment != "schedule" else 0.0
+    st.t_design = p.growth * max(p.t_first, t0) if own else 0.0
     return st
 
 
@@ -178,7 +172,7 @@ def band_state_on(grid: ModeGrid, a: np.ndarray, v: np.ndarray, constraint: Cons
                   params: RemeshParams) -> BandState:
     """(a, a') projected onto (A2) at t0 on any grid (the first band's, a file's, a fixed-grid
     run's) as a BandState with no out-band and no P filter yet."""
-    from coarsen.modes import initial
+    from coarsen.engine.modes import initial
     a, v = initial.project(grid, a, v, constraint, t0)
     K = grid.k_max
     P = diagnostics.multiplier_index_reduced(grid, a, v, constraint, t0)

@@ -7,7 +7,7 @@ the moved state satisfy (A2) and its derivative.
   cubic splines of Re Z and Im Z in ln k onto the new nodes, then back. Nothing is invented
   outside the old nodes.
 * Plain interpolation (``plain_interp``): linear in k of (a, a') itself, as the source did (its
-  shrink-and-refine procedure, ``coarsen.remesh.schedule``).
+  shrink-and-refine procedure, ``coarsen.remesh.source``).
 * Exactness: after the transfer the amplitudes are scaled onto the band's target of (A2) and the
   velocities corrected along the constraint force k^3 a onto its derivative (``onto_rate``);
   both corrections are recorded in the remesh info and are at interpolation accuracy for the
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from coarsen.modes.grid import ModeGrid
+from coarsen.engine.modes.grid import ModeGrid
 
 
 def demod_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray, t: float,

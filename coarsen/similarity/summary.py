@@ -40,7 +40,7 @@ def correction_summary(alpha: float, rho_over_rho_s: float, gravity: float,
     rho_over_rho_s : float
         Liquid over sphere density.
     gravity : float
-        ``g l* / V^2`` (``coarsen.physical.Scales.gravity``).
+        ``g l* / V^2`` (``coarsen.experiment.physical.Scales.gravity``).
     res : Resolution, optional
         Discretisation (default :func:`~.correction.correction_resolution`).
     estimate_error : bool

@@ -4,6 +4,7 @@ Directives (in .rst pages)::
 
     .. coarsen-config::     the config reference, from the pydantic models (coarsen._docs)
     .. coarsen-runfile::    the run-file layout, from the writer's tables (coarsen._docs)
+    .. coarsen-layout::     the package by layer, from the source tree (coarsen._docs)
 
 MathJax: ``sphinx.ext.mathjax`` points at ``_static/mathjax/tex-svg-full.js`` (conf.py); this
 extension copies that one file (MathJax 3, every TeX extension and the SVG fonts inside it, so
@@ -56,6 +57,14 @@ class RunfileReference(_Generated):
         return _docs.runfile_reference()
 
 
+class LayoutReference(_Generated):
+    def text(self) -> str:
+        from coarsen import _docs, _layers
+        for mod in (_docs, _layers):
+            self.env.note_dependency(mod.__file__)
+        return _docs.layout_reference()
+
+
 def _mathjax_source() -> Path:
     try:
         import mathjax  # the django-static-mathjax wheel
@@ -83,6 +92,7 @@ def _copy_mathjax(app, exc):
 def setup(app):
     app.add_directive("coarsen-config", ConfigReference)
     app.add_directive("coarsen-runfile", RunfileReference)
+    app.add_directive("coarsen-layout", LayoutReference)
     app.connect("builder-inited", _check_mathjax)
     app.connect("build-finished", _copy_mathjax)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

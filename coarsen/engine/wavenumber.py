@@ -1,0 +1,149 @@
+"""The dominant wavenumber of a spectrum made continuous: ``robust_wavenumber`` (series
+``kstar_robust``), next to the argmax k* (series ``kstar``).
+
+Why. k* = argmax |a_k| jumps whenever two lobes of |a_k| trade places. On a uniform start the
+tallest lobe leads its neighbours by far (the next lobe, beyond the oscillation zero on the
+right of the peak, is at most 0.72 of it from t = 1 to 1e10), so k* is a smooth function of t.
+A random-phase start is different: its modes start at rest, so (A1) being linear in a_k with a
+common P, a_k(t) = A(k) g_k(t) with A(k) = cos phi(k) the initial amplitude and g_k the response
+to P. Wherever A has a zero (seed 2 of the study: k = 0.0104; seed 1: k = 0.164), the zero, fixed
+in k, sweeps through the peak, which moves to lower k like t^(-2/5): the peak splits into two
+lobes that trade heights within ~0.05 decade, and k* jumps (seed 1 at t ~ 600: k* t^(2/5)
+2.35 -> 1.80; seed 2 at t ~ 1.1e6: 2.90 -> 2.43, while P_mean t^(4/5) falls by half within 0.1
+decade: the event itself is physical and fast).
+
+No smoothing can remove such a switch without averaging over the whole peak: the two lobes are
+as far apart as the peak is wide. A smoothed peak or a moment ratio of the peak region does not
+jump, but it is then a different functional, on the uniform start 0.1-8% off argmax and drifting
+with t by 0.7-10% from t = 1 to 1e10 (the main lobe is asymmetric: bounded by a zero on the
+right), which would change the late-time law of k* t^(2/5) that the study fits (Gaussian-smoothed
+peak in ln k, sigma 0.1 / 0.3; |a|^(2p)-weighted mean of ln k, p = 2, 4, 8:
+analysis/robust_wavenumber.py).
+
+So ``robust_wavenumber`` keeps argmax where argmax is well posed and only blends where it is
+not: the weighted mean of the log-positions of the lobes of |a_k| whose height is within
+``blend`` (25%) of the tallest,
+
+    ln k_r = sum_i w_i ln k_i / sum_i w_i,   w_i = S((h_i / h_max - 1 + blend) / blend) S(p_i / (dip h_i)),
+
+with k_i, h_i each lobe's spline-refined position and height, p_i its topographic prominence
+(how far |a| dips before a taller lobe or the end of the grid) and S the C-infinity step 0 -> 1.
+It is k* exactly when the tallest lobe leads by more than ``blend`` (every output t >= 1 of the
+uniform start), moves continuously from one lobe to the other as two lobes trade places (their
+weights go to zero smoothly at 0.75 h_max), and a lobe born at a shoulder enters with zero weight
+(zero prominence). It is continuous in the spectrum except where the lobe structure itself
+changes between two lobes separated by a dip shallower than ``dip`` (then they are one lobe in
+substance). It converges under refinement like k* (positions and heights are refined by a local
+cubic spline through 2 ``half`` + 1 nodes, as ``coarsen.remesh.kstar_refined``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from coarsen.engine import diagnostics
+
+BLEND = 0.25
+"""Lobes within this fraction of the tallest lobe's height share the weight (S(0) at 0.75 h_max
+to S(1) at h_max). Above the uniform start's largest side lobe (0.72, t >= 1), so there the
+robust wavenumber is k*."""
+
+DIP = 0.5
+"""A lobe counts fully once |a| dips by this fraction of its height on the way to a taller lobe."""
+
+
+def _smooth_step(x: np.ndarray) -> np.ndarray:
+    """C-infinity step: 0 for x <= 0, 1 for x >= 1."""
+    x = np.clip(np.asarray(x, float), 0.0, 1.0)
+    out = (x >= 1).astype(float)
+    inner = (x > 0) & (x < 1)
+    a = np.exp(-1.0 / x[inner])
+    b = np.exp(-1.0 / (1.0 - x[inner]))
+    out[inner] = a / (a + b)
+    return out
+
+
+def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
+    """The topographic prominence of each peak index of x: its height above the higher of the
+    two lowest points between it and the nearest strictly higher point on either side (or the
+    end of x). The definition and the float operations of ``scipy.signal.peak_prominences``
+    (without its window), here so that a run does not import scipy.signal."""
+    x = np.asarray(x, float)
+    out = np.empty(len(peaks))
+    for j, p in enumerate(peaks):
+        h = x[p]
+        higher = np.flatnonzero(x[:p] > h)
+        left = x[(higher[-1] + 1 if higher.size else 0):p + 1].min()
+        higher = np.flatnonzero(x[p:] > h)
+        right = x[p:(p + higher[0] if higher.size else x.size)].min()
+        out[j] = h - max(left, right)
+    return out
+
+
+def _refine(k: np.ndarray, amp: np.ndarray, i: int, half: int) -> tuple[float, float]:
+    """(position, height) of the maximum of the cubic spline through the nodes around node i."""
+    peak = diagnostics.spline_peak(k, amp, i, half)
+    if peak is None:
+        return float(k[i]), float(amp[i])
+    return peak[0], max(peak[1], float(amp[i]))
+
+
+def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
+    """The local maxima of |a| with height >= floor * max |a|: arrays (position, height,
+    prominence), positions and heights spline-refined. End nodes count if they are maxima."""
+    amp = np.abs(np.asarray(a, float))
+    n = amp.size
+    padded = np.concatenate(([-np.inf], amp, [-np.inf]))
+    mid = padded[1:-1]
+    is_max = (mid > padded[:-2]) & (mid >= padded[2:])
+    idx = np.flatnonzero(is_max & (amp >= floor * amp.max()))
+    if idx.size == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    base = np.concatenate(([0.0], amp, [0.0]))  # the ends are a dip to zero
+    prom = prominences(base, idx + 1)  # a plateau's first node has prominence 0: weight 0
+    pos = np.empty(idx.size)
+    height = np.empty(idx.size)
+    for j, i in enumerate(idx):
+        pos[j], height[j] = _refine(k, amp, int(i), half) if 0 < i < n - 1 else (k[i], amp[i])
+    return pos, height, prom
+
+
+def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: float = DIP,
+                      half: int = 4, kstar: float | None = None) -> float:
+    """The dominant wavenumber of the spectrum a on the nodes k, continuous where argmax jumps.
+
+    Parameters
+    ----------
+    k : increasing positive nodes.
+    a : amplitudes on them (any sign).
+    blend : lobes whose height is within this fraction of the tallest share the weight.
+    dip : prominence (as a fraction of a lobe's height) above which a lobe counts fully.
+    half : nodes on each side of a maximum for its spline refinement.
+    kstar : the caller's own refined argmax (the run's series ``kstar``), used as the tallest
+        lobe's position, so that the result is that number exactly wherever one lobe dominates
+        (on a fixed grid k* is refined by a parabola, 2nd order: 2.6e-4 from the spline at
+        dk = 0.01, k* = 0.6).
+
+    Returns
+    -------
+    float
+        exp of the weighted mean of the lobes' log-positions (module docstring); NaN for a zero
+        spectrum.
+    """
+    k = np.asarray(k, float)
+    amp = np.abs(np.asarray(a, float))
+    if amp.size == 0 or not amp.max() > 0:
+        return math.nan
+    pos, height, prom = lobes(k, amp, floor=1.0 - blend * 1.05, half=half)
+    if pos.size == 0:
+        return math.nan
+    top = int(np.argmax(height))
+    if kstar is not None:
+        pos[top] = kstar
+    hmax = height[top]
+    w = _smooth_step((height / hmax - 1.0 + blend) / blend) * _smooth_step(prom / (dip * height))
+    if not w.sum() > 0:  # the tallest lobe always has w = 1 unless its prominence is tiny
+        return float(pos[top])
+    return float(math.exp(np.dot(w, np.log(pos)) / w.sum()))

@@ -1,0 +1,3 @@
+"""Reference implementations, kept only to check others and never on a run's path: the
+finite-difference solvers of the similarity problem (``fd2d``, ``fd2d_correction``) that the
+tests compare the spectral solver with."""
