@@ -19,7 +19,7 @@ Bounds measured on the same core in the same run:
 * ``fma``: peak double-precision FMA throughput of a vectorised, L1-resident loop of chained
   FMAs (GFlop/s); the fused pass's flop count divided by it is the compute bound.
 
-The band kernels (``band.advance_band``, ``advance_band_trig``: the remeshed band with an
+The band kernels (``coupled.advance_band``, ``advance_band_trig``: the remeshed band with an
 out-band share of 5% of (A2) and the P-filter) cost what the fixed-grid kernels do: measured
 1.26 and 1.10-1.15 ns against rattle.advance 1.19-1.21 at N = 1e3-1e4 (the band's work is its
 nine sums; the target C - S(Pbar) is per step, not per mode).
@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 
 from coarsen.engine.kernels import compiled, rattle, trig
 
-from coarsen.engine.kernels import band as outband  # noqa: E402
+from coarsen.engine.kernels import coupled as outband  # noqa: E402
 from variants import compose_rattle as compose, trig_extra  # noqa: E402  (analysis/variants)
 from coarsen.engine.modes import initial  # noqa: E402
 from coarsen.engine.modes.constraint import Constraint  # noqa: E402
@@ -55,7 +55,7 @@ FLOPS_PER_MODE_STEP = 59
 BYTES_PER_MODE_STEP = 64
 
 def _band(kern, *stages):
-    """A band kernel (coarsen.engine.kernels.band) called like ``rattle.advance``: an out-band share
+    """A band kernel (coarsen.engine.kernels.coupled) called like ``rattle.advance``: an out-band share
     of 5% of (A2) and a P-filter, so the per-step target C - S(Pbar) is evaluated as in a run."""
     smom = np.array([0.0, 0.01])
     out9 = np.zeros(outband.N_OUT)
@@ -92,8 +92,8 @@ KERNELS = {
     "trig_extra.advance_ref": (trig_extra.advance_ref, 1),
     "trig.advance_composed (per sub)": (trig.advance_composed, 5),
     "compose_rattle (per substep)": (compose.advance, 5),
-    "band.advance_band": (_band(outband.advance_band), 1),
-    "band.advance_band_trig": (_band(outband.advance_band_trig, outband.TRIG_ONE), 1),
+    "coupled.advance_band": (_band(outband.advance_band), 1),
+    "coupled.advance_band_trig": (_band(outband.advance_band_trig, outband.TRIG_ONE), 1),
 }
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from coarsen.workflow import problem
 
 from coarsen.engine import loop as runner
+from coarsen.engine.handlers import MemoryHandler
 from coarsen.config import load_config, parse_config
 
 
@@ -30,23 +31,11 @@ def run_variant(cfg, dk_factor: float, h_factor: float, times):
     c = parse_config(data)
     state = problem.build_state(c)
     constraint = problem.build_constraint(c)
-    rows = []
-
-    class Keep:
-        def on_output(self, s, row, spectrum):
-            rows.append(row)
-
-        def after_output(self, s, index, remeshed):
-            pass
-
-        def on_failure(self, s, msg):
-            pass
-
-        def on_finish(self, s):
-            pass
+    keep = MemoryHandler()
+    rows = keep.rows
 
     t0 = time.perf_counter()
-    runner.run(state, constraint, list(times), [False] * len(times), handlers=[Keep()])
+    runner.run(state, constraint, list(times), [False] * len(times), handlers=[keep])
     wall = time.perf_counter() - t0
     return {
         "dk": c.grid.dk, "h_omega": c.time.h_omega, "n_modes": state.grid.size, "h": state.h,

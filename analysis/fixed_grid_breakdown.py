@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from coarsen.engine import loop as runner
+from coarsen.engine.handlers import MemoryHandler
 from coarsen.config import parse_config
 from coarsen.workflow.job import Engine
 from coarsen.engine.resolution import PHASE_TOL, phase_step_at_kstar
@@ -38,24 +39,16 @@ def kstar_series(k_max, t_end, dk, remesh=None):
     state = eng.initial_state()
     grid_k = state.grid.k.copy()
     times, spectra = output_times(0.0, t_end, 0.01, 40, 0)
-    rows = []
-
-    class Keep:
-        def on_output(self, s, row, spectrum):
-            rows.append((row["t"], row["kstar"]))
-
-        def after_output(self, *a):
-            pass
-
-        on_failure = on_finish = after_output
+    keep = MemoryHandler()
+    rows = keep.rows
 
     try:
-        runner.run(state, eng.constraint, times, spectra, handlers=[Keep()], remesher=eng.remesher,
+        runner.run(state, eng.constraint, times, spectra, handlers=[keep], remesher=eng.remesher,
                    stepper_factory=eng.stepper_factory)
     except Exception as exc:  # a guard stopping a coarse grid is a result here
-        print(f"  dk = {dk:g}: stopped at t = {rows[-1][0]:.4g}: {str(exc)[:100]}")
-    r = np.array(rows)
-    return r[:, 0], r[:, 1], grid_k
+        print(f"  dk = {dk:g}: stopped at t = {rows[-1]['t']:.4g}: {str(exc)[:100]}")
+    series = keep.series()
+    return series["t"], series["kstar"], grid_k
 
 
 def main(argv=None):

@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+from coarsen.engine.handlers import MemoryHandler
+
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "study_out" / "random"
 CHECK_TIMES = (1.0, 3.0, 10.0, 30.0, 100.0, 300.0)
@@ -67,24 +69,8 @@ def config(seed, corr, t_end, dk=400, remesh=None, h_omega=0.35, kind="random_ph
     return parse_config(data)
 
 
-class Rows:
-    def __init__(self, spectra_at=()):
-        self.rows, self.spectra, self.want = [], {}, list(spectra_at)
-
-    def on_output(self, state, row, spectrum):
-        self.rows.append(row)
-        for tw in self.want:
-            if abs(state.t - tw) <= 0.5 * state.h and tw not in self.spectra:
-                self.spectra[tw] = (state.grid.k.copy(), state.a.copy(), state.v.copy())
-
-    def after_output(self, *a):
-        pass
-
-    def on_failure(self, *a):
-        pass
-
-    def on_finish(self, *a):
-        pass
+class Rows(MemoryHandler):
+    """The rows and spectra at ``spectra_at`` (``MemoryHandler``)."""
 
 
 def integrate(cfg, per_decade=100, spectra=True, callback=None):

@@ -51,7 +51,7 @@ Methods (each at several step sizes h*omega_max, omega_max = k_max^2.5, or toler
                            rows are not meaningful: the dk = 1/100 reference has a grid error of
                            ~1e-3 in k*, which the band (finer) does not share.
   trig_remesh              the same remeshing with the band stepped by the trigonometric RATTLE
-                           step ([remesh] kernel = "trig", coarsen.engine.kernels.band.advance_band_trig)
+                           step ([remesh] kernel = "trig", coarsen.engine.kernels.coupled.advance_band_trig)
   trig_comp_remesh         ... by Suzuki's 4th-order composition of it (analysis/variants/
                            band_trig_comp.py; did not pay: 4th order only for h K^2.5 -> 0)
 The right-hand sides and residuals of the peers are numba-compiled single passes (the fastest a

@@ -30,7 +30,7 @@ MOVED = {
     "coarsen.kernels": "coarsen.engine.kernels",
     "coarsen.kernels.rattle": "coarsen.engine.kernels.rattle",
     "coarsen.kernels.trig": "coarsen.engine.kernels.trig",
-    "coarsen.kernels.outband": "coarsen.engine.kernels.band",
+    "coarsen.kernels.outband": "coarsen.engine.kernels.coupled",
     "coarsen.kernels.compiled": "coarsen.engine.kernels.compiled",
     "coarsen.kernels.steps": "coarsen.engine.kernels.steps",
     "coarsen.recorder": "coarsen.io.recorder",

@@ -124,7 +124,7 @@ def time_axis(t, y, t0: float) -> Axis:
     return Axis(ok, t[ok], False, "log", first, "t", rule)
 
 
-def compensated_rows(run: "coarsen.Run", which: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def compensated_rows(run, which: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, raw, compensated) along every row: "kstar": (t, k*, k* t^(2/5)); "P": (t_mid,
     -P_mean, -P_mean t_mid^(4/5)). Rows without a k* are NaN in "kstar" (and left so)."""
     comp = run.compensated()
@@ -135,7 +135,7 @@ def compensated_rows(run: "coarsen.Run", which: str) -> tuple[np.ndarray, np.nda
     return t, -run.series["P_mean"].values, comp["P_mean_compensated"].values
 
 
-def error_series(run: "coarsen.Run", which: str) -> np.ndarray | None:
+def error_series(run, which: str) -> np.ndarray | None:
     """The absolute error bar of the compensated series along every row, from the file's error
     series (module docstring), or None when the file carries none (or only NaN / zeros)."""
     s = run.series
@@ -252,7 +252,7 @@ def envelope(x, y, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
     return x[idx], y[idx]
 
 
-def chosen_spectra(run: "coarsen.Run", count: int = SPECTRA_SHOWN) -> list[int]:
+def chosen_spectra(run, count: int = SPECTRA_SHOWN) -> list[int]:
     """Indices of up to ``count`` snapshots with a k* in the range the k* figure draws
     (``time_axis``), log-spaced in t, the last included."""
     t, _, y = compensated_rows(run, "kstar")
@@ -278,7 +278,7 @@ def _figure(width: float, height: float) -> "Figure":
     return Figure(figsize=(width, height), layout="constrained")
 
 
-def _run_name(run: "coarsen.Run") -> str:
+def _run_name(run) -> str:
     c = run.config
     grid = "remeshed" if c.remeshing else "fixed grid"
     name = run.path.name if run.path is not None else "run"
@@ -349,7 +349,7 @@ def _no_rows(ax, what: str):
     ax.text(0.5, 0.5, f"no rows with {what} to draw", transform=ax.transAxes, ha="center")
 
 
-def _compensated_figure(run: "coarsen.Run", which: str) -> "Figure":
+def _compensated_figure(run, which: str) -> "Figure":
     comp_label, raw_label, t_label = NAMES[which]
     t, raw, y = compensated_rows(run, which)
     err = error_series(run, which)
@@ -428,18 +428,18 @@ def _compensated_figure(run: "coarsen.Run", which: str) -> "Figure":
     return fig
 
 
-def kstar_figure(run: "coarsen.Run") -> "Figure":
+def kstar_figure(run) -> "Figure":
     """k* t^(2/5) against log10(log10 t) over the late decades (``time_axis``), with the error
     band and the residual against the late-time law (``law_fit``)."""
     return _compensated_figure(run, "kstar")
 
 
-def multiplier_figure(run: "coarsen.Run") -> "Figure":
+def multiplier_figure(run) -> "Figure":
     """-P_mean t_mid^(4/5), as ``kstar_figure``."""
     return _compensated_figure(run, "P")
 
 
-def exponents_figure(run: "coarsen.Run") -> "Figure":
+def exponents_figure(run) -> "Figure":
     """The local exponents d ln k* / d ln t and d ln(-P_mean) / d ln t_mid against the time
     axis of ``time_axis``, with the naive -2/5 and -4/5 and, for n = 0, the law's."""
     from coarsen.science import theory
@@ -486,7 +486,7 @@ def exponents_figure(run: "coarsen.Run") -> "Figure":
     return fig
 
 
-def spectra_figure(run: "coarsen.Run") -> "Figure":
+def spectra_figure(run) -> "Figure":
     """a_k / a_k* against k / k* of up to SPECTRA_SHOWN snapshots over the drawn range: linear
     around the peak and log-log."""
     from matplotlib import colormaps
@@ -537,7 +537,7 @@ FIGURES = {"kstar": kstar_figure, "multiplier": multiplier_figure,
 """Name (and PNG file stem) of each figure, and the function that draws it (in this order)."""
 
 
-def plot_run(run: "coarsen.Run", out: str | Path | None = None, dpi: int = 130) -> dict[str, "Figure"]:
+def plot_run(run, out: str | Path | None = None, dpi: int = 130) -> dict[str, "Figure"]:
     """All figures of ``run``; with ``out`` (a folder, made if missing) also ``out/<name>.png``."""
     figs = {name: make(run) for name, make in FIGURES.items()}
     if out is not None:

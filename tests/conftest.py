@@ -51,3 +51,23 @@ def reference(tmp_path_factory):
     from test_checkpoint import make_reference
 
     return make_reference(tmp_path_factory)
+
+
+def band_run(params, t_end, per_decade=200, extra_times=(), t_first_out=1e-2):
+    """The paper set-up (n = 0, flat start at rest) on the band of ``params`` through the
+    engine's run loop, in memory: the series as arrays (t, P, kstar, ...), ``remesh`` (the
+    infos) and ``state`` (the final state)."""
+    from coarsen import remesh
+    from coarsen.engine import loop
+    from coarsen.engine.handlers import MemoryHandler
+    from coarsen.engine.outputs import log_times
+
+    rem = remesh.Remesher(params, Constraint())
+    times = log_times(t_first_out, t_end, per_decade)
+    times = np.unique(np.concatenate((times, [t for t in extra_times if 0 < t <= t_end])))
+    keep = MemoryHandler()
+    loop.run(rem.initial_state(0.0), rem.constraint, times, [False] * times.size, [keep],
+             remesher=rem)
+    out = keep.series()
+    out["remesh"], out["state"] = keep.remeshes, keep.final
+    return out

@@ -14,6 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 from coarsen.cli import main
+from conftest import band_run
 from coarsen.io import checkpoint as ckpt
 from coarsen.io.runfile import read_series, read_spectra
 
@@ -307,22 +308,6 @@ def test_continued_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     kill_at_output_then_resume(cfg, tmp_path / "run.h5", 6, ref)
 
 
-def _band_run(params, t_end):
-    """A band run through the engine's loop, in memory: the final state."""
-    from coarsen import remesh
-    from coarsen.engine import loop
-    from coarsen.engine.handlers import MemoryHandler
-    from coarsen.engine.modes.constraint import Constraint
-    from coarsen.engine.outputs import log_times
-
-    rem = remesh.Remesher(params, Constraint())
-    times = log_times(0.01, t_end, 20)
-    keep = MemoryHandler()
-    loop.run(rem.initial_state(0.0), rem.constraint, times, [False] * times.size, [keep],
-             remesher=rem)
-    return keep.final
-
-
 def test_band_state_checkpoint_keeps_its_tag_and_restores():
     """A remeshed state is stored under its tag "band" (``coarsen.io.tags``) and a checkpoint
     naming it so, or by any name earlier versions stored (``module:qualname`` of the flat
@@ -338,7 +323,7 @@ def test_band_state_checkpoint_keeps_its_tag_and_restores():
 
     params = remesh.RemeshParams(k_cut=6.0, t_first=1.5, beta=8.0, ppd=60.0, dk_max=1 / 200,
                                  h_omega=0.1, kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
-    state = _band_run(params, 8.0)
+    state = band_run(params, 8.0, per_decade=20)["state"]
     assert state.n_remesh >= 3 and state.out_k.size > 0 and state.smom.size > 1
     c = state_snapshot(state, next_output=7, wall_seconds=1.0)
     assert c["state_class"] == "band"

@@ -95,7 +95,7 @@ def test_the_engines_calls_run_the_loaded_code():
                           text=True)
     assert proc.returncode == 0, proc.stderr
     used = json.loads(proc.stdout.strip().splitlines()[-1])
-    assert set(used) == {"rattle.advance", "band.advance_band_trig", "band.advance_band"}
+    assert set(used) == {"rattle.advance", "coupled.advance_band_trig", "coupled.advance_band"}
     assert all(v == [1, 0] for v in used.values()), used
 
 

@@ -235,10 +235,10 @@ def test_named_result_slots_hold_what_they_name():
     final state (to the scheme's O(h^2)), WORK closes the energy balance E - E0 + WORK ~ 0,
     P_INTEGRAL / (steps h) lies between the smallest and largest P met; the band kernels'
     result array is as long as BandOut says."""
-    from coarsen.engine.kernels import band
+    from coarsen.engine.kernels import coupled
     from coarsen.engine.kernels.slots import BandOut, FixedOut
 
-    assert rattle.N_OUT == FixedOut.SIZE and band.N_OUT == BandOut.SIZE
+    assert rattle.N_OUT == FixedOut.SIZE and coupled.N_OUT == BandOut.SIZE
     s, c = make_state(n=1.5, t0=0.1, velocity="consistent")
     from coarsen.engine.modes.grid import ModeArrays
     co = ModeArrays.of(s.grid)

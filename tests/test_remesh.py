@@ -9,12 +9,13 @@ import pytest
 
 from coarsen.engine import diagnostics
 from coarsen import remesh as R
-from coarsen.engine.kernels import band as ob
+from coarsen.engine.kernels import coupled as ob
 from coarsen.engine.modes import initial
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.engine.modes.grid import ModeGrid
 from coarsen.engine.fixed import RattleStepper, step_size
 from coarsen.engine.state import initial_state
+from conftest import band_run
 LEGACY_BAND = dict(kernel="rattle", kappa_top=0.0, beta_min=4.0, taper=2.0)
 """The band these tests were written for (the defaults before the late study's band)."""
 
@@ -214,7 +215,7 @@ def test_remeshed_run_matches_brute_force():
     fine grid: k* within 0.1%, running-mean P within 1%."""
     k_cut, t_end = 6.0, 12.0
     p = _small_params(k_cut=k_cut, t_first=1.5, beta=8.0)
-    out = R.run(p, t_end, per_decade=400, extra_times=(t_end,))
+    out = band_run(p, t_end, per_decade=400, extra_times=(t_end,))
     assert len(out["remesh"]) >= 2
     assert out["remesh"][-1]["share_out"] > 0.25
     g = ModeGrid.uniform(1 / 2000, k_cut)
@@ -272,7 +273,7 @@ def test_similarity_band_has_constant_cost_per_remesh():
     number of modes (to the geometric tail's slow change) and the same step times t; follow =
     "kstar" keeps K = beta k* instead, whose cost grows with kappa* = k* t^(2/5)."""
     p = _small_params(t_first=1.5, beta=8.0)
-    out = R.run(p, 200.0, per_decade=20)
+    out = band_run(p, 200.0, per_decade=20)
     later = [i for i in out["remesh"] if i["K"] < p.k_cut]  # the top has left the initial k_cut
     assert len(later) >= 4
     kappa_top = np.array([i["K"] * i["t"] ** 0.4 for i in later])
@@ -282,7 +283,7 @@ def test_similarity_band_has_constant_cost_per_remesh():
     assert np.all(np.diff(n) <= 0) and n.max() / n.min() < 1.1  # only the fixed-dk part shrinks
     steps_per_t = np.array([i["t"] / i["h"] for i in later])
     assert np.allclose(steps_per_t, steps_per_t[0], rtol=1e-9)
-    ks = R.run(R.RemeshParams(**{**p.__dict__, "follow": "kstar"}), 200.0, per_decade=20)["remesh"]
+    ks = band_run(R.RemeshParams(**{**p.__dict__, "follow": "kstar"}), 200.0, per_decade=20)["remesh"]
     ks = [i for i in ks if i["K"] < p.k_cut]
     assert all(abs(i["K"] / i["kstar"] - 8.0) < 1e-9 for i in ks)
     assert np.all(np.diff([i["n_modes"] for i in ks]) > 0)

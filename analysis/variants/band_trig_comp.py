@@ -1,7 +1,7 @@
 """The remeshed band stepped by Suzuki's 4th-order composition of the trigonometric step: a
 band kernel that did not pay in the issue 8 work-precision (kept for the record).
 
-``coarsen.engine.kernels.band.advance_band_trig`` takes any symmetric composition; the engine uses
+``coarsen.engine.kernels.coupled.advance_band_trig`` takes any symmetric composition; the engine uses
 one stage (``[remesh] kernel = "trig"``). With Suzuki's five stages the k* error at t = 10 is
 of 4th order only for h k^(5/2) -> 0: at the band's steps (h K^(5/2) ~ 0.3-2) it falls like
 h^2, and five passes a step cost more than they save (analysis/work_precision.py).

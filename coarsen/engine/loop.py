@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from coarsen.engine import diagnostics, stop, wavenumber
-from coarsen.engine.base import GridPolicy, Handler, Stepper
+from coarsen.engine.base import GridPolicy, Stepper
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.errors import NumericalFailure, RunStopped
 from coarsen.engine.fixed import FixedGrid

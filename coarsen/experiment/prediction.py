@@ -23,6 +23,7 @@ from coarsen.workflow import problem
 
 from coarsen.engine import loop as runner
 from coarsen.config import parse_config
+from coarsen.engine.handlers import MemoryHandler
 from coarsen.engine.modes.grid import ModeGrid
 from coarsen.experiment.physical import Experiment, ParameterError
 from coarsen.engine.resolution import PHASE_TOL, phase_step_at_kstar
@@ -32,23 +33,6 @@ WRINKLE_DK, WRINKLE_K_MAX = 1 / 400, 15.0
 
 DEFAULT_TIMES_MS = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 T0_SCAN = (0.01, 0.03, 0.1, 0.3, 1.0)
-
-
-class _Keep:
-    def __init__(self):
-        self.rows = []
-
-    def on_output(self, state, row, spectrum):
-        self.rows.append(row)
-
-    def after_output(self, *args):
-        pass
-
-    def on_failure(self, *args):
-        pass
-
-    def on_finish(self, *args):
-        pass
 
 
 def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = WRINKLE_DK, k_max: float = WRINKLE_K_MAX,
@@ -68,7 +52,7 @@ def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = WRINKLE_DK, k_max: float
                         "constraint": {"n": 1.5},
                         "time": {"t0": t0, "t_end": float(t_tilde.max())}})
     state = problem.build_state(cfg)
-    keep = _Keep()
+    keep = MemoryHandler()
     times = np.concatenate(([t0], np.sort(t_tilde)))
     runner.run(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
     got_t = np.array([r["t"] for r in keep.rows[1:]])

@@ -9,7 +9,7 @@
   0.1: 0.3-0.58) with k* t^(2/5) and P t^(4/5) within 2.2e-4 and 2.5e-4 of the RATTLE baseline
   at every decade 1 ... 1e10 (within the baseline's own refinement spread, 2.1e-4 and 7.8e-4;
   analysis/remesh_study.py late, variants "trig band ..."). Both kernels are numba code in
-  ``coarsen/engine/kernels/band.py``.
+  ``coarsen/engine/kernels/coupled.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
   beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
   the design time, which ``RemeshParams`` keeps below it: a guard, not a rule).
@@ -27,7 +27,7 @@ import numpy as np
 
 from coarsen.errors import NumericalFailure
 from coarsen.engine.kernels import compiled
-from coarsen.engine.kernels import band as ob
+from coarsen.engine.kernels import coupled as ob
 from coarsen.engine.kernels import rattle
 from coarsen.engine.kernels.slots import BandOut as S
 from coarsen.engine.modes.constraint import Constraint
@@ -44,7 +44,7 @@ t = 1e100 on the paper set-up, scales like t^(-12/5) and would reach TINY near t
 
 BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
 """How the band is stepped (``RemeshParams.kernel``), both 2nd order and symmetric, the same
-band, out-band and target: RATTLE (``band.advance_band``; its phase error (h omega)^2 / 24 in
+band, out-band and target: RATTLE (``coupled.advance_band``; its phase error (h omega)^2 / 24 in
 the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the trigonometric
 step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
 -8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""

@@ -10,12 +10,12 @@ adiabatic invariant and their phase-averaged share of (A2) is a function of P al
 kept as a power series in P / K^2 whose moments s_j add up over every slab moved out (s_0, the
 P^0 part, goes into the band's deficit, ``coarsen.remesh.target``). The band then
 obeys (A2) with target C - S(Pbar) (``coarsen.remesh.band_stepper.EffectiveConstraint``; the numba
-band kernels that use it are in ``coarsen/engine/kernels/band.py``). The out-band's phase-averaged
+band kernels that use it are in ``coarsen/engine/kernels/coupled.py``). The out-band's phase-averaged
 energy is a series in P too (``energy_moments``; ``out_energy`` directly), so the total energy,
 band plus out-band, can be checked (``coarsen.remesh.state.total_energy``).
 
 This module is the Python side (per-slab sums, done once per remesh); the per-step evaluation
-of the series is ``coarsen.engine.kernels.band.share``.
+of the series is ``coarsen.engine.kernels.coupled.share``.
 """
 
 from __future__ import annotations

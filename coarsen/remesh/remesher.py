@@ -43,7 +43,7 @@ import numpy as np
 
 from coarsen.engine import diagnostics
 from coarsen.errors import NumericalFailure
-from coarsen.engine.kernels import band as ob
+from coarsen.engine.kernels import coupled as ob
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.engine.modes.grid import ModeGrid
 from coarsen.remesh.band import band_bottom, band_nodes, band_top, taper
@@ -183,7 +183,6 @@ class Remesher:
         """The state on a new band at the same t (t_start = t, step = 0, its own h) and the
         info of the move; the band's target (``self.constraint``) is rebound to it."""
         wall = time.perf_counter()
-        p = self.params
         base = base_constraint(constraint)
         t = state.t
         g_old = state.grid

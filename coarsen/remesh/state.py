@@ -31,7 +31,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from coarsen.engine import diagnostics
-from coarsen.engine.kernels import band as ob
+from coarsen.engine.kernels import coupled as ob
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.engine.modes.grid import ModeGrid
 from coarsen.remesh import reservoir

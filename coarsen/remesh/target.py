@@ -9,7 +9,7 @@
   D = C(t_ref) - S(0), updated at each remesh by what moves out; the P-dependent part of S is a
   series in P / mom_scale (mom_scale = K^2 of the band), so no term overflows when k ~ 1e-40
   (``band_target``, ``out_share_dP``; the band kernels evaluate the same expression,
-  ``coarsen.engine.kernels.band._target``).
+  ``coarsen.engine.kernels.coupled._target``).
 * ``EffectiveConstraint`` stands in for ``Constraint`` wherever the run loop checks residuals,
   so the runner checks the band against its true target; binding a state from a run file made
   before the deficit existed converts it (``migrate``).
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from coarsen.engine.kernels import band as ob
+from coarsen.engine.kernels import coupled as ob
 from coarsen.engine.modes.constraint import Constraint
 
 
@@ -33,7 +33,7 @@ def out_share_dP(state) -> tuple[float, float]:
 
 def band_target(state, base: Constraint, t: float) -> float:
     """The band's share of (A2) at time t: D + C(t) - C(t_ref) - (S(Pbar) - S(0)), the same
-    expression as the band kernels' (``coarsen.engine.kernels.band._target``)."""
+    expression as the band kernels' (``coarsen.engine.kernels.coupled._target``)."""
     C = state.deficit
     if base.n != 0.0:
         C += base.value(t) - base.value(state.t_ref)

@@ -41,9 +41,9 @@ ENTRY_POINTS = {
     "rattle.advance_plain": f"void{_STEP}float64, float64, float64, {_A})",
     "trig.advance": f"void{_STEP}float64, float64, float64, {_A})",
     "trig.advance_composed": f"void{_STEP}float64, float64, float64, {_A})",
-    "band.advance_band":  # target, P, M, C', Pbar, smom, out, carry
+    "coupled.advance_band":  # target, P, M, C', Pbar, smom, out, carry
         f"void{_STEP}{_A}, float64, float64, float64, float64, {_A}, {_A}, {_A})",
-    "band.advance_band_trig":  # ..., smom, stages, out, carry, pending a, pending a'
+    "coupled.advance_band_trig":  # ..., smom, stages, out, carry, pending a, pending a'
         f"void{_STEP}{_A}, float64, float64, float64, float64, {_A}, {_A}, {_A}, {_A}, {_A}, {_A})",
 }
 """Entry point (module in ``coarsen.engine.kernels``, function) -> the numba signature it runs with."""

@@ -3,7 +3,7 @@ by number (the same slot means different things in the two families of kernels).
 
 ``FixedOut`` is the layout of the fixed-grid kernels (``rattle.advance``, ``advance_plain``,
 ``trig.advance``, ``trig.advance_composed``), ``BandOut`` that of the band kernels
-(``band.advance_band``, ``band.advance_band_trig``); the kernels write the slots in this order
+(``coupled.advance_band``, ``coupled.advance_band_trig``); the kernels write the slots in this order
 (their module docstrings), and ``tests/test_rattle.py`` checks the layout on a real call.
 The integrals are over the call, from its start.
 """
