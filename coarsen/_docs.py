@@ -288,10 +288,9 @@ def layout_entries() -> list[tuple[int, str, int, str]]:
     the installed source, in layer order and then by name."""
     from pathlib import Path
 
-    import coarsen
     from coarsen._layers import rank
 
-    root = Path(coarsen.__file__).parent
+    root = Path(__file__).parent
     rows = []
     for path in sorted(root.rglob("*.py")):
         parts = path.relative_to(root.parent).with_suffix("").parts
