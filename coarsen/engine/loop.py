@@ -33,24 +33,26 @@ from coarsen.engine.state import ModeState
 
 ENERGY_TOLERANCE = 0.1
 """Energy-balance residual above which a run is stopped, relative to max(E0, E) (a row's
-``energy_balance``). RATTLE keeps it at O((h omega_max)^2) (2e-3 at the default step); a step
-beyond the stability region can give garbage that still meets the constraint. The stored series
-``energy_balance_residual`` is relative to E0: the same for n = 0, but for n > 0 E grows with C
-(650x from t = 0.1 to 3000 on the experiment set-up, n = 3/2), and relative to E0 the residual
-grows with it at a fixed accuracy (it stopped that run at t = 3548 at 0.12, 1.9e-4 of E).
-On the n = 3/2 set-up at h omega_max = 1.99 (dk = 0.05, tests/data) the residual stays at
-0.4-2% of E to t = 8, k* within 1e-3 of the default step's, and the run stops at t = 9.5 (no
-real multiplier); relative to E0 it had stopped it at t = 3.2, by the accident of E's growth.
-(Its instantaneous P there is 20-40% off the default step's, and the default step's is itself
-up to 46% off h omega 0.05 on this coarse grid: read P_mean, docs/results/work_precision.md.)"""
+``energy_balance``).
+
+Why this value: inside its stability region RATTLE keeps the residual at O((h omega_max)^2),
+a fraction of a percent at the default step, while a step beyond the region can give garbage
+that still meets the constraint, with an O(1) residual; 0.1 lies between the two, far above
+the method's error at any stable step. Why relative to max(E0, E): the stored series
+``energy_balance_residual`` is relative to E0, the same for n = 0, but for n > 0 E grows with
+C, and a residual relative to E0 grows with it at a fixed accuracy, so a tolerance on it would
+stop an accurate long run for E's growth alone. What the residual and the run do near the
+stability edge (the n = 3/2 set-up of tests/data at a step close to the limit, with the
+commands): docs/guide/reliability.md, "Guards on the numerics"."""
 
 LAST_OUTPUT = "last_output"
 """``state.extra`` entry of a state stopped between outputs: (t, int P dt) at the last output,
 from which the next row's P_mean is taken."""
 
 DRIFT_TOLERANCE = 1e-9
-"""Relative constraint residual above which a run is stopped as drifting (RATTLE keeps it at
-rounding level, ~1e-15; a larger value means the state is corrupt)."""
+"""Relative constraint residual above which a run is stopped as drifting. Why this value:
+RATTLE meets the constraint to rounding (a few units in the last place of C), so a residual
+many orders of magnitude above rounding means the state is corrupt, not inaccurate."""
 
 
 def diagnose(state: ModeState, constraint: Constraint, last=None,
@@ -117,8 +119,8 @@ def land(state: ModeState, stepper: Stepper, t_target: float) -> None:
     multiplier a run reports at a step time is the symmetric combination of the velocity
     multiplier of the step before and the position multiplier of the step after, which cancels
     the stiff modes' O(h) bias only between equal steps; a short last step (and a RATTLE-type
-    step much shorter than h is ill-conditioned as well) left the final P off by O(1) and the
-    last P_mean by ~1e-3. A step at most h keeps the step's stability. A state already on a
+    step much shorter than h is ill-conditioned as well) leaves the final P off by O(1) and
+    biases the last P_mean. A step at most h keeps the step's stability. A state already on a
     lattice that ends on ``t_target`` (a run stopped inside its landing and resumed) keeps it,
     so the resumed run takes the same steps as the uninterrupted one."""
     gap = t_target - state.t

@@ -9,14 +9,14 @@ local spacing at k*; ``fixed_grid_warning`` is the line a fixed-grid run prints 
 ``coarsen run`` / ``resume``; ``coarsen inspect`` shows the value) once it passed ``PHASE_TOL``.
 
 Why this number. A uniform grid taken too far breaks down without reaching either end: k* wanders
-up and k* t^(2/5) leaves the law, and nothing in the run fails. Against converged references
-(``analysis/fixed_grid_breakdown.py``: the flat start on k <= 3, dk = 0.04 ... 0.0025 to
-t = 1e4 against dk = 0.000625; the paper set-up, k <= 15, dk = 0.04, 0.02, 0.01 against the
-remeshed band) k* was off by more than 1e-2 from a phase step at k* of 0.43-0.75 on, and by
-more than 1e-1 from 0.55-1.9; below 0.3 every error was below 1e-2 (a grid's ordinary
-discretisation error, 1e-3 at 0.07-0.27, depends on dk as well). The criterion is measured,
-not derived: why the peak's modes stop acting as a continuum at a phase step of ~0.5 rather
-than ~pi is not worked out.
+up and k* t^(2/5) leaves the law, and nothing in the run fails. The phase step at k* is what
+such a grid has passed when it breaks down: against converged references the k* error grows
+past 1e-2 once the phase step is of order 1/2 rad, and stays at the grid's ordinary
+discretisation error below ``PHASE_TOL``. The criterion is empirical, not derived: why the
+peak's modes stop acting as a continuum at a phase step of order 1/2 rather than pi is not
+worked out. The measurements (uniform grids on k <= 3 and k <= 15 against converged
+references, the phase step where each broke down) are in docs/science/remeshing.md, "When a
+fixed grid is enough", made by ``python analysis/fixed_grid_breakdown.py``.
 """
 
 from __future__ import annotations
@@ -25,7 +25,9 @@ import numpy as np
 
 PHASE_TOL = 0.3
 """The neighbour phase step at k* (rad) beyond which a fixed grid's run is told that it may no
-longer be right (breakdowns to > 1e-2 were measured from 0.43 on)."""
+longer be right. Why this value: below the smallest phase step at which a k* error above 1e-2
+was seen against converged references, with a margin (docs/science/remeshing.md, "When a fixed
+grid is enough")."""
 
 
 def phase_step_at_kstar(grid_k: np.ndarray, t: np.ndarray, kstar: np.ndarray) -> np.ndarray:

@@ -2,27 +2,26 @@
 ``kstar_robust``), next to the argmax k* (series ``kstar``).
 
 Why. k* = argmax |a_k| jumps whenever two lobes of |a_k| trade places. On a uniform start the
-tallest lobe leads its neighbours by far (the next lobe, beyond the oscillation zero on the
-right of the peak, is at most 0.72 of it from t = 1 to 1e10), so k* is a smooth function of t.
+tallest lobe leads its neighbours by far (the next lobe lies beyond the oscillation zero on the
+right of the peak and stays well below it), so k* is a smooth function of t.
 A random-phase start is different: its modes start at rest, so (A1) being linear in a_k with a
 common P, a_k(t) = A(k) g_k(t) with A(k) = cos phi(k) the initial amplitude and g_k the response
-to P. Wherever A has a zero (seed 2 of the study: k = 0.0104; seed 1: k = 0.164), the zero, fixed
-in k, sweeps through the peak, which moves to lower k like t^(-2/5): the peak splits into two
-lobes that trade heights within ~0.05 decade, and k* jumps (seed 1 at t ~ 600: k* t^(2/5)
-2.35 -> 1.80; seed 2 at t ~ 1.1e6: 2.90 -> 2.43, while P_mean t^(4/5) falls by half within 0.1
-decade: the event itself is physical and fast).
+to P. Wherever A has a zero, the zero, fixed in k, sweeps through the peak, which moves to lower
+k like t^(-2/5): the peak splits into two lobes that trade heights within a small fraction of a
+decade, and k* jumps (while P_mean t^(4/5) changes just as fast: the event itself is physical).
 
 No smoothing can remove such a switch without averaging over the whole peak: the two lobes are
 as far apart as the peak is wide. A smoothed peak or a moment ratio of the peak region does not
-jump, but it is then a different functional, on the uniform start 0.1-8% off argmax and drifting
-with t by 0.7-10% from t = 1 to 1e10 (the main lobe is asymmetric: bounded by a zero on the
-right), which would change the late-time law of k* t^(2/5) that the study fits (Gaussian-smoothed
-peak in ln k, sigma 0.1 / 0.3; |a|^(2p)-weighted mean of ln k, p = 2, 4, 8:
-analysis/robust_wavenumber.py).
+jump, but it is then a different functional, off argmax on the uniform start by an amount that
+drifts with t (the main lobe is asymmetric: bounded by a zero on the right), which would change
+the late-time law of k* t^(2/5) that the study fits. The measurements (the uniform start's side
+lobes, the random starts' zeros and jumps, the smoothed alternatives against argmax) are in
+docs/science/random_starts.md, "Why a robust wavenumber", made by
+``python analysis/robust_wavenumber.py``.
 
 So ``robust_wavenumber`` keeps argmax where argmax is well posed and only blends where it is
 not: the weighted mean of the log-positions of the lobes of |a_k| whose height is within
-``blend`` (25%) of the tallest,
+``blend`` (a fraction, ``BLEND``) of the tallest,
 
     ln k_r = sum_i w_i ln k_i / sum_i w_i,   w_i = S((h_i / h_max - 1 + blend) / blend) S(p_i / (dip h_i)),
 
@@ -47,8 +46,9 @@ from coarsen.engine import diagnostics
 
 BLEND = 0.25
 """Lobes within this fraction of the tallest lobe's height share the weight (S(0) at 0.75 h_max
-to S(1) at h_max). Above the uniform start's largest side lobe (0.72, t >= 1), so there the
-robust wavenumber is k*."""
+to S(1) at h_max). Why this value: the uniform start's largest side lobe stays below
+1 - BLEND of the tallest at every output t >= 1, so there the robust wavenumber is k* exactly
+(the side lobe's measured height: docs/science/random_starts.md, "Why a robust wavenumber")."""
 
 DIP = 0.5
 """A lobe counts fully once |a| dips by this fraction of its height on the way to a taller lobe."""
@@ -123,8 +123,8 @@ def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: f
     half : nodes on each side of a maximum for its spline refinement.
     kstar : the caller's own refined argmax (the run's series ``kstar``), used as the tallest
         lobe's position, so that the result is that number exactly wherever one lobe dominates
-        (on a fixed grid k* is refined by a parabola, 2nd order: 2.6e-4 from the spline at
-        dk = 0.01, k* = 0.6).
+        (on a fixed grid k* is refined by a parabola, second order in dk, which differs from
+        the spline's refinement by a term of that order).
 
     Returns
     -------

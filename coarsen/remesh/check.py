@@ -11,17 +11,15 @@ a per-seed value in an ensemble's summary).
 Why it measures the out-band. The modes handed to the out-band keep their actions (the
 adiabatic out-band, ``coarsen.remesh.outband``) but not their coherent oscillation: what they
 carried of the rate of (A2) beyond its phase average is put onto the band by the projection.
-For a smooth start that part has dephased when the modes leave (uniform start, paper set-up:
-|projection| <= 1.7e-5 at every remesh to t = 300, k* within 1.2e-4 of brute force); a rough
-start keeps narrow, coherent lines in its high-k spectrum (random phases: |projection|
-2.7e-3 to 1.1e-2 at the first remeshes), and the remeshed k* is then off brute force by
-0.12-2.6 times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5,
-t <= 300 or 30; ``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
-smaller set-up (k <= 6) it was 0.49-0.71 for seeds 1, 2 (0.06-2 over seeds 1-4 with the remeshes
-at outputs, before the remesh clock). It saw the other way an out-band went wrong too, fixed
-since (a top that does not move hands nothing out, ``remesher._tapered``): a uniform start on
-k <= 3, whose band top stayed at k_cut = 3, within 3 k*, had indicator 1.7e-2 and k* 0.5-1.7%
-off brute force at t = 3-1000; now 1.4e-4 and 9.7e-5.
+For a smooth start that part has dephased when the modes leave, and the indicator stays far
+below ``OUTBAND_TOL``; a rough start (random phases) keeps narrow, coherent lines in its high-k
+spectrum, the indicator exceeds it, and the remeshed k* is off brute force by a number of the
+order of the indicator. It is an indicator, not a bound: the ratio of k* error to indicator
+varies from start to start. It also detects a band top that does not move (it would hand the
+same window out at every remesh; ``remesher._tapered`` hands nothing out there). The
+measurements (uniform and random-phase starts against brute force, the ratios, the held-top
+case) are in docs/science/random_starts.md, "The out-band check", made by
+``python analysis/random_phase_study.py indicator`` and ``python analysis/held_top.py``.
 """
 
 from __future__ import annotations
@@ -29,8 +27,9 @@ from __future__ import annotations
 import math
 
 OUTBAND_TOL = 1e-3
-"""Above this max |projection| a run is told that its out-band is not exact (k* may be off by
-about the indicator; below it the measured k* errors were <= 1.2e-4 on the paper set-up)."""
+"""Above this max |projection| a run is told that its out-band is not exact. Why this value:
+k* is off brute force by about the indicator, so this is the k* error (relative) a run may carry
+without a word; smooth starts stay well below it, rough ones above it (the measured indicators and k* errors: docs/science/random_starts.md, "The out-band check")."""
 
 
 def outband_indicator(remeshes) -> tuple[float, float]:

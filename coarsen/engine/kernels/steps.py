@@ -7,8 +7,12 @@ linearly stable for h omega < 2 with a phase error of about (h omega)^2 / 24 per
 """
 
 DEFAULT_H_OMEGA = 0.35
-"""Default h * omega_max: a phase error of the stiffest mode of about 0.5% per period, well
-inside the stability limit (its accuracy on the study's set-ups: analysis/work_precision.py)."""
+"""Default h * omega_max: the stiffest mode's relative frequency error is (h omega)^2 / 24 to
+leading order (Stoermer-Verlet's numerical frequency is 2 arcsin(h omega / 2) / h), a phase
+error of about 0.5% of a period per period here, well inside the stability limit
+``MAX_H_OMEGA``. Its accuracy on the study's set-ups: docs/science/work_precision.md
+(``python analysis/work_precision.py``) and the late-time error budget,
+docs/science/late_time.md."""
 
 MAX_H_OMEGA = 2.0
 """Linear stability limit of Stoermer-Verlet for the stiffest mode. The constrained system is

@@ -15,8 +15,8 @@ with other per-mode coefficients. The constraint (A2) and its rate hold to round
 whatever h is.
 
 Flavours, all with the contract of ``rattle.advance``. Only ``advance`` and ``advance_composed``
-are public here: they pay in the work-precision study (the spectrum a(10) to 1e-3 about 20 times
-faster than RATTLE). The filtered and frozen-P flavours did not pay; their wrappers live in
+are public here: they pay in the work-precision study (docs/science/work_precision.md, made by
+``python analysis/work_precision.py``). The filtered and frozen-P flavours did not pay; their wrappers live in
 analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
 
 * ``advance``: P_ref = 0, psi = 1 (the impulse method). Exact for the free oscillators; the only
@@ -37,8 +37,8 @@ analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), desc
 
 P reported in ``out[2]``: the index-reduced multiplier of the final state (one extra pass per
 call). The velocity multiplier M of the last step is a poor estimate of the instantaneous P here:
-P(t) carries the stiff modes' oscillation at 2 Omega_j, and at h omega_max = 0.5 on the coarsening
-set-up (N = 1500, t = 3) M was -10.8 against P = -12.87, the index-reduced value -13.2.
+P(t) carries the stiff modes' oscillation at 2 Omega_j, which a step of h omega_max of order 1
+samples, not resolves, so M can be off the index-reduced value by a sizeable fraction of it.
 The work integral still uses the steps' M (trapezoidal rule).
 
 Status codes as in ``rattle``: 0 ok, 1 no real position multiplier, 2 non-finite values.
