@@ -19,8 +19,8 @@ cured by a band whose ends and spacing follow k* and t.
 * Top (``band_top``): K = kappa_top t^(-2/5) (``follow = "similarity"``, default), kappa_top =
   beta k* t^(2/5) at the first remesh: in kappa = k t^(2/5) the band is then self-similar, with
   constant modes and steps per decade. ``follow = "kstar"`` keeps K = beta k*; as kappa* drifts
-  its cost per decade grows like kappa*^5 (x5.6 from t = 10 to 1e10), for no measurable gain
-  (analysis/remesh_study.py).
+  its cost per decade grows like kappa*^5, for no gain beyond the error bars (the comparison:
+  docs/science/remeshing.md, ``python analysis/remesh_study.py late``).
 * Taper (``taper``, ``smooth_step``): the band's amplitudes are multiplied by a C-infinity window
   f(k), 1 below K/taper and 0 at K, so band and out-band split each mode's share of (A2) with
   weights f^2 and 1 - f^2 that are smooth in k: no truncation edge, whose oscillatory endpoint
@@ -77,12 +77,12 @@ def band_bottom(params: RemeshParams, state, t: float) -> float:
 def band_top(params: RemeshParams, state, kstar: float, t: float) -> tuple[float, float]:
     """(K, kappa_top): the band top at a remesh at time t, never above the current top.
 
-    "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (1.6 at t = 2
-    to 2.5 at 1e10), its cost per decade grows like kappa*^5 (modes ~ K^(5/2) t, steps ~ t K^(5/2)).
+    "kstar": K = beta k*, a fixed multiple of k*. Since kappa* = k* t^(2/5) drifts (slowly
+    upwards, like (ln t)^(2/5) at late times), its cost per decade grows like kappa*^5 (modes ~ K^(5/2) t, steps ~ t K^(5/2)).
     "similarity": K = kappa_top t^(-2/5) with kappa_top = beta k* t^(2/5) at the first remesh (or
     the ``kappa_top`` given): the band is self-similar in kappa = k t^(2/5), so modes and steps
     per decade are constant (cost ~ kappa_top^5); K / k*
-    falls from beta to beta kappa*(t_1) / kappa*(t) (10 -> 6.2 on the paper set-up by 1e10), and the
+    falls from beta to beta kappa*(t_1) / kappa*(t) (t_1 the first remesh), and the
     rule falls back to K = beta_min k* if it would go below that (then the cost per decade grows
     like kappa*^5: kappa* drifts like (ln t)^(2/5), docs/drift_theory.md; a run to late times
     sets kappa_top >= beta_min kappa*(t_end) instead). Either way K >= 2 taper sqrt(|P|)."""

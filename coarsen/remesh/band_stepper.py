@@ -2,19 +2,19 @@
 
 * Target (``coarsen.remesh.target``): the band obeys (A2) with the target C(t) - S(Pbar), S the
   out-band's share at the filtered multiplier Pbar, carried as a deficit of its own; the kernels
-  get it as the array [c0, n, D, t_ref, mom_scale, tau] (``kernels.outband.TARGET_FIELDS``).
-* Step (``BandStepper``, ``RemeshParams.kernel``, ``BAND_KERNELS``): RATTLE (default; the study's
-  numbers) or the trigonometric RATTLE step (``"trig"``), whose k* error is ~14x smaller at the
-  same h_omega: at h_omega = 0.35 it reaches t = 1e10 for 0.17-0.23 CPU-s per decade (RATTLE at
-  0.1: 0.3-0.58) with k* t^(2/5) and P t^(4/5) within 2.2e-4 and 2.5e-4 of the RATTLE baseline
-  at every decade 1 ... 1e10 (within the baseline's own refinement spread, 2.1e-4 and 7.8e-4;
-  analysis/remesh_study.py late, variants "trig band ..."). Both kernels are numba code in
-  ``coarsen/engine/kernels/coupled.py``.
+  get it as the array [c0, n, D, t_ref, mom_scale, tau] (``kernels.coupled.TARGET_FIELDS``).
+* Step (``BandStepper``, ``RemeshParams.kernel``, ``BAND_KERNELS``): RATTLE or the
+  trigonometric RATTLE step (``"trig"``, the ``[remesh]`` default), whose free flow is exact, so
+  its k* error at the same h_omega is much smaller than RATTLE's (``BAND_KERNELS``); the late-time
+  error budget chose it at h_omega = 0.35 (docs/science/late_time.md, made by
+  ``python analysis/late_study.py budget``; the two kernels against each other:
+  docs/science/remeshing.md, ``python analysis/remesh_study.py late``). Both kernels are numba
+  code in ``coarsen/engine/kernels/coupled.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
   beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
   the design time, which ``RemeshParams`` keeps below it: a guard, not a rule).
 * Magnitudes: in the physical variables the band's smallest coefficient w k^5 falls like
-  t^(-12/5) (1e-255 at t = 1e100); a grid whose smallest coefficient is below ``TINY`` (or whose
+  t^(-12/5) (down to ~1e-255 at t = 1e100, docs/science/late_time.md); a grid whose smallest coefficient is below ``TINY`` (or whose
   amplitudes exceed ``HUGE``) is refused before a step is taken, so a run that would under- or
   overflow stops with a message instead of continuing on denormals (``MAX_T_END`` is the
   resulting bound on t_end, checked before a run starts).
@@ -39,15 +39,18 @@ from coarsen.engine.stretch import CallClock, Stretch
 TINY = 1e-295
 HUGE = 1e295
 MAX_T_END = 1e110
-"""The largest t_end a frozen-bottom band is allowed: w k^5 at its bottom node, 1.2e-255 at
-t = 1e100 on the paper set-up, scales like t^(-12/5) and would reach TINY near t = 1e118."""
+"""The largest t_end a frozen-bottom band is allowed. Why this value: w k^5 at the band's bottom
+node scales like t^(-12/5); from its value at t = 1e100 on the paper set-up (of order 1e-255,
+docs/science/late_time.md) it reaches ``TINY`` near t = 1e117, and 1e110 keeps a margin of
+about seven decades in t (some sixteen in w k^5)."""
 
 BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
 """How the band is stepped (``RemeshParams.kernel``), both 2nd order and symmetric, the same
 band, out-band and target: RATTLE (``coupled.advance_band``; its phase error (h omega)^2 / 24 in
-the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the trigonometric
-step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
--8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""
+the stiff band-top modes sets the k* error, c h_omega^2), or the trigonometric step, whose free
+flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``; the same form with
+a much smaller c, so a longer step for the same k* error). The two coefficients are measured in
+docs/science/work_precision.md (``python analysis/work_precision.py``)."""
 
 
 def band_stages(kernel: str) -> np.ndarray | None:

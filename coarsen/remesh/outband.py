@@ -1,6 +1,6 @@
 """What happens to the modes that leave the band: the out-band, kept as adiabatic oscillators.
 
-Why. The modes above the band hold most of (A2) (95% above 3 k* at t = 100) and enter P; they
+Why. The modes above the band hold most of (A2) (docs/science/remeshing.md) and enter P; they
 cannot simply be dropped. Above the band they are stable, nearly free oscillators with
 Omega^2 = k^5 + P k^3 and P slow on their time scale, so their action J (``actions``) is an
 adiabatic invariant and their phase-averaged share of (A2) is a function of P alone,

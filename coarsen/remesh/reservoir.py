@@ -13,8 +13,8 @@ terms are O(k^5 t^2), O((k^3 I2)^2) and k^3 a_0' int int P (t - t0), below the b
 
 The start must be known below the band for all time, not extrapolated from the band's lowest
 nodes: a frozen mode keeps its start for ~(k* / k)^(5/2) e-folds, so a fitted constant velocity
-of relative size 1e-12 (what a cubic fit leaves) grows into an O(1) error by t ~ 1e12 (measured
-on the paper run: k* t^(2/5) off by 3e-4 at 1e12, 8% at 1e15). So:
+of relative size 1e-12 (what a cubic fit leaves) is amplified over those e-folds into an error
+of the late-time k* itself. So:
 
 * ``"start"``: the run's own initial spectrum (uniform, random phases with a correlation,
   any velocity), a function of k the Remesher holds (``Remesher.start``), evaluated at the

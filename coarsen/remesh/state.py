@@ -10,7 +10,7 @@ continues, and what the state reports (total energy, k* on non-uniform nodes).
   (``band_target``), updated at each remesh by what moves out (``share0`` = S(0) is kept for
   diagnostics and continuation); the P-dependent part of S and the out-band energy are series
   in P / mom_scale (mom_scale = K^2 of the band), so no term overflows when k ~ 1e-40. Run
-  files store it as ``coarsen.remesh:BandState`` (its public name), so a checkpoint resumes
+  files store it under the tag ``"band"`` (``coarsen.io.tags``), so a checkpoint resumes
   whichever module of the package the class is defined in.
 * Starts: ``initial_band_state`` (the first band grid, phase-resolved to growth * t_first, with
   the paper set-up's uniform spectrum or a given one; a geometric low-k tail down to k_min is

@@ -50,7 +50,7 @@ def rescaled_moments(m, old: float, new: float, size: int):
 
 def migrate(state, base: Constraint):
     """A BandState from a run file written before the deficit existed (its smom[0] held S(0),
-    unscaled) in today's representation, in place; a no-op for today's states."""
+    unscaled) in the current representation, in place; a no-op for a current state."""
     if math.isnan(state.deficit):
         s0 = float(state.smom[0]) if state.smom.size else 0.0
         state.share0 = s0
