@@ -1,8 +1,9 @@
 """One BLAS thread for the similarity solver.
 
 Why: the solver does many small dense solves and matrix products (n ~ 1000-1700); a threaded
-BLAS only adds synchronisation and, on a busy 2-core machine, contention (measured 1.4-2x more
-wall time at alpha = 1 and 100 with the default threads; docs/results/similarity_threads.md). The
+BLAS only adds synchronisation and, on a busy machine, contention (the timings with the
+default threads and with one: docs/science/work_precision.md, "What one BLAS thread buys the
+similarity solver", ``python analysis/bench_similarity_threads.py``). The
 limit is applied with threadpoolctl (which sees every BLAS that numpy and scipy loaded) for the
 duration of a solve and restored afterwards, so a caller's own settings are untouched.
 """

@@ -81,10 +81,10 @@ __all__ = [
 #: there), a longer wave zone, layer and far zone
 CHECK_RESOLUTION = Resolution(p=20, ppw=0.9, grade=13, waves=55.0, sponge_waves=40.0, far=6.5)
 #: above this alpha the correction needs more resolution in the wave zone than the leading order
-#: (its forcing holds products of the waves, at twice their wavenumber): p = 16, 0.8 panels per
-#: wavelength leave 1e-4 (alpha = 4) to 6e-4 (alpha = 10) where p = 20, 1.2 leave <= 7e-6; and
-#: three more geometric levels toward the contact point: grade 10 -> 13 moves xi_c1 by 1.6e-6
-#: (alpha = 4) and 1.4e-5 (alpha = 10) relative, 13 -> 16 by 2e-7 and 9e-8
+#: (its forcing holds products of the waves, at twice their wavenumber): more nodes per panel
+#: and per wavelength, and three more geometric levels toward the contact point (the refinement
+#: study that chose them: docs/science/similarity_results.md, "The first correction",
+#: ``python analysis/similarity_convergence.py correction``)
 FINE_ABOVE = 2.0
 
 
@@ -173,8 +173,8 @@ def restored_wave_flux(lf: LeadingFields):
     product ``Q = H0 f0_xi`` carries the mean ``<a cos * (xi a kappa / 2) cos> = xi a^2 kappa / 4
     = 2 E xi^-9`` (the mean of ``R`` cancels at this order). Where the layer damps the waves, by
     the measured fraction ``r`` of their energy (:func:`~.farfield.local_wave_energy`, 1 before
-    the layer, 0 beyond it), this mean flux is missing; without it ``xi_c1`` at alpha = 10 moves
-    by 2e-3 relative when the wave zone is doubled, with it by 1e-5.
+    the layer, 0 beyond it), this mean flux is missing, and ``xi_c1`` would depend on where the
+    layer starts (the length of the wave zone); with it, it does not, to the solve's accuracy.
     """
     from scipy.interpolate import PchipInterpolator
 

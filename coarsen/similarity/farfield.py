@@ -7,12 +7,13 @@ and puts them back.
 Why it is done this way: WKB gives ``H_osc ~ C xi^-13/2 cos(xi^4/16 + ...)`` (energy conservation
 along rays ``xi ~ t^(1/4)``), so ``E = <H'_osc^2> xi^7`` is constant across the wave zone. It is
 measured just inside the layer start ``xi_s`` by a phase fit (:func:`oscillation_energy`: a
-smooth polynomial plus ``a cos(xi^4/16) + b sin(xi^4/16)`` with slowly varying ``a, b``; constant
-across the wave zone to ~1e-5, where a windowed mean square of ``H'`` minus a polynomial
-fluctuates by ~1%). The radiated part of ``int H'^2`` beyond ``xi_s`` is then ``E xi_s^-6 / 6``
-plus the end-point terms of the cut integral. In the layer only the smooth part of ``H'`` is
+smooth polynomial plus ``a cos(xi^4/16) + b sin(xi^4/16)`` with slowly varying ``a, b``, not a
+windowed mean square of ``H'`` minus a polynomial, which fluctuates with the phase; ``E``'s
+constancy across the wave zone is the check). The radiated part of ``int H'^2`` beyond ``xi_s``
+is then ``E xi_s^-6 / 6`` plus the end-point terms of the cut integral. In the layer only the smooth part of ``H'`` is
 integrated (a polynomial through the fitted smooth part inside and ``H'`` beyond the layer); the
-multipole tail covers ``xi > L``. At large alpha the waves carry ~85% of ``R``.
+multipole tail covers ``xi > L``. At large alpha the waves carry most of ``R`` (Wagner's splash
+energy, radiated as tension waves: docs/similarity_large_alpha.md).
 :func:`envelope_fit` turns the wave energies of four windows into ``C`` and the exponent.
 """
 
@@ -51,8 +52,7 @@ def oscillation_energy(x, w, Hp, xs, xc=0.0, deg_s=4, deg_w=2, smooth=False):
     smooth : bool
         Also return the window nodes, the fitted smooth part of ``H'`` there and the end-point
         terms of ``int_xs^inf H'^2`` that the average ``E xs^-6 / 6`` misses (the direct
-        integral stops at an arbitrary phase: ``O(E xs^-7 / kappa)``, ~1e-4 of ``R`` at
-        alpha = 50).
+        integral stops at an arbitrary phase: ``O(E xs^-7 / kappa)``).
 
     Returns
     -------

@@ -29,7 +29,8 @@ where both run (alpha = 20..400, ``analysis/similarity_large_alpha.py``, which a
 agreement table). Each quantity has a primary and an alternative correction model; the error
 estimate is their difference plus the primary fit's largest relative residual (at least the
 full solves' own accuracy), so it is honest inside the fit range and shrinks to the constants'
-uncertainty (~1e-6 relative or below) as alpha grows.
+uncertainty as alpha grows (the fits' floors: ``COEFFICIENTS``; the agreement table:
+docs/science/similarity_results.md).
 
 Range: answers for ``FULL_SOLVE_MAX < alpha <= ALPHA_MAX``; beyond ``ALPHA_MAX`` (1e100, where
 ``xi_c^3`` is still far from overflow) :func:`check_range` refuses.

@@ -13,8 +13,8 @@ layer is a fixed number of wavelengths wide (``sponge_waves``). The smooth part 
 on the scale ``xi_c`` (near the Wagner limit its tail is a series in ``(xi_c / xi)^2``), so a far
 zone of geometrically growing panels carries it to ``L = far * xi_s`` before the multipole tail
 ``A3 xi^-3 + A5 xi^-5`` takes over. The number of unknowns (~1000-1700) is then nearly
-independent of alpha. (A two-term tail at ``L ~ 1.1 xi_c``, the layout of the first releases,
-biased ``xi_c`` by 1-3% at alpha = 50-100.)
+independent of alpha. A short far zone (a two-term tail just beyond contact) is not enough at
+large alpha, where the smooth tail decays slowly in ``xi / xi_c``.
 """
 
 from __future__ import annotations
@@ -56,8 +56,9 @@ class Resolution:
     sponge : float
         Damping strength gamma (0 switches the layer off).
     sponge_waves : float
-        Layer width in local wavelengths (16 leaves a reflection that moves the wave energy
-        by ~3e-4 at alpha = 50; 32 by < 1e-5).
+        Layer width in local wavelengths; the default is wide enough that the layer's
+        reflection moves the wave energy by less than the solve's error estimate
+        (docs/science/similarity_results.md, "Why the discretisation is laid out as it is").
     far : float
         ``L = max(xi_s + W, far * xi_s)``.
     growth, hfar : float
@@ -95,7 +96,7 @@ class Resolution:
         wavelength, 30% fewer waves before the layer, a 20% thinner layer, 20% shorter ``L``.
 
         (Fewer nodes per panel, ``p - 4``, is in the pre-asymptotic range for ``R`` at large
-        alpha and overstates the error of the default by ~30x.)"""
+        alpha and would overstate the error of the default many times over.)"""
         return replace(self, ppw=0.8 * self.ppw, xs_point=self.xs_point - 1.0,
                        waves=0.7 * self.waves, sponge_waves=0.8 * self.sponge_waves,
                        far=0.8 * self.far)

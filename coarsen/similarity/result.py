@@ -32,9 +32,9 @@ FLAG_TOLERANCE = 1e-4
 #: the quantities of a result that carry an error estimate
 QUANTITY_KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip",
                  "tail_A3", "tail_A5", "osc_amplitude", "osc_exponent")
-#: of those, the far-field coefficients: ``A3`` (good to 1e-5..8e-5 over alpha = 0..200) and the
-#: fits, effective coefficients of a truncated expansion (``A5``: the next term changes it by
-#: ~(xi_c/L)^2 ~ 1e-2) and of the WKB envelope; reported with their estimates and flagged when
+#: of those, the far-field coefficients: ``A3`` (its accuracy: docs/science/similarity_results.md)
+#: and the fits, effective coefficients of a truncated expansion (``A5``: the next term changes
+#: it by ~(xi_c/L)^2) and of the WKB envelope; reported with their estimates and flagged when
 #: these exceed :data:`FLAG_TOLERANCE`, never a reason to refuse an answer
 FAR_FIELD_KEYS = ("tail_A3", "tail_A5", "osc_amplitude", "osc_exponent")
 

@@ -19,11 +19,11 @@ How (one idea per module):
 * :mod:`.farfield`: the waves' energy that the absorbing layer removes, restored in the
   retraction integral; :mod:`.result`: the outputs read off the solution.
 
-Cost and accuracy (2-core machine, one BLAS thread): 0.8-1.7 s of CPU per alpha over 0.01..100
-(the layer fix of 058fe27 left it unchanged: 8.5-9.1 CPU-s for alpha = 0.01..100 before and
-after, interleaved; the 0.3-0.8 s measured earlier was a less loaded machine);
-``xi_c``, ``xi_m`` to ~2e-8 and ``R`` to ~2e-7 (2e-6 at alpha = 20) against finer and longer
-set-ups (``analysis/similarity_convergence.py``, ``analysis/similarity_large_alpha.py collect``).
+Cost and accuracy: a solve's cost does not depend on alpha (the unknowns are counted in local
+wavelengths, :mod:`.layout`), and an error estimate doubles it (a second, coarser and shorter
+solve). The accuracy of every quantity against finer and longer set-ups, and the CPU time per
+alpha, are in docs/science/similarity_results.md (``python analysis/similarity_convergence.py``,
+``python analysis/similarity_large_alpha.py collect``).
 """
 
 from __future__ import annotations
@@ -47,11 +47,12 @@ __all__ = [
     "with_error_estimate",
 ]
 
-#: largest alpha of the full solve in :func:`solve`. Validated by
-#: ``analysis/similarity_large_alpha.py scan`` (48 alphas, 1e-3..200): every relative error
-#: estimate of the core quantities <= 9.2e-6 (of A3 <= 1.9e-6); beyond, :mod:`.large_alpha`
-#: (which agrees with the full solve to within both error estimates from alpha = 30 to 400; at
-#: 20, R by 2.0e-5 against 1.9e-5)
+#: largest alpha of the full solve in :func:`solve`; beyond, :mod:`.large_alpha`. Why this
+#: value: up to it every core quantity's error estimate stays well below the 1e-4 at which a
+#: solve is refused, and above the start of the large-alpha fit range the asymptotics agree with
+#: the full solve within both error estimates, so the hand-over loses nothing (the scan and the
+#: agreement table: docs/science/similarity_results.md,
+#: ``python analysis/similarity_large_alpha.py scan`` and ``fit``)
 FULL_SOLVE_MAX = 200.0
 
 

@@ -301,7 +301,7 @@ def log_moments(x, kmax: int) -> np.ndarray:
     """Legendre moments of the logarithm, ``M_k(x) = int_{-1}^1 P_k(t) log|x - t| dt``.
 
     Exact recurrence (via Legendre functions of the second kind) for ``|x| < 1``, closed forms at
-    ``x = +-1`` (a panel end: the contact point; the graded rule left 7e-11 there), a dyadically
+    ``x = +-1`` (a panel end: the contact point, where a graded rule loses digits), a dyadically
     graded Gauss rule toward the nearest end point for ``|x| > 1``.
 
     Parameters

@@ -28,10 +28,11 @@ The absorbing layer beyond ``xi_s`` is a dashpot on the oscillatory part only: f
 on the smooth part (relative ``(kappa xi)^-2``). Its ``d/dxi`` couples the panels from the right
 (:func:`layer_diff`): the panel-wise spectral derivative is nilpotent on each panel, and
 ``s - c s'`` with ``c`` a fixed fraction of the panel length has panel blocks of condition
-number ~1e2 (p = 12) to 4e8 (p = 28). That, and the integrated row of (B4) on a panel that still
-resolves the waves (:meth:`ContactProblem.first_far_node`), made the solve's numbers drift with
-p: at alpha = 10 (1.2 panels per wavelength) xi_c moved by 2e-8 at p = 20-24, 5e-7 at 28 and
-1.5e-6 at 32 against p = 12-16; with both fixed p = 16-32 agree to 4e-12.
+number growing fast with p (~1e2 at p = 12, ~1e8 at p = 28). That, and the integrated row of
+(B4) on a panel that still resolves the waves (:meth:`ContactProblem.first_far_node`), make a
+solve's numbers drift with the nodes per panel p; the right-coupled derivative and the far row
+below remove the drift (the measurements: docs/science/similarity_results.md, "Why the
+discretisation is laid out as it is").
 """
 
 from __future__ import annotations
@@ -256,11 +257,10 @@ class ContactProblem:
 
         Why not simply the first node beyond the layer: there the panels still have about one
         wavelength each, so with many nodes per panel the (B4) rows that remain on that panel
-        admit a local wave mode which the one integral row hardly constrains. Measured at
-        alpha = 10, 1.2 panels per wavelength, contact radius fixed: ``alpha(xi_c)`` over
-        p = 12-32 spreads by 7e-6 with that node (2.8e-5 with the upwind layer derivative), by
-        6e-11 with this one (upwind). Much farther out (a long smooth far zone before the row)
-        the null space ``f = c xi`` is excited again (row beyond xi = 15: 1e-5)."""
+        admit a local wave mode which the one integral row hardly constrains, and the result
+        drifts with p. Much farther out (a long smooth far zone before the row) the null space
+        ``f = c xi`` is excited again. The spreads over p with each choice:
+        docs/science/similarity_results.md, "Why the discretisation is laid out as it is"."""
         g = self.grid
         a, h = g.breaks[:-1], np.diff(g.breaks)
         beyond = a >= self.xs + self.W * (1 - 1e-9)
