@@ -10,8 +10,8 @@ left unreadable; a file that is only ever replaced whole never is.
 Why the file is built in memory (HDF5's core driver) and written with plain ``os.write``: the
 HDF5 library does no disk I/O at all, so a write that the operating system refuses (disk full,
 file too large, I/O error, folder removed) is an ``OSError`` with its errno in Python, never an
-HDF5 file object left half-written (which makes h5py raise from its close and then crash the
-interpreter at exit: measured, a segfault with ``ulimit -f``). Such an error removes the partial
+HDF5 file object left half-written (which makes h5py raise from its close and can then crash
+the interpreter at exit, e.g. a segfault after a write past ``ulimit -f``). Such an error removes the partial
 ``FILE.h5.tmp`` and raises ``WriteFailure`` naming the file and the error; ``FILE.h5`` and
 ``FILE.h5.prev`` are left as they were.
 """

@@ -3,8 +3,9 @@ file (with a checkpoint of the state) on a wall-clock interval, on failure and a
 decides *when* to write; ``coarsen.io`` decides *how*.
 
 Not at every remesh: a remesh is a deterministic function of the state, so a run resumed from a
-checkpoint before it repeats it bit for bit, and each write is the whole file (the run to 1e100
-has 285 remeshes and a 15 MB file: writing at each took ~70 of its 86 s).
+checkpoint before it repeats it bit for bit, and each write is the whole file, so writing at
+every remesh would make a long run's cost mostly writing (the late-time run's cost with and
+without it: docs/science/late_time.md).
 
 On a numerical failure the file is rewritten with the rows up to the failure and status
 "failed", but the checkpoint inside stays the last good one taken before. A write the operating

@@ -14,11 +14,13 @@ The confidence interval is the studentized bootstrap (bootstrap-t) of the mean, 
 from a seeded numpy generator (``bootstrap_ci``), so a summary is a function of its run files
 alone. Why not scipy.stats.bootstrap's BCa or percentile intervals: both use the plug-in
 standard error and normal-like quantiles, so at the ensemble sizes of interest they are too
-narrow; measured on lognormal (sigma = 0.5, skewed like the seed-to-seed distribution, where a
-seed whose initial amplitude has a zero near the peak sits far out) ensembles, 2000 each: BCa
-covers the true mean 0.86 / 0.89 / 0.92 / 0.935 of the time for n = 8 / 16 / 32 / 64, the
-bootstrap-t 0.935 / 0.93 / 0.94 / 0.95 (also second-order accurate for skewed data, and it
-needs no t-table). tests/test_ensemble.py checks its coverage with a stated tolerance.
+narrow for skewed data, while the bootstrap-t is second-order accurate for skewed data too (and
+needs no t-table). The synthetic study that shows it draws lognormal ensembles (sigma = 0.5,
+skewed like the seed-to-seed distribution, where a seed whose initial amplitude has a zero near
+the peak sits far out; 2000 ensembles for each n = 8, 16, 32, 64) and counts how often each
+interval covers the true mean; its coverages are in docs/science/random_starts.md, "The
+ensemble's confidence interval", and tests/test_ensemble.py checks the coverage with a stated
+tolerance.
 
 With an error estimate (``coarsen ensemble --error-estimate``: every seed's run with
 ``coarsen.workflow.error_estimate``), each quantity's group also holds the per-seed numerical error

@@ -13,7 +13,7 @@ The estimate of a quantity q at an output time t is the sum over the refined run
 |q_r(t) - q(t)| / (1 - 2^(-p_r)): each difference (which is the run's error less the refined
 run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
 refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
-2, the order measured on a fixed grid's k*; none for remeshing twice as often, a change of the
+2, the order at which a fixed grid's k* converges in dk; none for remeshing twice as often, a change of the
 out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than
 its largest term, so two refinements whose changes have opposite signs do not cancel). Each
 refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
