@@ -25,8 +25,8 @@ import numpy as np
 
 PHASE_TOL = 0.3
 """The neighbour phase step at k* (rad) beyond which a fixed grid's run is told that it may no
-longer be right. Why this value: below the smallest phase step at which a k* error above 1e-2
-was seen against converged references, with a margin (docs/science/remeshing.md, "When a fixed
+longer be right. Why this value: below the smallest phase step at which converged references
+show a k* error above 1e-2, with a margin (docs/science/remeshing.md, "When a fixed
 grid is enough")."""
 
 

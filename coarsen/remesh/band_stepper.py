@@ -14,10 +14,10 @@
   beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
   the design time, which ``RemeshParams`` keeps below it: a guard, not a rule).
 * Magnitudes: in the physical variables the band's smallest coefficient w k^5 falls like
-  t^(-12/5) (down to ~1e-255 at t = 1e100, docs/science/late_time.md); a grid whose smallest coefficient is below ``TINY`` (or whose
-  amplitudes exceed ``HUGE``) is refused before a step is taken, so a run that would under- or
-  overflow stops with a message instead of continuing on denormals (``MAX_T_END`` is the
-  resulting bound on t_end, checked before a run starts).
+  t^(-12/5) (down to ~1e-255 at t = 1e100, docs/science/late_time.md); a grid whose smallest
+  coefficient is below ``TINY`` (or whose amplitudes exceed ``HUGE``) is refused before a step
+  is taken, so a run that would under- or overflow stops with a message instead of continuing
+  on denormals (``MAX_T_END`` is the resulting bound on t_end, checked before a run starts).
 """
 
 from __future__ import annotations

@@ -29,7 +29,8 @@ import math
 OUTBAND_TOL = 1e-3
 """Above this max |projection| a run is told that its out-band is not exact. Why this value:
 k* is off brute force by about the indicator, so this is the k* error (relative) a run may carry
-without a word; smooth starts stay well below it, rough ones above it (the measured indicators and k* errors: docs/science/random_starts.md, "The out-band check")."""
+without a word; smooth starts stay well below it, rough ones above it (the measured
+indicators and k* errors: docs/science/random_starts.md, "The out-band check")."""
 
 
 def outband_indicator(remeshes) -> tuple[float, float]:

@@ -76,7 +76,7 @@ def flat(state, t0: float, at_rest: bool = False) -> dict:
     k^3, V0 + V3 k^3), least squares on the state's nodes below 1.3 times its lowest (at least
     FIT_MIN of them), at t0. ``at_rest``: the start's raw velocities were zero (the projection
     onto the constraint's rate then leaves a' = -beta k^3 a), so V0 = 0 exactly: a fitted V0
-    is only the fit's error (1e-6 of a' there), and over 1e100 time units a frozen mode would
+    is only the fit's error (small against a' there, but not zero), and over 1e100 time units a frozen mode would
     carry it as a drift V0 t."""
     k, a, v = state.grid.k, state.a, state.v
     m = min(k.size, max(FIT_MIN, int(np.searchsorted(k, FIT_RANGE * k[0], side="right"))))

@@ -322,7 +322,7 @@ def mu_asymptotic(p):
 
 def tabulate(ps) -> list[tuple[float, float, float, float, float]]:
     """Rows (p, Gamma, kappa_pk, T, K1) of ``history`` (the table ``_TABLE`` was made with
-    ``tabulate(np.geomspace(1.5, 128, 23))``; ~3 min)."""
+    ``tabulate(np.geomspace(1.5, 128, 23))``, a few minutes of CPU)."""
     return [(float(p), *history(float(p))) for p in ps]
 
 

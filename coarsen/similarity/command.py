@@ -64,7 +64,8 @@ def _fail(msg: str, status: int = 2):
 
 
 #: a sweep row is "ok" when the coarser set-up agrees to this relative difference in xi_c,
-#: xi_m and R_wrap (the error estimate; the default set-up itself is ~10x closer to converged)
+#: xi_m and R_wrap (the error estimate, which overstates the default set-up's own error: the
+#: default is closer to converged than the coarser set-up; docs/science/similarity_results.md)
 SWEEP_TOL = 1e-5
 EST_KEYS = ("xi_c", "xi_m", "retraction_wrap")
 

@@ -28,7 +28,7 @@ The absorbing layer beyond ``xi_s`` is a dashpot on the oscillatory part only: f
 on the smooth part (relative ``(kappa xi)^-2``). Its ``d/dxi`` couples the panels from the right
 (:func:`layer_diff`): the panel-wise spectral derivative is nilpotent on each panel, and
 ``s - c s'`` with ``c`` a fixed fraction of the panel length has panel blocks of condition
-number growing fast with p (~1e2 at p = 12, ~1e8 at p = 28). That, and the integrated row of
+number growing fast with p. That, and the integrated row of
 (B4) on a panel that still resolves the waves (:meth:`ContactProblem.first_far_node`), make a
 solve's numbers drift with the nodes per panel p; the right-coupled derivative and the far row
 below remove the drift (the measurements: docs/science/similarity_results.md, "Why the
