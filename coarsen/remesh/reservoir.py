@@ -13,8 +13,8 @@ terms are O(k^5 t^2), O((k^3 I2)^2) and k^3 a_0' int int P (t - t0), below the b
 
 The start must be known below the band for all time, not extrapolated from the band's lowest
 nodes: a frozen mode keeps its start for ~(k* / k)^(5/2) e-folds, so a fitted constant velocity
-of relative size 1e-12 (what a cubic fit leaves) grows into an O(1) error by t ~ 1e12 (measured
-on the paper run: k* t^(2/5) off by 3e-4 at 1e12, 8% at 1e15). So:
+of relative size 1e-12 (what a cubic fit leaves) is amplified over those e-folds into an error
+of the late-time k* itself. So:
 
 * ``"start"``: the run's own initial spectrum (uniform, random phases with a correlation,
   any velocity), a function of k the Remesher holds (``Remesher.start``), evaluated at the
@@ -76,7 +76,7 @@ def flat(state, t0: float, at_rest: bool = False) -> dict:
     k^3, V0 + V3 k^3), least squares on the state's nodes below 1.3 times its lowest (at least
     FIT_MIN of them), at t0. ``at_rest``: the start's raw velocities were zero (the projection
     onto the constraint's rate then leaves a' = -beta k^3 a), so V0 = 0 exactly: a fitted V0
-    is only the fit's error (1e-6 of a' there), and over 1e100 time units a frozen mode would
+    is only the fit's error (small against a' there, but not zero), and over 1e100 time units a frozen mode would
     carry it as a drift V0 t."""
     k, a, v = state.grid.k, state.a, state.v
     m = min(k.size, max(FIT_MIN, int(np.searchsorted(k, FIT_RANGE * k[0], side="right"))))
