@@ -69,7 +69,7 @@ def main(argv=None) -> None:
 
     # 4. the transverse wave, for the example experiment's sphere -----------------------------
     experiment = dict(R_f=13.30e-3, h=450e-9, R_s=1.25e-3, V=1.11)  # SI
-    alpha = coarsen.experiment.physical.Experiment(**experiment).scales().alpha  # R_s / l*
+    alpha = coarsen.physical.Experiment(**experiment).scales().alpha  # R_s / l*
     tic = time.perf_counter()
     wave = coarsen.similarity.solve(alpha)
     print(f"4. similarity, alpha = {wave.alpha:.6g}: contact xi_c = {wave.xi_c:.6f}, wavefront "
