@@ -166,10 +166,13 @@ def test_max_wall_from_python_stops_in_time_and_resumes(tmp_path):
     cfg = coarsen.load_config({"grid": {"kind": "uniform", "dk": 0.002, "k_max": 15.0},
                                "initial": {"kind": "uniform"}, "constraint": {"n": 1.5},
                                "time": {"t0": 0.1, "t_end": 200.0}, "output": {"per_decade": 5}})
+    began = time.monotonic()
     ref = coarsen.run(cfg, tmp_path / "ref.h5", checkpoint_every=1e9)  # loads the kernels
+    # a limit that cuts the run into a few sessions on this machine, loaded or not (a stop
+    # keeps a reserve of about two kernel calls, so a limit must be well above one call)
+    limit = max(2.0, (time.monotonic() - began) / 4)
     out = tmp_path / "run.h5"
     began = time.monotonic()
-    limit = 2.0
     with pytest.raises(coarsen.RunStopped) as stopped:
         coarsen.run(cfg, out, max_wall=limit, checkpoint_every=1e9)
     elapsed = time.monotonic() - began
