@@ -204,9 +204,9 @@ def test_bad_p_refused():
         th.growth(-1.0)
 
 
-def _flat_state_at(t0, k_cut, n, nodes=120, h_omega=0.3):
+def _flat_state_at(t0, k_cut, n, nodes=120, h_omega=0.3, c0=1.0):
     grid = ModeGrid.uniform(k_cut / nodes, k_cut)
-    constraint = Constraint(n=n)
+    constraint = Constraint(n=n, c0=c0)
     a = initial.uniform(grid, k_cut)
     a, v = initial.project(grid, a, np.zeros_like(a), constraint, t0)
     return initial_state(grid, a, v, constraint, t0, h_omega / k_cut ** 2.5), constraint
@@ -214,25 +214,31 @@ def _flat_state_at(t0, k_cut, n, nodes=120, h_omega=0.3):
 
 def test_scaling_symmetry_for_growing_excess_length():
     """C = c0 t^n, n = 3/2: t -> s t, k -> s^(-2/5) k, P -> s^(-4/5) P, a -> s^(3/5 + n/2) a (same
-    c0) maps solutions onto solutions. A flat start on k <= 0.1 at t = 1e5 (kappa <= 10),
-    advanced a decade by the fixed-grid engine, against the same start mapped to t = 1e65
-    (k ~ 1e-25, a x 1e81) advanced by the same steps: t and every a_k / s^(3/5 + n/2) agree to
-    rounding (1e-13; 1e-8 of max |a| after 9500 steps), k* t^(2/5) to 1e-9, and the instantaneous
-    multiplier, a closed form with cancellations, to 2e-6. (At t ~ 1e75 and beyond the
-    fixed-grid kernel's intermediate products overflow for n = 3/2: a^2 grows like t^(6/5 + n).)"""
-    n, s = 1.5, 1e60
+    c0) maps solutions onto solutions, and so does a -> mu a, c0 -> mu^2 c0 (P is unchanged: the
+    equations are linear in a for a given P, and (A2) fixes P by the spectrum's shape). Composed
+    with mu = s^(-(3/5 + n/2)) the image keeps the amplitudes of the original, with c0 ->
+    s^(-(6/5 + n)) c0, so no product in the kernel over- or underflows however large s is.
+    A flat start on k <= 0.1 at t = 1e5 (kappa <= 10), advanced a decade by the fixed-grid
+    engine, against the same start mapped to t = 1e85 (k ~ 1e-33) advanced by the same steps:
+    t agrees to rounding (1e-13), every a_k to 1e-8 of max |a| after 9500 steps, k* t^(2/5) to
+    1e-9, and the instantaneous multiplier, a closed form with cancellations, to 2e-6; the image
+    holds its own (A2), C(s t) = s^n mu^2 C(t)."""
+    n, s = 1.5, 1e80
+    mu2 = s ** -(1.2 + n)
     A, cA = _flat_state_at(1e5, 0.1, n)
-    B, cB = _flat_state_at(1e5 * s, 0.1 * s ** -0.4, n)
-    assert B.h == pytest.approx(A.h * s, rel=1e-13)
+    B, cB = _flat_state_at(1e5 * s, 0.1 * s ** -0.4, n, c0=mu2)
+    assert B.h == pytest.approx(A.h * s, rel=1e-13) and B.grid.k[0] < 1e-33
+    np.testing.assert_allclose(B.a, A.a, rtol=1e-12)  # the images of the same start
     steps = int(math.ceil(9e5 / A.h))
     RattleStepper(A.grid, cA).advance(A, steps)
     RattleStepper(B.grid, cB).advance(B, steps)
     assert A.t >= 1e6 and B.t == pytest.approx(A.t * s, rel=1e-13)
-    np.testing.assert_allclose(B.a / s ** (0.6 + 0.5 * n), A.a, rtol=0, atol=1e-8 * np.abs(A.a).max())
+    np.testing.assert_allclose(B.a, A.a, rtol=0, atol=1e-8 * np.abs(A.a).max())
     assert B.P * B.t ** 0.8 == pytest.approx(A.P * A.t ** 0.8, rel=2e-6)
     kA = diagnostics.dominant_wavenumber(A.grid.k, A.a)
     kB = diagnostics.dominant_wavenumber(B.grid.k, B.a)
     assert kB * B.t ** 0.4 == pytest.approx(kA * A.t ** 0.4, rel=1e-9)
-    # the image holds C(s t) = s^n C(t): with the n = 0 exponent 3/5 alone it would miss by s^n
-    share = np.dot(B.grid.w * B.grid.k ** 2, B.a ** 2) / s ** n
-    assert share == pytest.approx(cA.value(A.t), rel=1e-8)
+    # the image holds C(s t) = s^n mu^2 C(t): with the n = 0 exponent 3/5 alone it would miss
+    share = np.dot(B.grid.w * B.grid.k ** 2, B.a ** 2)
+    assert share == pytest.approx(cB.value(B.t), rel=1e-8)
+    assert cB.value(B.t) == pytest.approx(s ** n * mu2 * cA.value(A.t), rel=1e-12)
