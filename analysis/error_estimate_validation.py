@@ -1,39 +1,54 @@
 """The per-run error estimate (coarsen.error_estimate) against brute force, on scenes it was not
-tuned on: every scene's remeshed run (the study's band, runs/paper_coarsening.toml's [remesh])
-with ``error_estimate=True`` against a fixed-grid reference refined until converged.
+tuned on: every scene's remeshed run (the default band) with ``error_estimate=True`` against a
+fixed-grid reference refined until converged.
 
     python analysis/error_estimate_validation.py [--out docs/results/error_estimate.md]
         [--scenes a,b] [--dir study_out/errest]
 
-Scenes (n = 0 starts at rest from t0 = 0; n > 0 with consistent velocity from t0 = 0.1):
+Scenes (n = 0 starts at rest from t0 = 0; n > 0 with consistent velocity from t0 = 0.1), each
+at t = 1, 10, 100, 300, 1000:
 
-    flat k_cut = 5            t = 1, 10, 100, 300, 1000
-    flat k_cut = 19.905       (5 x 10^0.6) t = 1, 10, 31.6: the brute force of the k_cut = 5
-                              scene read through the exact cut-off symmetry (a flat start on
-                              k <= s^(-2/5) k_c at s t is the k_c start at t, k scaled by
-                              s^(-2/5)); with s = 10^1.5 the times fall on the output lattice.
-                              Brute force to t = 1000 at this cut-off is ~130x the cost.
-    flat k_cut = 8, n = 1/2   consistent velocity, t = 1, 3, 10, 30, 100
-    flat k_cut = 8, n = 2     consistent velocity, t = 1, 3, 10, 30, 100 (brute force to t = 1000
-                              at k_cut = 8 is ~100x the cost; at k_cut = 3 the band fails its
-                              energy check at its first remesh for n = 1/2, with or without the
-                              early step, and past t ~ 400 the modes near k = 0, driven linearly
-                              by the consistent start's velocity, overtake the peak)
-    random phase k_cut = 3    seeds 1 and 2, correlation 0.5, t = 1, 10, 100, 300, 1000
+    flat k_cut = 5
+    flat k_cut = 20           the brute force of the k_cut = 5 scene read through the exact
+                              cut-off symmetry (a flat start on k <= lam k_c at t is the k_c start
+                              at s t, s = lam^(5/2) = 32, k scaled by lam, P by lam^2; the run's
+                              outputs from 0.01 / 32, so that they scale onto the reference's):
+                              t = 1, 10 and 31.25, the last time that reference reaches; t = 100,
+                              300, 1000 would need it to 32000 (the brute force's cost grows like
+                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached
+    flat k_cut = 5, n = 1/2   consistent velocity
+    flat k_cut = 5, n = 2     consistent velocity
+    random phase k_cut = 3    seeds 1 and 2, correlation 0.5
 
 The reference: a uniform grid on k <= k_cut (modes above a flat or random start's cut-off stay
 zero) with RATTLE at h omega = 0.1 and dk small enough that the top mode's neighbour phase
 2.5 k_cut^1.5 dk t stays below 2 pi / 1.5 up to t_end (a uniform grid recurs when it reaches
-2 pi), itself run with ``error_estimate=True``: its dk/2 and h/2 runs are the two refinements
-that check its convergence. The reference value is Richardson-extrapolated in the step (RATTLE
-is second order) and corrected by the dk/2 difference:
-ref = b + (4/3)(b_h/2 - b) + (b_dk/2 - b); its uncertainty |b_dk/2 - b| + |b_h/2 - b| / 3 is
-in the table. Values between outputs (t = 300, and the reference's times s t of a scaled scene) are
-interpolated as powers of t between the neighbouring outputs (``at``).
+2 pi), with 200 outputs per decade (the run's 20 nested in them), itself run with
+``error_estimate=True``: its dk/2 and h/2 runs are the two refinements that check its
+convergence. The reference value is Richardson-extrapolated in the step (RATTLE is second
+order) and corrected by the dk/2 difference: ref = b + (4/3)(b_h/2 - b) + (b_dk/2 - b). Its
+uncertainty u = |b_dk/2 - b| + |b_h/2 - b| / 3 + the reading's: k* between the reference's
+rows as a power of t (``at``; estimated by reading it with every other row left out, divided
+by 4), int P dt off the nearest row (``coarsen.error_estimate.integral_at``; ``Reference.p_mean``).
+
+What is compared: k* at the output time t (the run's rows lie within half a step of it; both
+read there by ``at``), and P_mean of the run's row nearest t, the mean of P over the run's own
+interval [t_(i-1), t_i] between rows, against the reference's mean over the same interval (its
+int P dt at both ends): runs with different steps place their rows up to half a step apart, and
+comparing interval means over different intervals would read (P's change over the interval) x
+(offset / interval), up to ~1e-3 at the start, as an error.
 
 The criteria: the estimate of k* is at least the true error |k*_run - k*_ref| at >= 90% of the
-points, and at most 10x it at >= 90% of them. Run files go to --dir (finished ones are reused;
-delete them to recompute); the table is written to --out and printed.
+points, and at most 10x it at >= 90% of them. A point is judged against the true error's range
+|e| +- u: "holds" if the criterion holds for every value in it, "fails" if for none, and "cannot
+be judged" if the reference's uncertainty straddles it (a true error below the reference's own
+uncertainty cannot be told from zero); the fractions are of the judged points, and the counts
+of each are printed, with the fractions that take |e| at face value beside them. A second table
+breaks every point's estimate down by refinement (signed: f_r (q - q_r), whose sum is the
+estimate the refinements make of the signed error) to show which one dominates.
+
+Run files go to --dir (finished ones are reused; delete them to recompute); the tables are
+written to --out and printed.
 """
 
 from __future__ import annotations
@@ -46,48 +61,58 @@ from pathlib import Path
 import numpy as np
 
 import coarsen
+from coarsen.error_estimate import ErrorEstimate, integral_at, sidecar
 from coarsen.io.runfile import read_series
 
 ROOT = Path(__file__).resolve().parent.parent
-BAND = {}  # the default band (trig step, kappa_top 17.5, beta_min 3, taper 1.5; [time] h_omega 0.35)
-"""The study's band (runs/paper_coarsening.toml)."""
 TIMES = (1.0, 10.0, 100.0, 300.0, 1000.0)
-N_TIMES = (1.0, 3.0, 10.0, 30.0, 100.0)
-SYM = 10.0 ** 1.5  # time factor of the symmetry between k_cut = 5 and 5 x 10^0.6
 BRUTE_H_OMEGA = 0.1
+REF_PER_DECADE = 200
 
 
-def start(k_cut, n=0.0, kind="uniform", seed=None, correlation=None, t_end=1000.0):
+def start(k_cut, n=0.0, kind="uniform", seed=None, correlation=None, t_end=1000.0,
+          per_decade=20, first=None):
+    """A scene's config without its grid: a start on k <= k_cut, n = 0 at rest from t = 0 or
+    n > 0 with consistent velocity from t = 0.1, outputs per_decade from 0.01 (0.1)."""
     ini = {"kind": kind, "k_cut": k_cut,
            "velocity": "consistent" if n > 0 else "rest"}
     if seed is not None:
         ini.update(seed=seed, correlation=correlation)
     return {"initial": ini, "constraint": {"n": n},
             "time": {"t0": 0.1 if n > 0 else 0.0, "t_end": t_end, "h_omega": 0.35},
-            "output": {"first": 0.1 if n > 0 else 0.01, "per_decade": 20,
+            "output": {"first": first or (0.1 if n > 0 else 0.01), "per_decade": per_decade,
                        "spectra_per_decade": 0}}
+
+
+def _rp(seed, **kw):
+    return start(3.0, kind="random_phase", seed=seed, correlation=0.5, **kw)
 
 
 SCENES = {
     "flat k_cut=5": (start(5.0), "flat5", 1.0, TIMES),
-    "flat k_cut=19.905": (start(5.0 * 10 ** 0.6), "flat5", SYM, (1.0, 10.0, 1000.0 / SYM)),
-    "flat k_cut=8, n=1/2": (start(8.0, 0.5, t_end=100.0), "n05", 1.0, N_TIMES),
-    "flat k_cut=8, n=2": (start(8.0, 2.0, t_end=100.0), "n2", 1.0, N_TIMES),
-    "random k_cut=3 seed 1": (start(3.0, kind="random_phase", seed=1, correlation=0.5), "rp1",
-                              1.0, TIMES),
-    "random k_cut=3 seed 2": (start(3.0, kind="random_phase", seed=2, correlation=0.5), "rp2",
-                              1.0, TIMES),
+    "flat k_cut=20": (start(20.0, first=0.01 / 32), "flat5", 32.0,
+                      (1.0, 10.0, 31.25, 100.0, 300.0, 1000.0)),
+    "flat k_cut=5, n=1/2": (start(5.0, 0.5), "n05", 1.0, TIMES),
+    "flat k_cut=5, n=2": (start(5.0, 2.0), "n2", 1.0, TIMES),
+    "random k_cut=3 seed 1": (_rp(1), "rp1", 1.0, TIMES),
+    "random k_cut=3 seed 2": (_rp(2), "rp2", 1.0, TIMES),
 }
 """name -> (start, brute-force reference name, time factor s (reference at s t), times)."""
-BRUTE = {"flat5": start(5.0), "n05": start(8.0, 0.5, t_end=100.0),
-         "n2": start(8.0, 2.0, t_end=100.0),
-         "rp1": start(3.0, kind="random_phase", seed=1, correlation=0.5),
-         "rp2": start(3.0, kind="random_phase", seed=2, correlation=0.5)}
+BRUTE = {"flat5": start(5.0, per_decade=REF_PER_DECADE),
+         "n05": start(5.0, 0.5, per_decade=REF_PER_DECADE),
+         "n2": start(5.0, 2.0, per_decade=REF_PER_DECADE),
+         "rp1": _rp(1, per_decade=REF_PER_DECADE),
+         "rp2": _rp(2, per_decade=REF_PER_DECADE)}
+"""The references (their output lattice nests the scenes': rows within a few steps of the
+scenes' rows, where int P dt is read)."""
 
 
-def remeshed_config(s):
+def remeshed_config(s, remesh=None):
+    """The scene's remeshed run: the default band on a first grid of spacing 0.0025 on
+    k <= k_cut."""
     k = s["initial"]["k_cut"]
-    return {**s, "grid": {"kind": "uniform", "dk": 0.0025, "k_max": k}, "remesh": dict(BAND)}
+    return {**s, "grid": {"kind": "uniform", "dk": 0.0025, "k_max": k},
+            "remesh": dict(remesh or {})}
 
 
 def brute_config(s):
@@ -98,22 +123,22 @@ def brute_config(s):
             "time": {**s["time"], "h_omega": BRUTE_H_OMEGA}}
 
 
-def ensure(cfg: dict, path: Path):
-    """The run file ``path`` of ``cfg`` with its error estimate, finished (reused, resumed or
+def ensure(cfg: dict, path: Path, error_estimate=True):
+    """The run file ``path`` of ``cfg`` (with its error estimate), finished (reused, resumed or
     run); returns the CPU seconds this call spent."""
     t0 = time.process_time()
     if path.exists():
-        coarsen.resume(path, error_estimate=True, progress=False)
+        coarsen.resume(path, error_estimate=error_estimate, progress=False)
     else:
-        coarsen.run(cfg, out=path, error_estimate=True, progress=False)
+        coarsen.run(cfg, out=path, error_estimate=error_estimate, progress=False)
     return time.process_time() - t0
 
 
 def at(t, y, T):
     """y at time T, interpolated between the neighbouring rows as a power of t (log |y| linear
-    in log t, exact for y ~ t^a: k* and P fall like powers of t, and linear interpolation in
-    log t would leave ~1e-4 of k* between outputs 10^(1/20) apart); linear in log t where the
-    two rows differ in sign."""
+    in log t, exact for y ~ t^a: k* and P fall like powers of t); linear in log t where the two
+    rows differ in sign."""
+    t = np.asarray(t)
     m = t > 0
     lt, y = np.log(t[m]), np.asarray(y)[m]
     x = math.log(T)
@@ -125,52 +150,171 @@ def at(t, y, T):
     return float((1 - w) * y0 + w * y1)
 
 
-def reference(d: Path, name: str):
-    b = read_series(d / f"brute_{name}.h5")
-    dk2 = read_series(d / f"brute_{name}.refined" / "dk_2.h5")
-    h2 = read_series(d / f"brute_{name}.refined" / "h_2.h5")
-    return b, dk2, h2
+def _every_other(s, i):
+    """t and k* of the series ``s`` with row i and every other row around it dropped."""
+    n = s["t"].size
+    keep = np.array([j for j in range(n) if (j - i) % 2 == 1 or j == 0])
+    return {"t": s["t"][keep], "kstar": s["kstar"][keep]}
 
 
-def ref_value(ref, key, T):
-    b, dk2, h2 = ref
-    vb, vd, vh = at(b["t"], b[key], T), at(dk2["t"], dk2[key], T), at(h2["t"], h2[key], T)
-    return vb + 4.0 / 3.0 * (vh - vb) + (vd - vb), abs(vd - vb) + abs(vh - vb) / 3.0
+class Reference:
+    """A brute-force reference (its run file and its dk/2 and h/2 refined runs), read at any
+    time within it with the Richardson combination and an uncertainty (module docstring)."""
+
+    def __init__(self, d: Path, name: str):
+        path = d / f"brute_{name}.h5"
+        self.runs = [read_series(path)] + [read_series(path.with_name(path.stem + ".refined")
+                                                       / f"{x}.h5") for x in ("dk_2", "h_2")]
+        self.t_end = float(self.runs[0]["t"][-1])
+
+    @staticmethod
+    def _combine(vb, vd, vh):
+        return vb + 4.0 / 3.0 * (vh - vb) + (vd - vb), abs(vd - vb) + abs(vh - vb) / 3.0
+
+    def kstar(self, T):
+        vals = [at(s["t"], s["kstar"], T) for s in self.runs]
+        v, u = self._combine(*vals)
+        b = self.runs[0]
+        i = int(np.argmin(np.abs(np.log(b["t"][1:] / T)))) + 1
+        thin = _every_other(b, i)
+        u += abs(at(thin["t"], thin["kstar"], T) - vals[0]) / 4.0
+        return v, u
+
+    def p_mean(self, a, c):
+        """The mean of P over [a, c] (times within a few steps of the reference's rows) and its
+        uncertainty; the reading of int P dt off the nearest row (``integral_at``) adds
+        |P_j - P_j~| |x - t_j| at each end, P_j~ the mean of the two interval means beside row j
+        (how far the multiplier's oscillations could move the reading)."""
+        vals = [float(np.diff(integral_at(np.array([a, c]), s["t"], s))[0] / (c - a))
+                for s in self.runs]
+        v, u = self._combine(*vals)
+        b = self.runs[0]
+        off = 0.0
+        for x in (a, c):
+            j = int(np.argmin(np.abs(b["t"] - x)))
+            if 0 < j < b["t"].size - 1:
+                smooth = 0.5 * (b["P_mean"][j] + b["P_mean"][j + 1])
+                off += abs(b["P"][j] - smooth) * abs(x - b["t"][j])
+            elif j > 0:
+                off += abs(b["P"][j] - b["P_mean"][j]) * abs(x - b["t"][j])
+        return v, u + off / (c - a)
 
 
-EARLY_CUTS = (5.0, 15.0, 30.0)
-EARLY_TIMES = (0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0, 300.0, 1000.0)
+def judge(est, err, unc, bound):
+    """'holds', 'fails' or 'cannot be judged': est >= |e| (bound 'lower') or est <= 10 |e|
+    ('upper') for every |e| in [|err| - unc, |err| + unc], for none, or for some."""
+    lo, hi = max(abs(err) - unc, 0.0), abs(err) + unc
+    if bound == "lower":
+        return "holds" if est >= hi else "fails" if est < lo else "cannot be judged"
+    return "holds" if est <= 10 * lo else "fails" if est > 10 * hi else "cannot be judged"
 
 
-def early_step_table(d: Path) -> list[str]:
-    """The default band (early step: remesh.early_h_omega 0.1 before early_until = 10) and the
-    same band without it (early_until = 0) on flat starts at rest with k_cut = 5, 15 (the paper
-    set-up) and 30, against the k_cut = 5 reference read through the cut-off symmetry
-    (s = (k_cut / 5)^(5/2)), at every time of EARLY_TIMES the reference reaches (s t <= 1000)."""
-    ref = reference(d, "flat5")
-    lines = ["| k_cut | early step | " + " | ".join(f"t = {T:g}" for T in EARLY_TIMES) + " |",
-             "|---|---|" + "---|" * len(EARLY_TIMES)]
-    for kc in EARLY_CUTS:
-        s = (kc / 5.0) ** 2.5
-        for until in (None, 0.0):
-            cfg = remeshed_config(start(kc, t_end=min(1000.0, 1000.0 / s)))
-            if until is not None:
-                cfg["remesh"] = {**cfg["remesh"], "early_until": until}
-            path = d / f"early_{kc:g}_{'default' if until is None else 'off'}.h5"
-            if not path.exists():
-                coarsen.run(cfg, out=path, progress=False)
-            r = read_series(path)
-            cells = []
-            for T in EARLY_TIMES:
-                if T * s > 1000 * (1 + 1e-9):
-                    cells.append("")
-                    continue
-                k_ref, unc = ref_value(ref, "kstar", T * s)
-                k_ref, unc = k_ref * s ** 0.4, unc * s ** 0.4
-                cells.append(f"{at(r['t'], r['kstar'], T) / k_ref - 1:+.1e} (+-{unc / k_ref:.0e})")
-            lines.append(f"| {kc:g} | {'default (0.1 to t = 10)' if until is None else 'off'} | "
-                         + " | ".join(cells) + " |")
-    return lines
+def _mark(v):
+    return {"holds": "yes", "fails": "**no**", "cannot be judged": "?"}[v]
+
+
+def summary_line(label, rows, est_key, err_key, unc_key):
+    pts = [r for r in rows if r.get(err_key) is not None]
+    out = []
+    for bound, text in (("lower", "estimate >= true error"), ("upper", "estimate <= 10x true")):
+        v = [judge(r[est_key], r[err_key], r[unc_key], bound) for r in pts]
+        judged = [x for x in v if x != "cannot be judged"]
+        frac = np.mean([x == "holds" for x in judged]) if judged else math.nan
+        naive = np.mean([(r[est_key] >= abs(r[err_key])) if bound == "lower"
+                         else (r[est_key] <= 10 * abs(r[err_key])) for r in pts])
+        out.append(f"{text}: holds at {v.count('holds')}, fails at {v.count('fails')}, cannot be "
+                   f"judged at {v.count('cannot be judged')} of {len(pts)} points: {frac:.0%} of "
+                   f"the judged (taking |e| at face value: {naive:.0%})")
+    ratios = np.array([r[est_key] / abs(r[err_key]) for r in pts])
+    return (f"{label}: " + "; ".join(out)
+            + f"; ratio estimate / |e| median {np.median(ratios):.2f}, range "
+              f"{ratios.min():.2f} .. {ratios.max():.2f}")
+
+
+def breakdown(path: Path, cfg: dict, r: dict, T: float, i: int):
+    """{refinement name: (f_r (k*_run - k*_r) at T, f_r (P_mean_run - P_mean_r) at row i)}."""
+    from coarsen.error_estimate import interval_means
+
+    est = ErrorEstimate(coarsen.load_config(cfg))
+    out = {}
+    for ref in est.refinements:
+        s = read_series(sidecar(path, ref))
+        k = at(s["t"], s["kstar"], T)
+        pm = interval_means(r["t"][i - 1:i + 1], s["t"], s)[1]
+        out[ref.name] = (ref.factor * (at(r["t"], r["kstar"], T) - k),
+                         ref.factor * (r["P_mean"][i] - pm))
+    return out
+
+
+def scene_points(d: Path, name: str, cpu: dict):
+    s, ref_name, factor, times = SCENES[name]
+    slug = name.replace(" ", "_").replace("=", "").replace(",", "").replace("/", "_")
+    path = d / f"band_{slug}.h5"
+    cfg = remeshed_config(s)
+    cpu[name] = ensure(cfg, path)
+    r = read_series(path)
+    ref = Reference(d, ref_name)
+    rows = []
+    for T in times:
+        row = {"scene": name, "t": T}
+        if factor * T > ref.t_end * (1 + 1e-9):
+            row["beyond"] = factor * T
+            rows.append(row)
+            continue
+        k_ref, k_unc = ref.kstar(T * factor)
+        k_ref, k_unc = k_ref * factor ** 0.4, k_unc * factor ** 0.4
+        i = int(np.argmin(np.abs(np.log(r["t"][1:] / T)))) + 1
+        a, c = r["t"][i - 1], r["t"][i]
+        p_ref, p_unc = ref.p_mean(a * factor, c * factor)
+        p_ref, p_unc = p_ref * factor ** 0.8, p_unc * factor ** 0.8
+        k_run = at(r["t"], r["kstar"], T)
+        row.update(kstar=k_run, kstar_ref=k_ref, ref_unc=k_unc, err=k_run - k_ref,
+                   est=at(r["t"], r["kstar_error"], T), P=r["P_mean"][i], P_ref=p_ref,
+                   P_err=r["P_mean"][i] - p_ref, P_est=r["P_mean_error"][i], P_unc=p_unc,
+                   parts=breakdown(path, cfg, r, T, i))
+        rows.append(row)
+    return rows
+
+
+def tables(rows):
+    lines = ["| scene | t | k* (run) | k* (reference) | reference uncertainty u | true error e = "
+             "k*_run - k*_ref | estimate kstar_error | estimate / abs(e) | >= true | <= 10x true |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    plines = ["| scene | t | P_mean (run) | P_mean (reference) | u | true error e | "
+              "estimate P_mean_error | estimate / abs(e) | >= true | <= 10x true |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    names = None
+    blines = []
+    for x in rows:
+        if "beyond" in x:
+            cell = (f"| {x['scene']} | {x['t']:.4g} | not reached: the reference would be read at "
+                    f"t = {x['beyond']:.4g}, beyond its end |" + " |" * 8)
+            lines.append(cell)
+            plines.append(cell)
+            continue
+        lines.append(
+            f"| {x['scene']} | {x['t']:.4g} | {x['kstar']:.7f} | {x['kstar_ref']:.7f} | "
+            f"{x['ref_unc']:.1e} | {x['err']:+.2e} | {x['est']:.2e} | "
+            f"{x['est'] / abs(x['err']):.2f} | {_mark(judge(x['est'], x['err'], x['ref_unc'], 'lower'))} | "
+            f"{_mark(judge(x['est'], x['err'], x['ref_unc'], 'upper'))} |")
+        plines.append(
+            f"| {x['scene']} | {x['t']:.4g} | {x['P']:.7f} | {x['P_ref']:.7f} | {x['P_unc']:.1e} | "
+            f"{x['P_err']:+.2e} | {x['P_est']:.2e} | {x['P_est'] / abs(x['P_err']):.2f} | "
+            f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'lower'))} | "
+            f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'upper'))} |")
+        if names is None:
+            names = list(x["parts"])
+            blines = ["| scene | t | e (k*) | u | " + " | ".join(f"{n}" for n in names)
+                      + " | signed sum | estimate (sum of abs) | e (P_mean) | "
+                      + " | ".join(f"{n}" for n in names) + " | signed sum |",
+                      "|---|---|---|---|" + "---|" * (2 * len(names) + 4)]
+        kp = [x["parts"][n][0] for n in names]
+        pp = [x["parts"][n][1] for n in names]
+        blines.append(f"| {x['scene']} | {x['t']:.4g} | {x['err']:+.1e} | {x['ref_unc']:.0e} | "
+                      + " | ".join(f"{v:+.1e}" for v in kp) + f" | {sum(kp):+.1e} | "
+                      f"{x['est']:.1e} | {x['P_err']:+.1e} | "
+                      + " | ".join(f"{v:+.1e}" for v in pp) + f" | {sum(pp):+.1e} |")
+    return lines, plines, blines
 
 
 def main(argv=None):
@@ -188,54 +332,28 @@ def main(argv=None):
         print(f"reference {name}: {cpu[f'brute {name}']:.1f} CPU-s", flush=True)
     rows = []
     for n in names:
-        s, ref_name, factor, times = SCENES[n]
-        slug = n.replace(" ", "_").replace("=", "").replace(",", "").replace("/", "_")
-        path = d / f"band_{slug}.h5"
-        cpu[n] = ensure(remeshed_config(s), path)
-        r = read_series(path)
-        ref = reference(d, ref_name)
-        for T in times:  # the scene at T is the reference at s T, k x s^(2/5), P x s^(4/5)
-            k_ref, k_unc = ref_value(ref, "kstar", T * factor)
-            k_ref, k_unc = k_ref * factor ** 0.4, k_unc * factor ** 0.4
-            k_run, k_est = at(r["t"], r["kstar"], T), at(r["t"], r["kstar_error"], T)
-            p_ref, p_unc = ref_value(ref, "P_mean", T * factor)
-            p_ref, p_unc = p_ref * factor ** 0.8, p_unc * factor ** 0.8
-            p_run, p_est = at(r["t"], r["P_mean"], T), at(r["t"], r["P_mean_error"], T)
-            rows.append({"scene": n, "t": T, "kstar": k_run, "kstar_ref": k_ref, "ref_unc": k_unc,
-                         "err": k_run - k_ref, "est": k_est, "P_err": p_run - p_ref,
-                         "P_est": p_est, "P_unc": p_unc})
-    lines = ["| scene | t | k* (run) | k* (reference) | reference uncertainty | true error "
-             "k*_run - k*_ref | estimate kstar_error | estimate / true | P_mean error | "
-             "P_mean_error | ratio |", "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for x in rows:
-        ratio = x["est"] / abs(x["err"]) if x["err"] != 0 else math.inf
-        pr = x["P_est"] / abs(x["P_err"]) if x["P_err"] != 0 else math.inf
-        lines.append(f"| {x['scene']} | {x['t']:.4g} | {x['kstar']:.7f} | {x['kstar_ref']:.7f} | "
-                     f"{x['ref_unc']:.1e} | {x['err']:+.2e} | {x['est']:.2e} | {ratio:.2f} | "
-                     f"{x['P_err']:+.2e} | {x['P_est']:.2e} | {pr:.2f} |")
-    ratios = np.array([x["est"] / abs(x["err"]) for x in rows])
-    pratios = np.array([x["P_est"] / abs(x["P_err"]) for x in rows])
-    summary = [
-        f"k*: estimate >= true error at {np.mean(ratios >= 1):.0%} of {ratios.size} points "
-        f"(goal >= 90%), <= 10x it at {np.mean(ratios <= 10):.0%} (goal >= 90%); "
-        f"ratio median {np.median(ratios):.2f}, range {ratios.min():.2f} .. {ratios.max():.2f}",
-        f"P_mean: estimate >= true error at {np.mean(pratios >= 1):.0%}, <= 10x at "
-        f"{np.mean(pratios <= 10):.0%}; ratio median {np.median(pratios):.2f}",
-        "CPU seconds (this process; reused files count 0): "
-        + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items()),
-    ]
-    early = early_step_table(d)
+        rows += scene_points(d, n, cpu)
+        print(f"scene {n}: {cpu[n]:.1f} CPU-s", flush=True)
+    lines, plines, blines = tables(rows)
+    summary = [summary_line("k*", rows, "est", "err", "ref_unc"),
+               summary_line("P_mean", rows, "P_est", "P_err", "P_unc"),
+               "CPU seconds (this process; reused files count 0): "
+               + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items())]
     text = ("# The per-run error estimate against brute force\n\n"
-            "Made by `python analysis/error_estimate_validation.py` (its docstring describes the "
-            "scenes, the references and the criteria). The run: the study's band "
-            f"({', '.join(f'{k} = {v}' for k, v in BAND.items())}) with `error_estimate=True` "
-            "(refinements step/2, spacing/2 and remesh x2). True error = k*_run - k*_ref.\n\n"
-            + "\n".join(lines) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n\n"
-            "## The default band's early step against brute force\n\n"
-            "k*_band / k*_ref - 1 (reference uncertainty in brackets) of the study's band with "
-            "its default early step and without it, flat starts at rest, n = 0; the reference is "
-            "the k_cut = 5 brute force above, read at s t with s = (k_cut / 5)^(5/2) (so k_cut = "
-            "15 reaches t = 64, k_cut = 30 t = 11).\n\n" + "\n".join(early) + "\n")
+            "**Regenerate:** `python analysis/error_estimate_validation.py` (this script writes "
+            "this file; its docstring describes the scenes, the references and the criteria). "
+            "The run: the default band (`[remesh]` empty) with `error_estimate=True` (refinements "
+            "step/2, spacing/2 and remesh x2). True error e = run - reference; u = the "
+            "reference's uncertainty. A criterion is marked yes / **no** when it holds / fails "
+            "for every true error in e +- u, ? when the reference cannot tell (u straddles it).\n\n"
+            "## k*\n\n" + "\n".join(lines) + "\n\n"
+            "## P_mean (the run's row nearest t: the mean over its interval)\n\n"
+            + "\n".join(plines) + "\n\n"
+            + "\n".join(f"- {s}" for s in summary) + "\n\n"
+            "## Every point's estimate by refinement\n\n"
+            "f_r (q_run - q_r): refinement r's estimate of the signed error (f_r its Richardson "
+            "factor); the run's estimate is the sum of their absolute values.\n\n"
+            + "\n".join(blines) + "\n")
     Path(a.out).parent.mkdir(parents=True, exist_ok=True)
     Path(a.out).write_text(text)
     print(text)

@@ -132,6 +132,45 @@ def _on_times(t, t_ref, y_ref):
     return out
 
 
+def integral_at(t, t_ref, series):
+    """int P dt of a run (``series``: its rows ``t_ref``, ``P_integral``, ``P``) at the times
+    ``t``, each from the row nearest it: P_integral there plus the row's multiplier P times the
+    offset. Meant for times within a few steps of a row (the rows of runs of one output
+    schedule lie within half a step of the same output times): the error is of order
+    P' offset^2 / 2, where a reading across whole output intervals would miss the multiplier's
+    oscillations between rows. NaN before the first row or after the last by more than a tenth
+    of the end interval."""
+    t = np.asarray(t, dtype="f8")
+    tr = np.asarray(t_ref, dtype="f8")
+    out = np.full(t.shape, np.nan)
+    if tr.size < 2 or "P_integral" not in series:
+        return out
+    y = np.asarray(series["P_integral"], dtype="f8")
+    p = np.asarray(series["P"], dtype="f8")
+    ok = (t >= tr[0] - 0.1 * (tr[1] - tr[0])) & (t <= tr[-1] + 0.1 * (tr[-1] - tr[-2]))
+    j = np.clip(np.searchsorted(tr, t[ok]), 1, tr.size - 1)
+    j = np.where(np.abs(t[ok] - tr[j - 1]) <= np.abs(tr[j] - t[ok]), j - 1, j)
+    out[ok] = y[j] + p[j] * (t[ok] - tr[j])
+    return out
+
+
+def interval_means(t, t_ref, series):
+    """A run's P_mean over the intervals between the rows ``t`` of another run of the same
+    schedule: (int P dt at t_i - at t_(i-1)) / (t_i - t_(i-1)) from ``integral_at``; the first
+    row (the start, where P_mean is the multiplier itself) reads P there. Runs with different
+    steps place their rows up to half a step apart, which moves an interval mean by about
+    (P's change over the interval, and its oscillations) x (offset / interval); reading the
+    other run over the same interval removes that from the difference."""
+    t = np.asarray(t, dtype="f8")
+    integ = integral_at(t, t_ref, series)
+    out = np.full(t.shape, np.nan)
+    if t.size:
+        out[0] = _on_times(t[:1], t_ref, np.asarray(series.get("P", series["P_mean"]),
+                                                    dtype="f8"))[0]
+    out[1:] = (integ[1:] - integ[:-1]) / (t[1:] - t[:-1])
+    return out
+
+
 def quantities(series: dict) -> dict:
     """The estimated quantities (``QUANTITIES``) of a run's series, as float arrays along t."""
     t = np.asarray(series["t"], dtype="f8")
@@ -185,7 +224,11 @@ class ErrorEstimate:
             tr = np.asarray(s["t"], dtype="f8")
             other = quantities(s)
             for q in direct:
-                total[q] = total[q] + r.factor * np.abs(_on_times(t, tr, other[q]) - base[q])
+                if q == "P_mean" and "P_integral" in s and "P" in s:
+                    other_q = interval_means(t, tr, s)
+                else:
+                    other_q = _on_times(t, tr, other[q])
+                total[q] = total[q] + r.factor * np.abs(other_q - base[q])
         total["kstar_compensated"] = total["kstar"] * t ** KSTAR_EXPONENT
         return {f"{q}_error": total[q] for q in QUANTITIES}
 

@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 
 import coarsen
-from coarsen.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, sidecar
+from coarsen.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, interval_means, sidecar
 from coarsen.io import checkpoint as ckpt
 from coarsen.io import runfile
 from coarsen.io.runfile import read_series
@@ -107,12 +107,39 @@ def test_fixed_grid_estimate_bounds_the_true_error():
                        progress=False)
     t = run.series.t.values
     m = t >= 0.1
+    fs = {k: fine.series[k].values for k in ("t", "P", "P_mean", "P_integral")}
     for q in ("kstar", "P_mean"):
-        true = np.abs(run.series[q].values
-                      - _on_times(t, fine.series.t.values, fine.series[q].values))[m]
+        ref = (interval_means(t, fs["t"], fs) if q == "P_mean"
+               else _on_times(t, fine.series.t.values, fine.series[q].values))
+        true = np.abs(run.series[q].values - ref)[m]
         ratio = run.series[f"{q}_error"].values[m] / true
         assert np.mean(ratio >= 1) >= 0.8, (q, np.round(ratio, 2))
         assert np.mean(ratio <= 10) >= 0.8, (q, np.round(ratio, 2))
+
+
+def test_p_mean_differences_over_common_intervals_show_the_steps_order():
+    """P_mean of runs with steps h, h/2, h/4 read over the h run's row intervals
+    (``interval_means``: rows of different steps lie up to half a step apart) converges like
+    RATTLE, second order: the median over the rows t >= 1 of |d(h, h/2) / d(h/2, h/4)| is
+    2^2 within 2^(+-0.4). Interpolating each run's P_mean series to the h run's row times
+    instead, as a k* series is read, leaves the intervals' offsets in the differences and the
+    ratio near 2.5."""
+    base = {"grid": {"kind": "uniform", "dk": 0.05, "k_max": 3.0},
+            "initial": {"kind": "uniform", "k_cut": 3.0},
+            "time": {"t_end": 30.0, "h_omega": 0.35},
+            "output": {"per_decade": 10, "spectra_per_decade": 0}}
+    series = []
+    for j in range(3):
+        run = coarsen.run(coarsen.load_config(base, **{"time.h_omega": 0.35 / 2 ** j}),
+                          progress=False)
+        series.append({k: run.series[k].values for k in ("t", "P", "P_mean", "P_integral")})
+    t = series[0]["t"]
+    m = t >= 1
+    apart = np.abs(t[m][:, None] - series[1]["t"][None, :]).min(axis=1)
+    assert apart.max() > 1e-3  # the rows do lie apart
+    v = [interval_means(t, s["t"], s)[m] for s in series]
+    ratio = np.median(np.abs((v[0] - v[1]) / (v[1] - v[2])))
+    assert 2 ** 1.6 <= ratio <= 2 ** 2.4, ratio
 
 
 def test_a_file_without_an_estimate_has_no_error_series(tmp_path):

@@ -1,0 +1,160 @@
+"""The default band's k* against converged brute force on flat starts at rest (n = 0), with
+k_cut = 5, 8, 15 (the paper set-up's start), 20 and 30 at t = 1, 10, 100, 300, 1000, and the cost
+of its early step on runs/paper_coarsening.toml.
+
+    python analysis/early_accuracy.py [--out docs/results/early_accuracy.md]
+        [--dir study_out/errest] [--repeats 3]
+
+The reference is the k_cut = 5 brute force of analysis/error_estimate_validation.py (a uniform
+grid to t = 1000, refined until converged; ``Reference``), read through the exact cut-off
+symmetry: a flat start at rest on k <= lam 5 at t is the k_cut = 5 start at s t, s = lam^(5/2),
+with k scaled by lam. A point (k_cut, t) is reached when s t <= 1000; the brute force's cost
+grows like (k_cut^(5/2) t_end)^2, so k_cut = 30 at t = 1000 would take a reference ~7700x the
+cost of this one (to t = 88000), and the points past it are listed as not reached, with the
+band's own error estimate there (``error_estimate=True``; its coverage is in
+docs/results/error_estimate.md).
+
+Every band run has its grid on k <= k_cut with the default spacing 0.0025 and the default
+``[remesh]`` (its keys k_min, dk_max (= grid.dk) and early_until are absolute, not in the
+start's scale). Whether that matters is measured by the band's own symmetry: the k_cut band at
+t against the k_cut = 5 band at s t (run to 1000 x 6^(5/2)), k scaled by lam; a band that kept
+the symmetry would make the same relative error at (k_cut, t) as at (5, s t).
+
+Cost: the band with its default early step (remesh.early_h_omega = 0.1 for the bands made before
+early_until = 10) against the same band without it (early_until = 0) on
+runs/paper_coarsening.toml: mode-steps (deterministic: the remesh log's count at the last
+remesh) and CPU seconds in this process (best of --repeats, interleaved; the machine is shared,
+so CPU seconds move by +-15%).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import coarsen  # noqa: E402
+from coarsen.io.runfile import read_series  # noqa: E402
+from error_estimate_validation import (Reference, at, brute_config, BRUTE, ensure,  # noqa: E402
+                                       remeshed_config, start)
+
+ROOT = Path(__file__).resolve().parent.parent
+CUTS = (5.0, 8.0, 15.0, 20.0, 30.0)
+TIMES = (1.0, 10.0, 100.0, 300.0, 1000.0)
+GOAL = 1e-4
+PAPER = ROOT / "runs" / "paper_coarsening.toml"
+
+
+def band_file(d: Path, kc: float, variant: str, t_end: float, estimate: bool) -> Path:
+    cfg = remeshed_config(start(kc, t_end=t_end),
+                          {"early_until": 0.0} if variant == "off" else None)
+    path = d / f"early_{kc:g}_{variant}_{t_end:g}.h5"
+    ensure(cfg, path, error_estimate=estimate)
+    return path
+
+
+def mode_steps(path) -> float:
+    with h5py.File(path, "r") as f:
+        return float(f["remesh/mode_steps"][()][-1])
+
+
+def cost(d: Path, repeats: int):
+    base = coarsen.load_config(PAPER)
+    variants = {"early step off (early_until = 0)": {"remesh.early_until": 0.0},
+                "default (early_h_omega 0.1 to t = 10)": {}}
+    cpu = {n: [] for n in variants}
+    steps = {}
+    for _ in range(repeats):
+        for name, ov in variants.items():
+            out = d / f"paper_{'off' if ov else 'default'}.h5"
+            t0 = time.process_time()
+            coarsen.run(coarsen.load_config(base, ov), out=out, overwrite=True, progress=False)
+            cpu[name].append(time.process_time() - t0)
+            steps[name] = mode_steps(out)
+    return steps, cpu
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", default=str(ROOT / "docs" / "results" / "early_accuracy.md"))
+    ap.add_argument("--dir", default=str(ROOT / "study_out" / "errest"))
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args(argv)
+    d = Path(a.dir)
+    d.mkdir(parents=True, exist_ok=True)
+    ensure(brute_config(BRUTE["flat5"]), d / "brute_flat5.h5")
+    ref = Reference(d, "flat5")
+    sym_end = 1000.0 * (max(CUTS) / 5.0) ** 2.5
+    b5 = read_series(band_file(d, 5.0, "default", sym_end, False))
+    head = "| k_cut | " + " | ".join(f"t = {T:g}" for T in TIMES) + " |"
+    rule = "|---|" + "---|" * len(TIMES)
+    acc, off_rows, sym_rows = [head, rule], [head, rule], [head, rule]
+    worst, n_in, n_reached = 0.0, 0, 0
+    for kc in CUTS:
+        lam = kc / 5.0
+        s = lam ** 2.5
+        r = read_series(band_file(d, kc, "default", 1000.0, True))
+        r_off = read_series(band_file(d, kc, "off", min(1000.0, 1000.0 / s), False))
+        cells, cells_off, cells_sym = [], [], []
+        for T in TIMES:
+            k = at(r["t"], r["kstar"], T)
+            est = at(r["t"], r["kstar_error"], T) / k
+            sym = k / (lam * at(b5["t"], b5["kstar"], s * T)) - 1
+            cells_sym.append(f"{sym:+.1e}")
+            if s * T > ref.t_end * (1 + 1e-9):
+                cells.append(f"not reached (reference at t = {s * T:.3g}); estimate {est:.1e}")
+                cells_off.append("")
+                continue
+            k_ref, unc = ref.kstar(s * T)
+            k_ref, unc = k_ref * lam, unc * lam
+            e = k / k_ref - 1
+            n_reached += 1
+            n_in += abs(e) + unc / k_ref <= GOAL
+            worst = max(worst, abs(e))
+            cells.append(f"{e:+.1e} (+-{unc / k_ref:.0e}; estimate {est:.1e})")
+            cells_off.append(f"{at(r_off['t'], r_off['kstar'], T) / k_ref - 1:+.1e}")
+        acc.append(f"| {kc:g} | " + " | ".join(cells) + " |")
+        off_rows.append(f"| {kc:g} | " + " | ".join(cells_off) + " |")
+        sym_rows.append(f"| {kc:g} | " + " | ".join(cells_sym) + " |")
+    steps, cpu = cost(d, a.repeats)
+    (n_off, s_off), (n_on, s_on) = list(steps.items())
+    c_off, c_on = min(cpu[n_off]), min(cpu[n_on])
+    text = (
+        "# The default band's early-time accuracy against brute force\n\n"
+        "**Regenerate:** `python analysis/early_accuracy.py` (this script writes this file; its "
+        "docstring says how the reference is read and what is measured).\n\n"
+        "## k*_band / k*_ref - 1, default band\n\n"
+        "Flat starts at rest, n = 0, the default band (early step remesh.early_h_omega = 0.1 "
+        "for the bands made before t = 10); in brackets the reference's uncertainty and the run's "
+        "own error estimate (kstar_error / k*). The reference is the k_cut = 5 brute force read "
+        "at s t, s = (k_cut / 5)^(5/2); k_cut = 15 is the paper set-up's start "
+        "(runs/paper_coarsening.toml: the same grid and band).\n\n"
+        + "\n".join(acc) + "\n\n"
+        f"Within {GOAL:.0e} (|e| + u): {n_in} of the {n_reached} points the reference reaches; "
+        f"largest |e| {worst:.1e}.\n\n"
+        "## The same band without the early step (early_until = 0)\n\n"
+        + "\n".join(off_rows) + "\n\n"
+        "## The band's own symmetry: k*_band(k_cut, t) / (lam k*_band(5, s t)) - 1\n\n"
+        "Both default bands (the k_cut = 5 one run to t = 1000 x 6^(5/2)); the band's absolute "
+        "keys (k_min, the spacing dk_max = grid.dk, early_until) do not scale with the start, so "
+        "this is what they move k* by. The k_cut = 5 row is 0 by construction.\n\n"
+        + "\n".join(sym_rows) + "\n\n"
+        "## Cost of the early step: runs/paper_coarsening.toml to t = 1e10\n\n"
+        "| band | mode-steps | CPU s (each repeat) |\n|---|---|---|\n"
+        + "\n".join(f"| {n} | {steps[n]:.4e} | {', '.join(f'{c:.2f}' for c in cpu[n])} |"
+                    for n in steps) + "\n\n"
+        f"Ratio default / off: mode-steps {s_on / s_off:.3f}, CPU {c_on / c_off:.2f} (best of "
+        f"{a.repeats}; target <= 1.5).\n")
+    Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(a.out).write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
