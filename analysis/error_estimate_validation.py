@@ -253,6 +253,8 @@ def scene_points(d: Path, name: str, cpu: dict):
     cfg = remeshed_config(s)
     cpu[name] = ensure(cfg, path)
     r = read_series(path)
+    est = ErrorEstimate(coarsen.load_config(cfg))  # the estimate as this version makes it
+    r.update(est.combine(r, {x.name: read_series(sidecar(path, x)) for x in est.refinements}))
     ref = Reference(d, ref_name)
     rows = []
     for T in times:

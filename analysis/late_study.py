@@ -12,7 +12,8 @@ on every decade, and the benchmark.
     python analysis/late_study.py bench [--repeats 3]
         wall time of ``coarsen run runs/paper_late.toml`` from the command line on one core
         (NUMBA_NUM_THREADS=1, OPENBLAS_NUM_THREADS=1), start-up included; CPU seconds and
-        mode-steps per decade from the run file
+        mode-steps per decade from the run file; written to study_out/late/bench.json, which
+        ``python analysis/results_tables.py late`` puts into docs/results/late_time.md
 
 The variants change the [remesh] table of runs/paper_late.toml (the study's default: the band
 stepped by the trigonometric RATTLE step at h omega = 0.35 (0.1 for the bands made before
@@ -167,7 +168,7 @@ def cmd_bench(args):
     import h5py
 
     with h5py.File(out, "r") as f:
-        cpu = float(f["checkpoint"].attrs["wall_seconds"])
+        cpu = cpu_total = float(f["checkpoint"].attrs["wall_seconds"])
     msd = mode_steps_per_decade(out)
     v = np.array(list(msd.values()))
     print(f"coarsen run runs/paper_late.toml: wall {np.median(walls):.1f} s median of "
@@ -178,6 +179,9 @@ def cmd_bench(args):
     print("  by decade: " + " ".join(f"{m}:{x / 1e7:.3f}" for m, x in msd.items() if m % 10 == 0 or m < 3))
     cpu = cpu_per_decade()
     c = np.array(list(cpu.values()))
+    (OUT / "bench.json").write_text(json.dumps({
+        "walls": walls, "compute": cpu_total, "cpu_per_decade": {str(m): x for m, x in cpu.items()}},
+        indent=1))
     print(f"CPU s per decade (in-process, one core): min {c.min():.3f} max {c.max():.3f} median "
           f"{np.median(c):.3f} (max/min - 1 = {c.max() / c.min() - 1:.1%}; decades 1 .. 99: "
           f"{c[1:].max() / c[1:].min() - 1:.1%})")

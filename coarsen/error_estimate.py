@@ -19,7 +19,11 @@ its largest term, so two refinements whose changes have opposite signs do not ca
 refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
 nearest its output time, so the row times of runs with different steps differ by up to half a
-step, which would otherwise be read as an error of k*).
+step, which would otherwise be read as an error of k*). P_mean, the mean of P over the interval
+since the previous row, is compared over the run's own intervals instead (``interval_means``:
+each refined run's int P dt read at the run's row times): an interval whose ends are moved by
+up to half a step changes its mean by about (P's change over the interval, and its oscillations)
+x (offset / interval), which an interpolation of the P_mean series does not remove.
 
 The refinements (``refinements``):
 
@@ -211,7 +215,8 @@ class ErrorEstimate:
     def combine(self, series: dict, refined: dict) -> dict:
         """The ``*_error`` series (``ERROR_SERIES``, float arrays along the run's t) from the
         run's series and {refinement name: its series}: at each output, sum over the refined
-        runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``); the
+        runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``; P_mean
+        over the run's intervals, ``interval_means``, when both series carry int P dt); the
         error of k* t^(2/5) at the run's t is that of k* times t^(2/5). The first row of a run
         from t0 (the start itself) has error 0 when every refined run starts from the same
         state; NaN where a refined run does not reach t."""
