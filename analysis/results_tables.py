@@ -65,11 +65,12 @@ def late_table(budget: dict, values: dict[int, tuple[float, float]] | None = Non
     return "\n".join(lines) + "\n"
 
 
-def _compute_seconds(path: Path) -> float:
+def _mode_steps(path: Path) -> float:
+    """A band run's mode-steps (its remesh log's count at the last remesh)."""
     import h5py
 
     with h5py.File(path, "r") as f:
-        return float(f["checkpoint"].attrs["wall_seconds"])
+        return float(f["remesh/mode_steps"][()][-1])
 
 
 def late_text(budget: dict, run: Path, bench: Path) -> str:
@@ -95,8 +96,7 @@ def late_text(budget: dict, run: Path, bench: Path) -> str:
     rattle = ""
     if rat:
         rfile = run.with_name("rattle_0p1.h5")
-        cost = (f" ({_compute_seconds(rfile) / _compute_seconds(run):.1f}x the baseline's "
-                "compute seconds, both run one after the other on the shared machine)"
+        cost = (f" ({_mode_steps(rfile) / _mode_steps(run):.2f}x the baseline's mode-steps)"
                 if rfile.exists() else "")
         rattle = (f" Against RATTLE at h omega = 0.1{cost} it differs by <= "
                   f"{max(abs(c[0]) for c in rat):.1e} in k* t^(2/5) and <= "
@@ -121,10 +121,10 @@ def late_text(budget: dict, run: Path, bench: Path) -> str:
         "    coarsen run runs/paper_late.toml --out late.h5        # the paper set-up to t = 1e100\n\n"
         "The band of `runs/paper_late.toml` follows the similarity scale at both ends: its top is "
         "fixed at `kappa_top = 17.5` in k t^(2/5), its bottom follows the frozen modes, so modes "
-        f"and steps per decade are flat: {tail2.min():.3e} to {tail2.max():.3e} mode-steps per "
+        f"and steps per decade are flat: {tail2.min():.3g} to {tail2.max():.3g} mode-steps per "
         f"decade from t = 1e2 to 1e{max(msd)} (within {tail2.max() / tail2.min() - 1:.1%}; "
         f"{tail.max() / tail.min() - 1:.1%} with 1e1 .. 1e2, {v.max() / v.min() - 1:.0%} with "
-        "the first decade, whose bands step at the early step (remesh.early_h_omega = 0.1 to "
+        "the first decade, 1 .. 10, whose bands step at the early step (remesh.early_h_omega = 0.1 to "
         "t = 10) and whose start band reaches down to k_min before the first remesh). The band "
         "is stepped by the trigonometric RATTLE step at h omega = 0.35." + rattle
         + f" The run remeshes {n_remesh} times and writes its file on the 60 s checkpoint "
