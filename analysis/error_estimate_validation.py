@@ -241,8 +241,8 @@ def breakdown(path: Path, cfg: dict, r: dict, T: float, i: int):
         s = read_series(sidecar(path, ref))
         k = at(s["t"], s["kstar"], T)
         pm = interval_means(r["t"][i - 1:i + 1], s["t"], s)[1]
-        out[ref.name] = (ref.factor * (at(r["t"], r["kstar"], T) - k),
-                         ref.factor * (r["P_mean"][i] - pm))
+        out[ref.name] = (ref.factor_for("kstar") * (at(r["t"], r["kstar"], T) - k),
+                         ref.factor_for("P_mean") * (r["P_mean"][i] - pm))
     return out
 
 

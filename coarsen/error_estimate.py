@@ -12,9 +12,11 @@ the series of the run and of its refined runs, makes the ``*_error`` series (``c
 The estimate of a quantity q at an output time t is the sum over the refined runs r of
 |q_r(t) - q(t)| / (1 - 2^(-p_r)): each difference (which is the run's error less the refined
 run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
-refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
-2, the order measured on a fixed grid's k*; none for remeshing twice as often, a change of the
-out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than
+refinement halves (2 for the step, whose methods are second order: 4/3, except P_mean under the
+trigonometric band step, which integrates P from its velocity multiplier alone, O(h) off the
+symmetric one: 1, factor 2; 1 for the spacing: 2, the order measured on a fixed grid's k*;
+none for remeshing twice as often, a change of the out-band's hand-over without a known order:
+1), then summed (an l1 norm, never smaller than
 its largest term, so two refinements whose changes have opposite signs do not cancel). Each
 refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
@@ -65,19 +67,29 @@ QUANTITIES = ("kstar", "kstar_compensated", "P_mean", "kstar_robust")
 ERROR_SERIES = tuple(f"{q}_error" for q in QUANTITIES)
 
 
+def _factor(order: int) -> float:
+    return 1.0 / (1.0 - 2.0 ** -order) if order > 0 else 1.0
+
+
 @dataclass(frozen=True)
 class Refinement:
     """One refined run: a name ("step/2"), the dotted config overrides, and the order of the
     error it halves (its difference is scaled by 1 / (1 - 2^-order); order 0: no known order,
-    the difference counts once)."""
+    the difference counts once); ``orders``: (quantity, order) pairs for the quantities whose
+    error it halves at another order (``factor_for``)."""
 
     name: str
     overrides: dict
     order: int
+    orders: tuple = ()
 
     @property
     def factor(self) -> float:
-        return 1.0 / (1.0 - 2.0 ** -self.order) if self.order > 0 else 1.0
+        return _factor(self.order)
+
+    def factor_for(self, quantity: str) -> float:
+        """The Richardson factor of ``quantity``'s difference (``QUANTITIES``)."""
+        return _factor(dict(self.orders).get(quantity, self.order))
 
     @property
     def slug(self) -> str:
@@ -92,8 +104,12 @@ def refinements(cfg) -> tuple[Refinement, ...]:
         from coarsen.remesh.params import RemeshParams
 
         p = RemeshParams.from_config(cfg)
+        # the trigonometric band step integrates P from its velocity multiplier alone, which
+        # is O(h) off the symmetric combination: int P dt, and P_mean, are first order in it
+        step_orders = (("P_mean", 1),) if p.kernel == "trig" else ()
         return (Refinement("step/2", {"time.h_omega": p.h_omega / 2,
-                                      "remesh.early_h_omega": p.early_h_omega / 2}, 2),
+                                      "remesh.early_h_omega": p.early_h_omega / 2}, 2,
+                           step_orders),
                 Refinement("spacing/2", {"remesh.ppd": p.ppd * 2, "remesh.phase": p.phase / 2,
                                          "grid.dk": p.dk_max / 2}, 1),
                 Refinement("remesh x2", {"remesh.growth": p.growth ** 0.5}, 0))
@@ -200,17 +216,24 @@ class ErrorEstimate:
         """What a run file records (``RunRecord.error_estimate``): the refinements by name and
         their overrides."""
         return json.dumps({"refinements": [{"name": r.name, "overrides": r.overrides,
-                                            "order": r.order} for r in self.refinements]},
+                                            "order": r.order,
+                                            "orders": [list(x) for x in r.orders]}
+                                           for r in self.refinements]},
                           sort_keys=True)
 
     @classmethod
     def from_json(cls, cfg, text: str) -> "ErrorEstimate":
         """The estimate a run file recorded (``to_json``): its refinements as they were made,
         so a file resumed by a later version keeps its refined runs' configs."""
-        orders = {r.name: r.order for r in refinements(cfg)}
-        return cls(cfg, tuple(Refinement(r["name"], dict(r["overrides"]),
-                                         int(r.get("order", orders.get(r["name"], 1))))
-                              for r in json.loads(text)["refinements"]))
+        now = {r.name: r for r in refinements(cfg)}
+        out = []
+        for r in json.loads(text)["refinements"]:
+            cur = now.get(r["name"])
+            order = int(r.get("order", cur.order if cur else 1))
+            orders = (tuple((str(q), int(o)) for q, o in r["orders"]) if "orders" in r
+                      else cur.orders if cur else ())
+            out.append(Refinement(r["name"], dict(r["overrides"]), order, orders))
+        return cls(cfg, tuple(out))
 
     def combine(self, series: dict, refined: dict) -> dict:
         """The ``*_error`` series (``ERROR_SERIES``, float arrays along the run's t) from the
@@ -233,7 +256,7 @@ class ErrorEstimate:
                     other_q = interval_means(t, tr, s)
                 else:
                     other_q = _on_times(t, tr, other[q])
-                total[q] = total[q] + r.factor * np.abs(other_q - base[q])
+                total[q] = total[q] + r.factor_for(q) * np.abs(other_q - base[q])
         total["kstar_compensated"] = total["kstar"] * t ** KSTAR_EXPONENT
         return {f"{q}_error": total[q] for q in QUANTITIES}
 

@@ -142,6 +142,37 @@ def test_p_mean_differences_over_common_intervals_show_the_steps_order():
     assert 2 ** 1.6 <= ratio <= 2 ** 2.4, ratio
 
 
+def test_band_step_orders_are_the_ones_the_estimate_uses():
+    """The default band (trigonometric step) with steps h, h/2, h/4 on a small n = 2 start with
+    consistent velocity: the median over the rows t >= 1 of |d(h, h/2) / d(h/2, h/4)| is 2^p
+    within 2^(+-0.5), p = 2 for k* and p = 1 for P_mean (read over common intervals: the step
+    integrates P from its velocity multiplier alone), and p is the order the "step/2"
+    refinement declares for each quantity."""
+    from coarsen.error_estimate import refinements
+
+    base = {"grid": {"kind": "uniform", "dk": 0.01, "k_max": 3.0},
+            "initial": {"kind": "uniform", "k_cut": 3.0, "velocity": "consistent"},
+            "constraint": {"n": 2.0},
+            "time": {"t0": 0.1, "t_end": 20.0, "h_omega": 0.35},
+            "output": {"first": 0.1, "per_decade": 10, "spectra_per_decade": 0}, "remesh": {}}
+    series = []
+    for j in range(3):
+        cfg = coarsen.load_config(base, **{"time.h_omega": 0.35 / 2 ** j,
+                                           "remesh.early_h_omega": 0.1 / 2 ** j})
+        run = coarsen.run(cfg, progress=False)
+        series.append({k: run.series[k].values for k in ("t", "P", "P_mean", "P_integral",
+                                                          "kstar")})
+    step = next(r for r in refinements(coarsen.load_config(base)) if r.name == "step/2")
+    t = series[0]["t"]
+    m = t >= 1
+    for q, p in (("kstar", 2), ("P_mean", 1)):
+        v = [(interval_means(t, s["t"], s) if q == "P_mean"
+              else _on_times(t, s["t"], s["kstar"]))[m] for s in series]
+        ratio = np.median(np.abs((v[0] - v[1]) / (v[1] - v[2])))
+        assert 2 ** (p - 0.5) <= ratio <= 2 ** (p + 0.5), (q, ratio)
+        assert dict(step.orders).get(q, step.order) == p, q
+
+
 def test_a_file_without_an_estimate_has_no_error_series(tmp_path):
     """Old files (and runs without --error-estimate) open as before: no *_error series, no
     error_estimate attribute, nothing pending."""
