@@ -40,6 +40,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import coarsen  # noqa: E402
+from coarsen.error_estimate import ErrorEstimate, sidecar  # noqa: E402
 from coarsen.io.runfile import read_series  # noqa: E402
 from error_estimate_validation import (Reference, at, brute_config, BRUTE, ensure,  # noqa: E402
                                        remeshed_config, start)
@@ -56,6 +57,7 @@ def band_file(d: Path, kc: float, variant: str, t_end: float, estimate: bool) ->
                           {"early_until": 0.0} if variant == "off" else None)
     path = d / f"early_{kc:g}_{variant}_{t_end:g}.h5"
     ensure(cfg, path, error_estimate=estimate)
+    band_file.cfg = cfg
     return path
 
 
@@ -99,7 +101,11 @@ def main(argv=None):
     for kc in CUTS:
         lam = kc / 5.0
         s = lam ** 2.5
-        r = read_series(band_file(d, kc, "default", 1000.0, True))
+        path = band_file(d, kc, "default", 1000.0, True)
+        r = read_series(path)
+        est_ = ErrorEstimate(coarsen.load_config(band_file.cfg))  # the estimate as this version makes it
+        r.update(est_.combine(r, {x.name: read_series(sidecar(path, x))
+                                  for x in est_.refinements}))
         r_off = read_series(band_file(d, kc, "off", min(1000.0, 1000.0 / s), False))
         cells, cells_off, cells_sym = [], [], []
         for T in TIMES:

@@ -11,11 +11,13 @@ at t = 1, 10, 100, 300, 1000:
     flat k_cut = 5
     flat k_cut = 20           the brute force of the k_cut = 5 scene read through the exact
                               cut-off symmetry (a flat start on k <= lam k_c at t is the k_c start
-                              at s t, s = lam^(5/2) = 32, k scaled by lam, P by lam^2; the run's
-                              outputs from 0.01 / 32, so that they scale onto the reference's):
-                              t = 1, 10 and 31.25, the last time that reference reaches; t = 100,
+                              at s t, s = lam^(5/2) = 32, k scaled by lam, P by lam^2): t = 1,
+                              10 and 31.25, the last time that reference reaches (for k*; the
+                              P_mean interval of the row nearest 31.25 ends past it); t = 100,
                               300, 1000 would need it to 32000 (the brute force's cost grows like
-                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached
+                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached.
+                              Scaled, the run's rows fall up to ~0.4 from the reference's rows,
+                              where int P dt is read (``Reference.p_mean``'s uncertainty)
     flat k_cut = 5, n = 1/2   consistent velocity
     flat k_cut = 5, n = 2     consistent velocity
     random phase k_cut = 3    seeds 1 and 2, correlation 0.5
@@ -90,7 +92,7 @@ def _rp(seed, **kw):
 
 SCENES = {
     "flat k_cut=5": (start(5.0), "flat5", 1.0, TIMES),
-    "flat k_cut=20": (start(20.0, first=0.01 / 32), "flat5", 32.0,
+    "flat k_cut=20": (start(20.0), "flat5", 32.0,
                       (1.0, 10.0, 31.25, 100.0, 300.0, 1000.0)),
     "flat k_cut=5, n=1/2": (start(5.0, 0.5), "n05", 1.0, TIMES),
     "flat k_cut=5, n=2": (start(5.0, 2.0), "n2", 1.0, TIMES),
@@ -267,13 +269,19 @@ def scene_points(d: Path, name: str, cpu: dict):
         k_ref, k_unc = k_ref * factor ** 0.4, k_unc * factor ** 0.4
         i = int(np.argmin(np.abs(np.log(r["t"][1:] / T)))) + 1
         a, c = r["t"][i - 1], r["t"][i]
-        p_ref, p_unc = ref.p_mean(a * factor, c * factor)
-        p_ref, p_unc = p_ref * factor ** 0.8, p_unc * factor ** 0.8
         k_run = at(r["t"], r["kstar"], T)
         row.update(kstar=k_run, kstar_ref=k_ref, ref_unc=k_unc, err=k_run - k_ref,
-                   est=at(r["t"], r["kstar_error"], T), P=r["P_mean"][i], P_ref=p_ref,
-                   P_err=r["P_mean"][i] - p_ref, P_est=r["P_mean_error"][i], P_unc=p_unc,
-                   parts=breakdown(path, cfg, r, T, i))
+                   est=at(r["t"], r["kstar_error"], T), parts=breakdown(path, cfg, r, T, i))
+        if c * factor <= ref.t_end * (1 + 1e-9):
+            p_ref, p_unc = ref.p_mean(a * factor, c * factor)
+            p_ref, p_unc = p_ref * factor ** 0.8, p_unc * factor ** 0.8
+            dk2 = ref.runs[1]
+            p_dk2 = float(np.diff(integral_at(np.array([a, c]) * factor, dk2["t"], dk2))[0]
+                          / ((c - a) * factor)) * factor ** 0.8
+            row.update(P=r["P_mean"][i], P_ref=p_ref, P_err=r["P_mean"][i] - p_ref,
+                       P_est=r["P_mean_error"][i], P_unc=p_unc, P_dk2=r["P_mean"][i] - p_dk2)
+        else:
+            row.update(P_beyond=c * factor, s=factor)
         rows.append(row)
     return rows
 
@@ -283,8 +291,9 @@ def tables(rows):
              "k*_run - k*_ref | estimate kstar_error | estimate / abs(e) | >= true | <= 10x true |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     plines = ["| scene | t | P_mean (run) | P_mean (reference) | u | true error e | "
-              "estimate P_mean_error | estimate / abs(e) | >= true | <= 10x true |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+              "estimate P_mean_error | estimate / abs(e) | >= true | <= 10x true | "
+              "e against the reference's dk/2 run alone |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     names = None
     blines = []
     for x in rows:
@@ -299,11 +308,18 @@ def tables(rows):
             f"{x['ref_unc']:.1e} | {x['err']:+.2e} | {x['est']:.2e} | "
             f"{x['est'] / abs(x['err']):.2f} | {_mark(judge(x['est'], x['err'], x['ref_unc'], 'lower'))} | "
             f"{_mark(judge(x['est'], x['err'], x['ref_unc'], 'upper'))} |")
-        plines.append(
-            f"| {x['scene']} | {x['t']:.4g} | {x['P']:.7f} | {x['P_ref']:.7f} | {x['P_unc']:.1e} | "
-            f"{x['P_err']:+.2e} | {x['P_est']:.2e} | {x['P_est'] / abs(x['P_err']):.2f} | "
-            f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'lower'))} | "
-            f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'upper'))} |")
+        if "P_beyond" in x:
+            plines.append(f"| {x['scene']} | {x['t']:.4g} | not reached: the interval of the row "
+                          f"nearest t ends at {x['P_beyond'] / x['s']:.4g}, read at "
+                          f"{x['P_beyond']:.4g} in the reference |" + " |" * 8)
+        else:
+            plines.append(
+                f"| {x['scene']} | {x['t']:.4g} | {x['P']:.7f} | {x['P_ref']:.7f} | "
+                f"{x['P_unc']:.1e} | {x['P_err']:+.2e} | {x['P_est']:.2e} | "
+                f"{x['P_est'] / abs(x['P_err']):.2f} | "
+                f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'lower'))} | "
+                f"{_mark(judge(x['P_est'], x['P_err'], x['P_unc'], 'upper'))} | "
+                f"{x['P_dk2']:+.1e} |")
         if names is None:
             names = list(x["parts"])
             blines = ["| scene | t | e (k*) | u | " + " | ".join(f"{n}" for n in names)
@@ -314,7 +330,7 @@ def tables(rows):
         pp = [x["parts"][n][1] for n in names]
         blines.append(f"| {x['scene']} | {x['t']:.4g} | {x['err']:+.1e} | {x['ref_unc']:.0e} | "
                       + " | ".join(f"{v:+.1e}" for v in kp) + f" | {sum(kp):+.1e} | "
-                      f"{x['est']:.1e} | {x['P_err']:+.1e} | "
+                      f"{x['est']:.1e} | {x.get('P_err', math.nan):+.1e} | "
                       + " | ".join(f"{v:+.1e}" for v in pp) + f" | {sum(pp):+.1e} |")
     return lines, plines, blines
 

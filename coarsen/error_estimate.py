@@ -17,7 +17,8 @@ trigonometric band step, which integrates P from its velocity multiplier alone, 
 symmetric one: 1, factor 2; 1 for the spacing: 2, the order measured on a fixed grid's k*;
 none for remeshing twice as often, a change of the out-band's hand-over without a known order:
 1), then summed (an l1 norm, never smaller than
-its largest term, so two refinements whose changes have opposite signs do not cancel). Each
+its largest term, so two refinements whose changes have opposite signs do not cancel) and
+multiplied by ``SAFETY`` = 1.25. Each
 refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
 nearest its output time, so the row times of runs with different steps differ by up to half a
@@ -61,6 +62,13 @@ from pathlib import Path
 import numpy as np
 
 KSTAR_EXPONENT = 0.4
+
+SAFETY = 1.25
+"""The factor on the summed Richardson estimate (Roache's safety factor of the grid convergence
+index for refinements whose order has been checked on three levels). A Richardson-scaled
+difference estimates the error itself, not a bound: where one refinement dominates and is in
+its asymptotic range, the sum equals the true error to a few per cent and falls below it about
+half the time; the factor leaves the margin that the higher-order terms need."""
 
 QUANTITIES = ("kstar", "kstar_compensated", "P_mean", "kstar_robust")
 """What is estimated; ``<name>_error`` is its series in the run file."""
@@ -237,8 +245,8 @@ class ErrorEstimate:
 
     def combine(self, series: dict, refined: dict) -> dict:
         """The ``*_error`` series (``ERROR_SERIES``, float arrays along the run's t) from the
-        run's series and {refinement name: its series}: at each output, sum over the refined
-        runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``; P_mean
+        run's series and {refinement name: its series}: at each output, ``SAFETY`` times the
+        sum over the refined runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``; P_mean
         over the run's intervals, ``interval_means``, when both series carry int P dt); the
         error of k* t^(2/5) at the run's t is that of k* times t^(2/5). The first row of a run
         from t0 (the start itself) has error 0 when every refined run starts from the same
@@ -257,6 +265,7 @@ class ErrorEstimate:
                 else:
                     other_q = _on_times(t, tr, other[q])
                 total[q] = total[q] + r.factor_for(q) * np.abs(other_q - base[q])
+        total = {q: SAFETY * v for q, v in total.items()}
         total["kstar_compensated"] = total["kstar"] * t ** KSTAR_EXPONENT
         return {f"{q}_error": total[q] for q in QUANTITIES}
 

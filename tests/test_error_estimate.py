@@ -232,7 +232,8 @@ def test_ensemble_summary_separates_seed_spread_from_numerical_error(tmp_path):
 def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
     """A flat start at rest (k_cut = 3, n = 0) on the study's band (trigonometric step at
     h omega 0.35, with the default early step) is within 1e-4 (relative) of a converged fixed
-    grid in k* at t = 1 .. 30; the reference's own estimate (dk/2, h/2) is below 2e-5. Without
+    grid in k* at t = 1 .. 30; the reference's own estimate (dk/2, h/2) is below a quarter of
+that, 2.5e-5. Without
     the early step (early_until = 0) the same band is further off than 1e-4."""
     start = {"initial": {"kind": "uniform", "k_cut": 3.0},
              "time": {"t_end": 30.0, "h_omega": 0.35},
@@ -250,7 +251,7 @@ def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
     check = (1.0, 3.0, 10.0, 30.0)
     for T in check:
         i = int(np.argmin(np.abs(tb - T)))
-        assert brute.series.kstar_error.values[i] / kb[i] < 2e-5, (T, brute.series.kstar_error.values[i])
+        assert brute.series.kstar_error.values[i] / kb[i] < 2.5e-5, (T, brute.series.kstar_error.values[i])
     off = {}
     for until, run in runs.items():
         k = _on_times(tb, run.series.t.values, run.series.kstar.values)
