@@ -250,8 +250,7 @@ def breakdown(path: Path, cfg: dict, r: dict, T: float, i: int):
 
 def scene_points(d: Path, name: str, cpu: dict):
     s, ref_name, factor, times = SCENES[name]
-    slug = name.replace(" ", "_").replace("=", "").replace(",", "").replace("/", "_")
-    path = d / f"band_{slug}.h5"
+    path = d / f"band_{_slug(name)}.h5"
     cfg = remeshed_config(s)
     cpu[name] = ensure(cfg, path)
     r = read_series(path)
@@ -284,6 +283,48 @@ def scene_points(d: Path, name: str, cpu: dict):
             row.update(P_beyond=c * factor, s=factor)
         rows.append(row)
     return rows
+
+
+def _slug(name):
+    return name.replace(" ", "_").replace("=", "").replace(",", "").replace("/", "_")
+
+
+def _seconds(path: Path) -> float:
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        return float(f["checkpoint"].attrs["wall_seconds"])
+
+
+def _refined_files(path: Path):
+    return sorted(path.with_name(path.stem + ".refined").glob("*.h5"))
+
+
+def stored_seconds(d: Path, names) -> dict:
+    """{file: (compute seconds of the run, of its refined runs)} as the run files record them."""
+    out = {}
+    for ref_name in sorted({SCENES[n][1] for n in names}):
+        p = d / f"brute_{ref_name}.h5"
+        out[f"brute {ref_name}"] = (_seconds(p), sum(_seconds(x) for x in _refined_files(p)))
+    for n in names:
+        p = d / f"band_{_slug(n)}.h5"
+        out[n] = (_seconds(p), sum(_seconds(x) for x in _refined_files(p)))
+    return out
+
+
+def estimate_cost(d: Path, names) -> dict:
+    """{scene: mode-steps of the refined runs / of the run} (the remesh logs' counts)."""
+    import h5py
+
+    def steps(p):
+        with h5py.File(p, "r") as f:
+            return float(f["remesh/mode_steps"][()][-1])
+
+    out = {}
+    for n in names:
+        p = d / f"band_{_slug(n)}.h5"
+        out[n] = sum(steps(x) for x in _refined_files(p)) / steps(p)
+    return out
 
 
 def tables(rows):
@@ -356,7 +397,12 @@ def main(argv=None):
     summary = [summary_line("k*", rows, "est", "err", "ref_unc"),
                summary_line("P_mean", rows, "P_est", "P_err", "P_unc"),
                "CPU seconds (this process; reused files count 0): "
-               + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items())]
+               + ", ".join(f"{k} {v:.1f}" for k, v in cpu.items()),
+               "Compute seconds stored in the run files (the run / its refined runs; wall clock "
+               "of the computing process on the shared machine): "
+               + ", ".join(f"{k} {v[0]:.1f} / {v[1]:.1f}" for k, v in stored_seconds(d, names).items()),
+               "The estimate's cost in mode-steps (its refined runs' / the run's): "
+               + ", ".join(f"{n} {v:.2f}" for n, v in estimate_cost(d, names).items())]
     text = ("# The per-run error estimate against brute force\n\n"
             "**Regenerate:** `python analysis/error_estimate_validation.py` (this script writes "
             "this file; its docstring describes the scenes, the references and the criteria). "
