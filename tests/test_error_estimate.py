@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 
 import coarsen
-from coarsen.workflow.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, sidecar
+from coarsen.workflow.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, interval_means, sidecar
 from coarsen.io import checkpoint as ckpt
 from coarsen.io import runfile
 from coarsen.io.runfile import read_series
@@ -107,12 +107,70 @@ def test_fixed_grid_estimate_bounds_the_true_error():
                        progress=False)
     t = run.series.t.values
     m = t >= 0.1
+    fs = {k: fine.series[k].values for k in ("t", "P", "P_mean", "P_integral")}
     for q in ("kstar", "P_mean"):
-        true = np.abs(run.series[q].values
-                      - _on_times(t, fine.series.t.values, fine.series[q].values))[m]
+        ref = (interval_means(t, fs["t"], fs) if q == "P_mean"
+               else _on_times(t, fine.series.t.values, fine.series[q].values))
+        true = np.abs(run.series[q].values - ref)[m]
         ratio = run.series[f"{q}_error"].values[m] / true
         assert np.mean(ratio >= 1) >= 0.8, (q, np.round(ratio, 2))
         assert np.mean(ratio <= 10) >= 0.8, (q, np.round(ratio, 2))
+
+
+def test_p_mean_differences_over_common_intervals_show_the_steps_order():
+    """P_mean of runs with steps h, h/2, h/4 read over the h run's row intervals
+    (``interval_means``: rows of different steps lie up to half a step apart) converges like
+    RATTLE, second order: the median over the rows t >= 1 of |d(h, h/2) / d(h/2, h/4)| is
+    2^2 within 2^(+-0.4). Interpolating each run's P_mean series to the h run's row times
+    instead, as a k* series is read, leaves the intervals' offsets in the differences and the
+    ratio near 2.5."""
+    base = {"grid": {"kind": "uniform", "dk": 0.05, "k_max": 3.0},
+            "initial": {"kind": "uniform", "k_cut": 3.0},
+            "time": {"t_end": 30.0, "h_omega": 0.35},
+            "output": {"per_decade": 10, "spectra_per_decade": 0}}
+    series = []
+    for j in range(3):
+        run = coarsen.run(coarsen.load_config(base, **{"time.h_omega": 0.35 / 2 ** j}),
+                          progress=False)
+        series.append({k: run.series[k].values for k in ("t", "P", "P_mean", "P_integral")})
+    t = series[0]["t"]
+    m = t >= 1
+    apart = np.abs(t[m][:, None] - series[1]["t"][None, :]).min(axis=1)
+    assert apart.max() > 1e-3  # the rows do lie apart
+    v = [interval_means(t, s["t"], s)[m] for s in series]
+    ratio = np.median(np.abs((v[0] - v[1]) / (v[1] - v[2])))
+    assert 2 ** 1.6 <= ratio <= 2 ** 2.4, ratio
+
+
+def test_band_step_orders_are_the_ones_the_estimate_uses():
+    """The default band (trigonometric step) with steps h, h/2, h/4 on a small n = 2 start with
+    consistent velocity: the median over the rows t >= 1 of |d(h, h/2) / d(h/2, h/4)| is 2^p
+    within 2^(+-0.5), p = 2 for k* and p = 1 for P_mean (read over common intervals: the step
+    integrates P from its velocity multiplier alone), and p is the order the "step/2"
+    refinement declares for each quantity."""
+    from coarsen.workflow.error_estimate import refinements
+
+    base = {"grid": {"kind": "uniform", "dk": 0.01, "k_max": 3.0},
+            "initial": {"kind": "uniform", "k_cut": 3.0, "velocity": "consistent"},
+            "constraint": {"n": 2.0},
+            "time": {"t0": 0.1, "t_end": 20.0, "h_omega": 0.35},
+            "output": {"first": 0.1, "per_decade": 10, "spectra_per_decade": 0}, "remesh": {}}
+    series = []
+    for j in range(3):
+        cfg = coarsen.load_config(base, **{"time.h_omega": 0.35 / 2 ** j,
+                                           "remesh.early_h_omega": 0.1 / 2 ** j})
+        run = coarsen.run(cfg, progress=False)
+        series.append({k: run.series[k].values for k in ("t", "P", "P_mean", "P_integral",
+                                                          "kstar")})
+    step = next(r for r in refinements(coarsen.load_config(base)) if r.name == "step/2")
+    t = series[0]["t"]
+    m = t >= 1
+    for q, p in (("kstar", 2), ("P_mean", 1)):
+        v = [(interval_means(t, s["t"], s) if q == "P_mean"
+              else _on_times(t, s["t"], s["kstar"]))[m] for s in series]
+        ratio = np.median(np.abs((v[0] - v[1]) / (v[1] - v[2])))
+        assert 2 ** (p - 0.5) <= ratio <= 2 ** (p + 0.5), (q, ratio)
+        assert dict(step.orders).get(q, step.order) == p, q
 
 
 def test_a_file_without_an_estimate_has_no_error_series(tmp_path):
@@ -174,7 +232,8 @@ def test_ensemble_summary_separates_seed_spread_from_numerical_error(tmp_path):
 def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
     """A flat start at rest (k_cut = 3, n = 0) on the study's band (trigonometric step at
     h omega 0.35, with the default early step) is within 1e-4 (relative) of a converged fixed
-    grid in k* at t = 1 .. 30; the reference's own estimate (dk/2, h/2) is below 2e-5. Without
+    grid in k* at t = 1 .. 30; the reference's own estimate (dk/2, h/2) is below a quarter of
+that, 2.5e-5. Without
     the early step (early_until = 0) the same band is further off than 1e-4."""
     start = {"initial": {"kind": "uniform", "k_cut": 3.0},
              "time": {"t_end": 30.0, "h_omega": 0.35},
@@ -192,7 +251,7 @@ def test_default_early_step_keeps_a_flat_start_within_1e4_of_brute_force():
     check = (1.0, 3.0, 10.0, 30.0)
     for T in check:
         i = int(np.argmin(np.abs(tb - T)))
-        assert brute.series.kstar_error.values[i] / kb[i] < 2e-5, (T, brute.series.kstar_error.values[i])
+        assert brute.series.kstar_error.values[i] / kb[i] < 2.5e-5, (T, brute.series.kstar_error.values[i])
     off = {}
     for until, run in runs.items():
         k = _on_times(tb, run.series.t.values, run.series.kstar.values)

@@ -12,14 +12,21 @@ the series of the run and of its refined runs, makes the ``*_error`` series (``c
 The estimate of a quantity q at an output time t is the sum over the refined runs r of
 |q_r(t) - q(t)| / (1 - 2^(-p_r)): each difference (which is the run's error less the refined
 run's) scaled to the run's own error by Richardson's factor for the order p_r of the error the
-refinement halves (2 for the step, whose methods are second order: 4/3; 1 for the spacing:
-2, the order at which a fixed grid's k* converges in dk; none for remeshing twice as often, a change of the
-out-band's hand-over without a known order: 1), then summed (an l1 norm, never smaller than
-its largest term, so two refinements whose changes have opposite signs do not cancel). Each
+refinement halves (2 for the step, whose methods are second order: 4/3, except P_mean under the
+trigonometric band step, which integrates P from its velocity multiplier alone, O(h) off the
+symmetric one: 1, factor 2; 1 for the spacing: 2, the order measured on a fixed grid's k*;
+none for remeshing twice as often, a change of the out-band's hand-over without a known order:
+1), then summed (an l1 norm, never smaller than
+its largest term, so two refinements whose changes have opposite signs do not cancel) and
+multiplied by ``SAFETY`` = 1.25. Each
 refined run's series is read at the run's own output times by linear interpolation between its neighbouring rows (the output
 schedule is a function of the config, the same for every refinement; a row lies on the step
 nearest its output time, so the row times of runs with different steps differ by up to half a
-step, which would otherwise be read as an error of k*).
+step, which would otherwise be read as an error of k*). P_mean, the mean of P over the interval
+since the previous row, is compared over the run's own intervals instead (``interval_means``:
+each refined run's int P dt read at the run's row times): an interval whose ends are moved by
+up to half a step changes its mean by about (P's change over the interval, and its oscillations)
+x (offset / interval), which an interpolation of the P_mean series does not remove.
 
 The refinements (``refinements``):
 
@@ -56,24 +63,41 @@ import numpy as np
 
 KSTAR_EXPONENT = 0.4
 
+SAFETY = 1.25
+"""The factor on the summed Richardson estimate (Roache's safety factor of the grid convergence
+index for refinements whose order has been checked on three levels). A Richardson-scaled
+difference estimates the error itself, not a bound: where one refinement dominates and is in
+its asymptotic range, the sum equals the true error to a few per cent and falls below it about
+half the time; the factor leaves the margin that the higher-order terms need."""
+
 QUANTITIES = ("kstar", "kstar_compensated", "P_mean", "kstar_robust")
 """What is estimated; ``<name>_error`` is its series in the run file."""
 ERROR_SERIES = tuple(f"{q}_error" for q in QUANTITIES)
+
+
+def _factor(order: int) -> float:
+    return 1.0 / (1.0 - 2.0 ** -order) if order > 0 else 1.0
 
 
 @dataclass(frozen=True)
 class Refinement:
     """One refined run: a name ("step/2"), the dotted config overrides, and the order of the
     error it halves (its difference is scaled by 1 / (1 - 2^-order); order 0: no known order,
-    the difference counts once)."""
+    the difference counts once); ``orders``: (quantity, order) pairs for the quantities whose
+    error it halves at another order (``factor_for``)."""
 
     name: str
     overrides: dict
     order: int
+    orders: tuple = ()
 
     @property
     def factor(self) -> float:
-        return 1.0 / (1.0 - 2.0 ** -self.order) if self.order > 0 else 1.0
+        return _factor(self.order)
+
+    def factor_for(self, quantity: str) -> float:
+        """The Richardson factor of ``quantity``'s difference (``QUANTITIES``)."""
+        return _factor(dict(self.orders).get(quantity, self.order))
 
     @property
     def slug(self) -> str:
@@ -88,8 +112,12 @@ def refinements(cfg) -> tuple[Refinement, ...]:
         from coarsen.remesh.params import RemeshParams
 
         p = RemeshParams.from_config(cfg)
+        # the trigonometric band step integrates P from its velocity multiplier alone, which
+        # is O(h) off the symmetric combination: int P dt, and P_mean, are first order in it
+        step_orders = (("P_mean", 1),) if p.kernel == "trig" else ()
         return (Refinement("step/2", {"time.h_omega": p.h_omega / 2,
-                                      "remesh.early_h_omega": p.early_h_omega / 2}, 2),
+                                      "remesh.early_h_omega": p.early_h_omega / 2}, 2,
+                           step_orders),
                 Refinement("spacing/2", {"remesh.ppd": p.ppd * 2, "remesh.phase": p.phase / 2,
                                          "grid.dk": p.dk_max / 2}, 1),
                 Refinement("remesh x2", {"remesh.growth": p.growth ** 0.5}, 0))
@@ -132,6 +160,45 @@ def _on_times(t, t_ref, y_ref):
     return out
 
 
+def integral_at(t, t_ref, series):
+    """int P dt of a run (``series``: its rows ``t_ref``, ``P_integral``, ``P``) at the times
+    ``t``, each from the row nearest it: P_integral there plus the row's multiplier P times the
+    offset. Meant for times within a few steps of a row (the rows of runs of one output
+    schedule lie within half a step of the same output times): the error is of order
+    P' offset^2 / 2, where a reading across whole output intervals would miss the multiplier's
+    oscillations between rows. NaN before the first row or after the last by more than a tenth
+    of the end interval."""
+    t = np.asarray(t, dtype="f8")
+    tr = np.asarray(t_ref, dtype="f8")
+    out = np.full(t.shape, np.nan)
+    if tr.size < 2 or "P_integral" not in series:
+        return out
+    y = np.asarray(series["P_integral"], dtype="f8")
+    p = np.asarray(series["P"], dtype="f8")
+    ok = (t >= tr[0] - 0.1 * (tr[1] - tr[0])) & (t <= tr[-1] + 0.1 * (tr[-1] - tr[-2]))
+    j = np.clip(np.searchsorted(tr, t[ok]), 1, tr.size - 1)
+    j = np.where(np.abs(t[ok] - tr[j - 1]) <= np.abs(tr[j] - t[ok]), j - 1, j)
+    out[ok] = y[j] + p[j] * (t[ok] - tr[j])
+    return out
+
+
+def interval_means(t, t_ref, series):
+    """A run's P_mean over the intervals between the rows ``t`` of another run of the same
+    schedule: (int P dt at t_i - at t_(i-1)) / (t_i - t_(i-1)) from ``integral_at``; the first
+    row (the start, where P_mean is the multiplier itself) reads P there. Runs with different
+    steps place their rows up to half a step apart, which moves an interval mean by about
+    (P's change over the interval, and its oscillations) x (offset / interval); reading the
+    other run over the same interval removes that from the difference."""
+    t = np.asarray(t, dtype="f8")
+    integ = integral_at(t, t_ref, series)
+    out = np.full(t.shape, np.nan)
+    if t.size:
+        out[0] = _on_times(t[:1], t_ref, np.asarray(series.get("P", series["P_mean"]),
+                                                    dtype="f8"))[0]
+    out[1:] = (integ[1:] - integ[:-1]) / (t[1:] - t[:-1])
+    return out
+
+
 def quantities(series: dict) -> dict:
     """The estimated quantities (``QUANTITIES``) of a run's series, as float arrays along t."""
     t = np.asarray(series["t"], dtype="f8")
@@ -157,22 +224,30 @@ class ErrorEstimate:
         """What a run file records (``RunRecord.error_estimate``): the refinements by name and
         their overrides."""
         return json.dumps({"refinements": [{"name": r.name, "overrides": r.overrides,
-                                            "order": r.order} for r in self.refinements]},
+                                            "order": r.order,
+                                            "orders": [list(x) for x in r.orders]}
+                                           for r in self.refinements]},
                           sort_keys=True)
 
     @classmethod
     def from_json(cls, cfg, text: str) -> "ErrorEstimate":
         """The estimate a run file recorded (``to_json``): its refinements as they were made,
         so a file resumed by a later version keeps its refined runs' configs."""
-        orders = {r.name: r.order for r in refinements(cfg)}
-        return cls(cfg, tuple(Refinement(r["name"], dict(r["overrides"]),
-                                         int(r.get("order", orders.get(r["name"], 1))))
-                              for r in json.loads(text)["refinements"]))
+        now = {r.name: r for r in refinements(cfg)}
+        out = []
+        for r in json.loads(text)["refinements"]:
+            cur = now.get(r["name"])
+            order = int(r.get("order", cur.order if cur else 1))
+            orders = (tuple((str(q), int(o)) for q, o in r["orders"]) if "orders" in r
+                      else cur.orders if cur else ())
+            out.append(Refinement(r["name"], dict(r["overrides"]), order, orders))
+        return cls(cfg, tuple(out))
 
     def combine(self, series: dict, refined: dict) -> dict:
         """The ``*_error`` series (``ERROR_SERIES``, float arrays along the run's t) from the
-        run's series and {refinement name: its series}: at each output, sum over the refined
-        runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``); the
+        run's series and {refinement name: its series}: at each output, ``SAFETY`` times the
+        sum over the refined runs of |q_r(t) - q(t)| / (1 - 2^-p_r), q_r read at the run's t (``_on_times``; P_mean
+        over the run's intervals, ``interval_means``, when both series carry int P dt); the
         error of k* t^(2/5) at the run's t is that of k* times t^(2/5). The first row of a run
         from t0 (the start itself) has error 0 when every refined run starts from the same
         state; NaN where a refined run does not reach t."""
@@ -185,7 +260,12 @@ class ErrorEstimate:
             tr = np.asarray(s["t"], dtype="f8")
             other = quantities(s)
             for q in direct:
-                total[q] = total[q] + r.factor * np.abs(_on_times(t, tr, other[q]) - base[q])
+                if q == "P_mean" and "P_integral" in s and "P" in s:
+                    other_q = interval_means(t, tr, s)
+                else:
+                    other_q = _on_times(t, tr, other[q])
+                total[q] = total[q] + r.factor_for(q) * np.abs(other_q - base[q])
+        total = {q: SAFETY * v for q, v in total.items()}
         total["kstar_compensated"] = total["kstar"] * t ** KSTAR_EXPONENT
         return {f"{q}_error": total[q] for q in QUANTITIES}
 
