@@ -17,9 +17,9 @@ the moved state satisfy (A2) and its derivative.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from coarsen.modes.grid import ModeGrid
+from coarsen.remesh.spline import not_a_knot
 
 
 def demod_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray, t: float,
@@ -34,8 +34,9 @@ def demod_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray, t: float,
     zi = -(a * s + vw * c)
     u_old, u_new = np.log(k_old), np.log(k_new)
     outside = (k_new < k_old[0] * (1 - 1e-12)) | (k_new > k_old[-1] * (1 + 1e-12))
-    zr_n = np.where(outside, 0.0, CubicSpline(u_old, zr)(u_new))  # nothing is invented outside
-    zi_n = np.where(outside, 0.0, CubicSpline(u_old, zi)(u_new))
+    # scipy's CubicSpline (not-a-knot) to the last bit, without importing scipy.interpolate
+    zr_n = np.where(outside, 0.0, not_a_knot(u_old, zr, u_new))  # nothing is invented outside
+    zi_n = np.where(outside, 0.0, not_a_knot(u_old, zi, u_new))
     w_new = k_new ** 2.5
     ph = w_new * t
     c, s = np.cos(ph), np.sin(ph)
