@@ -33,10 +33,27 @@ def constraint_rate_residual(grid: ModeGrid, a: np.ndarray, v: np.ndarray, rate:
     return abs(float(np.sum(q)) - 0.5 * rate) / scale if scale > 0 else abs(0.5 * rate)
 
 
+_HALF_K4: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+"""id(k) -> (k, 0.5 k^4) of the last few grids (a run asks for the energy of one grid at every
+output; k^4 is a pow per mode). Keyed by the array object, which a ModeGrid never changes."""
+
+
+def _half_k4(k: np.ndarray) -> np.ndarray:
+    hit = _HALF_K4.get(id(k))
+    if hit is not None and hit[0] is k:
+        return hit[1]
+    if len(_HALF_K4) >= 4:
+        _HALF_K4.pop(next(iter(_HALF_K4)))
+    val = 0.5 * k ** 4
+    _HALF_K4[id(k)] = (k, val)
+    return val
+
+
 def energy(grid: ModeGrid, a: np.ndarray, v: np.ndarray) -> float:
-    """E = sum w [ a'^2 / (2k) + k^4 a^2 / 2 ]; dE/dt = -(P/2) C'(t)."""
+    """E = sum w [ a'^2 / (2k) + k^4 a^2 / 2 ]; dE/dt = -(P/2) C'(t). (0.5 k^4 is kept per
+    grid: the same floats as computing it each time.)"""
     k, w = grid.k, grid.w
-    return float(np.sum(w * (0.5 * v * v / k + 0.5 * k ** 4 * a * a)))
+    return float(np.sum(w * (0.5 * v * v / k + _half_k4(k) * a * a)))
 
 
 def multiplier_index_reduced(grid: ModeGrid, a: np.ndarray, v: np.ndarray,
@@ -83,11 +100,11 @@ def _not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     m = np.diff(y) / dx
     A = np.zeros((n, n))
     b = np.empty(n)
-    for i in range(1, n - 1):
-        A[i, i - 1] = dx[i]
-        A[i, i] = 2.0 * (dx[i - 1] + dx[i])
-        A[i, i + 1] = dx[i - 1]
-        b[i] = 3.0 * (dx[i] * m[i - 1] + dx[i - 1] * m[i])
+    i = np.arange(1, n - 1)  # rows 1 .. n-2, elementwise the same operations as a loop over them
+    A[i, i - 1] = dx[1:]
+    A[i, i] = 2.0 * (dx[:-1] + dx[1:])
+    A[i, i + 1] = dx[:-1]
+    b[1:-1] = 3.0 * (dx[1:] * m[:-1] + dx[:-1] * m[1:])
     d = x[2] - x[0]
     A[0, 0], A[0, 1] = dx[1], d
     b[0] = ((dx[0] + 2.0 * d) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d
@@ -109,6 +126,25 @@ def spline_peak(k: np.ndarray, amp: np.ndarray, i: int, half: int = 4):
         return None
     x = np.asarray(k[lo:hi], float)
     y = np.asarray(amp[lo:hi], float)
+    # the result depends on the window's values and i's place in it only: a run asks for the
+    # same peak twice per output (k* and the robust wavenumber's tallest lobe)
+    key = (x.tobytes(), y.tobytes(), i - lo)
+    if key in _PEAKS:
+        return _PEAKS[key]
+    best = _spline_peak(x, y, i - lo)
+    if len(_PEAKS) >= 8:
+        _PEAKS.pop(next(iter(_PEAKS)))
+    _PEAKS[key] = best
+    return best
+
+
+_PEAKS: dict = {}
+"""The last few ``spline_peak`` results, by (window nodes, window values, node's place)."""
+
+
+def _spline_peak(x: np.ndarray, y: np.ndarray, i: int):
+    """``spline_peak`` on the window (x, y) around its node i."""
+    lo, hi = 0, x.size
     s = _not_a_knot_slopes(x, y)
     best = None
     for j in range(max(i - 1, lo), min(i + 1, hi - 1)):  # the intervals either side of node i
