@@ -1,6 +1,14 @@
 """Nanoseconds per mode-step of the RATTLE kernels, their variants and the band kernels, against the machine's bounds.
 
     NUMBA_NUM_THREADS=1 python analysis/bench_kernel.py [--sizes 1e3,3e3,...] [--csv FILE]
+    python analysis/bench_kernel.py --base CHECKOUT [--rounds 5] [--sizes 1e3,1e4] [--repeats 3]
+
+With ``--base`` the bench runs as a child process on this checkout and on another one
+(``PYTHONPATH``; the same bench code, so only the kernels differ), alternating the order from
+round to round (this, base; base, this; ...), and reports for every kernel and N the median over
+rounds of each side's median ns per mode-step and the ratio this / base of each round's pair:
+its median and [min-max] over the rounds. A pair is taken close in time, so a ratio holds when
+the machine's speed drifts between rounds; the spread of the ratios is the noise to quote.
 
 For each N: the paper coarsening state (uniform spectrum on 0 < k <= 15, projected, at rest) on a
 uniform grid of N modes, h omega_max = 0.35, n = 0. Each kernel is warmed up (compiled and run
@@ -54,22 +62,26 @@ BYTES_PER_MODE_STEP = 64
 
 def _band(kern, *stages):
     """A band kernel (coarsen.kernels.outband) called like ``rattle.advance``: an out-band share
-    of 5% of (A2) and a P-filter, so the per-step target C - S(Pbar) is evaluated as in a run."""
-    smom = np.array([0.0, 0.01])
+    of 5% of (A2) with a P-dependent part and a P-filter, so the per-step target C - S(Pbar) is
+    evaluated as in a run. The deficit D is set so that the band's target at P_start is the
+    state's own (A2) value c0 (as a remesh leaves it): otherwise the first step has no real root
+    and the kernel returns at once (status 1, no step: a time of ~0)."""
+    smom = np.array([0.0, 0.05])
     out9 = np.zeros(outband.N_OUT)
 
-    # [c0, n, deficit, t_ref, scale, tau]: the deficit C - 5% (n = 0), the moments unscaled
+    # [c0, n, deficit, t_ref, scale, tau]: moments scaled by scale = |P_start| (set per call)
     target = np.array([1.0, 0.0, 0.95, 0.0, 1.0, 0.0])
 
     carry = np.zeros(outband.CARRY)
 
     def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
-        target[0], target[1], target[5] = c0, n, 20 * h
+        target[0], target[1], target[4], target[5] = c0, n, abs(P_start) or 1.0, 20 * h
+        target[2] = c0 + outband.share(smom, P_start / target[4])[0]  # C_band(P_start) = c0
         carry[0] = 0.0  # a fresh call each time (the engine's signature: the loaded code)
         pend = (np.empty_like(a), np.empty_like(v)) if stages else ()
         kern(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start, math.nan, math.nan,
              P_start, smom, *stages, out9, carry, *pend)
-        out[0] = out9[0]
+        out[0], out[1] = out9[0], out9[1]
     return advance
 
 
@@ -174,8 +186,9 @@ def bench(sizes, repeats, target):
                 a[:] = a0
                 v[:] = v0
                 kern(a, v, c.k3, c.k5, c.q2, c.q5, h, 0.0, ns_k, 1.0, 0.0, -168.0, out)
-                if out[0] != 0:
-                    print(f"# N={N}: status {out[0]}", file=sys.stderr)
+                if out[0] != 0 or out[1] != ns_k:  # a kernel that stopped early times nothing
+                    print(f"# N={N}: {name} status {out[0]}, {out[1]:.0f} of {ns_k} steps",
+                          file=sys.stderr)
 
             calls[name] = (call, 1e9 / (N * ns_k * passes))
         calls["bound: traffic loop"] = (lambda: traffic(a, v, c.k3, c.k5, c.q2, c.q5, nsteps),
@@ -202,13 +215,70 @@ def bench(sizes, repeats, target):
     return rows, bounds
 
 
+def _read_csv(path) -> dict:
+    """{(kernel, N): median ns} of a CSV this script wrote (bounds left out)."""
+    rows = {}
+    with open(path) as f:
+        next(f)
+        for line in f:
+            name, N, med, _, _ = line.rstrip("\n").rsplit(",", 4)
+            if int(N) > 0:
+                rows[(name, int(N))] = float(med)
+    return rows
+
+
+def compare(base: str, rounds: int, sizes: str, repeats: int, target: float) -> str:
+    """The interleaved comparison of ``--base`` (module docstring): the table as text."""
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    here = Path(__file__).resolve()
+    roots = {"this": here.parents[1], "base": Path(base).resolve()}
+    got = {label: [] for label in roots}
+    load0 = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="bench-kernel-") as d:
+        for r in range(rounds):
+            order = list(roots) if r % 2 == 0 else list(roots)[::-1]
+            for label in order:
+                csv = Path(d) / f"{label}-{r}.csv"
+                env = dict(os.environ, NUMBA_NUM_THREADS="1",
+                           PYTHONPATH=os.pathsep.join([str(roots[label]), str(here.parent)]))
+                proc = subprocess.run([sys.executable, str(here), "--sizes", sizes, "--repeats",
+                                       str(repeats), "--target", str(target), "--csv", str(csv)],
+                                      env=env, cwd=roots[label], capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise SystemExit(f"{label} ({roots[label]}): "
+                                     f"{(proc.stderr.strip().splitlines() or ['failed'])[-1]}")
+                got[label].append(_read_csv(csv))
+                print(f"# round {r + 1}/{rounds}: {label} done", file=sys.stderr, flush=True)
+    keys = [k for k in got["this"][0] if all(k in g for g in got["this"] + got["base"])]
+    lines = [f"interleaved: {rounds} rounds x (this, base), {repeats} repeats per kernel and "
+             f"round; load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after, "
+             f"{os.cpu_count()} cores",
+             f"{'kernel':32s} {'N':>7s} {'this ns':>8s} {'base ns':>8s} {'ratio':>6s}  [min-max]"]
+    for key in keys:
+        mine = [g[key] for g in got["this"]]
+        theirs = [g[key] for g in got["base"]]
+        ratios = [a / b for a, b in zip(mine, theirs)]
+        lines.append(f"{key[0]:32s} {key[1]:7d} {statistics.median(mine):8.2f} "
+                     f"{statistics.median(theirs):8.2f} {statistics.median(ratios):6.3f}  "
+                     f"[{min(ratios):.3f}-{max(ratios):.3f}]")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="1e3,3e3,1e4,3e4,1e5")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--target", type=float, default=0.2, help="seconds per timed call")
     ap.add_argument("--csv", default=None)
+    ap.add_argument("--base", default=None, help="another checkout: interleave this and it")
+    ap.add_argument("--rounds", type=int, default=5, help="with --base: rounds of the pair")
     args = ap.parse_args(argv)
+    if args.base is not None:
+        print(compare(args.base, args.rounds, args.sizes, args.repeats, args.target))
+        return
     sizes = [int(float(s)) for s in args.sizes.split(",")]
     print(f"NUMBA_NUM_THREADS={os.environ.get('NUMBA_NUM_THREADS')}, numba {nb.__version__}")
     # the engine's entry points run the cached object code, as in a run (the variants compile)

@@ -408,13 +408,12 @@ def plot(runfile, out_dir):
     are the naive similarity ones, the same for every n (docs/model.md part A)."""
     from pathlib import Path
 
-    from coarsen.results import open_run
+    from coarsen.plots import FIGURES, open_for_plot, plot_run
 
-    run_ = open_run(runfile)
+    run_ = open_for_plot(runfile)  # numpy only: no xarray to import
     out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
-    from coarsen.plots import FIGURES, plot_run
 
     plot_run(run_, out)
     for w in run_.warnings:

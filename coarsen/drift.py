@@ -32,7 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import optimize
 
 GAMMA = {"kstar": 0.4, "P": 0.8}
 
@@ -54,6 +54,8 @@ class Fit:
 
     @property
     def p_value(self) -> float:
+        from scipy import stats  # here, not at import: a plot's law fit needs no p-value
+
         dof = self.n - self.p
         return float(stats.chi2.sf(self.chi2, dof)) if dof > 0 else float("nan")
 

@@ -300,3 +300,36 @@ def test_other_n_or_short_run_draws_kstar_against_t_instead_of_a_law():
     assert np.array_equal(bottom.lines[0].get_ydata(), run.series["kstar"].values[ok])
     assert "is for n = 0 (this run: n = 1.5)" in fig.get_supxlabel()
     assert list(plots.FIGURES) == ["kstar", "multiplier", "spectra", "exponents"]
+
+
+def _drawn(fig):
+    """Everything a figure shows, as comparable values: per axes its scales, limits, labels,
+    lines (data, style, label), filled bands and texts; the title and caption."""
+    out = [fig.get_suptitle(), fig.get_supxlabel()]
+    for ax in fig.axes:
+        out.append((ax.get_xscale(), ax.get_yscale(), ax.get_xlim(), ax.get_ylim(),
+                    ax.get_xlabel(), ax.get_ylabel(), [t.get_text() for t in ax.texts]))
+        for ln in ax.lines:
+            out.append((ln.get_label(), ln.get_linestyle(), ln.get_color(),
+                        np.asarray(ln.get_xdata(), float).tobytes(),
+                        np.asarray(ln.get_ydata(), float).tobytes()))
+        for c in ax.collections:
+            out.append([p.vertices.tobytes() for p in c.get_paths()])
+    return out
+
+
+@pytest.mark.parametrize("kw", [dict(error=2e-4), dict(t_end=1e12), dict(t_end=100.0, n=1.5, t0=0.1)])
+def test_file_run_draws_what_the_run_draws(kw):
+    # coarsen plot reads the file with numpy alone (plots.FileRun): every figure shows the
+    # same data, labels and captions as the figures of the xarray Run of the same record
+    run, _ = synthetic_run(**kw)
+    rec = run._record
+    if "error" in kw:
+        rec.series["kstar_compensated_error"] = list(run.series["kstar_compensated_error"].values)
+    light = plots.FileRun(rec, path="synthetic.h5")
+    run.path = light.path
+    for name, make in plots.FIGURES.items():
+        assert _drawn(make(light)) == _drawn(make(run)), name
+    comp, lc = run.compensated(), light.compensated()
+    for key in ("t", "t_mid", "kstar_compensated", "P_mean_compensated"):
+        assert np.array_equal(comp[key].values, lc[key].values, equal_nan=True)
