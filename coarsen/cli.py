@@ -408,14 +408,14 @@ def plot(runfile, out_dir):
     are the naive similarity ones, the same for every n (docs/model.md part A)."""
     from pathlib import Path
 
-    from coarsen.plots import FIGURES, open_for_plot, plot_run
+    from coarsen.plots import FIGURES, open_for_plot, write_pngs
 
     run_ = open_for_plot(runfile)  # numpy only: no xarray to import
     out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
 
-    plot_run(run_, out)
+    write_pngs(run_, out)
     for w in run_.warnings:
         click.echo(f"coarsen: warning: {w}", err=True)
     click.echo(f"wrote {', '.join(str(out / f'{name}.png') for name in FIGURES)}"

@@ -41,6 +41,8 @@ or a global backend.
 from __future__ import annotations
 
 import math
+import os
+import sys
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,11 +173,25 @@ def law_fit(t, y, err, which: str) -> LawFit | None:
     weighted least squares with the error bar ``err`` (or a common relative weight without);
     retried over t >= 1e3 when the law is undefined on the early rows. None when no fit holds.
     The residual is evaluated on every row given."""
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    key = (t.tobytes(), y.tobytes(), None if err is None else np.asarray(err, float).tobytes(),
+           which)
+    if key not in _FITS:  # the exponents figure fits the rows the compensated figure fitted
+        if len(_FITS) >= 4:
+            _FITS.pop(next(iter(_FITS)))
+        _FITS[key] = _law_fit(t, y, err, which)
+    return _FITS[key]
+
+
+_FITS: dict = {}
+"""The last few ``law_fit`` results, by their arguments' bytes (a fit is deterministic)."""
+
+
+def _law_fit(t: np.ndarray, y: np.ndarray, err, which: str) -> LawFit | None:
     from coarsen import theory
     from coarsen.drift import GAMMA, fit_laws
 
-    t = np.asarray(t, float)
-    y = np.asarray(y, float)
     sigma = np.abs(y) * 1e-3 if err is None else np.asarray(err, float)
     fit = None
     for t_min in (10.0, 1e3):
@@ -629,3 +645,79 @@ def plot_run(run: "Run | FileRun", out: str | Path | None = None,
         for name, fig in figs.items():
             fig.savefig(out / f"{name}.png", dpi=dpi)
     return figs
+
+
+SPLIT = (("spectra", "exponents"), ("kstar", "multiplier"))
+"""How ``write_pngs`` shares the figures between a forked process and this one (about equal
+drawing time each: the spectra figure is the dearest)."""
+
+
+def _can_fork() -> bool:
+    if not hasattr(os, "fork"):
+        return False
+    try:
+        return len(os.sched_getaffinity(0)) >= 2
+    except AttributeError:  # no affinity call on this platform
+        return (os.cpu_count() or 1) >= 2
+
+
+def _save(run, names, out: Path, dpi: int) -> None:
+    for name in names:
+        FIGURES[name](run).savefig(out / f"{name}.png", dpi=dpi)
+
+
+def write_pngs(run: "Run | FileRun", out: str | Path, dpi: int = 130,
+               jobs: int | None = None) -> list[Path]:
+    """Write ``out/<name>.png`` of every figure (``FIGURES``), as ``plot_run(run, out)`` does,
+    and return the paths. With ``jobs`` = 2 (default where the process may run on two CPUs
+    and can fork) the figures are drawn in two processes at once (``SPLIT``): a forked child
+    draws half of them while this process draws the rest, so the drawing, which is most of
+    ``coarsen plot``, takes about half the wall time (the CPU time is the same). Each figure is
+    drawn by the same code from the same numbers either way: the files are the same bytes.
+    A figure that fails in the child raises here, after both are done."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.png" for name in FIGURES]
+    if jobs is None:
+        jobs = 2 if _can_fork() else 1
+    if jobs < 2:
+        _save(run, FIGURES, out, dpi)
+        return paths
+    # what both halves need, imported once before the fork (the child shares it)
+    import matplotlib.figure  # noqa: F401
+    from matplotlib.backends import backend_agg  # noqa: F401
+
+    from coarsen import drift, theory  # noqa: F401
+
+    child, own = SPLIT
+    r, w = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    import warnings
+
+    with warnings.catch_warnings():  # Python >= 3.12 warns on fork with threads running (a
+        warnings.simplefilter("ignore", DeprecationWarning)  # BLAS pool): the child uses none
+        pid = os.fork()
+    if pid == 0:  # the child: draw its half, report a failure on the pipe, never return
+        code = 1
+        try:
+            os.close(r)
+            _save(run, child, out, dpi)
+            code = 0
+        except BaseException as exc:  # noqa: BLE001 - everything goes to the parent
+            os.write(w, f"{type(exc).__name__}: {exc}".encode()[:4000])
+        finally:
+            os._exit(code)
+    os.close(w)
+    try:
+        _save(run, own, out, dpi)
+    finally:
+        with os.fdopen(r, "rb") as pipe:
+            message = pipe.read().decode(errors="replace")
+        _, status = os.waitpid(pid, 0)
+    if status != 0:
+        from coarsen.errors import CoarsenError
+
+        raise CoarsenError(f"drawing {', '.join(child)} failed: "
+                           f"{message or f'exit status {os.waitstatus_to_exitcode(status)}'}")
+    return paths

@@ -333,3 +333,21 @@ def test_file_run_draws_what_the_run_draws(kw):
     comp, lc = run.compensated(), light.compensated()
     for key in ("t", "t_mid", "kstar_compensated", "P_mean_compensated"):
         assert np.array_equal(comp[key].values, lc[key].values, equal_nan=True)
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="needs os.fork")
+def test_pngs_drawn_in_two_processes_are_the_bytes_of_one(tmp_path, monkeypatch):
+    run, _ = synthetic_run(error=2e-4)
+    one = plots.write_pngs(run, tmp_path / "one", jobs=1)
+    two = plots.write_pngs(run, tmp_path / "two", jobs=2)
+    assert [p.name for p in one] == [f"{n}.png" for n in plots.FIGURES]
+    for a, b in zip(one, two):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    # a figure that fails in the forked half fails the call, naming it, after both halves ended
+
+    def broken(run):
+        raise ValueError("no such spectrum")
+    monkeypatch.setitem(plots.FIGURES, plots.SPLIT[0][0], broken)
+    with pytest.raises(coarsen.CoarsenError, match="no such spectrum"):
+        plots.write_pngs(run, tmp_path / "three", jobs=2)
+    assert (tmp_path / "three" / f"{plots.SPLIT[1][-1]}.png").exists()  # this process's half
