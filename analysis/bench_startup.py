@@ -15,7 +15,10 @@ Cases (each a fresh process, as a user runs it):
 * ``similarity``     ``coarsen similarity --alpha 1.4``
 
 *cold* is the first run after an install: an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
-folder), so the kernels are compiled once; *warm* is every later run. CPU is user + system time
+folder), so the kernels are compiled once; *warm* is every later run. Each checkout's package is
+byte-compiled first (``python -m compileall``), as an install does: a process that finds no
+``.pyc`` (and may not write one, ``PYTHONDONTWRITEBYTECODE``) compiles every module it imports
+from source, ~0.2 s a process, which no installed copy pays. CPU is user + system time
 of the process and its children (the child that compiles the kernels on a cold start included).
 With ``--base`` the same cases run on another checkout (``PYTHONPATH``) in turn with this one,
 case by case, and the table gives the ratio this / base of each pair's medians. The machine is
@@ -91,6 +94,8 @@ def measure(checkouts: dict[str, Path], repeats: int, work: Path) -> dict:
     results: dict = {}
     for label, root in checkouts.items():  # the plot reads the paper file of its own checkout
         (work / label).mkdir(parents=True, exist_ok=True)
+        subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "coarsen")],
+                       check=True, stdout=subprocess.DEVNULL)
     for rep in range(repeats):
         for case in cases(work):
             for label, root in checkouts.items():
