@@ -2,91 +2,21 @@
 
 What. ``not_a_knot(x, y, x_new)`` is ``scipy.interpolate.CubicSpline(x, y)(x_new)`` (the default
 not-a-knot ends, extrapolating the end pieces) for 1-D float64 data with at least 4 nodes, to the
-last bit: the same linear system (the banded matrix and right side scipy builds, element by
-element with the same float operations), solved by the same elimination as LAPACK's ``dgtsv``
-(Gaussian elimination of a tridiagonal matrix with partial pivoting, the routine scipy's
-``solve_banded`` calls for one sub- and one super-diagonal), then the same Hermite coefficients
-and the same Horner-free evaluation order as scipy's ``PPoly`` (``res = c3 + c2 s + c1 s^2 +
-c0 s^3``, summed in that order, s^2 = s s, s^3 = s^2 s).
+last bit: the same banded system (built element by element with the same float operations),
+solved by the same call (``scipy.linalg.solve_banded``, LAPACK's tridiagonal ``dgtsv``), then
+the same Hermite coefficients and the same evaluation order as scipy's ``PPoly``
+(``res = c3 + c2 s + c1 s^2 + c0 s^3``, summed in that order, s^2 = s s, s^3 = s^2 s).
 
-Why. ``scipy.interpolate`` costs ~0.7 s to import (it pulls in scipy.special, scipy.optimize,
-scipy.sparse and the array-API layer), more than all of a remeshed run's transfers together;
-a run imports nothing else from it. The elimination is a sequential recurrence, so it is one
-small numba function without fastmath flags (IEEE operations in source order: the code is fixed
-by the source, compiled in the process or loaded from the cache alike).
-Fewer than 4 nodes (never a band) go to scipy itself.
+Why. ``scipy.interpolate`` costs ~0.25-0.7 s to import (scipy.special, scipy.optimize,
+scipy.sparse, the array-API layer), more than all of a remeshed run's transfers together, and a
+run needs nothing else from it; ``scipy.linalg`` is imported by numba in every engine process
+anyway (its BLAS check), so the solve costs no import. Fewer than 4 nodes (never a band) go to
+scipy's CubicSpline itself.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-_solver = None
-
-
-def _tridiagonal():
-    """The compiled ``dgtsv`` elimination (made on first use: a run that never remeshes pays
-    nothing)."""
-    global _solver
-    if _solver is None:
-        import numba as nb
-
-        _solver = nb.njit(cache=True)(_gtsv)
-    return _solver
-
-
-def _gtsv(dl, d, du, b):
-    """Solve the tridiagonal system (sub-diagonal dl, diagonal d, super-diagonal du) for one
-    right side b in place, as the reference LAPACK ``dgtsv`` does for NRHS = 1 (row interchange
-    when |d_i| < |dl_i|; dl, d, du are overwritten by the factorization). Returns 0, or i + 1 if
-    the i-th pivot is exactly zero (then b is not a solution)."""
-    n = d.size
-    for i in range(n - 2):
-        if abs(d[i]) >= abs(dl[i]):
-            if d[i] != 0.0:
-                fact = dl[i] / d[i]
-                d[i + 1] = d[i + 1] - fact * du[i]
-                b[i + 1] = b[i + 1] - fact * b[i]
-            else:
-                return i + 1
-            dl[i] = 0.0
-        else:
-            fact = d[i] / dl[i]
-            d[i] = dl[i]
-            temp = d[i + 1]
-            d[i + 1] = du[i] - fact * temp
-            dl[i] = du[i + 1]
-            du[i + 1] = -fact * dl[i]
-            du[i] = temp
-            temp = b[i]
-            b[i] = b[i + 1]
-            b[i + 1] = temp - fact * b[i + 1]
-    if n > 1:
-        i = n - 2
-        if abs(d[i]) >= abs(dl[i]):
-            if d[i] != 0.0:
-                fact = dl[i] / d[i]
-                d[i + 1] = d[i + 1] - fact * du[i]
-                b[i + 1] = b[i + 1] - fact * b[i]
-            else:
-                return i + 1
-        else:
-            fact = d[i] / dl[i]
-            d[i] = dl[i]
-            temp = d[i + 1]
-            d[i + 1] = du[i] - fact * temp
-            du[i] = temp
-            temp = b[i]
-            b[i] = b[i + 1]
-            b[i + 1] = temp - fact * b[i + 1]
-    if d[n - 1] == 0.0:
-        return n
-    b[n - 1] = b[n - 1] / d[n - 1]
-    if n > 1:
-        b[n - 2] = (b[n - 2] - du[n - 2] * b[n - 1]) / d[n - 2]
-    for i in range(n - 3, -1, -1):
-        b[i] = (b[i] - du[i] * b[i + 1] - dl[i] * b[i + 2]) / d[i]
-    return 0
 
 
 def slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -109,11 +39,10 @@ def slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     A[-1, -2] = x[-1] - x[-3]
     d = x[-1] - x[-3]
     b[-1] = ((dx[-1] ** 2 * slope[-2] + (2 * d + dx[-1]) * dx[-2] * slope[-1]) / d)
-    du, dg, dl = A[0, 1:].copy(), A[1, :].copy(), A[2, :-1].copy()
-    info = _tridiagonal()(dl, dg, du, b)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"singular spline system (pivot {info} is zero)")
-    return b
+    from scipy.linalg import solve_banded
+
+    return solve_banded((1, 1), A, b.reshape(n, -1), overwrite_ab=True, overwrite_b=True,
+                        check_finite=False).reshape(n)
 
 
 def not_a_knot(x, y, x_new) -> np.ndarray:
