@@ -255,15 +255,25 @@ def compare(base: str, rounds: int, sizes: str, repeats: int, target: float) -> 
     keys = [k for k in got["this"][0] if all(k in g for g in got["this"] + got["base"])]
     lines = [f"interleaved: {rounds} rounds x (this, base), {repeats} repeats per kernel and "
              f"round; load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after, "
-             f"{os.cpu_count()} cores",
-             f"{'kernel':32s} {'N':>7s} {'this ns':>8s} {'base ns':>8s} {'ratio':>6s}  [min-max]"]
+             f"{os.cpu_count()} cores; 'vs traffic': each round's ratio divided by that round's "
+             "ratio of the traffic loop (the same code on both sides: what the machine did)",
+             f"{'kernel':32s} {'N':>7s} {'this ns':>8s} {'base ns':>8s} {'ratio':>6s}  [min-max]"
+             f"      {'vs traffic':>10s}  [min-max]"]
+
+    def ratios(key):
+        return [a[key] / b[key] for a, b in zip(got["this"], got["base"])]
     for key in keys:
         mine = [g[key] for g in got["this"]]
         theirs = [g[key] for g in got["base"]]
-        ratios = [a / b for a, b in zip(mine, theirs)]
-        lines.append(f"{key[0]:32s} {key[1]:7d} {statistics.median(mine):8.2f} "
-                     f"{statistics.median(theirs):8.2f} {statistics.median(ratios):6.3f}  "
-                     f"[{min(ratios):.3f}-{max(ratios):.3f}]")
+        r = ratios(key)
+        line = (f"{key[0]:32s} {key[1]:7d} {statistics.median(mine):8.2f} "
+                f"{statistics.median(theirs):8.2f} {statistics.median(r):6.3f}  "
+                f"[{min(r):.3f}-{max(r):.3f}]")
+        ref = ("bound: traffic loop", key[1])
+        if ref in keys and key != ref:
+            q = [x / y for x, y in zip(r, ratios(ref))]
+            line += f"  {statistics.median(q):10.3f}  [{min(q):.3f}-{max(q):.3f}]"
+        lines.append(line)
     return "\n".join(lines)
 
 
