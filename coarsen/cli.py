@@ -408,15 +408,15 @@ def plot(runfile, out_dir):
     are the naive similarity ones, the same for every n (docs/model.md part A)."""
     from pathlib import Path
 
-    from coarsen.io.reader import open_run
+    from coarsen.io.plain import open_for_plot
+    from coarsen.plots import FIGURES, write_pngs
 
-    run_ = open_run(runfile)
+    run_ = open_for_plot(runfile)  # numpy only: no xarray to import
     out = Path(out_dir) if out_dir else Path(runfile).with_name(Path(runfile).stem + "_plots")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out}: exists and is not a folder")
-    from coarsen.plots import FIGURES, plot_run
 
-    plot_run(run_, out)
+    write_pngs(run_, out)
     for w in run_.warnings:
         click.echo(f"coarsen: warning: {w}", err=True)
     click.echo(f"wrote {', '.join(str(out / f'{name}.png') for name in FIGURES)}"
