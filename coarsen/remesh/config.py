@@ -22,7 +22,9 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
     continue      the final state of a run file (``problem.final_state``, from rest or with
-                  its velocities); a remeshed one keeps its band and out-band
+                  its velocities); a remeshed one keeps its band and out-band; a fixed-grid
+                  one with its velocities, started from a function of k under the same law,
+                  gets the frozen modes below its grid from that start (``remesh.handover``)
 
     random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
     so no interpolation can carry them to a new band. Use with the runner::
@@ -60,5 +62,26 @@ def from_config(cfg, table: dict | None = None) -> Remesher:
         if isinstance(old, BandState):
             rem.start = ("continue", old)
         else:
-            rem.start = ("grid", (old.grid, old.a, old.v))
+            from coarsen.remesh.handover import start_model
+            handed = start_model(ini.file, constraint) if ini.velocity == "keep" else None
+            if handed is not None:  # the frozen modes from the fixed-grid run's own start
+                rem.start = ("handover", (old.grid, old.a, old.v, *handed))
+            else:
+                rem.start = ("grid", (old.grid, old.a, old.v))
+                rem.start_at_rest = started_at_rest(ini.file) or ini.velocity == "rest"
     return rem
+
+
+def started_at_rest(path) -> bool:
+    """Whether the run in the run file ``path`` started at rest (initial.velocity = "rest" of a
+    uniform or random-phase start, or of a continued one): then every a' it reaches vanishes
+    like k^3 as k -> 0 (a frozen mode's a' = a_0' - k^3 a_0 int P, and a_0' = -beta k^3 a_0 from
+    the projection), so a band continuing its state takes the frozen modes' k -> 0 velocity as
+    exactly zero (``reservoir.flat`` with ``at_rest``) instead of fitting one, which over a long
+    run would act as a spurious drift."""
+    import json
+
+    from coarsen.io.runfile import read_record
+
+    ini = json.loads(read_record(path).config_json).get("initial", {})
+    return ini.get("velocity") == "rest" and ini.get("kind") in ("uniform", "random_phase", "continue")

@@ -86,7 +86,14 @@ class Remesher:
     start = None
     """None (the paper set-up's uniform spectrum), or ``(kind, payload)``: ("spectrum",
     f(grid) -> (a, a')) on the first band grid; ("grid", (grid, a, a')) put on a band by a
-    remesh at t0; ("continue", BandState) a remeshed run's final state (``continued``)."""
+    remesh at t0; ("handover", (grid, a, a', f, model)) the same for a fixed-grid run's state,
+    with the frozen modes below it from that run's start f and the ``reservoir`` model fields;
+    ("continue", BandState) a remeshed run's final state (``continued``)."""
+
+    start_at_rest: bool = False
+    """For a ("grid", ...) start: True if its a' vanishes as k -> 0 although it is not zero (a
+    state reached from a start at rest, ``remesh.config.started_at_rest``), so the frozen modes
+    below its lowest node get the k -> 0 velocity 0; False: 0 only if every a' is."""
 
     def initial_state(self, t0: float = 0.0, velocity: str = "rest") -> BandState:
         """The first band state of a run (needs the constraint given at construction)."""
@@ -94,11 +101,13 @@ class Remesher:
         kind, payload = self.start or ("spectrum", None)
         if kind == "spectrum":
             st = initial_band_state(self.params, base, t0, velocity, payload)
-        elif kind == "grid":
-            grid, a, v = payload
+        elif kind in ("grid", "handover"):
+            grid, a, v = payload[:3]
             first = band_state_on(grid, a, v, base, t0, self.params)
-            # the file's spectrum, flat below it (at rest if its velocities were all zero)
-            _set_model(first, reservoir.flat(first, t0, at_rest=not np.any(v)))
+            if kind == "handover":  # a fixed-grid run's state, below it the run's own start
+                _set_model(first, payload[4])
+            else:  # the file's spectrum, flat below it (at rest if its velocities were all zero)
+                _set_model(first, reservoir.flat(first, t0, at_rest=self.start_at_rest or not np.any(v)))
             st, _ = self.remesh(first, base)
             st.energy_total0 = total_energy(st)
             st.energy0 = diagnostics.energy(st.grid, st.a, st.v)
@@ -112,6 +121,8 @@ class Remesher:
         """f(grid) -> (a_raw, v_raw) of the run's start, or None (the default uniform start, or
         a start given on nodes); what the frozen modes below the band are made of."""
         kind, payload = self.start or ("spectrum", None)
+        if kind == "handover":
+            return payload[3]
         return payload if kind == "spectrum" else None
 
     def stepper_factory(self, grid, constraint) -> BandStepper:

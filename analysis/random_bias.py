@@ -1,0 +1,355 @@
+"""The random starts' bias bounded: brute force through the early phase, then the default band.
+
+The default band (runs/random_phase_late.toml: random phases, correlation 1, at rest, to
+t = 1e100) drops the coherent part of the modes it moves out early, while a random start's P is
+still rough; that error survives as a shift of the late-time law's constant c. Here each seed is
+run twice to t = 1e100:
+
+  * default: runs/random_phase_late.toml from t0 = 0, as the ensemble study runs it;
+  * handed:  a fixed uniform grid (dk = 1/DK, RATTLE at h omega_max = H, every mode resolved)
+    from t0 = 0 to T_HAND, then that run file's final state continued by the same default band
+    (``[initial] kind = "continue"``, ``velocity = "keep"``: the band is laid at T_HAND by a
+    remesh of the fixed grid's state, the frozen modes below its lowest node taken as flat).
+
+and the flat (uniform) start runs/paper_late.toml once. One refinement (dk/2, h/2) of the brute
+force on --refine seeds shows the hand-over state converged (k*, P averaged over the last
+decade, energy at T_HAND) and its own hand-over gives the c that the refined state would.
+
+    python analysis/random_bias.py run [--seeds 1:8] [--dk 3200] [--h-omega 0.35] [--t-hand 100]
+                                       [--refine 1] [--extra-t-hand 300 --extra-seeds 1:2]
+        run files to study_out/random_bias/, one run at a time; the CPU seconds of each
+        (time.process_time of this process) to study_out/random_bias/cost.json
+    python analysis/random_bias.py analyze
+        per seed: the theory's constant c (``coarsen.drift.fit_laws``, law "theory", t = 1e3 ..
+        1e100, error bars 1e-3 y, as analysis/random_ensemble.py fits it) of -P_mean t^(4/5) and
+        of k* t^(2/5), default and handed, and the shift; the brute force's roughness of P
+        (rms of P / P_mean - 1 over each decade's outputs); the ensemble's mean k* t^(2/5) and
+        -P_mean t^(4/5) per decade both ways, their offset from the flat start and the paired
+        shift (handed - default), each with the studentized bootstrap 95% CI of
+        ``coarsen.ensemble.bootstrap_ci``; writes docs/results/random_bias.md and
+        study_out/random_bias/bias.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import math
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "study_out" / "random_bias"
+CASE = ROOT / "runs" / "random_phase_late.toml"
+FLAT = ROOT / "runs" / "paper_late.toml"
+DOC = ROOT / "docs" / "results" / "random_bias.md"
+DECADES = (3, 4, 6, 10, 20, 30, 50, 70, 100)
+
+
+def _table(path):
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+def brute_name(dk, h_omega, t_hand):
+    return f"brute_dk{dk}_h{h_omega:g}_t{t_hand:g}"
+
+
+def brute_config(seed, dk, h_omega, t_hand):
+    """The study's start (runs/random_phase_late.toml, this seed) on a fixed grid dk = 1/dk,
+    RATTLE at h omega_max = h_omega, to t_hand."""
+    from coarsen.config import parse_config
+    d = copy.deepcopy(_table(CASE))
+    d.pop("remesh")
+    d["initial"]["seed"] = int(seed)
+    d["grid"]["dk"] = 1.0 / dk
+    d["time"].update(t_end=float(t_hand), h_omega=float(h_omega))
+    return parse_config(d)
+
+
+def handed_config(brute_file):
+    """The default band of runs/random_phase_late.toml continued from the final state of the
+    fixed-grid run file ``brute_file`` (velocities kept), to the case's t_end."""
+    from coarsen.config import parse_config
+    from coarsen.io.runfile import read_series
+    d = copy.deepcopy(_table(CASE))
+    d["initial"] = {"kind": "continue", "file": str(brute_file), "velocity": "keep"}
+    d["time"]["t0"] = float(read_series(brute_file)["t"][-1])
+    return parse_config(d)
+
+
+def default_config(seed):
+    from coarsen.config import load_config
+    from coarsen.ensemble import seed_config
+    return seed_config(load_config(CASE), int(seed))
+
+
+def _cost_book():
+    path = OUT / "cost.json"
+    return path, (json.loads(path.read_text()) if path.exists() else {})
+
+
+def timed_run(cfg, out):
+    """run_to_file(cfg, out) unless out exists; its CPU seconds into cost.json."""
+    from coarsen.job import run_to_file
+    out = Path(out)
+    path, book = _cost_book()
+    if out.exists():
+        return book.get(str(out.relative_to(OUT)), math.nan)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cpu, wall = time.process_time(), time.perf_counter()
+    run_to_file(cfg, out, progress=False)
+    cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
+    path, book = _cost_book()
+    book[str(out.relative_to(OUT))] = cpu
+    path.write_text(json.dumps(book, indent=1, sort_keys=True))
+    print(f"  {out.relative_to(OUT)}: {cpu:.1f} CPU-s, {wall:.1f} s wall", flush=True)
+    return cpu
+
+
+def parse_seeds(text):
+    """"a:b" (a .. b inclusive) or "a,b,c"; "" is none."""
+    out = []
+    for part in filter(None, (text or "").split(",")):
+        lo, _, hi = part.partition(":")
+        out += list(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def cmd_run(args):
+    OUT.mkdir(parents=True, exist_ok=True)
+    from coarsen.config import load_config
+    timed_run(load_config(FLAT), OUT / "uniform.h5")
+    plan = [(s, args.dk, args.h_omega, args.t_hand) for s in parse_seeds(args.seeds)]
+    plan += [(s, 2 * args.dk, args.h_omega / 2, args.t_hand) for s in parse_seeds(args.refine)]
+    plan += [(s, args.dk, args.h_omega, args.extra_t_hand) for s in parse_seeds(args.extra_seeds)]
+    for seed in parse_seeds(args.seeds):
+        timed_run(default_config(seed), OUT / "default" / f"seed-{seed}.h5")
+    for seed, dk, h, th in plan:
+        name = brute_name(dk, h, th)
+        brute = OUT / name / f"seed-{seed}.h5"
+        timed_run(brute_config(seed, dk, h, th), brute)
+        timed_run(handed_config(brute), OUT / f"handed_{name}" / f"seed-{seed}.h5")
+
+
+# analysis -------------------------------------------------------------------------------------
+
+def law_c(t, y, key, t_min=1e3, thin=5):
+    """The theory's constant c of the series y(t) (k* t^(2/5): key "kstar"; -P t^(4/5): "P"),
+    fitted on t >= t_min, every thin-th output, error bars 1e-3 y (analysis/random_ensemble.py's
+    fit, restricted to the one law)."""
+    from coarsen.drift import fit_laws
+    m = (t >= t_min) & np.isfinite(y) & (y > 0)
+    idx = np.flatnonzero(m)[::thin]
+    f = fit_laws(t[idx], y[idx], 1e-3 * y[idx], gamma=0.4 if key == "kstar" else 0.8, series=key,
+                 laws=("theory",))
+    return f["theory"].params["c"] if "theory" in f else math.nan
+
+
+def compensated(series):
+    """(t, k* t^(2/5)), (t_mid, -P_mean t_mid^(4/5)) of a run's series."""
+    t = series["t"]
+    tm = np.concatenate(([t[0]], 0.5 * (t[1:] + t[:-1])))
+    return (t, series["kstar"] * t ** 0.4), (tm, -series["P_mean"] * tm ** 0.8)
+
+
+def at(t, y, tc):
+    i = int(np.argmin(np.abs(np.log(t) - math.log(tc))))
+    if abs(math.log(t[i] / tc)) > 0.02:
+        return math.nan
+    return float(y[i])
+
+
+def roughness(series, decades):
+    """rms of P / P_mean - 1 over the outputs of each decade (10^(d-1), 10^d]: P's fluctuation
+    about its exact interval mean, sampled at the outputs."""
+    t, P, Pm = series["t"], series["P"], series["P_mean"]
+    out = {}
+    for d in decades:
+        m = (t > 10.0 ** (d - 1)) & (t <= 10.0 ** d * (1 + 1e-9))
+        if m.sum() >= 3:
+            out[d] = float(np.sqrt(np.mean((P[m] / Pm[m] - 1.0) ** 2)))
+    return out
+
+
+def at_hand(series):
+    """k*, P averaged over the last decade (from P_integral) and energy at a run's last output."""
+    t, I = series["t"], series["P_integral"]
+    j = int(np.argmin(np.abs(np.log(t) - math.log(t[-1] / 10))))
+    return {"t": float(t[-1]), "kstar": float(series["kstar"][-1]),
+            "P_decade": float((I[-1] - I[j]) / (t[-1] - t[j])), "energy": float(series["energy"][-1])}
+
+
+def start_amplitude(path):
+    """|a| at the band's lowest node in the last spectrum (the frozen amplitude a_0)."""
+    from coarsen.io.runfile import read_spectra
+    return float(abs(read_spectra(path)[-1]["a"][0]))
+
+
+def ci(values):
+    from coarsen.ensemble import bootstrap_ci
+    v = np.asarray(values, float)
+    lo, hi = bootstrap_ci(v)
+    return float(v.mean()), float(lo[0]), float(hi[0])
+
+
+def cmd_analyze(args):
+    from coarsen.io.runfile import read_series
+    _, cost = _cost_book()
+    uni = read_series(OUT / "uniform.h5")
+    (tu, ku), (tum, pu) = compensated(uni)
+    flat = {"c_P": law_c(tum, pu, "P"), "c_kstar": law_c(tu, ku, "kstar"),
+            "a0": start_amplitude(OUT / "uniform.h5"), "cpu": cost.get("uniform.h5", math.nan)}
+    res = {"flat": flat, "sets": {}}
+    sets = sorted(p.name for p in OUT.glob("handed_*") if p.is_dir())
+    for name in sets:
+        bname = name[len("handed_"):]
+        rows = []
+        for f in sorted((OUT / name).glob("seed-*.h5"), key=lambda p: int(p.stem.split("-")[1])):
+            seed = int(f.stem.split("-")[1])
+            dfile, bfile = OUT / "default" / f.name, OUT / bname / f.name
+            if not dfile.exists():
+                continue
+            row = {"seed": seed}
+            for tag, path in (("default", dfile), ("handed", f)):
+                (t, k), (tm, p) = compensated(read_series(path))
+                row[tag] = {"c_P": law_c(tm, p, "P"), "c_kstar": law_c(t, k, "kstar"),
+                            "a0": start_amplitude(path),
+                            "k": {d: at(t, k, 10.0 ** d) for d in DECADES},
+                            "p": {d: at(tm, p, 10.0 ** d) for d in DECADES},
+                            "cpu": cost.get(str(path.relative_to(OUT)), math.nan)}
+            b = read_series(bfile)
+            row["brute"] = {"at_hand": at_hand(b), "rough": roughness(b, range(0, 4)),
+                            "cpu": cost.get(str(bfile.relative_to(OUT)), math.nan)}
+            rows.append(row)
+        if rows:
+            res["sets"][name] = rows
+    res["refinement"] = refinement(sets, res["sets"])
+    (OUT / "bias.json").write_text(json.dumps(res, indent=1, default=float))
+    write_doc(res, flat, args)
+
+
+def refinement(sets, data):
+    """For each brute-force set and its refinement (dk x 2, h / 2) on shared seeds: the
+    hand-over state's differences and the handed runs' c differences."""
+    out = []
+    parsed = {}
+    for name in sets:
+        b = name[len("handed_brute_dk"):]
+        dk, rest = b.split("_h", 1)
+        h, th = rest.split("_t", 1)
+        parsed[name] = (int(dk), float(h), float(th))
+    for name, (dk, h, th) in parsed.items():
+        for fine, (dk2, h2, th2) in parsed.items():
+            if dk2 == 2 * dk and abs(h2 - h / 2) < 1e-12 and th2 == th:
+                coarse_rows = {r["seed"]: r for r in data.get(name, [])}
+                for r in data.get(fine, []):
+                    c = coarse_rows.get(r["seed"])
+                    if c is None:
+                        continue
+                    a, b = c["brute"]["at_hand"], r["brute"]["at_hand"]
+                    out.append({"coarse": name, "fine": fine, "seed": r["seed"],
+                                "kstar": a["kstar"] / b["kstar"] - 1,
+                                "P_decade": a["P_decade"] / b["P_decade"] - 1,
+                                "energy": a["energy"] / b["energy"] - 1,
+                                "c_P": c["handed"]["c_P"] - r["handed"]["c_P"],
+                                "c_kstar": c["handed"]["c_kstar"] - r["handed"]["c_kstar"],
+                                "cpu_coarse": c["brute"]["cpu"], "cpu_fine": r["brute"]["cpu"]})
+    return out
+
+
+def write_doc(res, flat, args):
+    lines = ["**Regenerate:** `nice -n 10 python analysis/random_bias.py run` then "
+             "`python analysis/random_bias.py analyze` (writes this file and "
+             "`study_out/random_bias/bias.json`)", ""]
+    main_set = max(res["sets"], key=lambda n: len(res["sets"][n]))
+    rows = res["sets"][main_set]
+    L = lines.append
+    L(f"Flat start (`runs/paper_late.toml`): c = {flat['c_P']:.4f} (-P t^(4/5)), "
+      f"{flat['c_kstar']:.4f} (k* t^(2/5)); {flat['cpu']:.0f} CPU-s.")
+    L("")
+    for name, rows_n in res["sets"].items():
+        L(f"### {name[len('handed_'):]}")
+        L("")
+        L("| seed | c default (P) | c handed (P) | shift (P) | c default (k*) | c handed (k*) | "
+          "shift (k*) | a_0 handed / default - 1 | rms P/P_mean - 1 (last decade) | CPU-s brute / handed / default |")
+        L("|---|---|---|---|---|---|---|---|---|---|")
+        for r in rows_n:
+            d, h, b = r["default"], r["handed"], r["brute"]
+            last = max(b["rough"]) if b["rough"] else None
+            L(f"| {r['seed']} | {d['c_P']:.4f} | {h['c_P']:.4f} | {h['c_P'] - d['c_P']:+.4f} | "
+              f"{d['c_kstar']:.4f} | {h['c_kstar']:.4f} | {h['c_kstar'] - d['c_kstar']:+.4f} | "
+              f"{h['a0'] / d['a0'] - 1:+.1e} | {b['rough'].get(last, math.nan):.3f} | "
+              f"{b['cpu']:.0f} / {h['cpu']:.0f} / {d['cpu']:.0f} |")
+        for key in ("c_P", "c_kstar"):
+            sh = [r["handed"][key] - r["default"][key] for r in rows_n]
+            if len(sh) >= 2:
+                m, lo, hi = ci(sh)
+                L(f"")
+                L(f"Mean shift of {key}: {m:+.4f} [{lo:+.4f}, {hi:+.4f}] (95% CI, {len(sh)} seeds); "
+                  f"the ensemble's offset from the flat start, mean c - c_flat: default "
+                  f"{np.mean([r['default'][key] for r in rows_n]) - flat[key]:+.4f}, handed "
+                  f"{np.mean([r['handed'][key] for r in rows_n]) - flat[key]:+.4f}.")
+        L("")
+    L("### The ensemble's offset from the flat start, both ways")
+    L("")
+    L(f"Over the seeds of `{main_set[len('handed_'):]}` ({len(rows)}): mean / flat - 1 with its 95% CI "
+      "(studentized bootstrap of `coarsen.ensemble.bootstrap_ci`; Student t below 8 seeds), and "
+      "the paired shift handed - default of the same seeds, relative to the flat start.")
+    L("")
+    L("| t | quantity | flat | default: offset [95% CI] | handed: offset [95% CI] | handed - default [95% CI] |")
+    L("|---|---|---|---|---|---|")
+    (tu, ku), (tum, pu) = compensated(__import__("coarsen.io.runfile", fromlist=["x"]).read_series(OUT / "uniform.h5"))
+    for d in DECADES:
+        for q, (tf, yf) in (("k", (tu, ku)), ("p", (tum, pu))):
+            fv = at(tf, yf, 10.0 ** d)
+            dv = np.array([r["default"][q][d] for r in rows])
+            hv = np.array([r["handed"][q][d] for r in rows])
+            if not (np.all(np.isfinite(dv)) and np.all(np.isfinite(hv)) and math.isfinite(fv)):
+                continue
+            parts = []
+            for v in (dv, hv, hv - dv):
+                m, lo, hi = ci(v / fv - (0.0 if v is (hv - dv) else 0.0))
+                parts.append((m, lo, hi))
+            (m1, l1, h1), (m2, l2, h2), (m3, l3, h3) = parts
+            qn = "k* t^(2/5)" if q == "k" else "-P t^(4/5)"
+            L(f"| 1e{d} | {qn} | {fv:.5f} | {m1 - 1:+.2e} [{l1 - 1:+.2e}, {h1 - 1:+.2e}] | "
+              f"{m2 - 1:+.2e} [{l2 - 1:+.2e}, {h2 - 1:+.2e}] | {m3:+.2e} [{l3:+.2e}, {h3:+.2e}] |")
+    L("")
+    if res["refinement"]:
+        L("### The brute force refined once (dk / 2, h / 2)")
+        L("")
+        L("| coarse | seed | k* coarse / fine - 1 | P (last decade) | energy | c_P coarse - fine (handed) | c_k* | CPU-s coarse / fine |")
+        L("|---|---|---|---|---|---|---|---|")
+        for r in res["refinement"]:
+            L(f"| {r['coarse'][len('handed_'):]} | {r['seed']} | {r['kstar']:+.1e} | {r['P_decade']:+.1e} | "
+              f"{r['energy']:+.1e} | {r['c_P']:+.1e} | {r['c_kstar']:+.1e} | {r['cpu_coarse']:.0f} / {r['cpu_fine']:.0f} |")
+        L("")
+    DOC.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run")
+    r.add_argument("--seeds", default="1:8")
+    r.add_argument("--dk", type=int, default=3200, help="the brute force's 1/dk")
+    r.add_argument("--h-omega", type=float, default=0.35)
+    r.add_argument("--t-hand", type=float, default=100.0)
+    r.add_argument("--refine", default="1", help="seeds whose brute force is refined once")
+    r.add_argument("--extra-t-hand", type=float, default=300.0)
+    r.add_argument("--extra-seeds", default="", help="seeds also handed over at --extra-t-hand")
+    r.set_defaults(func=cmd_run)
+    a = sub.add_parser("analyze")
+    a.set_defaults(func=cmd_analyze)
+    args = ap.parse_args()
+    args.func(args)
+
+
+if __name__ == "__main__":
+    main()
