@@ -158,28 +158,35 @@ def compensated(series):
 
 
 def at(t, y, tc):
-    i = int(np.argmin(np.abs(np.log(t) - math.log(tc))))
-    if abs(math.log(t[i] / tc)) > 0.02:
+    i = int(np.argmin(np.abs(np.log(np.maximum(t, 1e-300)) - math.log(tc))))
+    if abs(math.log(t[i] / tc)) > 0.06:  # half the 20-per-decade spacing (t_mid included)
         return math.nan
     return float(y[i])
 
 
-def roughness(series, decades):
-    """rms of P / P_mean - 1 over the outputs of each decade (10^(d-1), 10^d]: P's fluctuation
-    about its exact interval mean, sampled at the outputs."""
-    t, P, Pm = series["t"], series["P"], series["P_mean"]
-    out = {}
-    for d in decades:
-        m = (t > 10.0 ** (d - 1)) & (t <= 10.0 ** d * (1 + 1e-9))
-        if m.sum() >= 3:
-            out[d] = float(np.sqrt(np.mean((P[m] / Pm[m] - 1.0) ** 2)))
-    return out
+def roughness(series, t_lo, t_hi):
+    """P's roughness on the slow scale: the rms relative scatter of -P_mean t^(4/5) (P averaged
+    over each output interval, 12% of t) about a quadratic in ln t over (t_lo, t_hi]."""
+    _, (tm, p) = compensated(series)
+    m = (tm > t_lo) & (tm <= t_hi)
+    if m.sum() < 5:
+        return math.nan
+    x = np.log(tm[m])
+    r = p[m] - np.polyval(np.polyfit(x, p[m], 2), x)
+    return float(np.sqrt(np.mean(r * r)) / np.mean(p[m]))
+
+
+def indicator(path):
+    """The out-band indicator of a run file: max |projection| over its remeshes."""
+    from coarsen.io.runfile import read_record
+    from coarsen.remesh.check import outband_indicator
+    return outband_indicator(read_record(path).remeshes)[0]
 
 
 def at_hand(series):
     """k*, P averaged over the last decade (from P_integral) and energy at a run's last output."""
     t, I = series["t"], series["P_integral"]
-    j = int(np.argmin(np.abs(np.log(t) - math.log(t[-1] / 10))))
+    j = int(np.argmin(np.abs(np.log(np.maximum(t, 1e-300)) - math.log(t[-1] / 10))))
     return {"t": float(t[-1]), "kstar": float(series["kstar"][-1]),
             "P_decade": float((I[-1] - I[j]) / (t[-1] - t[j])), "energy": float(series["energy"][-1])}
 
@@ -218,117 +225,129 @@ def cmd_analyze(args):
             for tag, path in (("default", dfile), ("handed", f)):
                 (t, k), (tm, p) = compensated(read_series(path))
                 row[tag] = {"c_P": law_c(tm, p, "P"), "c_kstar": law_c(t, k, "kstar"),
-                            "a0": start_amplitude(path),
+                            "a0": start_amplitude(path), "indicator": indicator(path),
                             "k": {d: at(t, k, 10.0 ** d) for d in DECADES},
                             "p": {d: at(tm, p, 10.0 ** d) for d in DECADES},
                             "cpu": cost.get(str(path.relative_to(OUT)), math.nan)}
             b = read_series(bfile)
-            row["brute"] = {"at_hand": at_hand(b), "rough": roughness(b, range(0, 4)),
+            th = float(b["t"][-1])
+            row["brute"] = {"at_hand": at_hand(b), "rough": roughness(b, th / 3.01, th),
+                            "rough_early": roughness(b, 1.0, 10.0),
                             "cpu": cost.get(str(bfile.relative_to(OUT)), math.nan)}
             rows.append(row)
         if rows:
             res["sets"][name] = rows
-    res["refinement"] = refinement(sets, res["sets"])
     (OUT / "bias.json").write_text(json.dumps(res, indent=1, default=float))
     write_doc(res, flat, args)
 
 
-def refinement(sets, data):
-    """For each brute-force set and its refinement (dk x 2, h / 2) on shared seeds: the
-    hand-over state's differences and the handed runs' c differences."""
-    out = []
-    parsed = {}
-    for name in sets:
-        b = name[len("handed_brute_dk"):]
-        dk, rest = b.split("_h", 1)
-        h, th = rest.split("_t", 1)
-        parsed[name] = (int(dk), float(h), float(th))
-    for name, (dk, h, th) in parsed.items():
-        for fine, (dk2, h2, th2) in parsed.items():
-            if dk2 == 2 * dk and abs(h2 - h / 2) < 1e-12 and th2 == th:
-                coarse_rows = {r["seed"]: r for r in data.get(name, [])}
-                for r in data.get(fine, []):
-                    c = coarse_rows.get(r["seed"])
-                    if c is None:
-                        continue
-                    a, b = c["brute"]["at_hand"], r["brute"]["at_hand"]
-                    out.append({"coarse": name, "fine": fine, "seed": r["seed"],
-                                "kstar": a["kstar"] / b["kstar"] - 1,
-                                "P_decade": a["P_decade"] / b["P_decade"] - 1,
-                                "energy": a["energy"] / b["energy"] - 1,
-                                "c_P": c["handed"]["c_P"] - r["handed"]["c_P"],
-                                "c_kstar": c["handed"]["c_kstar"] - r["handed"]["c_kstar"],
-                                "cpu_coarse": c["brute"]["cpu"], "cpu_fine": r["brute"]["cpu"]})
-    return out
+def _set_parts(name):
+    """(dk, h_omega, t_hand) of a set name handed_brute_dk{dk}_h{h}_t{t}."""
+    dk, rest = name[len("handed_brute_dk"):].split("_h", 1)
+    h, th = rest.split("_t", 1)
+    return int(dk), float(h), float(th)
+
+
+def _fmt_ci(m, lo, hi, f="+.3f"):
+    return f"{m:{f}} [{lo:{f}}, {hi:{f}}]"
 
 
 def write_doc(res, flat, args):
-    lines = ["**Regenerate:** `nice -n 10 python analysis/random_bias.py run` then "
-             "`python analysis/random_bias.py analyze` (writes this file and "
-             "`study_out/random_bias/bias.json`)", ""]
-    main_set = max(res["sets"], key=lambda n: len(res["sets"][n]))
-    rows = res["sets"][main_set]
+    from coarsen.io.runfile import read_series
+    lines = []
     L = lines.append
-    L(f"Flat start (`runs/paper_late.toml`): c = {flat['c_P']:.4f} (-P t^(4/5)), "
-      f"{flat['c_kstar']:.4f} (k* t^(2/5)); {flat['cpu']:.0f} CPU-s.")
+    L("**Regenerate:** `nice -n 10 python analysis/random_bias.py run --seeds 1:10 --refine 1 "
+      "--extra-seeds 1:3 --extra-t-hand 300` then `python analysis/random_bias.py analyze` "
+      "(writes this file and `study_out/random_bias/bias.json`; CPU seconds are "
+      "`time.process_time` of one run on the shared 2-core machine)")
     L("")
-    for name, rows_n in res["sets"].items():
-        L(f"### {name[len('handed_'):]}")
+    main_set = max(res["sets"], key=lambda n: (len(res["sets"][n]), -_set_parts(n)[0]))
+    rows = res["sets"][main_set]
+    dk, h, th = _set_parts(main_set)
+    L(f"Each seed of `runs/random_phase_late.toml` (correlation 1, at rest) run twice to t = 1e100: "
+      f"**default**, the default band from t = 0 (as the ensemble study); **handed**, a fixed grid "
+      f"dk = 1/{dk}, h omega_max = {h:g} (every mode resolved) to t = {th:g}, then its state continued "
+      f"by the same band (`[initial] kind = \"continue\"`, `velocity = \"keep\"`; the frozen modes "
+      f"below the grid from the run's own start, `coarsen/remesh/handover.py`). c is the theory's "
+      f"constant (`coarsen.drift.fit_laws`, law \"theory\", t = 1e3 .. 1e100, every 5th output, error "
+      f"bars 1e-3 y), of -P_mean t^(4/5) (c_P) and of k* t^(2/5) (c_k). a_0 is |a| at the band's "
+      f"lowest node at 1e100 (the frozen amplitude that sets c). P rough: P's roughness on the slow "
+      f"scale in the brute force, the rms relative scatter of -P_mean t^(4/5) (P averaged over "
+      f"each output interval, 12% of t) about a quadratic in ln t, over t in (1, 10] and over the "
+      f"hand-over's last factor 3, (T/3, T]. The out-band indicator is the largest correction "
+      f"onto (A2)'s rate at a remesh (`coarsen.remesh.check`): what the modes moved out still "
+      f"carried coherently.")
+    L("")
+    L(f"Flat start (`runs/paper_late.toml`): c_P = {flat['c_P']:.4f}, c_k = {flat['c_kstar']:.4f} "
+      f"({flat['cpu']:.0f} CPU-s).")
+    L("")
+    for name in sorted(res["sets"], key=lambda n: (n != main_set, n)):
+        rows_n = res["sets"][name]
+        L(f"**{name[len('handed_'):]}**")
         L("")
-        L("| seed | c default (P) | c handed (P) | shift (P) | c default (k*) | c handed (k*) | "
-          "shift (k*) | a_0 handed / default - 1 | rms P/P_mean - 1 (last decade) | CPU-s brute / handed / default |")
-        L("|---|---|---|---|---|---|---|---|---|---|")
+        L("| seed | c_P default | c_P handed | shift | c_k default | c_k handed | shift | "
+          "a_0 handed / default - 1 | P rough (1, 10] / (T/3, T] | out-band indicator default / handed | "
+          "CPU-s default / brute / handed |")
+        L("|---|---|---|---|---|---|---|---|---|---|---|")
         for r in rows_n:
-            d, h, b = r["default"], r["handed"], r["brute"]
-            last = max(b["rough"]) if b["rough"] else None
-            L(f"| {r['seed']} | {d['c_P']:.4f} | {h['c_P']:.4f} | {h['c_P'] - d['c_P']:+.4f} | "
-              f"{d['c_kstar']:.4f} | {h['c_kstar']:.4f} | {h['c_kstar'] - d['c_kstar']:+.4f} | "
-              f"{h['a0'] / d['a0'] - 1:+.1e} | {b['rough'].get(last, math.nan):.3f} | "
-              f"{b['cpu']:.0f} / {h['cpu']:.0f} / {d['cpu']:.0f} |")
-        for key in ("c_P", "c_kstar"):
-            sh = [r["handed"][key] - r["default"][key] for r in rows_n]
-            if len(sh) >= 2:
-                m, lo, hi = ci(sh)
-                L(f"")
-                L(f"Mean shift of {key}: {m:+.4f} [{lo:+.4f}, {hi:+.4f}] (95% CI, {len(sh)} seeds); "
-                  f"the ensemble's offset from the flat start, mean c - c_flat: default "
-                  f"{np.mean([r['default'][key] for r in rows_n]) - flat[key]:+.4f}, handed "
-                  f"{np.mean([r['handed'][key] for r in rows_n]) - flat[key]:+.4f}.")
+            d, hh, b = r["default"], r["handed"], r["brute"]
+            L(f"| {r['seed']} | {d['c_P']:.4f} | {hh['c_P']:.4f} | {hh['c_P'] - d['c_P']:+.4f} | "
+              f"{d['c_kstar']:.4f} | {hh['c_kstar']:.4f} | {hh['c_kstar'] - d['c_kstar']:+.4f} | "
+              f"{hh['a0'] / d['a0'] - 1:+.1e} | {b['rough_early']:.3f} / {b['rough']:.3f} | "
+              f"{d['indicator']:.1e} / {hh['indicator']:.1e} | "
+              f"{d['cpu']:.0f} / {b['cpu']:.0f} / {hh['cpu']:.0f} |")
         L("")
-    L("### The ensemble's offset from the flat start, both ways")
+        if len(rows_n) >= 2:
+            for key, label in (("c_P", "c_P"), ("c_kstar", "c_k")):
+                dv = np.array([r["default"][key] for r in rows_n])
+                hv = np.array([r["handed"][key] for r in rows_n])
+                L(f"- {label}: mean shift handed - default {_fmt_ci(*ci(hv - dv), f='+.4f')}; the "
+                  f"ensemble's offset from the flat start, mean c - c_flat: default "
+                  f"{_fmt_ci(*ci(dv - flat[key]))}, handed {_fmt_ci(*ci(hv - flat[key]))} "
+                  f"(95% CI, {len(rows_n)} seeds)")
+            L("")
+    # hand-over time and refinement: the same seeds, other brute forces
+    L("**The brute force's convergence** (the same seeds; differences of the handed runs' c, and "
+      "of the state at the hand-over: k*, P averaged over the decade before it, total energy)")
     L("")
-    L(f"Over the seeds of `{main_set[len('handed_'):]}` ({len(rows)}): mean / flat - 1 with its 95% CI "
-      "(studentized bootstrap of `coarsen.ensemble.bootstrap_ci`; Student t below 8 seeds), and "
-      "the paired shift handed - default of the same seeds, relative to the flat start.")
+    L("| seed | against | c_P | c_k | k* | P (decade) | energy | CPU-s brute |")
+    L("|---|---|---|---|---|---|---|---|")
+    base = {r["seed"]: r for r in rows}
+    for name, rows_n in sorted(res["sets"].items()):
+        if name == main_set:
+            continue
+        for r in rows_n:
+            c = base.get(r["seed"])
+            if c is None:
+                continue
+            a, b = r["brute"]["at_hand"], c["brute"]["at_hand"]
+            same_t = abs(a["t"] / b["t"] - 1) < 1e-6
+            L(f"| {r['seed']} | {name[len('handed_brute_'):]} - {main_set[len('handed_brute_'):]} | "
+              f"{r['handed']['c_P'] - c['handed']['c_P']:+.1e} | "
+              f"{r['handed']['c_kstar'] - c['handed']['c_kstar']:+.1e} | "
+              + (f"{a['kstar'] / b['kstar'] - 1:+.1e} | {a['P_decade'] / b['P_decade'] - 1:+.1e} | "
+                 f"{a['energy'] / b['energy'] - 1:+.1e}" if same_t else "(t differs) | | ")
+              + f" | {r['brute']['cpu']:.0f} |")
     L("")
-    L("| t | quantity | flat | default: offset [95% CI] | handed: offset [95% CI] | handed - default [95% CI] |")
-    L("|---|---|---|---|---|---|")
-    (tu, ku), (tum, pu) = compensated(__import__("coarsen.io.runfile", fromlist=["x"]).read_series(OUT / "uniform.h5"))
+    L(f"**The ensemble's offset from the flat start, both ways** ({len(rows)} seeds of "
+      f"`{main_set[len('handed_'):]}`): mean / flat - 1 with its 95% CI (studentized bootstrap, "
+      "`coarsen.ensemble.bootstrap_ci`), and the paired shift (handed - default) / flat of the same "
+      "seeds; 'removed' is the paired shift over the default offset.")
+    L("")
+    L("| t | quantity | flat | default | handed | handed - default | removed |")
+    L("|---|---|---|---|---|---|---|")
+    (tu, ku), (tum, pu) = compensated(read_series(OUT / "uniform.h5"))
     for d in DECADES:
         for q, (tf, yf) in (("k", (tu, ku)), ("p", (tum, pu))):
             fv = at(tf, yf, 10.0 ** d)
-            dv = np.array([r["default"][q][d] for r in rows])
-            hv = np.array([r["handed"][q][d] for r in rows])
+            dv = np.array([r["default"][q][d] for r in rows]) / fv - 1
+            hv = np.array([r["handed"][q][d] for r in rows]) / fv - 1
             if not (np.all(np.isfinite(dv)) and np.all(np.isfinite(hv)) and math.isfinite(fv)):
                 continue
-            parts = []
-            for v in (dv, hv, hv - dv):
-                m, lo, hi = ci(v / fv - (0.0 if v is (hv - dv) else 0.0))
-                parts.append((m, lo, hi))
-            (m1, l1, h1), (m2, l2, h2), (m3, l3, h3) = parts
             qn = "k* t^(2/5)" if q == "k" else "-P t^(4/5)"
-            L(f"| 1e{d} | {qn} | {fv:.5f} | {m1 - 1:+.2e} [{l1 - 1:+.2e}, {h1 - 1:+.2e}] | "
-              f"{m2 - 1:+.2e} [{l2 - 1:+.2e}, {h2 - 1:+.2e}] | {m3:+.2e} [{l3:+.2e}, {h3:+.2e}] |")
+            L(f"| 1e{d} | {qn} | {fv:.5f} | {_fmt_ci(*ci(dv), '+.2e')} | {_fmt_ci(*ci(hv), '+.2e')} | "
+              f"{_fmt_ci(*ci(hv - dv), '+.2e')} | {-(hv - dv).mean() / dv.mean():+.0%} |")
     L("")
-    if res["refinement"]:
-        L("### The brute force refined once (dk / 2, h / 2)")
-        L("")
-        L("| coarse | seed | k* coarse / fine - 1 | P (last decade) | energy | c_P coarse - fine (handed) | c_k* | CPU-s coarse / fine |")
-        L("|---|---|---|---|---|---|---|---|")
-        for r in res["refinement"]:
-            L(f"| {r['coarse'][len('handed_'):]} | {r['seed']} | {r['kstar']:+.1e} | {r['P_decade']:+.1e} | "
-              f"{r['energy']:+.1e} | {r['c_P']:+.1e} | {r['c_kstar']:+.1e} | {r['cpu_coarse']:.0f} / {r['cpu_fine']:.0f} |")
-        L("")
     DOC.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
