@@ -95,6 +95,7 @@ def _cost_book():
 
 def timed_run(cfg, out):
     """run_to_file(cfg, out) unless out exists; its CPU seconds into cost.json."""
+    from coarsen.errors import CoarsenError
     from coarsen.job import run_to_file
     out = Path(out)
     path, book = _cost_book()
@@ -102,7 +103,11 @@ def timed_run(cfg, out):
         return book.get(str(out.relative_to(OUT)), math.nan)
     out.parent.mkdir(parents=True, exist_ok=True)
     cpu, wall = time.process_time(), time.perf_counter()
-    run_to_file(cfg, out, progress=False)
+    try:
+        run_to_file(cfg, out, progress=False)
+    except CoarsenError as e:  # a run that stops says so, and the others go on
+        print(f"  {out.relative_to(OUT)}: FAILED: {e}", flush=True)
+        return math.nan
     cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     path, book = _cost_book()
     book[str(out.relative_to(OUT))] = cpu
@@ -176,6 +181,20 @@ def roughness(series, t_lo, t_hi):
     return float(np.sqrt(np.mean(r * r)) / np.mean(p[m]))
 
 
+def handover_remesh(brute_file):
+    """The hand-over's own remesh (the band laid on the fixed grid's state at its end, which
+    the handed run's remesh table does not hold), recomputed: the share of (A2) moved to the
+    out-band, the moved modes' phase-mean minus instantaneous share (their coherent part, in
+    units of C), the band's rescale onto its target (scale - 1) and the relative energy change."""
+    from coarsen.remesh.config import from_config
+    cfg = handed_config(brute_file)
+    rem = from_config(cfg)
+    rem.initial_state(cfg.time.t0, cfg.initial.velocity)
+    info = rem.log[-1]
+    return {key: float(info[key]) for key in ("moved", "moved_mean_minus_inst", "scale_minus_1",
+                                               "energy_change", "K", "n_modes")}
+
+
 def indicator(path):
     """The out-band indicator of a run file: max |projection| over its remeshes."""
     from coarsen.io.runfile import read_record
@@ -205,7 +224,7 @@ def ci(values):
 
 
 def cmd_analyze(args):
-    from coarsen.io.runfile import read_series
+    from coarsen.io.runfile import read_record, read_series
     _, cost = _cost_book()
     uni = read_series(OUT / "uniform.h5")
     (tu, ku), (tum, pu) = compensated(uni)
@@ -221,6 +240,10 @@ def cmd_analyze(args):
             dfile, bfile = OUT / "default" / f.name, OUT / bname / f.name
             if not dfile.exists():
                 continue
+            status = {str(p.relative_to(OUT)): read_record(p).status for p in (dfile, f, bfile)}
+            if set(status.values()) != {"finished"}:
+                print(f"  seed {seed}: left out, runs not finished: {status}")
+                continue
             row = {"seed": seed}
             for tag, path in (("default", dfile), ("handed", f)):
                 (t, k), (tm, p) = compensated(read_series(path))
@@ -232,13 +255,13 @@ def cmd_analyze(args):
             b = read_series(bfile)
             th = float(b["t"][-1])
             row["brute"] = {"at_hand": at_hand(b), "rough": roughness(b, th / 3.01, th),
-                            "rough_early": roughness(b, 1.0, 10.0),
+                            "rough_early": roughness(b, 1.0, 10.0), "handover": handover_remesh(bfile),
                             "cpu": cost.get(str(bfile.relative_to(OUT)), math.nan)}
             rows.append(row)
         if rows:
             res["sets"][name] = rows
-    (OUT / "bias.json").write_text(json.dumps(res, indent=1, default=float))
     write_doc(res, flat, args)
+    (OUT / "bias.json").write_text(json.dumps(res, indent=1, default=float))
 
 
 def _set_parts(name):
@@ -246,6 +269,17 @@ def _set_parts(name):
     dk, rest = name[len("handed_brute_dk"):].split("_h", 1)
     h, th = rest.split("_t", 1)
     return int(dk), float(h), float(th)
+
+
+def ols(x, y):
+    """Least squares y = A + B x: (A, B, their standard errors, the correlation of x and y)."""
+    X = np.vstack([np.ones_like(x), x]).T
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    r = y - X @ coef
+    s2 = float(r @ r) / max(x.size - 2, 1)
+    cov = s2 * np.linalg.inv(X.T @ X)
+    return (float(coef[0]), float(coef[1]), float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])),
+            float(np.corrcoef(x, y)[0, 1]))
 
 
 def _fmt_ci(m, lo, hi, f="+.3f"):
@@ -287,14 +321,16 @@ def write_doc(res, flat, args):
         L("")
         L("| seed | c_P default | c_P handed | shift | c_k default | c_k handed | shift | "
           "a_0 handed / default - 1 | P rough (1, 10] / (T/3, T] | out-band indicator default / handed | "
-          "CPU-s default / brute / handed |")
-        L("|---|---|---|---|---|---|---|---|---|---|---|")
+          "hand-over: moved / coherent / scale - 1 | CPU-s default / brute / handed |")
+        L("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in rows_n:
             d, hh, b = r["default"], r["handed"], r["brute"]
             L(f"| {r['seed']} | {d['c_P']:.4f} | {hh['c_P']:.4f} | {hh['c_P'] - d['c_P']:+.4f} | "
               f"{d['c_kstar']:.4f} | {hh['c_kstar']:.4f} | {hh['c_kstar'] - d['c_kstar']:+.4f} | "
               f"{hh['a0'] / d['a0'] - 1:+.1e} | {b['rough_early']:.3f} / {b['rough']:.3f} | "
               f"{d['indicator']:.1e} / {hh['indicator']:.1e} | "
+              f"{b['handover']['moved']:.2f} / {b['handover']['moved_mean_minus_inst']:+.4f} / "
+              f"{b['handover']['scale_minus_1']:+.4f} | "
               f"{d['cpu']:.0f} / {b['cpu']:.0f} / {hh['cpu']:.0f} |")
         L("")
         if len(rows_n) >= 2:
@@ -306,6 +342,34 @@ def write_doc(res, flat, args):
                   f"{_fmt_ci(*ci(dv - flat[key]))}, handed {_fmt_ci(*ci(hv - flat[key]))} "
                   f"(95% CI, {len(rows_n)} seeds)")
             L("")
+    # the shift against the hand-over's own rescale, every handed run of every set
+    pts = [(r["brute"]["handover"]["scale_minus_1"], r["handed"][key] - r["default"][key], key)
+           for rows_n in res["sets"].values() for r in rows_n for key in ("c_P", "c_kstar")]
+    L("**The shift against the hand-over's rescale.** Least squares shift = A + B (scale - 1) over "
+      "every handed run above (all sets); A, the shift a hand-over without rescale would give, "
+      "with its 95% interval (Student t, n - 2 degrees of freedom):")
+    L("")
+    res["regression"] = {}
+    for key, label in (("c_P", "c_P"), ("c_kstar", "c_k")):
+        x = np.array([p[0] for p in pts if p[2] == key])
+        y = np.array([p[1] for p in pts if p[2] == key])
+        if x.size < 3:
+            continue
+        A, B, sA, sB, rr = ols(x, y)
+        from scipy.stats import t as student
+        q = student.ppf(0.975, x.size - 2)
+        res["regression"][key] = {"A": A, "B": B, "sA": sA, "sB": sB, "r": rr, "n": int(x.size)}
+        L(f"- {label}: A = {A:+.4f} [{A - q * sA:+.4f}, {A + q * sA:+.4f}], B = {B:+.2f} +- {sB:.2f}, "
+          f"correlation {rr:+.3f}, {x.size} runs")
+        # the main set's seeds with the rescale's part removed: shift - B (scale - 1)
+        dv = np.array([r["default"][key] for r in rows])
+        cv = np.array([r["handed"][key] - B * r["brute"]["handover"]["scale_minus_1"] for r in rows])
+        res["regression"][key]["corrected"] = cv.tolist()
+        L(f"  - per seed of `{main_set[len('handed_'):]}`, shift - B (scale - 1): "
+          + ", ".join(f"{r['seed']}: {c - d:+.3f}" for r, c, d in zip(rows, cv, dv))
+          + f"; mean {_fmt_ci(*ci(cv - dv), '+.3f')}; the ensemble's offset mean c - c_flat: default "
+          f"{_fmt_ci(*ci(dv - flat[key]))}, handed and corrected {_fmt_ci(*ci(cv - flat[key]))}")
+    L("")
     # hand-over time and refinement: the same seeds, other brute forces
     L("**The brute force's convergence** (the same seeds; differences of the handed runs' c, and "
       "of the state at the hand-over: k*, P averaged over the decade before it, total energy)")
@@ -332,10 +396,10 @@ def write_doc(res, flat, args):
     L(f"**The ensemble's offset from the flat start, both ways** ({len(rows)} seeds of "
       f"`{main_set[len('handed_'):]}`): mean / flat - 1 with its 95% CI (studentized bootstrap, "
       "`coarsen.ensemble.bootstrap_ci`), and the paired shift (handed - default) / flat of the same "
-      "seeds; 'removed' is the paired shift over the default offset.")
+      "seeds (no correction for the hand-over's rescale).")
     L("")
-    L("| t | quantity | flat | default | handed | handed - default | removed |")
-    L("|---|---|---|---|---|---|---|")
+    L("| t | quantity | flat | default | handed | handed - default |")
+    L("|---|---|---|---|---|---|")
     (tu, ku), (tum, pu) = compensated(read_series(OUT / "uniform.h5"))
     for d in DECADES:
         for q, (tf, yf) in (("k", (tu, ku)), ("p", (tum, pu))):
@@ -346,7 +410,7 @@ def write_doc(res, flat, args):
                 continue
             qn = "k* t^(2/5)" if q == "k" else "-P t^(4/5)"
             L(f"| 1e{d} | {qn} | {fv:.5f} | {_fmt_ci(*ci(dv), '+.2e')} | {_fmt_ci(*ci(hv), '+.2e')} | "
-              f"{_fmt_ci(*ci(hv - dv), '+.2e')} | {-(hv - dv).mean() / dv.mean():+.0%} |")
+              f"{_fmt_ci(*ci(hv - dv), '+.2e')} |")
     L("")
     DOC.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
