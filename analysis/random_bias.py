@@ -93,8 +93,9 @@ def _cost_book():
     return path, (json.loads(path.read_text()) if path.exists() else {})
 
 
-def timed_run(cfg, out):
-    """run_to_file(cfg, out) unless out exists; its CPU seconds into cost.json."""
+def timed_run(cfg, out, max_wall=None):
+    """run_to_file(cfg, out) unless out exists; its CPU seconds into cost.json. A run that
+    fails, or is stopped after max_wall seconds, is reported and left (status not finished)."""
     from coarsen.errors import CoarsenError
     from coarsen.job import run_to_file
     out = Path(out)
@@ -104,7 +105,7 @@ def timed_run(cfg, out):
     out.parent.mkdir(parents=True, exist_ok=True)
     cpu, wall = time.process_time(), time.perf_counter()
     try:
-        run_to_file(cfg, out, progress=False)
+        run_to_file(cfg, out, progress=False, max_wall=max_wall)
     except CoarsenError as e:  # a run that stops says so, and the others go on
         print(f"  {out.relative_to(OUT)}: FAILED: {e}", flush=True)
         return math.nan
@@ -138,7 +139,10 @@ def cmd_run(args):
         name = brute_name(dk, h, th)
         brute = OUT / name / f"seed-{seed}.h5"
         timed_run(brute_config(seed, dk, h, th), brute)
-        timed_run(handed_config(brute), OUT / f"handed_{name}" / f"seed-{seed}.h5")
+        # a handed run takes about as long as a default one; one that runs for 5x that has
+        # gone wrong (a band that cannot shed its nodes) and is stopped
+        timed_run(handed_config(brute), OUT / f"handed_{name}" / f"seed-{seed}.h5",
+                  max_wall=args.max_wall)
 
 
 # analysis -------------------------------------------------------------------------------------
@@ -243,6 +247,13 @@ def cmd_analyze(args):
             status = {str(p.relative_to(OUT)): read_record(p).status for p in (dfile, f, bfile)}
             if set(status.values()) != {"finished"}:
                 print(f"  seed {seed}: left out, runs not finished: {status}")
+                miss = {"set": name, "seed": seed, "status": status}
+                if read_record(bfile).status == "finished":
+                    miss["handover"] = handover_remesh(bfile)
+                    hs = read_series(f)
+                    miss["last"] = {"t": float(hs["t"][-1]), "n_modes": float(hs["n_modes"][-1]),
+                                    "P": float(hs["P"][-1]), "kstar": float(hs["kstar"][-1])}
+                res.setdefault("left_out", []).append(miss)
                 continue
             row = {"seed": seed}
             for tag, path in (("default", dfile), ("handed", f)):
@@ -412,6 +423,34 @@ def write_doc(res, flat, args):
             L(f"| 1e{d} | {qn} | {fv:.5f} | {_fmt_ci(*ci(dv), '+.2e')} | {_fmt_ci(*ci(hv), '+.2e')} | "
               f"{_fmt_ci(*ci(hv - dv), '+.2e')} |")
     L("")
+    for miss in res.get("left_out", []):
+        extra = ""
+        if "handover" in miss:
+            ho, last = miss["handover"], miss["last"]
+            extra = (f" Its hand-over: moved {ho['moved']:.2f}, coherent {ho['moved_mean_minus_inst']:+.4f}, "
+                     f"scale - 1 {ho['scale_minus_1']:+.4f}; the handed run's last output: t = "
+                     f"{last['t']:.3g}, {last['n_modes']:.0f} band nodes, P = {last['P']:+.3g}, "
+                     f"k* = {last['kstar']:.3f}.")
+        L(f"Left out: seed {miss['seed']} of `{miss['set'][len('handed_'):]}`, runs not finished: "
+          + ", ".join(f"`{k}` {v}" for k, v in miss["status"].items()) + "." + extra)
+        L("")
+    reg = res.get("regression", {})
+    if "c_P" in reg and "c_kstar" in reg:
+        from scipy.stats import t as student
+        rp, rk = reg["c_P"], reg["c_kstar"]
+        qp, qk = student.ppf(0.975, rp["n"] - 2), student.ppf(0.975, rk["n"] - 2)
+        hi = max(abs(rp["A"]) + qp * rp["sA"], abs(rk["A"]) + qk * rk["sA"])
+        L(f"**Reading.** The hand-over moves most of (A2) to the out-band at once, and its "
+          f"correction of the band onto (A2) (scale - 1, from the coherent part of the moved modes) "
+          f"shifts c by B = {rp['B']:+.1f} (c_P) and {rk['B']:+.1f} (c_k) per unit of scale - 1 "
+          f"(correlation {rp['r']:+.2f}, {rk['r']:+.2f}): the raw shifts above are mostly the "
+          f"hand-over's own error. Without that rescale the brute force through the early phase "
+          f"would move c by A = {rp['A']:+.3f} (c_P) and {rk['A']:+.3f} (c_k), |A| below "
+          f"{hi:.2f} at 95%: the default band's early error shifts c by at most that much, "
+          f"i.e. k* t^(2/5) by at most (2/5) {hi:.2f} / (ln t + c) relative "
+          f"({0.4 * hi / (math.log(1e100) + 5.8):.1e} at t = 1e100, "
+          f"{0.4 * hi / (math.log(1e10) + 5.8):.1e} at 1e10).")
+        L("")
     DOC.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
@@ -427,6 +466,8 @@ def main():
     r.add_argument("--refine", default="1", help="seeds whose brute force is refined once")
     r.add_argument("--extra-t-hand", type=float, default=300.0)
     r.add_argument("--extra-seeds", default="", help="seeds also handed over at --extra-t-hand")
+    r.add_argument("--max-wall", type=float, default=400.0,
+                   help="wall seconds after which a handed run is stopped (default 400)")
     r.set_defaults(func=cmd_run)
     a = sub.add_parser("analyze")
     a.set_defaults(func=cmd_analyze)
