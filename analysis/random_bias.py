@@ -12,8 +12,16 @@ run twice to t = 1e100:
     remesh of the fixed grid's state, the frozen modes below its lowest node taken as flat).
 
 and the flat (uniform) start runs/paper_late.toml once. One refinement (dk/2, h/2) of the brute
-force on --refine seeds shows the hand-over state converged (k*, P averaged over the last
-decade, energy at T_HAND) and its own hand-over gives the c that the refined state would.
+force on --refine seeds compares the hand-over state (k*, P averaged over the last decade,
+energy at T_HAND, the coherent part of the modes the hand-over moves) and the c it leads to;
+--extra-seeds are also handed over at --extra-t-hand, and the runs handed at T_HAND compared
+with that longer brute force over (T_HAND, --extra-t-hand].
+
+The hand-over's own remesh moves most of (A2) to the out-band at once and rescales the band
+onto (A2) by what the moved modes carried coherently; ``analyze`` recomputes that remesh
+(``handover_remesh``) and fits each run's shift of c against its rescale, shift = A + B
+(scale - 1): A is the shift a hand-over without rescale would give, the bound on the default
+band's bias.
 
     python analysis/random_bias.py run [--seeds 1:8] [--dk 3200] [--h-omega 0.35] [--t-hand 100]
                                        [--refine 1] [--extra-t-hand 300 --extra-seeds 1:2]
@@ -282,6 +290,24 @@ def _set_parts(name):
     return int(dk), float(h), float(th)
 
 
+def against(run, ref, t_from):
+    """A run against a reference series over the reference's outputs in (t_from, T]: the
+    largest |k* / k*_ref - 1|, that error at T, and the error of P averaged over (T/3, T]."""
+    t, T = ref["t"], ref["t"][-1]
+    errs = []
+    for i in np.flatnonzero(t > t_from * (1 + 1e-9)):
+        j = int(np.argmin(np.abs(run["t"] - t[i])))
+        if abs(run["t"][j] / t[i] - 1) < 1e-4:  # the same nominal output, to a step
+            errs.append(run["kstar"][j] / ref["kstar"][i] - 1)
+    ta, tb = T / 3, T
+
+    def pbar(s):  # P_integral counts from the run's own t0: a difference over [ta, tb]
+        a, b = (int(np.argmin(np.abs(s["t"] - x))) for x in (ta, tb))
+        return (s["P_integral"][b] - s["P_integral"][a]) / (s["t"][b] - s["t"][a])
+    errs = np.array(errs) if errs else np.array([math.nan])
+    return float(np.max(np.abs(errs))), float(errs[-1]), float(pbar(run) / pbar(ref) - 1)
+
+
 def ols(x, y):
     """Least squares y = A + B x: (A, B, their standard errors, the correlation of x and y)."""
     X = np.vstack([np.ones_like(x), x]).T
@@ -301,8 +327,8 @@ def write_doc(res, flat, args):
     from coarsen.io.runfile import read_series
     lines = []
     L = lines.append
-    L("**Regenerate:** `nice -n 10 python analysis/random_bias.py run --seeds 1:10 --refine 1 "
-      "--extra-seeds 1:3 --extra-t-hand 300` then `python analysis/random_bias.py analyze` "
+    L("**Regenerate:** `nice -n 10 python analysis/random_bias.py run --seeds 1:16 --refine 1 "
+      "--extra-seeds 1:3 --extra-t-hand 300 --max-wall 300` then `python analysis/random_bias.py analyze` "
       "(writes this file and `study_out/random_bias/bias.json`; CPU seconds are "
       "`time.process_time` of one run on the shared 2-core machine)")
     L("")
@@ -404,6 +430,29 @@ def write_doc(res, flat, args):
                  f"{a['energy'] / b['energy'] - 1:+.1e}" if same_t else "(t differs) | | ")
               + f" | {r['brute']['cpu']:.0f} |")
     L("")
+    # the runs against a longer brute force over the time it adds: (T_main, T]
+    longer = [n for n in res["sets"] if _set_parts(n)[2] > th and _set_parts(n)[:2] == (dk, h)]
+    if longer:
+        L(f"**Against the longer brute force** (over its outputs in ({th:g}, T]; k* relative error, "
+          "largest and at T; P averaged over (T/3, T] from P_integral):")
+        L("")
+        L("| seed | brute force | default k* max / at T | handed at "
+          f"{th:g}: k* max / at T | default P | handed P |")
+        L("|---|---|---|---|---|---|")
+        for name in longer:
+            bn = name[len("handed_"):]
+            for r in res["sets"][name]:
+                ref = read_series(OUT / bn / f"seed-{r['seed']}.h5")
+                cells = []
+                for path in (OUT / "default" / f"seed-{r['seed']}.h5",
+                             OUT / main_set / f"seed-{r['seed']}.h5"):
+                    cells.append(against(read_series(path), ref, th) if path.exists() else None)
+                if None in cells:
+                    continue
+                (dk_, dT, dP), (hk_, hT, hP) = cells
+                L(f"| {r['seed']} | {bn} | {dk_:.1e} / {dT:+.1e} | {hk_:.1e} / {hT:+.1e} | "
+                  f"{dP:+.1e} | {hP:+.1e} |")
+        L("")
     L(f"**The ensemble's offset from the flat start, both ways** ({len(rows)} seeds of "
       f"`{main_set[len('handed_'):]}`): mean / flat - 1 with its 95% CI (studentized bootstrap, "
       "`coarsen.ensemble.bootstrap_ci`), and the paired shift (handed - default) / flat of the same "
@@ -450,7 +499,26 @@ def write_doc(res, flat, args):
           f"i.e. k* t^(2/5) by at most (2/5) {hi:.2f} / (ln t + c) relative "
           f"({0.4 * hi / (math.log(1e100) + 5.8):.1e} at t = 1e100, "
           f"{0.4 * hi / (math.log(1e10) + 5.8):.1e} at 1e10).")
-        L("")
+        for name, rows_n in res["sets"].items():
+            pd, ph, pt = _set_parts(name)
+            if (pd, ph, pt) != (2 * dk, h / 2, th):
+                continue
+            for r in rows_n:
+                c = base.get(r["seed"])
+                if c is None:
+                    continue
+                hf, hc = r["brute"]["handover"], c["brute"]["handover"]
+                corr = [(x["handed"]["c_kstar"] - x["default"]["c_kstar"])
+                        - rk["B"] * x["brute"]["handover"]["scale_minus_1"] for x in (r, c)]
+                L(f"The refined brute force (seed {r['seed']}, dk = 1/{pd}, h omega_max = {ph:g}) agrees "
+                  f"with dk = 1/{dk} at t = {th:g} in k* and P, but not in the coherent part of the "
+                  f"modes the hand-over moves ({hc['moved_mean_minus_inst']:+.4f} against "
+                  f"{hf['moved_mean_minus_inst']:+.4f} of C; past t ~ pi / (omega'(k) dk) a uniform "
+                  f"grid's high modes recur), so its hand-over rescales by {hf['scale_minus_1']:+.4f} "
+                  f"instead of {hc['scale_minus_1']:+.4f} and its c_k differs by "
+                  f"{r['handed']['c_kstar'] - c['handed']['c_kstar']:+.3f}; with the rescale's part "
+                  f"removed the two give {corr[0]:+.3f} and {corr[1]:+.3f}.")
+                L("")
     DOC.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
