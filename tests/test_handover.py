@@ -80,3 +80,24 @@ def test_handed_run_follows_the_default_band_to_late_times(runs):
         i, j = (int(np.argmin(np.abs(np.log(np.maximum(s["t"], 1e-300) / tc)))) for s in (d, h))
         assert d["t"][i] == pytest.approx(tc, rel=1e-3) and h["t"][j] == pytest.approx(tc, rel=1e-3)
         assert abs(h["kstar"][j] / d["kstar"][i] - 1) < 2e-3
+
+
+def test_other_law_falls_back_to_the_fitted_model_at_rest(runs):
+    """Continued under another law (c0 = 4: the state is rescaled at t0, so the start's
+    projection no longer applies) the frozen modes are fitted on the lowest nodes, and for a run
+    started at rest with their k -> 0 velocity exactly 0 (``remesh.config.started_at_rest``); a
+    fitted one is not 0, and over a long run acts as a drift V0 t."""
+    from coarsen.remesh.config import from_config, started_at_rest
+    data = copy.deepcopy(START)
+    data["remesh"] = {}
+    data["time"].update(t0=float(read_series(runs / "fixed.h5")["t"][-1]), t_end=T_END)
+    data["initial"] = {"kind": "continue", "file": str(runs / "fixed.h5"), "velocity": "keep"}
+    data["constraint"] = {"c0": 4.0}
+    cfg = parse_config(data)
+    assert started_at_rest(runs / "fixed.h5")
+    assert start_model(runs / "fixed.h5", Constraint(n=0.0, c0=4.0)) is None
+    rem = from_config(cfg)
+    st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
+    assert st.res_kind == 1 and st.res_v0 == 0.0
+    fitted = reservoir.flat(restore_state(read_record(runs / "fixed.h5").checkpoint), cfg.time.t0)
+    assert fitted["res_v0"] != 0.0
