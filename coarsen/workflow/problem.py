@@ -3,6 +3,8 @@ state, and for a remeshed config its grid policy (``build_remesher``)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from coarsen.config import RunConfig
@@ -90,7 +92,9 @@ def build_remesher(cfg: RunConfig, table: dict | None = None):
     uniform, random_phase with ``correlation``  sampled on the first band grid (k_cut from [initial])
     file          the file's spectrum on its own nodes, put on a band by a remesh at t0
     continue      the final state of a run file (``final_state``, from rest or with
-                  its velocities); a remeshed one keeps its band and out-band
+                  its velocities); a remeshed one keeps its band and out-band; a fixed-grid
+                  one with its velocities, started from a function of k under the same law,
+                  gets the frozen modes below its grid from that start (``start_model``)
 
     random_phase without ``correlation`` is refused: node-by-node phases are not a function of k,
     so no interpolation can carry them to a new band. Use with the runner::
@@ -128,5 +132,76 @@ def build_remesher(cfg: RunConfig, table: dict | None = None):
         if isinstance(old, remesh.BandState):
             rem.start = ("continue", old)
         else:
-            rem.start = ("grid", (old.grid, old.a, old.v))
+            handed = start_model(ini.file, constraint) if ini.velocity == "keep" else None
+            if handed is not None:  # the frozen modes from the fixed-grid run's own start
+                rem.start = ("handover", (old.grid, old.a, old.v, *handed))
+            else:
+                rem.start = ("grid", (old.grid, old.a, old.v))
+                rem.start_at_rest = started_at_rest(ini.file) or ini.velocity == "rest"
     return rem
+
+
+def started_at_rest(path) -> bool:
+    """Whether the run in the run file ``path`` started at rest (initial.velocity = "rest" of a
+    uniform or random-phase start, or of a continued one): then every a' it reaches vanishes
+    like k^3 as k -> 0 (a frozen mode's a' = a_0' - k^3 a_0 int P, and a_0' = -beta k^3 a_0 from
+    the projection), so a band continuing its state takes the frozen modes' k -> 0 velocity as
+    exactly zero (``reservoir.flat`` with ``at_rest``) instead of fitting one, which over a long
+    run would act as a spurious drift."""
+    import json
+
+    from coarsen.io.runfile import read_record
+
+    ini = json.loads(read_record(path).config_json).get("initial", {})
+    return ini.get("velocity") == "rest" and ini.get("kind") in ("uniform", "random_phase", "continue")
+
+
+def start_model(path, constraint):
+    """For the fixed-grid run file ``path`` continued under ``constraint``: ``(start, model)``,
+    the start function f(grid) -> (a_raw, v_raw) of the run and the frozen-mode model (the
+    ``reservoir`` fields, kind "start") at the run's end; or None when the run's start is not a
+    function of k that can be evaluated below its grid (a file, a continued run, node-by-node
+    random phases), or the constraint law differs from the run's (then the state is rescaled
+    at t0 and the fitted model of ``reservoir.flat`` applies).
+
+    Why: a band continuing a fixed-grid run needs the frozen modes below that grid's lowest node
+    for the rest of the run (by t = 1e100 the band's bottom is far below any grid, and k* there
+    is set by the start's amplitude as k -> 0). Fitted on the lowest nodes (``reservoir.flat``)
+    that limit is only as good as the start is flat there; a random-phase start a_k = cos phi(k)
+    is not. A run started from a function of k has its exact start for every k, so the frozen
+    modes are the "start" model of ``reservoir``: a_0 = scale a_raw(k), a_0' = scale v_raw(k) -
+    beta k^3 a_0 (the fixed grid's projection at t0), a(k, t) = a_0 + a_0' (t - t0) - k^3 a_0
+    I2(t), a'(k, t) = a_0' - k^3 a_0 I1(t), with I1 = int P dt (the run's ``P_integral``) and
+    I2 = int I1 dt (the trapezoid rule over its outputs; it enters only as k^3 a_0 I2, below the
+    band's ``frozen_tol`` where the model is used).
+    """
+    from coarsen.config import parse_stored
+    from coarsen.io.runfile import read_record
+    from coarsen.remesh import reservoir
+
+    rec = read_record(path)
+    src = parse_stored(json.loads(rec.config_json))
+    ini = src.initial
+    if src.remeshing or ini.kind not in ("uniform", "random_phase"):
+        return None
+    if ini.kind == "random_phase" and ini.correlation is None:
+        return None
+    if (src.constraint.n, src.constraint.c0) != (constraint.n, constraint.c0):
+        return None
+    t = np.asarray(rec.series["t"], float)
+    I1 = np.asarray(rec.series["P_integral"], float)
+    t0 = src.time.t0
+    if t.size < 2 or abs(t[0] - t0) > 1e-12 * max(1.0, abs(t0)) or I1[0] != 0.0:
+        return None  # the series must start at t0 for the integrals from t0
+    src_constraint = build_constraint(src)
+
+    def start(grid):
+        return initial_spectrum(src, grid, src_constraint)
+
+    grid = build_grid(src)
+    a_raw, v_raw = start(grid)
+    scale, beta = reservoir.projection(grid, a_raw, v_raw, src_constraint, t0)
+    model = reservoir.from_start(t0, scale, beta)
+    model["res_I1"] = float(I1[-1])
+    model["res_I2"] = float(np.sum(0.5 * (I1[1:] + I1[:-1]) * np.diff(t)))
+    return start, model
