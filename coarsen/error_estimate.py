@@ -35,7 +35,7 @@ the modes); "remesh x2" about the run's steps again, on bands of fewer nodes, pl
 remeshes. It is the one that sees the out-band's error (a start whose modes leave the band still
 coherent, which the run's out-band check flags), which the step and the spacing do not change;
 the coverage against brute force is in docs/results/error_estimate.md
-(analysis/error_estimate_validation.py). The late-time budget's other refinements are left out:
+(analysis/studies/error_estimate_validation.py). The late-time budget's other refinements are left out:
 a band twice as wide costs an order of magnitude more (twice the modes, a step 2^(5/2) shorter)
 and a lower bottom changes k* far less than these three.
 

@@ -10,7 +10,7 @@ local spacing at k*; ``fixed_grid_warning`` is the line a fixed-grid run prints 
 
 Why this number. A uniform grid taken too far breaks down without reaching either end: k* wanders
 up and k* t^(2/5) leaves the law, and nothing in the run fails. Against converged references
-(``analysis/fixed_grid_breakdown.py``: the flat start on k <= 3, dk = 0.04 ... 0.0025 to
+(``analysis/studies/fixed_grid_breakdown.py``: the flat start on k <= 3, dk = 0.04 ... 0.0025 to
 t = 1e4 against dk = 0.000625; the paper set-up, k <= 15, dk = 0.04, 0.02, 0.01 against the
 remeshed band) k* was off by more than 1e-2 from a phase step at k* of 0.43-0.75 on, and by
 more than 1e-1 from 0.55-1.9; below 0.3 every error was below 1e-2 (a grid's ordinary

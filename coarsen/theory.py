@@ -24,7 +24,7 @@ What. The universal functions of one mode under a self-similar multiplier P = -p
   t -> oo: k* t^(2/5) ~ (ln t)^(2/5), -P t^(4/5) ~ (ln t)^(4/5). The one constant c carries the
   memory of the start (ln a0 and the early transient).
 
-Why here. The drift study (``coarsen.drift``, ``analysis/drift_theory.py``) fits these laws
+Why here. The drift study (``coarsen.drift``, ``analysis/studies/drift_theory.py``) fits these laws
 and tests every prediction against the runs; the tests check the functions against direct
 integration of the mode equation.
 """

@@ -18,7 +18,7 @@ jump, but it is then a different functional, on the uniform start 0.1-8% off arg
 with t by 0.7-10% from t = 1 to 1e10 (the main lobe is asymmetric: bounded by a zero on the
 right), which would change the late-time law of k* t^(2/5) that the study fits (Gaussian-smoothed
 peak in ln k, sigma 0.1 / 0.3; |a|^(2p)-weighted mean of ln k, p = 2, 4, 8:
-analysis/robust_wavenumber.py).
+analysis/studies/robust_wavenumber.py).
 
 So ``robust_wavenumber`` keeps argmax where argmax is well posed and only blends where it is
 not: the weighted mean of the log-positions of the lobes of |a_k| whose height is within

@@ -464,7 +464,7 @@ def test_predict_tables_and_bad_input():
 
 def test_the_tour_runs_and_reports_what_the_file_holds(tmp_path):
     root = Path(__file__).resolve().parents[1]
-    proc = subprocess.run([sys.executable, str(root / "analysis" / "tour.py"), "--out", str(tmp_path)],
+    proc = subprocess.run([sys.executable, str(root / "analysis" / "examples" / "tour.py"), "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     run = coarsen.open_run(tmp_path / "paper.h5")

@@ -1,16 +1,11 @@
 """Kernel variants (trigonometric and composed RATTLE): constraint, convergence order, agreement."""
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from coarsen import diagnostics as dg
 from coarsen.kernels import rattle, trig
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "analysis"))
-from variants import compose_rattle as compose, trig_extra  # noqa: E402  (did not pay: analysis/)
+from coarsen.reference.kernels import compose_rattle as compose, trig_extra
 from coarsen.modes import initial
 from coarsen.modes.constraint import Constraint
 from coarsen.modes.grid import ModeArrays, ModeGrid
@@ -102,10 +97,10 @@ def test_agrees_with_rattle_at_small_h(name):
 
 
 def test_band_composition_without_outband_is_trig_composed():
-    """The band's Suzuki composition (analysis/variants/band_trig_comp.py, an entry of the
+    """The band's Suzuki composition (coarsen/reference/kernels/band_trig_comp.py, an entry of the
     work-precision) with no out-band takes the steps of trig.advance_composed, an independent
     implementation."""
-    from variants import band_trig_comp
+    from coarsen.reference.kernels import band_trig_comp
     from coarsen import remesh as R
     from coarsen.stepper import initial_state
     grid, con, t0, a0, v0 = _problem(1.5)

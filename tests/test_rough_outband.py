@@ -1,7 +1,7 @@
 """Random-phase starts against brute force on a small set-up: remeshes that move
 nothing to the out-band (band top held at the start's top, taper -> 1) reproduce the fixed grid
 to the transfer's accuracy, so what the default band gets wrong for rough spectra is the
-out-band, not the transfer (docs/science/random_starts.md, analysis/random_phase_study.py)."""
+out-band, not the transfer (docs/science/random_starts.md, analysis/studies/random_phase_study.py)."""
 
 import numpy as np
 import pytest

@@ -65,7 +65,7 @@ def test_bad_alpha_one_line_exit_2(bad):
 @pytest.fixture(scope="module")
 def both():
     """Full solves (with their error estimates) at two alphas used neither in the fit nor in
-    the error estimate of the asymptotics (`analysis/similarity_large_alpha.py`)."""
+    the error estimate of the asymptotics (`analysis/studies/similarity_large_alpha.py`)."""
     return {a: (solve_sphere(a, estimate_error=True), solve_large_alpha(a))
             for a in (170.0, 250.0)}
 

@@ -264,7 +264,7 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
 
     The free flow a'' = -k^5 a is exact, so only the coupling P k^3 a is split: with
     ``gam = TRIG_ONE`` (the engine's ``kernel = "trig"``) its k* error is ~14 times smaller
-    than RATTLE's at the same step. A composition (e.g. Suzuki's, analysis/variants) is of 4th
+    than RATTLE's at the same step. A composition (e.g. Suzuki's, coarsen/reference/kernels) is of 4th
     order only for h k^(5/2) -> 0; at the band's steps it did not pay. Pbar is filtered over
     each stage (the exact relaxation over the stage's signed length, driven by the last M, as
     in ``advance_band``: a first-order term, below the second-order one down to

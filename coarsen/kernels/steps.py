@@ -8,10 +8,10 @@ linearly stable for h omega < 2 with a phase error of about (h omega)^2 / 24 per
 
 DEFAULT_H_OMEGA = 0.35
 """Default h * omega_max: a phase error of the stiffest mode of about 0.5% per period, well
-inside the stability limit (its accuracy on the study's set-ups: analysis/work_precision.py)."""
+inside the stability limit (its accuracy on the study's set-ups: analysis/benchmarks/work_precision.py)."""
 
 MAX_H_OMEGA = 2.0
 """Linear stability limit of Stoermer-Verlet for the stiffest mode. The constrained system is
-less forgiving (analysis/stability_map.py maps where it fails): beyond its own limit a step
+less forgiving (analysis/benchmarks/stability_map.py maps where it fails): beyond its own limit a step
 fails with no real multiplier, or (n = 3/2) gives wrong results that the runner's
 energy-balance check stops."""

@@ -17,12 +17,12 @@ whatever h is.
 Flavours, all with the contract of ``rattle.advance``. Only ``advance`` and ``advance_composed``
 are public here: they pay in the work-precision study (the spectrum a(10) to 1e-3 about 20 times
 faster than RATTLE). The filtered and frozen-P flavours did not pay; their wrappers live in
-analysis/variants/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
+coarsen/reference/kernels/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
 
 * ``advance``: P_ref = 0, psi = 1 (the impulse method). Exact for the free oscillators; the only
   error is the splitting of the coupling P k^3 a. It has the impulse method's resonances: a mode
   with Omega h near a multiple of pi is unstable in a band of width ~ h |P| k^(1/2) (see
-  analysis/stability_map.py).
+  analysis/benchmarks/stability_map.py).
 * ``advance_filtered``: P_ref = 0, psi = sinc(Omega h / 2)^2 (a Gautschi-type filter of the force
   direction, which vanishes at Omega h = 2 pi m). The constraint is still enforced exactly;
   the force direction is not the constraint gradient at large Omega h (not symplectic).

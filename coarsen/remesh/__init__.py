@@ -22,7 +22,7 @@ The method, one file per part (each says what and why):
                   and the warning of a run whose out-band is not exact (a rough start)
     params.py     RemeshParams: the [remesh] table (coarsen.config.RemeshConfig) and [time], [grid]
     config.py     from_config: a Remesher for a run config
-    study.py      run(): the remeshing study's driver (analysis/remesh_study.py)
+    study.py      run(): the remeshing study's driver (analysis/studies/remesh_study.py)
 
 Interface. ``from_config(cfg) -> Remesher`` (``RemeshParams.from_config(cfg)``: the [remesh]
 table plus the step, spacing and first top the band shares with a fixed grid); ``Remesher.initial_state(t0, velocity)`` gives the first band state (a

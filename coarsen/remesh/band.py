@@ -20,7 +20,7 @@ cured by a band whose ends and spacing follow k* and t.
   beta k* t^(2/5) at the first remesh: in kappa = k t^(2/5) the band is then self-similar, with
   constant modes and steps per decade. ``follow = "kstar"`` keeps K = beta k*; as kappa* drifts
   its cost per decade grows like kappa*^5 (x5.6 from t = 10 to 1e10), for no measurable gain
-  (analysis/remesh_study.py).
+  (analysis/studies/remesh_study.py).
 * Taper (``taper``, ``smooth_step``): the band's amplitudes are multiplied by a C-infinity window
   f(k), 1 below K/taper and 0 at K, so band and out-band split each mode's share of (A2) with
   weights f^2 and 1 - f^2 that are smooth in k: no truncation edge, whose oscillatory endpoint

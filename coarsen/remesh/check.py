@@ -16,7 +16,7 @@ For a smooth start that part has dephased when the modes leave (uniform start, p
 start keeps narrow, coherent lines in its high-k spectrum (random phases: |projection|
 2.7e-3 to 1.1e-2 at the first remeshes), and the remeshed k* is then off brute force by
 0.12-2.6 times the indicator (12 random-phase starts, seeds 1-6, correlation 1 and 0.5,
-t <= 300 or 30; ``analysis/random_phase_study.py indicator``). It is an indicator, not a bound: on a
+t <= 300 or 30; ``analysis/studies/random_phase_study.py indicator``). It is an indicator, not a bound: on a
 smaller set-up (k <= 6) it was 0.49-0.71 for seeds 1, 2 (0.06-2 over seeds 1-4 with the remeshes
 at outputs, before the remesh clock). It saw the other way an out-band went wrong too, fixed
 since (a top that does not move hands nothing out, ``remesher._tapered``): a uniform start on

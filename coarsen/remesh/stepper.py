@@ -8,7 +8,7 @@
   same h_omega: at h_omega = 0.35 it reaches t = 1e10 for 0.17-0.23 CPU-s per decade (RATTLE at
   0.1: 0.3-0.58) with k* t^(2/5) and P t^(4/5) within 2.2e-4 and 2.5e-4 of the RATTLE baseline
   at every decade 1 ... 1e10 (within the baseline's own refinement spread, 2.1e-4 and 7.8e-4;
-  analysis/remesh_study.py late, variants "trig band ..."). Both kernels are numba code in
+  analysis/studies/remesh_study.py late, variants "trig band ..."). Both kernels are numba code in
   ``coarsen/kernels/outband.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
   beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
@@ -47,7 +47,7 @@ BAND_KERNELS = {"rattle": None, "trig": ob.TRIG_ONE}
 band, out-band and target: RATTLE (``outband.advance_band``; its phase error (h omega)^2 / 24 in
 the stiff band-top modes sets the k* error, -1.1e-2 h_omega^2 at t = 10), or the trigonometric
 step, whose free flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``;
--8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/work_precision.py)."""
+-8e-4 h_omega^2, so 3.7 times the step for the same k* error: analysis/benchmarks/work_precision.py)."""
 
 
 def band_stages(kernel: str) -> np.ndarray | None:

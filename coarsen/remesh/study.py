@@ -1,5 +1,5 @@
 """The remeshing study's driver: the paper set-up with remeshing, outside the run loop and
-without files (analysis/remesh_study.py; the tests' brute-force comparisons).
+without files (analysis/studies/remesh_study.py; the tests' brute-force comparisons).
 
 It steps a band from output to output itself, records a row at each and remeshes at the
 band's own times (``Remesher.next_remesh``, between outputs or right after one, as the run

@@ -25,7 +25,7 @@ outside it the flow is classical Wagner impact (impulsively expanding disc), so
   ``2 pi t^(1/2) xi_c^3 / pi``, read off the far field (``B = (15/4) A3``).
 
 The constants (``kappa``, ``h``) and the correction coefficients are fitted to full solves
-where both run (alpha = 20..400, ``analysis/similarity_large_alpha.py``, which also prints the
+where both run (alpha = 20..400, ``analysis/studies/similarity_large_alpha.py``, which also prints the
 agreement table). Each quantity has a primary and an alternative correction model; the error
 estimate is their difference plus the primary fit's largest relative residual (at least the
 full solves' own accuracy), so it is honest inside the fit range and shrinks to the constants'
@@ -86,7 +86,7 @@ BASES = {
 }
 
 #: fitted coefficients (primary, alternative) and the primary fit's largest relative residual
-#: of the quantity it feeds; produced by ``python analysis/similarity_large_alpha.py fit``
+#: of the quantity it feeds; produced by ``python analysis/studies/similarity_large_alpha.py fit``
 COEFFICIENTS = {
     'y': (
         (-0.1438583488, 0.2850085293, -0.6515161472, 0.2156058143),

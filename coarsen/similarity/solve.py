@@ -23,7 +23,7 @@ Cost and accuracy (2-core machine, one BLAS thread): 0.8-1.7 s of CPU per alpha 
 (the layer fix of 058fe27 left it unchanged: 8.5-9.1 CPU-s for alpha = 0.01..100 before and
 after, interleaved; the 0.3-0.8 s measured earlier was a less loaded machine);
 ``xi_c``, ``xi_m`` to ~2e-8 and ``R`` to ~2e-7 (2e-6 at alpha = 20) against finer and longer
-set-ups (``analysis/similarity_convergence.py``, ``analysis/similarity_large_alpha.py collect``).
+set-ups (``analysis/studies/similarity_convergence.py``, ``analysis/studies/similarity_large_alpha.py collect``).
 """
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 #: largest alpha of the full solve in :func:`solve`. Validated by
-#: ``analysis/similarity_large_alpha.py scan`` (48 alphas, 1e-3..200): every relative error
+#: ``analysis/studies/similarity_large_alpha.py scan`` (48 alphas, 1e-3..200): every relative error
 #: estimate of the core quantities <= 9.2e-6 (of A3 <= 1.9e-6); beyond, :mod:`.large_alpha`
 #: (which agrees with the full solve to within both error estimates from alpha = 30 to 400; at
 #: 20, R by 2.0e-5 against 1.9e-5)

@@ -1,7 +1,7 @@
 """The first correction and the impactor deceleration in one JSON-ready dict.
 
 What: :func:`correction_summary` is what ``coarsen predict`` (and
-``analysis/correction_example.py``) needs from the ``t^(3/2)`` theory: the contact and wavefront
+``analysis/examples/correction_example.py``) needs from the ``t^(3/2)`` theory: the contact and wavefront
 corrections (:mod:`.correction`), the deceleration bracket and the time where the constant-speed
 assumption fails (:mod:`.deceleration`), both on one leading-order solve, with an optional
 convergence check on :data:`~.correction.CHECK_RESOLUTION`.

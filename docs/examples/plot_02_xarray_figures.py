@@ -5,7 +5,7 @@ Reading a run with xarray, and the paper's figures
 A run file is HDF5 laid out as netCDF-4: every group opens with plain xarray (engine
 ``h5netcdf``), with its coordinate, units and long names. ``coarsen.open_run`` gives the same
 datasets plus the derived views. The study's figures are drawn from the file by
-``analysis/figures.py``, which this example runs on the paper run of the first example.
+``analysis/figures/figures.py``, which this example runs on the paper run of the first example.
 """
 
 import os
@@ -66,12 +66,12 @@ print(on_kappa)
 # %%
 # The paper's figures
 # -------------------
-# ``analysis/figures.py`` reads the run file and writes the study's figures and their numbers
+# ``analysis/figures/figures.py`` reads the run file and writes the study's figures and their numbers
 # (``figures.json``). The error bars here are the constant 1e-3 of its default; the study's
-# per-decade budget comes from ``analysis/late_study.py budget`` (about 25 minutes).
+# per-decade budget comes from ``analysis/studies/late_study.py budget`` (about 25 minutes).
 
 out = CACHE / "paper_figures"
-subprocess.run([sys.executable, str(ROOT / "analysis" / "figures.py"), "--coarsening", str(path),
+subprocess.run([sys.executable, str(ROOT / "analysis" / "figures" / "figures.py"), "--coarsening", str(path),
                 "--out", str(out)], check=True, capture_output=True, text=True)
 for png in ("kstar.png", "exponents.png", "spectra.png"):
     image = plt.imread(out / png)

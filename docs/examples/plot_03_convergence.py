@@ -63,7 +63,7 @@ print(f"observed order in the step before it: {order:.2f} (RATTLE is second orde
 # their recurrence noise and k* moves by a similar small amount under either refinement,
 # without a clean order. Two refinements that agree are the check; one that does not fall at
 # the method's order says which clock is running. Long runs therefore use the adaptive band
-# (:doc:`/guide/long_runs`), whose same check is ``python analysis/remesh_study.py late``; a
+# (:doc:`/guide/long_runs`), whose same check is ``python analysis/studies/remesh_study.py late``; a
 # fixed grid that is taken too far says so (``Run.kstar_phase_step`` above 0.3 rad).
 
 fig, ax = plt.subplots(figsize=(6.4, 3.8), layout="constrained")

@@ -1,0 +1,161 @@
+"""Start-up benchmark: wall and CPU seconds of the commands a user runs, cold and warm;
+writes docs/results/startup.md (the table the performance page includes).
+
+    python analysis/benchmarks/bench_startup.py [--repeats 3] [--base CHECKOUT] [--out docs/results/startup.md]
+
+Cases (each a fresh process, as a user runs it):
+
+* ``run paper``      ``coarsen run runs/paper_coarsening.toml`` (the README's main job, to 1e10)
+* ``run late``       ``coarsen run runs/paper_late.toml`` (to 1e100)
+* ``plot``           ``coarsen plot`` of the paper run's file
+* ``api 1e4``        ``coarsen.run(load_config("runs/paper_coarsening.toml", **{"time.t_end": 1e4}))``
+  from a fresh interpreter (imports included), and ``api 1e4 call``, the same call timed
+  inside an interpreter that has made one short run already (what a notebook cell pays)
+* ``run quick``      ``coarsen run runs/quick.toml`` (a fixed grid to t = 10)
+* ``similarity``     ``coarsen similarity --alpha 1.4``
+
+*cold* is the first run after an install: an empty numba cache (``NUMBA_CACHE_DIR`` set to a new
+folder), so the kernels are compiled once; *warm* is every later run. CPU is user + system time
+of the process and its children (the child that compiles the kernels on a cold start included).
+With ``--base`` the same cases run on another checkout (``PYTHONPATH``) in turn with this one,
+case by case, and the table gives the ratio this / base of each pair's medians. The machine is
+shared: quote medians and ratios. The table is written as markdown to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+API = ("import coarsen; coarsen.run(coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}}))")
+API_CALL = ("import time, resource, coarsen\n"
+            "cfg = coarsen.load_config({cfg!r}, **{{'time.t_end': 1e4}})\n"
+            "coarsen.run(cfg.with_t_end(1.0))\n"  # a first call pays the imports
+            "r0 = resource.getrusage(resource.RUSAGE_SELF); t0 = time.perf_counter()\n"
+            "coarsen.run(cfg)\n"
+            "r1 = resource.getrusage(resource.RUSAGE_SELF)\n"
+            "print(time.perf_counter() - t0, r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)")
+
+
+def cases(work: Path, root: Path = ROOT) -> dict[str, list[str]]:
+    """The commands, with the configs of the checkout ``root`` (each version reads its own)."""
+    py = sys.executable
+    paper = str(root / "runs" / "paper_coarsening.toml")
+    return {
+        "run paper": [py, "-m", "coarsen", "run", paper, "--out", str(work / "paper.h5"),
+                      "--overwrite"],
+        "run late": [py, "-m", "coarsen", "run", str(root / "runs" / "paper_late.toml"), "--out",
+                     str(work / "late.h5"), "--overwrite"],
+        "plot": [py, "-m", "coarsen", "plot", str(work / "paper.h5"), "--out", str(work / "plots")],
+        "api 1e4": [py, "-c", API.format(cfg=paper)],
+        "api 1e4 call": [py, "-c", API_CALL.format(cfg=paper)],
+        "run quick": [py, "-m", "coarsen", "run", str(root / "runs" / "quick.toml"), "--out",
+                      str(work / "quick.h5"), "--overwrite"],
+        "similarity": [py, "-m", "coarsen", "similarity", "--alpha", "1.4"],
+    }
+
+
+INSIDE = {"api 1e4 call"}
+"""Cases that time themselves (wall and CPU printed on their last line), not the process."""
+
+
+def timed(cmd: list[str], env: dict, inside: bool = False, cwd=None) -> tuple[float, float]:
+    """(wall, CPU) seconds of one command: CPU from the kernel's accounting of the children;
+    ``inside``: the two numbers the command printed last (it timed itself)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True, cwd=cwd)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)} failed: {proc.stderr.strip().splitlines()[-1:]}")
+    if inside:
+        wall, cpu = (float(x) for x in proc.stdout.strip().splitlines()[-1].split())
+        return wall, cpu
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def measure(checkouts: dict[str, Path], repeats: int, work: Path) -> dict:
+    """{(checkout, case, cold|warm): [(wall, cpu), ...]}, the checkouts interleaved per case."""
+    results: dict = {}
+    for label, root in checkouts.items():  # the plot reads the paper file of its own checkout
+        (work / label).mkdir(parents=True, exist_ok=True)
+    for rep in range(repeats):
+        for case in cases(work):
+            for label, root in checkouts.items():
+                # run in the checkout (python -m puts the working folder first on sys.path)
+                env = dict(os.environ, PYTHONPATH=str(root))
+                cmd = cases(work / label, root)[case]
+                if case not in ("plot", "similarity"):  # no kernels to compile
+                    cold = Path(tempfile.mkdtemp(prefix="numba-cold-", dir=work))
+                    results.setdefault((label, case, "cold"), []).append(
+                        timed(cmd, dict(env, NUMBA_CACHE_DIR=str(cold)), case in INSIDE, root))
+                warm_env = dict(env, NUMBA_CACHE_DIR=str(work / label / "numba-warm"))
+                if rep == 0:  # fill the warm cache with this case's kernels (not counted)
+                    timed(cmd, warm_env, case in INSIDE, root)
+                results.setdefault((label, case, "warm"), []).append(
+                    timed(cmd, warm_env, case in INSIDE, root))
+                print(f"# {rep + 1}/{repeats} {label} {case}", file=sys.stderr, flush=True)
+    return results
+
+
+def table(results: dict, labels: list[str]) -> str:
+    lines = ["| case | start | " + " | ".join(f"{lb} wall s | {lb} CPU s" for lb in labels)
+             + (" | wall ratio | CPU ratio |" if len(labels) == 2 else " |"),
+             "|---|---|" + "---|---|" * len(labels) + ("---|---|" if len(labels) == 2 else "")]
+    keys = sorted({(c, s) for (_, c, s) in results}, key=lambda k: (list(cases(Path("."))).index(k[0]), k[1]))
+    for case, start in keys:
+        med = {}
+        row = f"| {case} | {start} |"
+        for lb in labels:
+            runs = results.get((lb, case, start), [])
+            w = statistics.median(r[0] for r in runs)
+            c = statistics.median(r[1] for r in runs)
+            med[lb] = (w, c)
+            row += f" {w:.2f} [{min(r[0] for r in runs):.2f}-{max(r[0] for r in runs):.2f}] | {c:.2f} |"
+        if len(labels) == 2:
+            a, b = med[labels[0]], med[labels[1]]
+            row += f" {a[0] / b[0]:.2f} | {a[1] / b[1]:.2f} |"
+        lines.append(row)
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--base", type=Path, default=None, help="another checkout to compare with")
+    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "results" / "startup.md",
+                    help="write the table (markdown) here")
+    args = ap.parse_args(argv)
+    checkouts = {"this": ROOT}
+    if args.base is not None:
+        checkouts["base"] = args.base.resolve()
+    load0 = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="bench-startup-") as d:
+        results = measure(checkouts, args.repeats, Path(d))
+    text = (f"**Regenerate:** `python analysis/benchmarks/bench_startup.py --repeats {args.repeats}"
+            + (" --base BASE" if args.base else "") + "` (this script writes this file)\n\n"
+            f"Measured {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, load average "
+            f"{load0:.2f} before and {os.getloadavg()[0]:.2f} after; medians over "
+            f"{args.repeats} rounds, [min-max] of the wall time; cold = an empty numba cache "
+            "(the first run after an install), warm = every later run.\n\n"
+            + table(results, list(checkouts)))
+    print(text)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
+
+
+if __name__ == "__main__":
+    main()

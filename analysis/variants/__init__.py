@@ -1,1 +1,0 @@
-"""Kernel variants that were measured (issue 8) and did not pay; same contract as rattle.advance."""
