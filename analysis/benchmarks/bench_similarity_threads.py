@@ -6,8 +6,10 @@ Run from the repository root: ``PYTHONPATH=. python analysis/benchmarks/bench_si
 estimate), once with the BLAS threads the process starts with (OPENBLAS_NUM_THREADS and
 OMP_NUM_THREADS removed from the environment) and once inside ``one_blas_thread()`` (what the
 commands do), interleaved A B A B ... over ``--reps`` rounds. Prints the median wall and CPU
-seconds (CPU = all threads of the child) of each, and their ratios. On a machine shared with
-other work the wall times depend on the load: compare only numbers from the same run.
+seconds (CPU = all threads of the child) of each, and their ratios, and writes them to
+``--out`` (default docs/results/similarity_threads.md, the results file the work-precision page
+includes; ``--out -`` writes nothing). On a machine shared with other work the wall times depend
+on the load: compare only numbers from the same run (the file records the load average).
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ import os
 import statistics
 import subprocess
 import sys
+
+from coarsen.io.results_page import ResultsPage
 
 CHILD = r"""
 import json, sys, time
@@ -44,7 +48,13 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--alphas", default="0,1,100")
+    ap.add_argument("--out", default="docs/results/similarity_threads.md")
     args = ap.parse_args(argv)
+    cmd = "PYTHONPATH=. python analysis/benchmarks/bench_similarity_threads.py"
+    if args.reps != 3 or args.alphas != "0,1,100":
+        cmd += f" --reps {args.reps} --alphas {args.alphas}"
+    page = ResultsPage(cmd)
+    rows = []
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS",
                                                              "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
     alphas = [float(a) for a in args.alphas.split(",")]
@@ -69,7 +79,20 @@ def main(argv=None):
         print(f"{'':6} {'ratio':>8} {med['default'][0] / med['one'][0]:9.2f} "
               f"{med['default'][1] / med['one'][1]:8.2f}")
         xm = [d["xi_m"] for d in got[a, "default"] + got[a, "one"]]
-        print(f"{'':6} xi_m spread over all runs {(max(xm) - min(xm)) / abs(xm[0]):.1e} (relative)")
+        spread = (max(xm) - min(xm)) / abs(xm[0])
+        print(f"{'':6} xi_m spread over all runs {spread:.1e} (relative)")
+        rows.append([f"{a:g}", f"{got[a, 'default'][0]['threads']} / {got[a, 'one'][0]['threads']}",
+                     f"{med['default'][0]:.2f} / {med['one'][0]:.2f}",
+                     f"{med['default'][1]:.2f} / {med['one'][1]:.2f}",
+                     f"{med['default'][0] / med['one'][0]:.2f}x",
+                     f"{med['default'][1] / med['one'][1]:.2f}x", f"{spread:.1e}"])
+    if args.out != "-":
+        page.note(f"The solve and the coarser solve of its error estimate, in fresh child processes "
+                  f"(imports excluded), medians of {args.reps} interleaved rounds; CPU = all threads "
+                  "of the child.")
+        page.table(["alpha", "BLAS threads, default / one", "wall s, default / one",
+                    "CPU s, default / one", "wall ratio", "CPU ratio", "xi_m spread (relative)"], rows)
+        print("wrote", page.write(args.out))
 
 
 if __name__ == "__main__":

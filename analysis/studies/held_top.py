@@ -7,7 +7,9 @@ earlier reference, and dk = 1/3200 at h omega 0.1, the reference) to t = 1000 an
 run's k* error against the reference at t = 3 ... 1000, the out-band indicator and CPU seconds
 (one core, numba compile included in the first run).
 
-    python analysis/studies/held_top.py [--t-end 1000]
+    python analysis/studies/held_top.py [--t-end 1000] [--out docs/results/held_top.md]
+
+Writes the table to ``--out`` (the results file the random-starts page includes; ``-``: none).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import time
 import numpy as np
 
 import coarsen
+from coarsen.io.results_page import ResultsPage
 
 CHECK_TIMES = (3, 10, 30, 100, 300, 1000)
 
@@ -36,7 +39,10 @@ def config(dk, remesh=None, h_omega=0.35, t_end=1000.0):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--t-end", type=float, default=1000.0)
+    ap.add_argument("--out", default="docs/results/held_top.md")
     a = ap.parse_args()
+    page = ResultsPage("python analysis/studies/held_top.py"
+                       + (f" --t-end {a.t_end:g}" if a.t_end != 1000.0 else ""))
     runs = {"reference: fixed dk 1/3200, h omega 0.1": config(1 / 3200, None, 0.1, a.t_end),
             "fixed dk 1/1600, h omega 0.35": config(1 / 1600, None, 0.35, a.t_end),
             "default band": config(0.0025, {}, 0.35, a.t_end),
@@ -49,13 +55,23 @@ def main():
         out[name] = (np.asarray(run.series["t"]), np.asarray(run.series["kstar"]),
                      run.outband_indicator, time.process_time() - cpu)
     tr, kr = next(iter(out.values()))[:2]
+    times = [tc for tc in CHECK_TIMES if tr[-1] >= 0.999 * tc]
+    rows = []
     for name, (t, k, ind, cpu) in out.items():
         errs = []
-        for tc in CHECK_TIMES:
-            if t[-1] >= 0.999 * tc:
-                i, j = np.argmin(np.abs(t - tc)), np.argmin(np.abs(tr - tc))
-                errs.append(f"{tc:g}:{k[i] / kr[j] - 1:+.1e}")
-        print(f"{name:42s} {' '.join(errs)}  | out-band indicator {ind:.1e}, {cpu:.1f} CPU-s")
+        for tc in times:
+            i, j = np.argmin(np.abs(t - tc)), np.argmin(np.abs(tr - tc))
+            errs.append(f"{k[i] / kr[j] - 1:+.1e}")
+        print(f"{name:42s} {' '.join(f'{tc:g}:{e}' for tc, e in zip(times, errs))}  "
+              f"| out-band indicator {ind:.1e}, {cpu:.1f} CPU-s")
+        rows.append([name] + errs + [f"{ind:.1e}", f"{cpu:.1f}"])
+    if a.out != "-":
+        page.note("Flat start at rest on k <= 3 (n = 0), 20 outputs per decade; k* relative to the "
+                  "reference (the first row); CPU seconds on one core, numba compilation included in "
+                  "the first run.")
+        page.table(["run"] + [f"k* error, t = {tc:g}" for tc in times]
+                   + ["out-band indicator", "CPU s"], rows)
+        print("wrote", page.write(a.out))
 
 
 if __name__ == "__main__":

@@ -300,8 +300,12 @@ def cmd_indicator(args):
     """The out-band check (coarsen.remesh.check) against brute force: for every start with a
     reference, the default band to the reference's t_end, its max |projection| over the remeshes
     and its largest k* error at the check times; their ratio."""
+    from coarsen.io.results_page import ResultsPage
     from coarsen.remesh.check import OUTBAND_TOL, outband_indicator
 
+    page = ResultsPage("python analysis/studies/random_phase_study.py indicator (after `refs`: the "
+                       "brute-force references it reads)")
+    rows = []
     cases = sorted({"uniform" if p.stem.startswith("brute_uniform") else "_".join(p.stem.split("_")[1:3])
                     for p in OUT.glob("brute_*.npz")})
     ratios = []
@@ -320,8 +324,21 @@ def cmd_indicator(args):
         print(f"{case:8s} (ref dk 1/{key[0]}, t <= {t_end:g}): indicator {ind:.1e} (t = {when:.3g}, {flag}); "
               f"max |k* error| at t >= 2: {worst:.1e} (ratio {worst / ind:.2f}); "
               + " ".join(f"{tc:g}:{e:+.1e}" for tc, e in err.items()), flush=True)
+        rows.append([case, f"1/{key[0]}", f"{t_end:g}", f"{ind:.1e} (t = {when:.3g})", flag,
+                     f"{worst:.1e}", f"{worst / ind:.2f}"])
     if ratios:
         print(f"random starts: error / indicator {min(ratios):.2f} .. {max(ratios):.2f} over {len(ratios)}")
+    if args.out != "-" and rows:
+        page.note("Every start with a brute-force reference (study_out/random/brute_*.npz; case sS_cC: "
+                  "seed S, correlation C), the default band to the reference's t_end; the indicator "
+                  f"is the largest |projection| over the remeshes (flagged above OUTBAND_TOL = "
+                  f"{OUTBAND_TOL:g}); the k* error is the largest at the check times t >= 2.")
+        page.table(["start", "reference dk", "to t", "indicator", "flagged", "max k* error",
+                    "error / indicator"], rows)
+        if ratios:
+            page.text(f"Random starts: error / indicator {min(ratios):.2f} .. {max(ratios):.2f} over "
+                      f"{len(ratios)} starts.")
+        print("wrote", page.write(args.out))
 
 
 def _brute_outputs(seed, corr, kind, t_end, dk, times, record):
@@ -465,6 +482,7 @@ def main(argv=None):
     sl.add_argument("--kind", default="random_phase", choices=("random_phase", "uniform"))
     sl.set_defaults(func=cmd_slab)
     ind = sub.add_parser("indicator")
+    ind.add_argument("--out", default="docs/results/outband_check.md", help="the results file ('-': none)")
     ind.set_defaults(func=cmd_indicator)
     lt = sub.add_parser("late")
     lt.add_argument("--seed", type=int, default=1)
