@@ -388,10 +388,20 @@ def main(argv=None):
                     help="only time the --settings runs of --problems round-robin ROUNDS times "
                          "(under a fluctuating load every method sees the same load); writes "
                          "DIR/interleave.csv and DIR/interleave.txt")
+    ap.add_argument("--page", default=None,
+                    help="the results file to write (default docs/results/work_precision.md for the "
+                         "full study, none with --quick, --methods or --problems; '-': none)")
     ap.add_argument("--replot", nargs="*", default=None,
                     help="only redraw the chart and summary of DIR (or of these DIRs merged) "
                          "from work_precision_detail.csv")
     args = ap.parse_args(argv)
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage("python analysis/benchmarks/work_precision.py --out DIR")
+    if args.page is None:
+        full = not (args.quick or args.methods or args.settings or args.interleave
+                    or args.problems != "coarsening,experiment" or args.t_end != 10.0)
+        args.page = "docs/results/work_precision.md" if full else "-"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     if args.replot is not None:
@@ -510,6 +520,49 @@ def main(argv=None):
     chart(out, rows, args.problems.split(","))
     print(f"total {time.perf_counter() - t_start:.0f} s; wrote {out}/work_precision.csv, "
           f"work_precision_detail.csv, work_precision.png, summary.txt")
+    if args.page != "-":
+        write_page(page, rows, args.problems.split(","), args)
+
+
+def write_page(page, rows, problems, args):
+    """The results file: per problem and target the fastest robust run of every method (CPU
+    seconds, its setting, its error) and the speed-up of the best engine method over the best
+    peer, both robust."""
+    page.note(f"CPU seconds on one core (time.process_time, median of the timed repeats), t = 0 to "
+              f"{args.t_end:g}; 'robust': the run meets the target and so does every finer run of its "
+              "family (no lucky cancellation of step error against the band's model error). The full "
+              "table, the chart and every failure: DIR/work_precision.csv and .png.")
+    clock = "cpu_seconds"
+    summary = []
+    for p in problems:
+        for col, target, what in (("kstar_error", 1e-4, "k*(t_end)"), ("spectrum_error", 1e-3, "a(t_end)")):
+            best = {}
+            for r in rows:
+                if r["problem"] != p or r["method"].startswith("reference") or r["status"] != "ok":
+                    continue
+                if robust(rows, r, col, target) and (r["method"] not in best
+                                                     or r[clock] < best[r["method"]][clock]):
+                    best[r["method"]] = r
+            page.heading(f"{p}: {what} to {target:g}, fastest robust run of each method")
+            methods = list(dict.fromkeys(r["method"] for r in rows if r["problem"] == p
+                                         and not r["method"].startswith("reference")))
+            page.table(["method", "engine or peer", "CPU s", "setting", "error"],
+                       [[m, "engine" if m in ENGINE else "peer"]
+                        + ([f"{best[m][clock]:.3g}", best[m]["setting"], f"{best[m][col]:.1e}"]
+                           if m in best else ["not reached", "", ""]) for m in methods])
+            eng = [b for m, b in best.items() if m in ENGINE]
+            peer = [b for m, b in best.items() if m not in ENGINE]
+            if eng and peer:
+                e, q = min(eng, key=lambda b: b[clock]), min(peer, key=lambda b: b[clock])
+                summary.append([f"{p}, {what} to {target:g}",
+                                f"{e['method']} ({e['setting']}) {e[clock]:.3g} s",
+                                f"{q['method']} ({q['setting']}) {q[clock]:.3g} s",
+                                f"{q[clock] / e[clock]:.0f}x"])
+    if summary:
+        page.parts.insert(0, "**The engine against the best peer (fastest robust runs)**\n")
+        from coarsen.io.results_page import markdown_table
+        page.parts.insert(1, markdown_table(["target", "engine", "best peer", "speed-up"], summary))
+    print("wrote", page.write(args.page))
 
 
 def interleave(out, args, table, methods):

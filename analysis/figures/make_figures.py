@@ -72,7 +72,8 @@ def main():
     kcut = [f"{r.out}={load_config_value(r)}" for r in runs[3:] if r.name.startswith("k_cut")]
     rest = [r.out for r in runs[3:] if not r.name.startswith("k_cut")] + [second[0].out]
     cmd = [sys.executable, str(ROOT / "analysis" / "studies" / "drift_theory.py"), "--run", runs[0].out,
-           "--kcut", *kcut, "--universality", *rest, "--out", str(out / "figures"), *budget]
+           "--kcut", *kcut, "--universality", *rest, "--out", str(out / "figures"), *budget,
+           "--page", str(ROOT / "docs" / "results" / "drift_law.md")]
     print(" ".join(cmd), flush=True)
     subprocess.run(cmd, check=True)
     if not args.no_drift_n:

@@ -200,7 +200,13 @@ def main():
     ap.add_argument("--kcut", nargs="*", default=[], help="FILE=K_CUT")
     ap.add_argument("--error-budget", default=None)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--page", default="-", help="also write the tables as this results file "
+                    "(docs/results/drift_law.md; default '-': none)")
     a = ap.parse_args()
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage("python analysis/figures/make_figures.py (runs the study's runs, then this "
+                       "script with --page docs/results/drift_law.md)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = per_decade(a.run, a.error_budget)
@@ -254,6 +260,68 @@ def main():
         print(f"shape t = {s['t']:.0e}: bath slope {s['bath_slope']:.3f} (theory -1), peak half-width "
               f"{s['half_width']:.4f} of k*, p^(-5/6) = {s['p^(-5/6)']:.4f}")
     print(f"wrote {out / 'theory.json'}, {out / 'theory.png'}")
+    if a.page != "-":
+        write_page(page, a, res, c_base)
+
+
+def write_page(page, a, res, c_base):
+    """The tables of ``main`` as the results file ``a.page`` (docs/results/drift_law.md)."""
+    name = Path(a.run).name
+    page.note(f"The run {name}" + (f", error bars from {Path(a.error_budget).name}" if a.error_budget
+                                    else ", error bars the constant default of error_bars")
+              + "; k*(p): the theory's k* t^(2/5) from the measured p alone (no parameter); c(t) = "
+              "Gamma_eff(p) / (2/5) - ln t; share: the band's share of (A2) times t^(2/5).")
+    page.heading("Per decade")
+    page.table(["t", "k* t^(2/5)", "p = -P t^(4/5)", "k*(p) theory", "run / theory - 1",
+                "ln(a*/a0)", "Gamma_eff(p)", "c(t)", "d ln a* / d ln t", "share t^(2/5)"],
+               [[f"{r['t']:.0e}", f"{r['kappa']:.5f} +- {r['kappa_err']:.1e}",
+                 f"{r['p']:.4f} +- {r['p_err']:.1e}", f"{r['kappa_theory']:.5f}",
+                 f"{r['kappa'] / r['kappa_theory'] - 1:+.1e}", f"{r['ln_amp']:.3f}",
+                 f"{r['gamma_eff']:.3f}", f"{r['c']:.3f}", f"{r.get('amp_exponent', float('nan')):.4f}",
+                 f"{r['band_share_t25']:.4f}"] for r in res["per_decade"]])
+    le = res["local_exponents"]
+    page.heading("Local exponents d ln y / d ln ln t (theory: 2/5 for k* t^(2/5), 4/5 for p)")
+    by_t = {}
+    for key in ("kstar", "P"):
+        for x in le.get(key, []):
+            by_t.setdefault(x["t"], {})[key] = f"{x['beta_eff']:.3f} +- {x['err']:.3f}"
+    page.table(["t", "k* t^(2/5)", "p"], [[f"{t_:.0e}", v.get("kstar", ""), v.get("P", "")]
+                                          for t_, v in sorted(by_t.items())])
+    page.heading("Fits over the windows of coarsen.drift.WINDOWS")
+    rows = []
+    for key in ("kstar", "P"):
+        for w in res["fits"][key]:
+            for n in ("shifted_log_power", "shifted_log", "theory", "theory_gamma", "log_power"):
+                fz = w["fits"].get(n)
+                if fz:
+                    rows.append([key, f"{w['window'][0]:.0e}..{w['window'][1]:.0e}", w["n"], n,
+                                 ", ".join(f"{k} = {v:.4g} +- {fz['errors'][k]:.1g}"
+                                           for k, v in fz["params"].items()),
+                                 f"{fz['chi2'] / max(fz['dof'], 1):.3g}"])
+    page.table(["series", "window", "points", "law", "parameters", "chi2/dof"], rows)
+    if res["kcut"]:
+        page.heading("Other cut-offs: the k_cut = 15 run read at t (k_cut / 15)^(5/2)")
+        rows = []
+        for f, rr in res["kcut"].items():
+            worst = max(abs(x["rel"]) for x in rr) if rr else float("nan")
+            rows.append([Path(f).name, f"{worst:.1e}", ", ".join(
+                f"{x['offset_vs_15_same_t']:+.2%} (1e{np.log10(x['t']):.0f})"
+                for x in rr[::max(1, len(rr) // 6)])])
+        page.table(["run", "max rel. difference at the shifted t", "offset at the same t"], rows)
+    if res["universality"]:
+        page.heading(f"Other starts: the law's constant c (gamma = 0; the paper run's {c_base:.3f}) "
+                     "and c predicted from the start's frozen amplitude a_0")
+        page.table(["run", "c fitted", "a_0 / a_0 (paper run)", "c predicted", "free (c, gamma)"],
+                   [[Path(f).name, f"{u['c']:.3f}", f"{u['a0_ratio']:.4g}",
+                     f"{u['c_predicted_from_a0']:.3f}",
+                     f"({u['c_gamma'].get('c', float('nan')):.3f}, "
+                     f"{u['c_gamma'].get('gamma', float('nan')):.3f})"]
+                    for f, u in res["universality"].items()])
+    page.heading("Shape of the spectrum")
+    page.table(["t", "bath slope (theory -1)", "peak half-width / k*", "p^(-5/6)"],
+               [[f"{s['t']:.0e}", f"{s['bath_slope']:.3f}", f"{s['half_width']:.4f}",
+                 f"{s['p^(-5/6)']:.4f}"] for s in res["shape"]])
+    print("wrote", page.write(a.page))
 
 
 if __name__ == "__main__":

@@ -94,6 +94,12 @@ def at(t, y, tc):
 
 def cmd_analyze(args):
     from coarsen.drift import GAMMA, drift_test
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage("python analysis/studies/random_ensemble.py run" + (" --late --seeds 1:32" if args.late else "")
+                       + " && python analysis/studies/random_ensemble.py analyze" + (" --late" if args.late else ""))
+    if args.out is None:
+        args.out = "docs/results/ensembles_late.md" if args.late else "docs/results/ensembles.md"
     from coarsen.ensemble import read_summary
     from coarsen.io.runfile import read_series
 
@@ -163,6 +169,60 @@ def cmd_analyze(args):
             print(f"  spread: rel. std ~ t^(-{a:.3f}) ~ (ln t)^(-{b:.2f}) over t >= {args.t_fit:g}")
         res[name]["memory"] = memory(name, u, args.thin)
     (OUT / "science.json").write_text(json.dumps(res, indent=1, default=float))
+    if args.out != "-" and res:
+        write_page(res, args, page)
+
+
+QUANTITY = {"kstar_t25": "k* t^(2/5)", "kstar_robust_t25": "k_r t^(2/5) (robust)",
+            "P_mean_t45": "P_mean t^(4/5)"}
+
+
+def write_page(res, args, page):
+    """The numbers of ``analyze`` as the results file (docs/results/ensembles.md, or
+    ensembles_late.md with --late): per case and quantity the per-decade statistics, then the
+    fits of the late-time law and of the spread, then the memory of the start."""
+    page.note(f"Ensembles in {OUT.relative_to(ROOT)}/ (" + ", ".join(
+        f"{name}: {r['n_seeds']} seeds" for name, r in res.items()) + "); 95% CI by the studentized "
+        "bootstrap of the summary; 'uniform' is the uniform start's run; offset = (mean - uniform) / "
+        "CI half-width; seeds for 1% = the ensemble size whose Student-t 95% interval is 1% of the "
+        f"mean at this spread. Law fits over t >= {args.t_fit:g}, every {args.thin}-th output, error "
+        f"bars sqrt(sem^2 + ({args.sys_err:g} y)^2).")
+    for name, r in res.items():
+        for q, rows in r["decades"].items():
+            page.heading(f"{name}: {QUANTITY[q]}")
+            page.table(["t", "mean [95% CI]", "rel. std", "uniform", "offset / CI half", "seeds for 1%",
+                        "(mean / uniform - 1) ln t"],
+                       [[f"{x['t']:.0e}", f"{x['mean']:.5f} [{x['ci'][0]:.5f}, {x['ci'][1]:.5f}]",
+                         f"{x['rel_std']:.2%}", f"{x['uniform']:.5f}", f"{x['offset_in_ci']:+.2f}",
+                         f"{x['seeds_for_1pct']}",
+                         f"{(x['mean'] / x['uniform'] - 1) * math.log(x['t']):+.3f}" if x["t"] >= 1e2 else ""]
+                        for x in rows])
+    page.heading("The late-time law A (ln t)^beta of the mean and of the uniform start; the spread")
+    rows = []
+    for name, r in res.items():
+        for q, f in r["fits"].items():
+            (pe, ee, chi), (pu, _, _) = f["ensemble"]["log_power"], f["uniform"]["log_power"]
+            sl = r["spread_law"][q]
+            rows.append([name, QUANTITY[q], f"{pe['A']:.4f} +- {ee['A']:.1e}",
+                         f"{pe['beta']:.4f} +- {ee['beta']:.1e}", f"{chi:.2g}", f"{pu['A']:.4f}",
+                         f"{pu['beta']:.4f}", f["ensemble"]["best"],
+                         f"t^(-{sl['t_power']:.3f}), (ln t)^(-{sl['lnt_power']:.2f})"])
+    page.table(["case", "quantity", "A (mean)", "beta (mean)", "chi2/dof", "A (uniform)", "beta (uniform)",
+                "best law (mean)", "rel. std ~"], rows)
+    page.heading("Memory of the start: each seed's constant c of the theory's law, fitted and predicted "
+                 "from its frozen amplitude a_0")
+    rows = []
+    for name, r in res.items():
+        m = r["memory"]
+        for key in ("P", "kstar"):
+            x = m[key]
+            rows.append([name, key, f"{m['uniform_c'][key]:.3f}",
+                         f"{x['mean_fit']:.3f} +- {x['std_fit']:.3f}",
+                         f"{x['mean_pred']:.3f} +- {x['std_pred']:.3f}", f"{x['corr']:.3f}",
+                         f"{x['mean_fit_minus_pred']:+.3f} +- {x['std_fit_minus_pred']:.3f}", x["n"]])
+    page.table(["case", "series", "c (uniform)", "c fitted (mean +- std over seeds)", "c predicted",
+                "correlation", "fitted - predicted", "seeds"], rows)
+    print("wrote", page.write(args.out))
 
 
 def start_amplitude(path):
@@ -229,6 +289,8 @@ def main():
     a.add_argument("--sys-err", type=float, default=3e-3,
                    help="relative systematic error of each random-phase run at late times")
     a.add_argument("--late", action="store_true", help="the study to t = 1e100")
+    a.add_argument("--out", default=None, help="the results file (default docs/results/ensembles.md, "
+                   "ensembles_late.md with --late; '-': none)")
     a.add_argument("--thin", type=int, default=None,
                    help="fit every THIN-th output (default 1; 5 with --late: 4 per decade, the "
                         "fits of 2000 outputs take minutes each)")

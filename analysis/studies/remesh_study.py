@@ -7,8 +7,9 @@ Subcommands (outputs under study_out/remesh/ of the repository):
     python analysis/studies/remesh_study.py remeshed --t-end 1000 [--treatment adiabatic] [--n 0] [...]
     python analysis/studies/remesh_study.py compare
         k* and running-mean P of every remeshed run against the references at t = 10, 100, 300, 1000
-    python analysis/studies/remesh_study.py late
-        the late-time sensitivity table k* t^(2/5), P t^(4/5) at t = 1e4 .. 1e10 and wall time per decade
+    python analysis/studies/remesh_study.py late [--out docs/results/remeshing.md]
+        the late-time sensitivity table k* t^(2/5), P t^(4/5) at t = 1e4 .. 1e10 and wall time per
+        decade (written to the results file; about 1 CPU-min)
     python analysis/studies/remesh_study.py budget [--out FILE]
         from it, per-decade error bars (largest change under the four refinements) for the figures
 """
@@ -205,6 +206,10 @@ def mode_steps_per_decade(out, t0=None):
 
 
 def cmd_late(args):
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage("python analysis/studies/remesh_study.py late"
+                       + (f" --variants {args.variants}" if args.variants else ""))
     variants = args.variants.split(",") if args.variants else list(VARIANTS)
     path = OUT / "late.json"
     res = json.loads(path.read_text()) if path.exists() else {}
@@ -219,6 +224,46 @@ def cmd_late(args):
         print(name, json.dumps({k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()
                                 if not isinstance(v, list)}), flush=True)
     print_late(res)
+    if args.out != "-":
+        write_late(res, args.out, page)
+
+
+def write_late(res, out, page):
+    """The late-time sensitivity table as the results file ``out`` (docs/results/remeshing.md):
+    per variant k* t^(2/5) and the running-mean P t^(4/5) at LATE_TIMES with the change from the
+    baseline, the CPU seconds of the run and the mode-steps per decade; then the largest change
+    under the refinements."""
+    base = res["baseline"]
+    page.note("The paper set-up (n = 0, flat start on k <= 15 at rest) remeshed to t = 1.3e10 with the "
+              "band this study measured (the RemeshParams defaults of its time, coarsen.remesh.params."
+              "LEGACY: RATTLE at h omega 0.1, fixed bottom), each variant changing the keys its name "
+              "says (VARIANTS of the script), 400 outputs per decade; P t^(4/5) is the mean over "
+              "+-0.05 decade; in brackets the change relative to the baseline.")
+    rows = []
+    for name, row in res.items():
+        cells = [name]
+        for tl in LATE_TIMES:
+            k, P = row.get(f"kt_{tl:g}"), row.get(f"Pt_{tl:g}")
+            if k is None:
+                cells.append("")
+                continue
+            rk, rP = k / base[f"kt_{tl:g}"] - 1, P / base[f"Pt_{tl:g}"] - 1
+            cells.append(f"{k:.6f} ({rk:+.1e}) / {P:.5f} ({rP:+.1e})")
+        cpd = row.get("cpu_per_decade") or [0.0]
+        msd = [x / 1e9 for x in row.get("mode_steps_per_decade") or [0.0]]
+        cells += [f"{sum(cpd):.1f}", f"{min(msd[1:] or msd):.3f}-{max(msd[1:] or msd):.3f}"]
+        rows.append(cells)
+    page.table(["variant"] + [f"t = {tl:g}: k* t^(2/5) / P t^(4/5)" for tl in LATE_TIMES]
+               + ["CPU s, t = 1 to 1e10", "1e9 mode-steps per decade (1e1 on)"], rows)
+    refs = [v for v in REFINEMENTS if v in res]
+    if refs:
+        dk = max(abs(res[v][f"kt_{tl:g}"] / base[f"kt_{tl:g}"] - 1) for v in refs for tl in LATE_TIMES
+                 if f"kt_{tl:g}" in res[v])
+        dP = max(abs(res[v][f"Pt_{tl:g}"] / base[f"Pt_{tl:g}"] - 1) for v in refs for tl in LATE_TIMES
+                 if f"Pt_{tl:g}" in res[v])
+        page.text(f"Largest change at t = {LATE_TIMES[0]:g} .. {LATE_TIMES[-1]:g} under the refinements "
+                  f"({', '.join(refs)}): {dk:.1e} in k* t^(2/5), {dP:.1e} in P t^(4/5).")
+    print("wrote", page.write(out))
 
 
 def print_late(res):
@@ -293,6 +338,7 @@ def main(argv=None):
     lt.add_argument("--t-end", type=float, default=1.3e10, help="past 1e10 so the P window is symmetric")
     lt.add_argument("--treatment", default="adiabatic")
     lt.add_argument("--variants", default=None, help="comma list from " + ",".join(VARIANTS) + ",schedule")
+    lt.add_argument("--out", default="docs/results/remeshing.md", help="the results file ('-': none)")
     lt.set_defaults(func=cmd_late)
     eb = sub.add_parser("budget", help="per-decade error bars from the late study -> JSON")
     eb.add_argument("--out", default=str(OUT / "error_budget.json"))

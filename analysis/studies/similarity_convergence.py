@@ -160,12 +160,16 @@ CORRECTION_SETUPS = {
 }
 
 
-def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
-    """Table 7 (see the module docstring)."""
+def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0), out=None, command=""):
+    """Table 7 (see the module docstring); with ``out`` also written as the results file
+    ``out`` (docs/results/correction.md), its header naming ``command``."""
+    from coarsen.io.results_page import ResultsPage
     from coarsen.similarity.correction import correction_fields, correction_resolution
     from coarsen.similarity.deceleration import bracket_routes
 
     keys = ("xi_c1", "xi_m1", "H1_prime_c", "B")
+    page = ResultsPage(command)
+    rows, cpu_rows = [], []
     print("7. first correction: values on each set-up; digits = -log10(spread / |value|) over "
           "the refined set-ups (all but the default)")
     for a in alphas:
@@ -176,9 +180,11 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
             v = {"xi_c1": c.xi_c1, "xi_m1": c.xi_m1, "H1_prime_c": c.H1_prime_c,
                  "B": bracket_routes(lf)["direct"] if a > 0 else float("nan")}
             vals[name] = v
+            cpu = time.process_time() - t
             print(f"   alpha={a:<5g} {name:20s} n={c.n_nodes:5d} " + " ".join(
-                f"{k}={v[k]:+.9f}" for k in keys) + f"  cpu {time.process_time() - t:5.1f}s",
+                f"{k}={v[k]:+.9f}" for k in keys) + f"  cpu {cpu:5.1f}s",
                 flush=True)
+            cpu_rows.append((a, name, c.n_nodes, cpu))
         refined = [v for n, v in vals.items() if n != "default"]
         for k in keys:
             if a == 0 and k in ("xi_c1", "B"):
@@ -196,22 +202,50 @@ def correction_study(alphas=(0.0, 0.1, 1.0, 4.0, 10.0)):
                 dflt_txt = f"; correction_resolution ({cname}) {cd:.1f} digits"
             else:
                 dflt_txt = ""
+                cd = None
             old = OLD_LAYOUT.get(a, {}).get(k)
             txt = ""
+            od = None
             if old is not None:
                 od = -math.log10(max(abs(old - mid), 1e-16) / abs(mid))
                 txt = (f"; earlier layout {old:+.9f}: {od:.1f} digits "
                        f"(gained {min(dig, dflt) - od:+.1f})")
             print(f"   alpha={a:<5g} {k:10s} refined {mid:+.9f} +- {spread / 2:.1e} ({dig:.1f} "
                   f"digits); default set-up {dflt:.1f} digits{dflt_txt}{txt}", flush=True)
+            if k in ("xi_c1", "xi_m1"):
+                rows.append([f"{a:g}", k, f"{mid:.9f} +- {spread / 2:.1e}", f"{dig:.1f}",
+                             f"{dflt:.1f}" + (f" ({cd:.1f} with {cname})" if cd is not None else ""),
+                             f"{od:.1f}" if od is not None else ""])
+    if out is None:
+        return
+    page.note("Digits = -log10(|difference| / |value|): of the refined set-ups' spread, and of each "
+              "other set-up against the refined set-ups' midpoint. Set-ups (Resolution keywords, "
+              "the rest the leading order's default): "
+              + "; ".join(f"{n}: {kw or 'the default'}" for n, kw in CORRECTION_SETUPS.items())
+              + ". The earlier layout: the first correction before it ran on the leading order's "
+              "own grid (values recorded in OLD_LAYOUT of the script).")
+    page.table(["alpha", "quantity", "value (refined set-ups)", "digits: refined",
+                "default set-up (correction_resolution)", "earlier layout"], rows)
+    page.heading("CPU seconds of each solve (one process; correction_fields with its leading order)")
+    setups = list(CORRECTION_SETUPS)
+    page.table(["alpha"] + setups,
+               [[f"{a:g}"] + [f"{c:.1f}" for (b, _, _, c) in cpu_rows if b == a]
+                for a in alphas])
+    print("wrote", page.write(out))
 
 
 if __name__ == "__main__":
     if "correction" in sys.argv:
+        out = "docs/results/correction.md"
+        if "--out" in sys.argv:
+            out = sys.argv[sys.argv.index("--out") + 1]
+        cmd = "PYTHONPATH=. python analysis/studies/similarity_convergence.py correction"
         if "--alphas" in sys.argv:
             sel = sys.argv[sys.argv.index("--alphas") + 1]
-            correction_study(tuple(float(a) for a in sel.split(",")))
+            cmd += f" --alphas {sel}"
+            alphas = tuple(float(a) for a in sel.split(","))
         else:
-            correction_study()
+            alphas = (0.0, 0.1, 1.0, 4.0, 10.0)
+        correction_study(alphas, None if out == "-" else out, cmd)
     else:
         main(quick="--quick" in sys.argv)

@@ -4,6 +4,7 @@ Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is
 
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect   # full solves, ~1.5 min
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py fit       # constants and table
+        (writes the table to docs/results/similarity_accuracy.md; --out PATH elsewhere, - nowhere)
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py orders    # the forms' orders checked
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py scan      # the full solve's range
 
@@ -198,7 +199,10 @@ def format_coefficients(coef) -> str:
     return out.replace(", 'retraction_wrap'", ",\n              'retraction_wrap'")
 
 
-def table(data):
+def table(data, page=None):
+    """Print the full solve against the asymptotics at every alpha of ``data``; with ``page``
+    (a ResultsPage) also add it as a table."""
+    rows = []
     print(f"{'alpha':>6} " + " ".join(f"{k:>26s}" for k in KEYS))
     print(f"{'':6s} " + " ".join(f"{'full-asym  est(asym) est(full)':>26s}" for _ in KEYS))
     for a_txt in sorted(data, key=float):
@@ -212,6 +216,14 @@ def table(data):
                          f"{abs(fine[k] - base[k]) / abs(fine[k]):7.1e}")
         tag = " (held out)" if a in HELD_OUT else (" (not fitted)" if a in EXTRA else "")
         print(f"{a:6g} " + " ".join(f"{c:>26s}" for c in cells) + tag)
+        rows.append([f"{a:g}{tag}"] + [
+            f"{(fine[k] - getattr(r, k)) / abs(getattr(r, k)):+.1e} ({r.relative_error(k):.0e} / "
+            f"{abs(fine[k] - base[k]) / abs(fine[k]):.0e})" for k in KEYS])
+    if page is not None:
+        page.note("Each cell: the full solve (the `fine` set-up) minus the asymptotics, relative, then "
+                  "(the asymptotics' error estimate / the full solve's own accuracy |fine - base|); "
+                  "the asymptotics with the constants just fitted (printed by this command).")
+        page.table(["alpha"] + list(KEYS), rows)
 
 
 def scan():
@@ -249,11 +261,18 @@ def main(argv):
     if cmd == "orders":
         orders(data)
         return
+    from coarsen.io.results_page import ResultsPage
+
+    out = argv[argv.index("--out") + 1] if "--out" in argv else "docs/results/similarity_accuracy.md"
+    page = ResultsPage("PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect, then "
+                       "`fit` (this command reads study_out/large_alpha/data.json)")
     coef = fit(data)
     print(format_coefficients(coef))
     la.COEFFICIENTS = coef
     print()
-    table(data)
+    table(data, page)
+    if out != "-":
+        print("wrote", page.write(out))
 
 
 if __name__ == "__main__":
