@@ -214,6 +214,9 @@ def cmd_late(args):
     path = OUT / "late.json"
     res = json.loads(path.read_text()) if path.exists() else {}
     for name in variants:
+        if args.resume and name in res:
+            print(name, "(kept from", path, ")", flush=True)
+            continue
         kw = dict(VARIANTS[name]) if name in VARIANTS else {}
         tr = "schedule" if name == "schedule" else args.treatment
         out, p = remeshed(tr, args.t_end, per_decade=400, **kw)
@@ -339,6 +342,8 @@ def main(argv=None):
     lt.add_argument("--treatment", default="adiabatic")
     lt.add_argument("--variants", default=None, help="comma list from " + ",".join(VARIANTS) + ",schedule")
     lt.add_argument("--out", default="docs/results/remeshing.md", help="the results file ('-': none)")
+    lt.add_argument("--resume", action="store_true",
+                    help="keep the variants already in late.json (an interrupted study goes on)")
     lt.set_defaults(func=cmd_late)
     eb = sub.add_parser("budget", help="per-decade error bars from the late study -> JSON")
     eb.add_argument("--out", default=str(OUT / "error_budget.json"))

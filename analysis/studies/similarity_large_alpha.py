@@ -264,8 +264,10 @@ def main(argv):
     from coarsen.io.results_page import ResultsPage
 
     out = argv[argv.index("--out") + 1] if "--out" in argv else "docs/results/similarity_accuracy.md"
-    page = ResultsPage("PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect, then "
-                       "`fit` (this command reads study_out/large_alpha/data.json)")
+    page = ResultsPage("PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect && "
+                       "PYTHONPATH=. python analysis/studies/similarity_large_alpha.py fit")
+    page.note("`collect` (the full solves, ~2 CPU-min) writes study_out/large_alpha/data.json; `fit` "
+              "reads it, fits the asymptotics' constants and writes this file.")
     coef = fit(data)
     print(format_coefficients(coef))
     la.COEFFICIENTS = coef
