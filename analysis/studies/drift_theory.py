@@ -205,8 +205,9 @@ def main():
     a = ap.parse_args()
     from coarsen.io.results_page import ResultsPage
 
-    page = ResultsPage("python analysis/figures/make_figures.py (runs the study's runs, then this "
-                       "script with --page docs/results/drift_law.md)")
+    page = ResultsPage("python analysis/figures/make_figures.py")
+    page.note("make_figures.py runs the study's runs (skipping finished ones), then "
+              "analysis/studies/drift_theory.py on them with --page docs/results/drift_law.md.")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = per_decade(a.run, a.error_budget)
@@ -268,7 +269,7 @@ def write_page(page, a, res, c_base):
     """The tables of ``main`` as the results file ``a.page`` (docs/results/drift_law.md)."""
     name = Path(a.run).name
     page.note(f"The run {name}" + (f", error bars from {Path(a.error_budget).name}" if a.error_budget
-                                    else ", error bars the constant default of error_bars")
+                                    else ", error bars a constant 2e-4 relative (no --error-budget)")
               + "; k*(p): the theory's k* t^(2/5) from the measured p alone (no parameter); c(t) = "
               "Gamma_eff(p) / (2/5) - ln t; share: the band's share of (A2) times t^(2/5).")
     page.heading("Per decade")
