@@ -8,7 +8,7 @@ For each ensemble size n, ``--ensembles`` synthetic ensembles of n lognormal val
 initial amplitude has a zero near the peak sits far out), drawn from a fixed generator seed; the
 true mean is exp(sigma^2 / 2). For each ensemble the 95% interval of the mean by
 
-* the summary's interval, ``coarsen.ensemble.bootstrap_ci`` (studentized bootstrap, 9999
+* the summary's interval, ``coarsen.workflow.ensemble.bootstrap_ci`` (studentized bootstrap, 9999
   resamples; Student t below ``MIN_BOOTSTRAP`` samples),
 * scipy.stats.bootstrap's BCa and percentile intervals (9999 resamples),
 * the Student-t interval mean +- t_(n-1) s / sqrt(n),
@@ -28,7 +28,7 @@ import sys
 import numpy as np
 from scipy import stats
 
-from coarsen.ensemble import CONFIDENCE, N_RESAMPLES, bootstrap_ci
+from coarsen.workflow.ensemble import CONFIDENCE, N_RESAMPLES, bootstrap_ci
 from coarsen.io.results_page import ResultsPage
 
 SIGMA = 0.5

@@ -3,7 +3,7 @@
 A flat start at rest (n = 0) on k <= KMAX on uniform grids dk, against a converged reference
 (a finer fixed grid, --ref-dk, or the remeshed band), 40 outputs per decade: for each dk the
 first time t > 1 where k* is off the reference by more than 1e-3, 1e-2, 1e-1, and the
-neighbour phase step 2.5 k*^1.5 t dk at k* there (``coarsen.resolution``). README "Guards".
+neighbour phase step 2.5 k*^1.5 t dk at k* there (``coarsen.engine.resolution``). README "Guards".
 
     python analysis/studies/fixed_grid_breakdown.py --k-max 3 --t-end 1e4 --dks 0.04,0.02,0.01,0.005,0.0025 --ref-dk 0.000625
     python analysis/studies/fixed_grid_breakdown.py --k-max 15 --t-end 2e3 --dks 0.04,0.02,0.01     (band reference)
@@ -17,12 +17,13 @@ import time
 
 import numpy as np
 
-from coarsen import runner
+from coarsen.engine import loop as runner
+from coarsen.engine.handlers import MemoryHandler
 from coarsen.config import parse_config
 from coarsen.io.results_page import ResultsPage
-from coarsen.job import Engine
-from coarsen.resolution import PHASE_TOL, phase_step_at_kstar
-from coarsen.schedule import output_times
+from coarsen.workflow.job import Engine
+from coarsen.engine.resolution import PHASE_TOL, phase_step_at_kstar
+from coarsen.engine.outputs import output_times
 
 
 def kstar_series(k_max, t_end, dk, remesh=None):
@@ -40,24 +41,16 @@ def kstar_series(k_max, t_end, dk, remesh=None):
     state = eng.initial_state()
     grid_k = state.grid.k.copy()
     times, spectra = output_times(0.0, t_end, 0.01, 40, 0)
-    rows = []
-
-    class Keep:
-        def on_output(self, s, row, spectrum):
-            rows.append((row["t"], row["kstar"]))
-
-        def after_output(self, *a):
-            pass
-
-        on_failure = on_finish = after_output
+    keep = MemoryHandler()
+    rows = keep.rows
 
     try:
-        runner.run(state, eng.constraint, times, spectra, handlers=[Keep()], remesher=eng.remesher,
+        runner.run(state, eng.constraint, times, spectra, handlers=[keep], remesher=eng.remesher,
                    stepper_factory=eng.stepper_factory)
     except Exception as exc:  # a guard stopping a coarse grid is a result here
-        print(f"  dk = {dk:g}: stopped at t = {rows[-1][0]:.4g}: {str(exc)[:100]}")
-    r = np.array(rows)
-    return r[:, 0], r[:, 1], grid_k
+        print(f"  dk = {dk:g}: stopped at t = {rows[-1]['t']:.4g}: {str(exc)[:100]}")
+    series = keep.series()
+    return series["t"], series["kstar"], grid_k
 
 
 SETUPS = [  # (k_max, t_end, dks, ref_dk): the two set-ups of the results file

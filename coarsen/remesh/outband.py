@@ -1,6 +1,6 @@
 """What happens to the modes that leave the band: the out-band, kept as adiabatic oscillators.
 
-Why. The modes above the band hold most of (A2) (95% above 3 k* at t = 100) and enter P; they
+Why. The modes above the band hold most of (A2) (docs/science/remeshing.md) and enter P; they
 cannot simply be dropped. Above the band they are stable, nearly free oscillators with
 Omega^2 = k^5 + P k^3 and P slow on their time scale, so their action J (``actions``) is an
 adiabatic invariant and their phase-averaged share of (A2) is a function of P alone,
@@ -9,13 +9,13 @@ adiabatic invariant and their phase-averaged share of (A2) is a function of P al
 
 kept as a power series in P / K^2 whose moments s_j add up over every slab moved out (s_0, the
 P^0 part, goes into the band's deficit, ``coarsen.remesh.target``). The band then
-obeys (A2) with target C - S(Pbar) (``coarsen.remesh.stepper.EffectiveConstraint``; the numba
-band kernels that use it are in ``coarsen/kernels/outband.py``). The out-band's phase-averaged
+obeys (A2) with target C - S(Pbar) (``coarsen.remesh.band_stepper.EffectiveConstraint``; the numba
+band kernels that use it are in ``coarsen/engine/kernels/coupled.py``). The out-band's phase-averaged
 energy is a series in P too (``energy_moments``; ``out_energy`` directly), so the total energy,
 band plus out-band, can be checked (``coarsen.remesh.state.total_energy``).
 
 This module is the Python side (per-slab sums, done once per remesh); the per-step evaluation
-of the series is ``coarsen.kernels.outband.share``.
+of the series is ``coarsen.engine.kernels.coupled.share``.
 """
 
 from __future__ import annotations
