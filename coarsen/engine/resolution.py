@@ -16,7 +16,7 @@ discretisation error below ``PHASE_TOL``. The criterion is empirical, not derive
 peak's modes stop acting as a continuum at a phase step of order 1/2 rather than pi is not
 worked out. The measurements (uniform grids on k <= 3 and k <= 15 against converged
 references, the phase step where each broke down) are in docs/science/remeshing.md, "When a
-fixed grid is enough", made by ``python analysis/fixed_grid_breakdown.py``.
+fixed grid is enough", made by ``python analysis/studies/fixed_grid_breakdown.py``.
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ drifts with t (the main lobe is asymmetric: bounded by a zero on the right), whi
 the late-time law of k* t^(2/5) that the study fits. The measurements (the uniform start's side
 lobes, the random starts' zeros and jumps, the smoothed alternatives against argmax) are in
 docs/science/random_starts.md, "Why a robust wavenumber", made by
-``python analysis/robust_wavenumber.py``.
+``python analysis/studies/robust_wavenumber.py``.
 
 So ``robust_wavenumber`` keeps argmax where argmax is well posed and only blends where it is
 not: the weighted mean of the log-positions of the lobes of |a_k| whose height is within

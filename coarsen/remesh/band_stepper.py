@@ -7,8 +7,8 @@
   trigonometric RATTLE step (``"trig"``, the ``[remesh]`` default), whose free flow is exact, so
   its k* error at the same h_omega is much smaller than RATTLE's (``BAND_KERNELS``); the late-time
   error budget chose it at h_omega = 0.35 (docs/science/late_time.md, made by
-  ``python analysis/late_study.py budget``; the two kernels against each other:
-  docs/science/remeshing.md, ``python analysis/remesh_study.py late``). Both kernels are numba
+  ``python analysis/studies/late_study.py budget``; the two kernels against each other:
+  docs/science/remeshing.md, ``python analysis/studies/remesh_study.py late``). Both kernels are numba
   code in ``coarsen/engine/kernels/coupled.py``.
 * A band grid is designed for a time (``BandState.t_design``); the stepper refuses to take it
   beyond ``VALID_FACTOR`` times that (a remesh comes at most 10^(1 / ticks_per_decade) after
@@ -50,7 +50,7 @@ band, out-band and target: RATTLE (``coupled.advance_band``; its phase error (h 
 the stiff band-top modes sets the k* error, c h_omega^2), or the trigonometric step, whose free
 flow is exact, so only the coupling P k^3 a is split (``advance_band_trig``; the same form with
 a much smaller c, so a longer step for the same k* error). The two coefficients are measured in
-docs/science/work_precision.md (``python analysis/work_precision.py``)."""
+docs/science/work_precision.md (``python analysis/benchmarks/work_precision.py``)."""
 
 
 def band_stages(kernel: str) -> np.ndarray | None:

@@ -19,7 +19,7 @@ varies from start to start. It also detects a band top that does not move (it wo
 same window out at every remesh; ``remesher._tapered`` hands nothing out there). The
 measurements (uniform and random-phase starts against brute force, the ratios, the held-top
 case) are in docs/science/random_starts.md, "The out-band check", made by
-``python analysis/random_phase_study.py indicator`` and ``python analysis/held_top.py``.
+``python analysis/studies/random_phase_study.py indicator`` and ``python analysis/studies/held_top.py``.
 """
 
 from __future__ import annotations

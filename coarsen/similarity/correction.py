@@ -84,7 +84,7 @@ CHECK_RESOLUTION = Resolution(p=20, ppw=0.9, grade=13, waves=55.0, sponge_waves=
 #: (its forcing holds products of the waves, at twice their wavenumber): more nodes per panel
 #: and per wavelength, and three more geometric levels toward the contact point (the refinement
 #: study that chose them: docs/science/similarity_results.md, "The first correction",
-#: ``python analysis/similarity_convergence.py correction``)
+#: ``python analysis/studies/similarity_convergence.py correction``)
 FINE_ABOVE = 2.0
 
 

@@ -22,8 +22,8 @@ How (one idea per module):
 Cost and accuracy: a solve's cost does not depend on alpha (the unknowns are counted in local
 wavelengths, :mod:`.layout`), and an error estimate doubles it (a second, coarser and shorter
 solve). The accuracy of every quantity against finer and longer set-ups, and the CPU time per
-alpha, are in docs/science/similarity_results.md (``python analysis/similarity_convergence.py``,
-``python analysis/similarity_large_alpha.py collect``).
+alpha, are in docs/science/similarity_results.md (``python analysis/studies/similarity_convergence.py``,
+``python analysis/studies/similarity_large_alpha.py collect``).
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ __all__ = [
 #: solve is refused, and above the start of the large-alpha fit range the asymptotics agree with
 #: the full solve within both error estimates, so the hand-over loses nothing (the scan and the
 #: agreement table: docs/science/similarity_results.md,
-#: ``python analysis/similarity_large_alpha.py scan`` and ``fit``)
+#: ``python analysis/studies/similarity_large_alpha.py scan`` and ``fit``)
 FULL_SOLVE_MAX = 200.0
 
 
