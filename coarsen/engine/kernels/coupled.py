@@ -251,7 +251,7 @@ def _stage_sets(k3, k5, q5, h, gam):
     cset = np.empty((nu, 7, k3.size))
     for j in range(nu):
         c = cset[j]
-        _trig_coefficients(k3, k5, q5, uniq[j] * h, 0.0, 0, c[0], c[1], c[2], c[3], c[4], c[5],
+        _trig_coefficients(k3, k5, q5, uniq[j] * h, c[0], c[1], c[2], c[3], c[4], c[5],
                            c[6])
     return cset, which
 

@@ -14,26 +14,18 @@ solves a linear equation; the nine sums are the same and the kernel is the same 
 with other per-mode coefficients. The constraint (A2) and its rate hold to rounding at every step
 whatever h is.
 
-Flavours, all with the contract of ``rattle.advance``. Only ``advance`` and ``advance_composed``
-are public here: they pay in the work-precision study (docs/science/work_precision.md, made by
-``python analysis/benchmarks/work_precision.py``). The filtered and frozen-P flavours did not pay; their wrappers live in
-coarsen/reference/kernels/trig_extra.py on top of ``_run`` (``filt``, ``refresh``), described here:
+Two kernels, both with the contract of ``rattle.advance``:
 
 * ``advance``: P_ref = 0, psi = 1 (the impulse method). Exact for the free oscillators; the only
   error is the splitting of the coupling P k^3 a. It has the impulse method's resonances: a mode
   with Omega h near a multiple of pi is unstable in a band of width ~ h |P| k^(1/2) (see
   analysis/benchmarks/stability_map.py).
-* ``advance_filtered``: P_ref = 0, psi = sinc(Omega h / 2)^2 (a Gautschi-type filter of the force
-  direction, which vanishes at Omega h = 2 pi m). The constraint is still enforced exactly;
-  the force direction is not the constraint gradient at large Omega h (not symplectic).
 * ``advance_composed``: Suzuki's 4th-order symmetric composition of ``advance`` (5 passes per
   step).
-* ``advance_ref``: psi = 1 and P_ref = the current multiplier, refreshed every ``REFRESH`` steps
-  (and at the start of every call, from P_start): the oscillator is integrated exactly with the
-  frozen P, so only the change of P over a refresh interval is split. Modes with
-  k^5 + P_ref k^3 < 0 (the growing ones) use cosh / sinh. Refreshing changes the splitting, so this
-  flavour is symmetric only between refreshes; its result depends (to the splitting error) on how a
-  run is cut into calls.
+
+Flavours that did not pay in the work-precision study (a filtered force direction, a multiplier
+frozen into the exact flow) are in ``coarsen.reference.kernels.trig_extra``, with their own copy
+of the step loop; the engine's loop has no branch for them.
 
 P reported in ``out[2]``: the index-reduced multiplier of the final state (one extra pass per
 call). The velocity multiplier M of the last step is a poor estimate of the instantaneous P here:
@@ -54,10 +46,6 @@ from coarsen.engine.kernels.rattle import ZERO_SUMS, accumulate, store
 
 _FM = {"reassoc", "contract", "nsz"}
 
-REFRESH = 64
-"""Steps between refreshes of P_ref in ``advance_ref``."""
-
-PSI_NONE, PSI_SINC2 = 0, 1
 
 
 @nb.njit(fastmath=_FM, inline="always")
@@ -68,41 +56,27 @@ def _targets(t, c0, n):
 
 
 @nb.njit(fastmath=_FM)
-def _coefficients(k3, k5, q5, h, p_ref, filt, cs, sn, ws, c1, f1, kk, r5):
-    """Per-mode coefficients of one step: the exact flow of a'' = -(k^5 + p_ref k^3) a over h,
-    the kick directions and the weights of the velocity equation."""
+def _coefficients(k3, k5, q5, h, cs, sn, ws, c1, f1, kk, r5):
+    """Per-mode coefficients of one step: the exact flow of the free oscillator a'' = -k^5 a
+    over h, the kick directions and the weights of the velocity equation."""
     hh = 0.5 * h
     for j in range(k3.size):
-        om2 = k5[j] + p_ref * k3[j]
+        om2 = k5[j]
         if om2 > 0.0:
             om = np.sqrt(om2)
             th = om * h
             c = np.cos(th)
             s = np.sin(th) / om
-        elif om2 < 0.0:
-            om = np.sqrt(-om2)
-            th = om * h
-            c = np.cosh(th)
-            s = np.sinh(th) / om
         else:
-            th = 0.0
             c = 1.0
             s = h
-        psi = 1.0
-        if filt == PSI_SINC2 and om2 > 0.0:
-            x = 0.5 * th
-            if x > 1e-4:
-                psi = np.sin(x) / x
-                psi = psi * psi
-            else:
-                psi = 1.0 - x * x / 3.0
         cs[j] = c
         sn[j] = s
         ws[j] = om2 * s            # v(h) = -ws a + cs v for the free flow
-        c1[j] = hh * s * psi * k3[j]
-        f1[j] = hh * c * psi * k3[j]
-        kk[j] = hh * psi * k3[j]
-        r5[j] = q5[j] * psi
+        c1[j] = hh * s * k3[j]
+        f1[j] = hh * c * k3[j]
+        kk[j] = hh * k3[j]
+        r5[j] = q5[j]
 
 
 @nb.njit(fastmath=_FM)
@@ -178,7 +152,7 @@ def _p_index_reduced(a, v, k3, k5, q2, q5, t, c0, n):
 
 
 @nb.njit
-def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, refresh):
+def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     N = a.size
     cs = np.empty(N)
     sn = np.empty(N)
@@ -188,8 +162,7 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
     kk = np.empty(N)
     r5 = np.empty(N)
     sums = np.empty(9)
-    p_ref = P_start if refresh > 0 else 0.0
-    _coefficients(k3, k5, q5, h, p_ref, filt, cs, sn, ws, c1, f1, kk, r5)
+    _coefficients(k3, k5, q5, h, cs, sn, ws, c1, f1, kk, r5)
     lam = 0.0
     mu = 0.0
     P_prev = P_start
@@ -199,12 +172,6 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
     done = 0
     pending = False
     for s in range(nsteps):
-        if refresh > 0 and s > 0 and s % refresh == 0:
-            # finish the pending step with the old coefficients, then re-reference
-            _update(a, v, cs, sn, ws, c1, f1, kk, lam, mu)
-            p_ref = P_prev
-            _coefficients(k3, k5, q5, h, p_ref, filt, cs, sn, ws, c1, f1, kk, r5)
-            pending = False
         t_next = t_start + (s + 1) * h
         C, Cp = _targets(t_next, c0, n)
         _step_sums(a, v, cs, sn, ws, c1, f1, kk, q2, r5, lam, mu, pending, sums)
@@ -216,7 +183,7 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
         lam = new_lam
         mu = new_mu
         pending = True
-        P = mu + p_ref
+        P = mu
         work += 0.25 * h * (P_prev * Cp_prev + P * Cp)
         P_prev = P
         Cp_prev = Cp
@@ -228,14 +195,14 @@ def _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, filt, re
     out[0] = status
     out[1] = done
     out[2] = P_prev
-    out[3] = lam + p_ref
+    out[3] = lam
     out[4] = work
 
 
 @nb.njit(cache=True)
 def advance(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out):
     """Impulse-type trigonometric RATTLE (P_ref = 0, no filter); contract of ``rattle.advance``."""
-    _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out, PSI_NONE, 0)
+    _run(a, v, k3, k5, q2, q5, h, t_start, nsteps, c0, n, P_start, out)
 
 
 @nb.njit(fastmath=_FM)
@@ -264,8 +231,7 @@ def _pass2(a, v, cp, cn, q2, lam, mu, pending, sums):
 def _coef_set(k3, k5, q5, h):
     N = k3.size
     cset = np.empty((7, N))
-    _coefficients(k3, k5, q5, h, 0.0, PSI_NONE, cset[0], cset[1], cset[2], cset[3], cset[4],
-                  cset[5], cset[6])
+    _coefficients(k3, k5, q5, h, cset[0], cset[1], cset[2], cset[3], cset[4], cset[5], cset[6])
     return cset
 
 
