@@ -1,4 +1,4 @@
-"""Tests of the first correction and of the impactor deceleration (issue 6).
+"""Tests of the first correction and of the impactor deceleration.
 
 No result numbers are hard-coded: every expected value is another computation (another
 resolution and truncation, the 2-D finite-difference solver of :mod:`fd2d_correction`, the

@@ -1,4 +1,4 @@
-"""Tests of the transverse-wave similarity solver (docs/model.md part B, issue 5).
+"""Tests of the transverse-wave similarity solver (docs/model.md part B).
 
 Every expected value is either an analytic constant derived in the solver's docstrings
 (Wagner's sqrt(3), the multipole relation A3 = (4/15) H'(0), the WKB exponent 13/2) or the

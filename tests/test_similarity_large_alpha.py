@@ -1,4 +1,4 @@
-"""Every alpha gets an answer or a one-line refusal; the large-alpha asymptotics (issue 14).
+"""Every alpha gets an answer or a one-line refusal; the large-alpha asymptotics.
 
 Expected values are other computations (the full surface solve where both run) or analytic
 limits derived in ``docs/similarity_large_alpha.md`` (Wagner's sqrt(3 alpha), the splash-energy

@@ -1,4 +1,4 @@
-"""Benchmark: an ensemble of the paper set-up from random phases to t = 1e10 (issue 17 cost target:
+"""Benchmark: an ensemble of the paper set-up from random phases to t = 1e10 (cost target:
 64 seeds in <= 10 min wall on this 2-core machine).
 
     python analysis/benchmarks/bench_ensemble.py [--seeds 1:64] [--workers 2] [--config runs/random_phase.toml]

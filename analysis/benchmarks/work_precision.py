@@ -1,4 +1,4 @@
-"""Work-precision of the engine's kernels against the solvers a user would otherwise pick (issue 8).
+"""Work-precision of the engine's kernels against the solvers a user would otherwise pick.
 
     python analysis/benchmarks/work_precision.py [--quick] --out DIR [--problems coarsening,experiment]
                                       [--methods rattle,dop853,...] [--t-end 10] [--cap 60]

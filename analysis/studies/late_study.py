@@ -1,4 +1,4 @@
-"""The late-time study (issue 13): the paper set-up to t = 1e100, its refinements, an error bar
+"""The late-time study: the paper set-up to t = 1e100, its refinements, an error bar
 on every decade, and the benchmark.
 
     python analysis/studies/late_study.py run [--variants a,b,...] [--t-end 1e100]

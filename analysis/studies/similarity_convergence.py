@@ -1,4 +1,4 @@
-"""Convergence and cost of the transverse-wave similarity solver (issue 5): error against the
+"""Convergence and cost of the transverse-wave similarity solver: error against the
 truncation L and against resolution, for the point impactor and at large alpha, the Wagner
 trend, and timings.
 
