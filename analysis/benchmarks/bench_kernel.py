@@ -51,13 +51,23 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numba as nb  # noqa: E402
 import numpy as np  # noqa: E402
 
-from coarsen.engine.kernels import compiled, rattle, trig
+try:  # this layout
+    from coarsen.engine.kernels import compiled, rattle, trig  # noqa: E402
+    from coarsen.engine.kernels import coupled as outband  # noqa: E402
+    from coarsen.engine.modes import initial  # noqa: E402
+    from coarsen.engine.modes.constraint import Constraint  # noqa: E402
+    from coarsen.engine.modes.grid import ModeArrays, ModeGrid  # noqa: E402
+    from coarsen.reference.kernels import compose_rattle as compose, trig_extra  # noqa: E402
+except ImportError:  # a --base checkout of the flat layout (before the package was re-layered)
+    import coarsen as _base
 
-from coarsen.engine.kernels import coupled as outband  # noqa: E402
-from coarsen.reference.kernels import compose_rattle as compose, trig_extra  # noqa: E402
-from coarsen.engine.modes import initial  # noqa: E402
-from coarsen.engine.modes.constraint import Constraint  # noqa: E402
-from coarsen.engine.modes.grid import ModeArrays, ModeGrid  # noqa: E402
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(_base.__file__)), "analysis"))
+    from coarsen.kernels import compiled, rattle, trig  # noqa: E402
+    from coarsen.kernels import outband  # noqa: E402
+    from coarsen.modes import initial  # noqa: E402
+    from coarsen.modes.constraint import Constraint  # noqa: E402
+    from coarsen.modes.grid import ModeArrays, ModeGrid  # noqa: E402
+    from variants import compose_rattle as compose, trig_extra  # noqa: E402
 
 FLOPS_PER_MODE_STEP = 59
 BYTES_PER_MODE_STEP = 64
