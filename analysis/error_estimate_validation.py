@@ -15,7 +15,10 @@ at t = 1, 10, 100, 300, 1000:
                               10 and 31.25, the last time that reference reaches (for k*; the
                               P_mean interval of the row nearest 31.25 ends past it); t = 100,
                               300, 1000 would need it to 32000 (the brute force's cost grows like
-                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached.
+                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached
+                              (a fixed geometric grid does not reach them either: the modes
+                              near the cut-off need the same 1/t spacing there;
+                              analysis/geometric_reference.py).
                               Scaled, the run's rows fall up to ~0.4 from the reference's rows,
                               where int P dt is read (``Reference.p_mean``'s uncertainty)
     flat k_cut = 5, n = 1/2   consistent velocity
@@ -409,7 +412,10 @@ def main(argv=None):
             "The run: the default band (`[remesh]` empty) with `error_estimate=True` (refinements "
             "step/2, spacing/2 and remesh x2). True error e = run - reference; u = the "
             "reference's uncertainty. A criterion is marked yes / **no** when it holds / fails "
-            "for every true error in e +- u, ? when the reference cannot tell (u straddles it).\n\n"
+            "for every true error in e +- u, ? when the reference cannot tell (u straddles it). "
+            "Points marked not reached need the uniform k_cut = 5 reference past its end "
+            "(t = 1000); a fixed geometric grid does not reach them either "
+            "(docs/results/early_accuracy.md, 'Why not past the reference').\n\n"
             "## k*\n\n" + "\n".join(lines) + "\n\n"
             "## P_mean (the run's row nearest t: the mean over its interval)\n\n"
             "The last column is the run's P_mean less that of the reference's dk/2 run alone: "
