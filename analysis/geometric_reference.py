@@ -16,14 +16,15 @@ needs a spacing shrinking like 1/t (cost ~ t^2) and the early-time tables' point
 t = 1000 (k_cut = 5) are out of its reach.
 
 Why it does not work on this start (what the table shows): the flat start puts its modes' energy
-on all of 0 < k <= k_cut, and the modes near the cut-off keep it (they dephase; they do not
-decay). Their sum in the constraint acts as a continuum only while the neighbour phase step at
+on all of 0 < k <= k_cut, and the modes well above k* keep a large share of the constraint
+(they dephase; they do not decay: ``constraint_share``). Their sum in the constraint acts as a continuum only while the neighbour phase step at
 the top, 2.5 k_cut^1.5 dk_top t, stays below about 2 pi (the uniform reference keeps it below
 2 pi / 1.5); past that the top of the grid recurs and k* leaves the reference. That is the same
 1/t spacing at k_cut as on a uniform grid, and a geometric grid is coarser there
 (dk_top = k_max (ratio - 1), ratio = (k_max / k_min)^(1 / (n_modes - 1))), so it needs
 ln(k_max / k_min) times the uniform grid's modes for the same reach. The column "top phase at
-t" is that phase step; the breakdown time grows like n_modes.
+t" is that phase step; the breakdown comes at a top phase step of a few rad, so its time
+grows like n_modes.
 
 ``rows`` returns the measurements; ``table`` formats them (the early-accuracy results file
 includes it). Run files go to --dir as geo_*.h5 and are reused.
@@ -86,6 +87,21 @@ def rows(d: Path, modes, k_min: float, t_end: float):
             pts[T] = (at(r["t"], r["kstar"], T) / k_ref - 1, u / k_ref, top_phase(n, km, T))
         out.append((label, n, km, ho, pts))
     return out
+
+
+def constraint_share(path: Path, k_above: float) -> tuple[float, float]:
+    """(t, the share of sum_j w_j k_j^2 (a_j^2 + v_j^2 / omega_j^2) held by modes with
+    k_j > k_above) in the last checkpoint of the run file ``path``: how much of the constraint
+    the modes above k_above carry, by their oscillation envelopes (omega^2 = k^5 + P k^3)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        st = f["checkpoint/state"].attrs
+        k, w = f["checkpoint/k"][()], f["checkpoint/w"][()]
+        a, v = f["checkpoint/state/a"][()], f["checkpoint/state/v"][()]
+        t, P = float(st["step"] * st["h"] + st["t_start"]), float(st["P"])
+    c = w * k ** 2 * (a ** 2 + v ** 2 / np.abs(k ** 5 + P * k ** 3))
+    return t, float(c[k > k_above].sum() / c.sum())
 
 
 def table(rs) -> str:
