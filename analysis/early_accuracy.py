@@ -8,18 +8,18 @@ of its early step on runs/paper_coarsening.toml.
 The reference is the k_cut = 5 brute force of analysis/error_estimate_validation.py (a uniform
 grid to t = 1000, refined until converged; ``Reference``), read through the exact cut-off
 symmetry: a flat start at rest on k <= lam 5 at t is the k_cut = 5 start at s t, s = lam^(5/2),
-with k scaled by lam. A point (k_cut, t) is reached when s t <= 1000, or s t <= LONG_END with a
-second reference of the same construction run to LONG_END (its grid finer by 1000 / LONG_END,
-as the recurrence bound sets it; the only point it adds is k_cut = 15 at t = 100; the two
-agree within their uncertainties at t <= 1000, shown in the results file); the brute force's cost
-grows like (k_cut^(5/2) t_end)^2, so k_cut = 30 at t = 1000 would take a reference ~7700x the
-cost of this one (to t = 88000), and the points past it are listed as not reached, with the
-band's own error estimate there (``error_estimate=True``; its coverage is in
-docs/results/error_estimate.md). A fixed geometric grid, whose neighbour phase step at k* stays
-constant, does not reach further: on this start the modes well above k* keep a large share
-of the constraint, and those near the cut-off need the uniform reference's 1/t spacing at k_cut, where a geometric grid is
-coarser (analysis/geometric_reference.py; its measurements against the uniform reference are a
-section of the results file).
+with k scaled by lam. A point (k_cut, t) is reached when s t <= 1000, or when one of the longer
+references of the same construction reaches it (``LONG_FLAT5``: grids finer by 1000 / t_end,
+as the recurrence bound sets them; they add k_cut = 15 at t = 100, and k_cut = 8 at t = 1000 and
+k_cut = 20 at t = 100; their agreement with the t = 1000 one is in the results file); the
+brute force's cost grows like (k_cut^(5/2) t_end)^2, so k_cut = 30 at t = 1000 would take a
+reference ~7700x the cost of the first one (to t = 88000), and the points past the longest are
+listed as not reached, with the band's own error estimate there (``error_estimate=True``; its
+coverage is in docs/results/error_estimate.md). A fixed geometric grid, whose neighbour phase
+step at k* stays constant, does not reach further: on this start the modes well above k* keep a
+large share of the constraint, and those near the cut-off need the uniform reference's 1/t
+spacing at k_cut, where a geometric grid is coarser (analysis/geometric_reference.py; its
+measurements against the uniform reference are a section of the results file).
 
 Every band run has its grid on k <= k_cut with the default spacing 0.0025 and the default
 ``[remesh]`` (its keys k_min, dk_max (= grid.dk) and early_until are absolute, not in the
@@ -49,8 +49,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import coarsen  # noqa: E402
 from coarsen.workflow.error_estimate import ErrorEstimate, sidecar  # noqa: E402
 from coarsen.io.runfile import read_series  # noqa: E402
-from error_estimate_validation import (Reference, at, brute_config, BRUTE, ensure,  # noqa: E402
-                                       REF_PER_DECADE, remeshed_config, start)
+from error_estimate_validation import (LONG_FLAT5, at, ensure, flat5_references,  # noqa: E402
+                                       reaching, remeshed_config, start)
 import geometric_reference  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,9 +59,6 @@ TIMES = (1.0, 10.0, 100.0, 300.0, 1000.0)
 GOAL = 1e-4
 PAPER = ROOT / "runs" / "paper_coarsening.toml"
 GEO_MODES = (1000, 2000, 4000, 8000, 16000, 32000)
-LONG_END = 1600.0
-"""The end of the second uniform k_cut = 5 reference (the same construction to a later end;
-it reaches k_cut = 15 at t = 100, s t = 1559)."""
 
 
 def band_file(d: Path, kc: float, variant: str, t_end: float, estimate: bool) -> Path:
@@ -102,14 +99,14 @@ def main(argv=None):
     a = ap.parse_args(argv)
     d = Path(a.dir)
     d.mkdir(parents=True, exist_ok=True)
-    ensure(brute_config(BRUTE["flat5"]), d / "brute_flat5.h5")
-    ensure(brute_config(start(5.0, per_decade=REF_PER_DECADE, t_end=LONG_END)),
-           d / f"brute_flat5_{LONG_END:g}.h5")
-    refs = [Reference(d, "flat5"), Reference(d, f"flat5_{LONG_END:g}")]
+    refs = flat5_references(d)
     pair = []
-    for T in geometric_reference.CHECK_TIMES:
-        (v0, u0), (v1, u1) = refs[0].kstar(T), refs[1].kstar(T)
-        pair.append(f"t = {T:g}: {v1 / v0 - 1:+.1e} (u {u0 / v0:.0e}, {u1 / v1:.0e})")
+    for x in refs[1:]:
+        cells = []
+        for T in geometric_reference.CHECK_TIMES:
+            (v0, u0), (v1, u1) = refs[0].kstar(T), x.kstar(T)
+            cells.append(f"t = {T:g}: {v1 / v0 - 1:+.1e} (u {u0 / v0:.0e}, {u1 / v1:.0e})")
+        pair.append(f"to t = {x.t_end:g}: " + "; ".join(cells))
     sym_end = 1000.0 * (max(CUTS) / 5.0) ** 2.5
     b5 = read_series(band_file(d, 5.0, "default", sym_end, False))
     head = "| k_cut | " + " | ".join(f"t = {T:g}" for T in TIMES) + " |"
@@ -131,7 +128,7 @@ def main(argv=None):
             est = at(r["t"], r["kstar_error"], T) / k
             sym = k / (lam * at(b5["t"], b5["kstar"], s * T)) - 1
             cells_sym.append(f"{sym:+.1e}")
-            ref = next((x for x in refs if s * T <= x.t_end * (1 + 1e-9)), None)
+            ref = reaching(refs, s * T)
             if ref is None:
                 cells.append(f"not reached (reference at t = {s * T:.3g}); estimate {est:.1e}")
                 cells_off.append("")
@@ -165,13 +162,15 @@ def main(argv=None):
         "Flat starts at rest, n = 0, the default band (early step remesh.early_h_omega = 0.1 "
         "for the bands made before t = 10); in brackets the reference's uncertainty and the run's "
         "own error estimate (kstar_error / k*). The reference is the k_cut = 5 brute force read "
-        "at s t, s = (k_cut / 5)^(5/2), a uniform grid to t = 1000; a point with "
-        f"1000 < s t <= {LONG_END:g} is read from a second one of the same construction to "
-        f"t = {LONG_END:g} (marked). k_cut = 15 is the paper set-up's start "
+        "at s t, s = (k_cut / 5)^(5/2), a uniform grid to t = 1000; a point with s t past "
+        "1000 is read from the first of the longer ones of the same construction that reaches "
+        "it (" + ", ".join(f"to t = {t:g} at h omega {h:g}" for t, h in LONG_FLAT5)
+        + "; marked). k_cut = 15 is the paper set-up's start "
         "(runs/paper_coarsening.toml: the same grid and band).\n\n"
         + "\n".join(acc) + "\n\n"
-        f"The reference to t = {LONG_END:g} against the one to t = 1000, k* ratio - 1 (their "
-        "relative uncertainties): " + "; ".join(pair) + ".\n\n"
+        "The longer references against the one to t = 1000, k* ratio - 1 (in brackets their "
+        "relative uncertainties, the one to 1000 first):\n\n"
+        + "\n".join(f"- {p}" for p in pair) + "\n\n"
         f"Within {GOAL:.0e} (|e| + u): {n_in} of the {n_reached} points the reference reaches; "
         f"largest |e| {worst:.1e}.\n\n"
         "## The same band without the early step (early_until = 0)\n\n"

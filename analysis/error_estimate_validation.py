@@ -13,9 +13,11 @@ at t = 1, 10, 100, 300, 1000:
                               cut-off symmetry (a flat start on k <= lam k_c at t is the k_c start
                               at s t, s = lam^(5/2) = 32, k scaled by lam, P by lam^2): t = 1,
                               10 and 31.25, the last time that reference reaches (for k*; the
-                              P_mean interval of the row nearest 31.25 ends past it); t = 100,
-                              300, 1000 would need it to 32000 (the brute force's cost grows like
-                              (k_cut^(5/2) t_end)^2: 1000x), and are listed as not reached
+                              P_mean interval of the row nearest 31.25 ends past it); t = 100
+                              from the longer flat k_cut = 5 reference to t = 3300
+                              (``LONG_FLAT5``); t = 300, 1000 would need it to 9600 and 32000
+                              (the brute force's cost grows like (k_cut^(5/2) t_end)^2: up to
+                              1000x), and are listed as not reached
                               (a fixed geometric grid does not reach them either: the modes
                               near the cut-off need the same 1/t spacing there;
                               analysis/geometric_reference.py).
@@ -205,6 +207,31 @@ class Reference:
         return v, u + off / (c - a)
 
 
+LONG_FLAT5 = ((1600.0, 0.1), (3300.0, 0.2))
+"""(t_end, h omega) of the longer flat k_cut = 5 references: the same construction as "flat5"
+(``brute_config``: the spacing from the recurrence bound at t_end, so finer by 1000 / t_end),
+the longest at a base step of h omega 0.2 (its h/2 run at 0.1) to halve its cost. A point read
+beyond t = 1000 uses the first of them that reaches it."""
+
+
+def long_config(t_end: float, h_omega: float) -> dict:
+    cfg = brute_config(start(5.0, per_decade=REF_PER_DECADE, t_end=t_end))
+    return {**cfg, "time": {**cfg["time"], "h_omega": h_omega}}
+
+
+def flat5_references(d: Path) -> list:
+    """[the "flat5" reference, then the ``LONG_FLAT5`` ones] (finished: run if missing)."""
+    ensure(brute_config(BRUTE["flat5"]), d / "brute_flat5.h5")
+    for t_end, h_omega in LONG_FLAT5:
+        ensure(long_config(t_end, h_omega), d / f"brute_flat5_{t_end:g}.h5")
+    return [Reference(d, "flat5")] + [Reference(d, f"flat5_{t:g}") for t, _ in LONG_FLAT5]
+
+
+def reaching(refs, t, margin=1e-9):
+    """The first reference of ``refs`` whose run reaches t, or None."""
+    return next((x for x in refs if t <= x.t_end * (1 + margin)), None)
+
+
 def judge(est, err, unc, bound):
     """'holds', 'fails' or 'cannot be judged': est >= |e| (bound 'lower') or est <= 10 |e|
     ('upper') for every |e| in [|err| - unc, |err| + unc], for none, or for some."""
@@ -259,14 +286,17 @@ def scene_points(d: Path, name: str, cpu: dict):
     r = read_series(path)
     est = ErrorEstimate(coarsen.load_config(cfg))  # the estimate as this version makes it
     r.update(est.combine(r, {x.name: read_series(sidecar(path, x)) for x in est.refinements}))
-    ref = Reference(d, ref_name)
+    refs = flat5_references(d) if ref_name == "flat5" else [Reference(d, ref_name)]
     rows = []
     for T in times:
         row = {"scene": name, "t": T}
-        if factor * T > ref.t_end * (1 + 1e-9):
+        ref = reaching(refs, factor * T)
+        if ref is None:
             row["beyond"] = factor * T
             rows.append(row)
             continue
+        if ref is not refs[0]:
+            row["ref_end"] = ref.t_end
         k_ref, k_unc = ref.kstar(T * factor)
         k_ref, k_unc = k_ref * factor ** 0.4, k_unc * factor ** 0.4
         i = int(np.argmin(np.abs(np.log(r["t"][1:] / T)))) + 1
@@ -348,7 +378,8 @@ def tables(rows):
             plines.append(cell)
             continue
         lines.append(
-            f"| {x['scene']} | {x['t']:.4g} | {x['kstar']:.7f} | {x['kstar_ref']:.7f} | "
+            f"| {x['scene']} | {x['t']:.4g} | {x['kstar']:.7f} | {x['kstar_ref']:.7f}"
+            + (f" (reference to t = {x['ref_end']:g})" if "ref_end" in x else "") + " | "
             f"{x['ref_unc']:.1e} | {x['err']:+.2e} | {x['est']:.2e} | "
             f"{x['est'] / abs(x['err']):.2f} | {_mark(judge(x['est'], x['err'], x['ref_unc'], 'lower'))} | "
             f"{_mark(judge(x['est'], x['err'], x['ref_unc'], 'upper'))} |")
@@ -413,8 +444,8 @@ def main(argv=None):
             "step/2, spacing/2 and remesh x2). True error e = run - reference; u = the "
             "reference's uncertainty. A criterion is marked yes / **no** when it holds / fails "
             "for every true error in e +- u, ? when the reference cannot tell (u straddles it). "
-            "Points marked not reached need the uniform k_cut = 5 reference past its end "
-            "(t = 1000); a fixed geometric grid does not reach them either "
+            "Points marked not reached need the uniform k_cut = 5 reference past the end of "
+            "the longest one (t = 3300); a fixed geometric grid does not reach them either "
             "(docs/results/early_accuracy.md, 'Why not past the reference').\n\n"
             "## k*\n\n" + "\n".join(lines) + "\n\n"
             "## P_mean (the run's row nearest t: the mean over its interval)\n\n"

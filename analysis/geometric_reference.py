@@ -18,13 +18,13 @@ t = 1000 (k_cut = 5) are out of its reach.
 Why it does not work on this start (what the table shows): the flat start puts its modes' energy
 on all of 0 < k <= k_cut, and the modes well above k* keep a large share of the constraint
 (``constraint_share`` measures it). Their sum in the constraint acts as a continuum only while
-the neighbour phase step at the top, 2.5 k_cut^1.5 dk_top t, stays below about 2 pi (the uniform reference keeps it below
-2 pi / 1.5); past that the top of the grid recurs and k* leaves the reference. That is the same
-1/t spacing at k_cut as on a uniform grid, and a geometric grid is coarser there
-(dk_top = k_max (ratio - 1), ratio = (k_max / k_min)^(1 / (n_modes - 1))), so it needs
-ln(k_max / k_min) times the uniform grid's modes for the same reach. The bracketed number in
-the table is that phase step at t; the breakdown comes at a top phase step of a few rad, so its time
-grows like n_modes.
+the neighbour phase step at the top, 2.5 k_cut^1.5 dk_top t, stays below about 2 pi (the
+uniform reference keeps it below 2 pi / 1.5); past that the top of the grid recurs and k*
+leaves the reference. That is the same 1/t spacing at k_cut as on a uniform grid, and a
+geometric grid is coarser there (dk_top = k_max (ratio - 1), ratio = (k_max / k_min)^(1 /
+(n_modes - 1))), so it needs ln(k_max / k_min) times the uniform grid's modes for the same
+reach. The bracketed number in the table is that phase step at t; the breakdown comes at a top
+phase step of a few rad, so its time grows like n_modes.
 
 ``rows`` returns the measurements; ``table`` formats them (the early-accuracy results file
 includes it). Run files go to --dir as geo_*.h5 and are reused.
