@@ -211,7 +211,9 @@ LONG_FLAT5 = ((1600.0, 0.1), (3300.0, 0.2))
 """(t_end, h omega) of the longer flat k_cut = 5 references: the same construction as "flat5"
 (``brute_config``: the spacing from the recurrence bound at t_end, so finer by 1000 / t_end),
 the longest at a base step of h omega 0.2 (its h/2 run at 0.1) to halve its cost. A point read
-beyond t = 1000 uses the first of them that reaches it."""
+beyond t = 1000 uses the first of them that reaches it, for k* only: near their ends their
+refined runs' P_mean differs from the base run's by far more than the bands' errors (the top of
+the grid nears its recurrence), so P_mean is not compared there."""
 
 
 def long_config(t_end: float, h_omega: float) -> dict:
@@ -304,7 +306,7 @@ def scene_points(d: Path, name: str, cpu: dict):
         k_run = at(r["t"], r["kstar"], T)
         row.update(kstar=k_run, kstar_ref=k_ref, ref_unc=k_unc, err=k_run - k_ref,
                    est=at(r["t"], r["kstar_error"], T), parts=breakdown(path, cfg, r, T, i))
-        if c * factor <= ref.t_end * (1 + 1e-9):
+        if ref is refs[0] and c * factor <= ref.t_end * (1 + 1e-9):
             p_ref, p_unc = ref.p_mean(a * factor, c * factor)
             p_ref, p_unc = p_ref * factor ** 0.8, p_unc * factor ** 0.8
             dk2 = ref.runs[1]
@@ -386,7 +388,9 @@ def tables(rows):
         if "P_beyond" in x:
             plines.append(f"| {x['scene']} | {x['t']:.4g} | not reached: the interval of the row "
                           f"nearest t ends at {x['P_beyond'] / x['s']:.4g}, read at "
-                          f"{x['P_beyond']:.4g} in the reference |" + " |" * 8)
+                          f"{x['P_beyond']:.4g} in the reference"
+                          + (" (the longer references serve k* only)" if "ref_end" in x else "")
+                          + " |" + " |" * 8)
         else:
             plines.append(
                 f"| {x['scene']} | {x['t']:.4g} | {x['P']:.7f} | {x['P_ref']:.7f} | "
