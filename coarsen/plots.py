@@ -566,9 +566,10 @@ def plot_run(run, out: str | Path | None = None,
     return figs
 
 
-SPLIT = (("spectra", "exponents"), ("kstar", "multiplier"))
-"""How ``write_pngs`` shares the figures between a forked process and this one (about equal
-drawing time each: the spectra figure is the dearest)."""
+SPLIT = (("spectra", "kstar"), ("multiplier", "exponents"))
+"""How ``write_pngs`` shares the figures between a forked process and this one, chosen by
+the CPU time each half takes (the spectra figure is the dearest; the exponents figure repeats
+the k* law fit that the k* figure made in the other process)."""
 
 
 def _can_fork() -> bool:

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import integrate, optimize, special
+from scipy import special  # integrate and optimize are imported where used: a law curve needs neither
 
 C1 = 1.25 * float(special.beta(0.75, 1.5))
 """WKB amplification exponent: (5/2) int_0^1 u^(1/2) (1 - u^2)^(1/2) du p^(5/4) = C1 p^(5/4)."""
@@ -121,6 +121,7 @@ def growth(p: float) -> tuple[float, float]:
     d ln a / d sigma minus its WKB value lambda sqrt(u^(6/5) - u^2) up to u = 0.8, then for
     d ln a / d sigma itself; ln a is carried as ln a - lambda int sqrt(f_+) du, so that the large
     part C1 p^(5/4) is added exactly. Accurate to a few 1e-10 absolute for p <= 3000."""
+    from scipy import integrate
     if not p > 0:
         raise ValueError(f"p = {p!r} must be > 0")
     lam = p ** 1.25
@@ -161,6 +162,7 @@ def growth(p: float) -> tuple[float, float]:
 def bessel_zone_constant(xi_max: float = 1e5) -> float:
     """``BESSEL_ZONE`` recomputed: r(xi) + (5/14) xi^(7/5) - (1/4) xi^(4/5) - (1/10) xi^(1/5) on
     xi = 1e2 ... xi_max, extrapolated with its next terms xi^(-2/5), xi^(-1) (least squares)."""
+    from scipy import integrate
     def rhs(s, w):
         xi = math.exp(s)
         chi, R, _ = w
@@ -181,6 +183,7 @@ def log_amplitude(kappa: float, p: float, eps: float = 0.0, kappa0: float = 1e-3
     -P t^(4/5) = p + eps s (eps = dp / d ln t; eps = 0 is the frozen-p problem). Riccati
     equation for the growth up to kappa^2 = 0.8 p, then the linear equation (the mode may
     oscillate through zero after its turning point)."""
+    from scipy import integrate
     s0 = 2.5 * math.log(kappa0 * math.sqrt(p) / kappa)
 
     def pp(s):
@@ -211,6 +214,7 @@ def log_amplitude(kappa: float, p: float, eps: float = 0.0, kappa0: float = 1e-3
 def spatial_peak(p: float, eps: float = 0.0) -> tuple[float, float]:
     """(ln max_k |a_k / a_k(0)|, kappa at the maximum) over the modes at one time: the first
     maximum of the spectrum past the turning point, what k* = argmax |a_k| picks."""
+    from scipy import optimize
     r = math.sqrt(p)
     ks = r * np.linspace(0.95, 1.4, 46)
     v = np.array([log_amplitude(k, p, eps) for k in ks])
@@ -250,6 +254,7 @@ def peak_kappa(p):
 def mode_profile(p: float, kappa_max: float, n: int = 400_001):
     """(kappa, Phi, dPhi/ds) of the mode started at rest, on points uniform in kappa^(5/2) (the
     phase of the oscillations beyond the turning point) up to kappa_max."""
+    from scipy import integrate
     s0, s1 = 2.5 * math.log(1e-4), 2.5 * math.log(kappa_max)
 
     def f(s, u):
@@ -293,6 +298,7 @@ def finite_part_mu(p: float, kappa_factor: float = 12.0, n: int = 200_001) -> fl
     (0, kappa_factor sqrt p] as the constant of the least-squares fit I = FP + (A^2/2) T(kappa),
     T the antiderivative of the bath's mean tail kappa^(2 - 5 mu) (1 - p / kappa^2)^(-1/2) to
     three terms (A^2 fitted with it; the oscillating remainder averages out)."""
+    from scipy import optimize
     kap, y, _ = mode_profile(p, kappa_factor * math.sqrt(p), n)
     m = kap > 0.5 * kap[-1]
 
@@ -527,6 +533,7 @@ def second_solution_ratio_exact(p: float, u_obs: float = 0.5) -> float:
     a_uu = lambda^2 (u^(-4/5) - 1) a, lambda = p^(5/4) (k = 1, t = lambda u). Each is its
     power series at lambda^2 u^(6/5) = 1e-2, then the Riccati equation for d ln a / d ln u
     (LSODA, rtol 1e-12); the decaying branch has died out by u_obs for p >~ 1."""
+    from scipy import integrate
     lam = p ** 1.25
     u0 = (1e-2 / lam ** 2) ** (1.0 / 1.2)
 
