@@ -1,4 +1,4 @@
-"""Issue 3 study: remeshed runs of the paper set-up against brute force, and late-time sensitivity.
+"""Remeshed runs of the paper set-up against brute force, and late-time sensitivity.
 
 Subcommands (outputs under study_out/remesh/ of the repository):
 

@@ -1,4 +1,4 @@
-"""Issue 17, item 2: the robust dominant wavenumber (coarsen.engine.wavenumber) on real runs.
+"""The robust dominant wavenumber (coarsen.engine.wavenumber) on real runs.
 
     python analysis/studies/robust_wavenumber.py [--seeds 1,2] [--out study_out/robust]
 
