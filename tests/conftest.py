@@ -66,7 +66,7 @@ def band_run(params, t_end, per_decade=200, extra_times=(), t_first_out=1e-2):
     times = log_times(t_first_out, t_end, per_decade)
     times = np.unique(np.concatenate((times, [t for t in extra_times if 0 < t <= t_end])))
     keep = MemoryHandler()
-    loop.run(rem.initial_state(0.0), rem.constraint, times, [False] * times.size, [keep],
+    loop.integrate(rem.initial_state(0.0), rem.constraint, times, [False] * times.size, [keep],
              remesher=rem)
     out = keep.series()
     out["remesh"], out["state"] = keep.remeshes, keep.final

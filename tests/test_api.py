@@ -202,7 +202,8 @@ def test_a_numerical_failure_raises_with_the_run_written_up_to_it(tmp_path):
     cfg = coarsen.load_config(DATA / "schema2_fixed.toml",
                               **{"time.h_omega": 1.99, "time.t_end": 30.0})  # unstable step
     out = tmp_path / "failed.h5"
-    # (the energy balance, relative to max(E0, E), stays below its tolerance: runner.ENERGY_TOLERANCE)
+    # (the energy balance, relative to max(E0, E), stays below its tolerance:
+    # coarsen.engine.loop.ENERGY_TOLERANCE)
     with pytest.raises(coarsen.NumericalFailure, match="no real position multiplier") as err:
         coarsen.run(cfg, out=out, progress=False)
     run = err.value.run

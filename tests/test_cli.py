@@ -16,7 +16,7 @@ from coarsen.errors import ConfigError, NumericalFailure
 from coarsen.io.runfile import SERIES, RunRecord, read_series
 from coarsen.io.recorder import RunRecorder
 from coarsen.workflow import problem
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.engine.outputs import output_times
 from coarsen.engine.fixed import RattleStepper
 SMALL = """
@@ -143,7 +143,7 @@ def test_numerical_failure_keeps_what_was_written(tmp_path):
     out = tmp_path / "f.h5"
     recorder = RunRecorder(out, RunRecord(cfg.canonical_json(), cfg.hash()), every=1e9)
     with pytest.raises(NumericalFailure, match="non-finite"):
-        runner.run(state, c, times, spec, handlers=[recorder], stepper_factory=Poisoned)
+        loop.integrate(state, c, times, spec, handlers=[recorder], stepper_factory=Poisoned)
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] == "failed" and "non-finite" in f.attrs["message"]
         assert f["series/t"].shape[0] == 5  # the outputs before the failure are all there

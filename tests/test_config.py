@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.config import (LEGACY_REMESH, RemeshConfig, RunConfig, migrate_stored, parse_config,
                             parse_stored)
 from coarsen.errors import ConfigError
@@ -63,7 +63,7 @@ def run_rows(cfg: RunConfig) -> Rows:
     state = engine.initial_state()
     times, spectra = output_plan(cfg)
     rows = Rows()
-    runner.run(state, engine.constraint, times, spectra, handlers=[rows], remesher=engine.remesher)
+    loop.integrate(state, engine.constraint, times, spectra, handlers=[rows], remesher=engine.remesher)
     return rows
 
 
@@ -368,7 +368,7 @@ def test_a_band_top_that_kappa_top_did_not_set_is_said():
         engine = Engine(cfg)
         state = engine.initial_state()
         times, spectra = output_plan(cfg)
-        runner.run(state, engine.constraint, times, spectra, remesher=engine.remesher)
+        loop.integrate(state, engine.constraint, times, spectra, remesher=engine.remesher)
         log = engine.remesher.log
         assert len(log) >= 2
         warnings = end_warnings(True, log, None, None)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from coarsen import remesh as R
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.remesh import reservoir
 from coarsen.engine.outputs import log_times
@@ -46,7 +46,7 @@ def run_band(params, t_end, state=None, rem=None, per_decade=8, t_first=0.01):
         rem.constraint.bind(state)
     times = log_times(max(t_first, state.t * 1.0001), t_end, per_decade)
     rows = Rows()
-    state = runner.run(state, rem.constraint, times, [False] * len(times), handlers=[rows],
+    state = loop.integrate(state, rem.constraint, times, [False] * len(times), handlers=[rows],
                        remesher=rem)
     return state, rows, rem
 

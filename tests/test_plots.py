@@ -19,7 +19,7 @@ import xarray as xr
 
 import coarsen
 from coarsen import plots
-from coarsen.engine import diagnostics, loop as runner
+from coarsen.engine import diagnostics, loop
 from coarsen.workflow import problem
 from coarsen.science import theory
 from coarsen.config import parse_config
@@ -77,7 +77,7 @@ def test_flat_start_row_has_nan_kstar_with_its_reason_and_later_rows_are_the_arg
     state = problem.build_state(cfg)
     keep = _Rows()
     times = np.array([0.0, 0.05, 0.2, 0.5])
-    runner.run(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
+    loop.integrate(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
     first, *later = keep.rows
     assert math.isnan(first["kstar"]) and math.isnan(first["kstar_robust"])
     assert first["kstar_status"] == diagnostics.KSTAR_FLAT

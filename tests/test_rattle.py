@@ -177,7 +177,7 @@ def test_nan_stops_the_run():
 def test_time_averaged_multiplier_matches_the_closed_form():
     """P_mean between outputs is int P dt / dt; for one mode with n = 3/2,
     int P dt = -k^2 dt + c (1/t2 - 1/t1) with c = (n/2)(n/2 - 1)/k^3."""
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
 
     k, w, n, t0 = 1.3, 0.5, 1.5, 1.0
     grid = ModeGrid(np.array([k]), np.array([w]))
@@ -196,7 +196,7 @@ def test_time_averaged_multiplier_matches_the_closed_form():
         on_failure = on_finish = after_output
 
     s = initial_state(grid, a0, v0, c, t0, 1e-3)
-    runner.run(s, c, [1.0, 1.5, 2.5, 4.0], [False] * 4, handlers=[Keep()])
+    loop.integrate(s, c, [1.0, 1.5, 2.5, 4.0], [False] * 4, handlers=[Keep()])
     cc = (n / 2) * (n / 2 - 1) / k ** 3
     for r0, r1 in zip(rows[:-1], rows[1:]):
         t1, t2 = r0["t"], r1["t"]
@@ -206,7 +206,7 @@ def test_time_averaged_multiplier_matches_the_closed_form():
 
 def test_runner_stops_a_run_whose_energy_balance_breaks():
     """A step far outside the stability region but with real multipliers: stopped, not kept."""
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
 
     s, c = make_state(n=1.5, t0=0.1, velocity="consistent", dk=0.02, k_max=15.0, h_omega=1.99)
     times = np.linspace(0.1, 5.0, 60)
@@ -225,8 +225,8 @@ def test_runner_stops_a_run_whose_energy_balance_breaks():
     # (the garbage can show first as a peak at the top of the grid: diagnostics.peak_inside)
     with pytest.raises(NumericalFailure,
                        match="energy balance violated|no real position|cannot represent the spectral peak"):
-        runner.run(s, c, times, [False] * times.size, handlers=[Keep()])
-    assert all(abs(r["energy_balance_residual"]) <= runner.ENERGY_TOLERANCE for r in Keep.rows)
+        loop.integrate(s, c, times, [False] * times.size, handlers=[Keep()])
+    assert all(abs(r["energy_balance_residual"]) <= loop.ENERGY_TOLERANCE for r in Keep.rows)
 
 
 def test_named_result_slots_hold_what_they_name():

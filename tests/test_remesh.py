@@ -241,7 +241,7 @@ def test_remeshed_run_matches_brute_force():
 @pytest.mark.parametrize("kernel", ["rattle", "trig"])
 def test_runner_integration_from_config(kernel):
     """build_remesher + the run loop: the loop's residual checks pass across remeshes."""
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
     from coarsen.workflow.problem import build_remesher
     from coarsen.config import parse_config
     from coarsen.engine.outputs import output_times
@@ -253,7 +253,7 @@ def test_runner_integration_from_config(kernel):
     st = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
     times, spectra = output_times(0.0, 30.0, 0.01, 10, 1)
     rows = Rows()
-    st = runner.run(st, rem.constraint, times, spectra, handlers=[rows], remesher=rem,
+    st = loop.integrate(st, rem.constraint, times, spectra, handlers=[rows], remesher=rem,
                     stepper_factory=rem.stepper_factory)
     assert len(rem.log) >= 3 and st.t == pytest.approx(30.0, rel=1e-3)
     assert max(r["constraint_residual"] for r in rows) < 1e-12
@@ -321,7 +321,7 @@ def test_remeshed_random_phase_run_matches_brute_force():
     """Correlated random phases (l = 1) on k <= 6 to t = 12: the remeshed run against a fixed
     fine grid: k* within 1e-3 and the exact time average of P over the last output within 1e-2."""
     from coarsen.workflow.job import Engine
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
     from coarsen.engine.outputs import output_times
     rp = {"initial.kind": "random_phase", "initial.seed": 3, "initial.correlation": 1.0}
     res = {}
@@ -330,7 +330,7 @@ def test_remeshed_random_phase_run_matches_brute_force():
         st = eng.initial_state()
         times, spectra = output_times(0.0, 12.0, 0.01, 40, 0)
         rows = Rows()
-        runner.run(st, eng.constraint, times, spectra, handlers=[rows], remesher=eng.remesher,
+        loop.integrate(st, eng.constraint, times, spectra, handlers=[rows], remesher=eng.remesher,
                    stepper_factory=eng.stepper_factory)
         res[name] = rows[-1]
     assert abs(res["remesh"]["kstar"] / res["brute"]["kstar"] - 1) < 1e-3
@@ -410,7 +410,7 @@ def test_energy_balance_is_relative_to_the_energies_it_balances(tmp_path):
     from pathlib import Path
 
     import coarsen
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
 
     cfg = Path(__file__).resolve().parents[1] / "runs" / "experiment_remeshed.toml"
     run = coarsen.run(cfg, t_end=1e4, progress=False)
@@ -420,4 +420,4 @@ def test_energy_balance_is_relative_to_the_energies_it_balances(tmp_path):
     assert E[-1] / E[0] > 500
     balance = res * abs(E[0]) / np.maximum(np.abs(E), abs(E[0]))
     assert np.max(np.abs(balance)) < 3e-3 and np.max(np.abs(balance[t > 10])) < 1e-3
-    assert np.max(np.abs(res)) > runner.ENERGY_TOLERANCE
+    assert np.max(np.abs(res)) > loop.ENERGY_TOLERANCE

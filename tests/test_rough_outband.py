@@ -6,7 +6,7 @@ out-band, not the transfer (docs/science/random_starts.md, analysis/studies/rand
 import numpy as np
 import pytest
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.config import parse_config
 from coarsen.workflow.job import Engine
 from coarsen.engine.outputs import output_times
@@ -27,7 +27,7 @@ def _run(cfg):
     st = eng.initial_state()
     times, spectra = output_times(0.0, cfg.time.t_end, 0.01, 40, 0)
     rows = Rows()
-    runner.run(st, eng.constraint, times, spectra, handlers=[rows], remesher=eng.remesher)
+    loop.integrate(st, eng.constraint, times, spectra, handlers=[rows], remesher=eng.remesher)
     return rows, getattr(eng.remesher, "log", [])
 
 
@@ -148,7 +148,7 @@ def test_an_out_band_series_too_short_stops_the_run_naming_the_setting():
     object.__setattr__(eng.remesher.params, "n_moments", 4)
     times, spectra = output_times(0.0, cfg.time.t_end, 0.01, 40, 0)
     with pytest.raises(NumericalFailure, match=r"raise remesh.n_moments, now 4, or the band top K = "):
-        runner.run(st, eng.constraint, times, spectra, handlers=[Rows()], remesher=eng.remesher)
+        loop.integrate(st, eng.constraint, times, spectra, handlers=[Rows()], remesher=eng.remesher)
     rows, log = _run(_start("uniform", None, t_end=12.0, remesh={}))
     assert rows[-1]["t"] == pytest.approx(12.0, rel=1e-3)
     assert len(log) >= 3, len(log)

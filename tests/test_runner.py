@@ -9,7 +9,7 @@ import pytest
 
 from coarsen import remesh
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.config import parse_config
 from coarsen.engine.modes import initial
 from coarsen.engine.modes.constraint import Constraint
@@ -78,7 +78,7 @@ def _fixed_grid_run(remesher):
     state = initial_state(grid, a, v, c, t0, step_size(grid, 0.35))
     times, spectra = output_times(t0, 3.0, t0, 20, 0)
     rows = Rows()
-    state = runner.run(state, c, times, spectra, handlers=[rows], remesher=remesher)
+    state = loop.integrate(state, c, times, spectra, handlers=[rows], remesher=remesher)
     return rows, state
 
 
@@ -97,7 +97,7 @@ def _band_run(wrap, per_decade=7):
     times, spectra = output_times(0.0, 12.0, 0.01, per_decade, 0)
     rows = Rows()
     used = wrap(rem)
-    state = runner.run(state, rem.constraint, times, spectra, handlers=[rows], remesher=used)
+    state = loop.integrate(state, rem.constraint, times, spectra, handlers=[rows], remesher=used)
     return rows, state, used
 
 
@@ -160,7 +160,7 @@ def test_the_output_schedule_does_not_move_a_remesh():
     7, 20 and 50 outputs per decade the remeshes come at the same steps (times equal to 1e-13)
     and every output time the runs share has the same t, k*, energy and int P to 1e-12 and P to
     1e-9 (rounding: P is the difference of the sums that make it), but the last: t_end is
-    reached by equal steps over the stretch since the previous output (``runner.land``), whose
+    reached by equal steps over the stretch since the previous output (``loop.land``), whose
     start the schedule sets, so the last row and the final state agree to the changed steps'
     error instead (k* to 1e-8, int P to 1e-7, measured 1.3e-8; a to 1e-7 of its scale). Before the remesher owned its times the
     first remesh came at the first output past 2 t_last (2.24 or 2.68 here); and before the
@@ -185,3 +185,19 @@ def test_the_output_schedule_does_not_move_a_remesh():
     fa, fb = runs[7][1], runs[50][1]
     scale = np.abs(fb.a).max()
     assert np.allclose(fa.a, fb.a, rtol=0, atol=1e-7 * scale)
+
+
+def test_old_name_of_the_loop_warns_and_is_the_loop():
+    """``loop.run`` was renamed ``loop.integrate`` (``coarsen.run`` is the user's call): the old
+    name still resolves, to the same function, with a DeprecationWarning; other names do not."""
+    import warnings
+
+    from coarsen.engine import loop
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert loop.run is loop.integrate
+    assert any(issubclass(w.category, DeprecationWarning) and "integrate" in str(w.message)
+               for w in caught)
+    with pytest.raises(AttributeError):
+        loop.no_such_name  # noqa: B018

@@ -6,7 +6,7 @@ import pytest
 
 from coarsen.workflow import problem
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.config import parse_config
 from coarsen.engine.diagnostics import dominant_wavenumber
 from coarsen.engine.outputs import output_times
@@ -65,7 +65,7 @@ def _run(cfg, t):
     state = problem.build_state(cfg)
     times, spectra = output_times(0.0, t, 0.01, 20, 0)
     rows = Rows()
-    runner.run(state, problem.build_constraint(cfg), times, spectra, handlers=[rows])
+    loop.integrate(state, problem.build_constraint(cfg), times, spectra, handlers=[rows])
     return rows
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from coarsen.workflow import problem
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.engine.handlers import MemoryHandler
 from coarsen.config import load_config, parse_config
 
@@ -35,7 +35,7 @@ def run_variant(cfg, dk_factor: float, h_factor: float, times):
     rows = keep.rows
 
     t0 = time.perf_counter()
-    runner.run(state, constraint, list(times), [False] * len(times), handlers=[keep])
+    loop.integrate(state, constraint, list(times), [False] * len(times), handlers=[keep])
     wall = time.perf_counter() - t0
     return {
         "dk": c.grid.dk, "h_omega": c.time.h_omega, "n_modes": state.grid.size, "h": state.h,

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.engine.handlers import MemoryHandler
 from coarsen.config import parse_config
 from coarsen.io.results_page import ResultsPage
@@ -45,7 +45,7 @@ def kstar_series(k_max, t_end, dk, remesh=None):
     rows = keep.rows
 
     try:
-        runner.run(state, eng.constraint, times, spectra, handlers=[keep], remesher=eng.remesher,
+        loop.integrate(state, eng.constraint, times, spectra, handlers=[keep], remesher=eng.remesher,
                    stepper_factory=eng.stepper_factory)
     except Exception as exc:  # a guard stopping a coarse grid is a result here
         print(f"  dk = {dk:g}: stopped at t = {rows[-1]['t']:.4g}: {str(exc)[:100]}")

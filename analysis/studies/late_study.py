@@ -191,7 +191,7 @@ def cmd_bench(args):
 def cpu_per_decade():
     """Process time per decade of the late run, in-process (the runner with a handler that
     reads time.process_time at each output; no file written)."""
-    from coarsen.engine import loop as runner
+    from coarsen.engine import loop
     from coarsen.config import load_config
     from coarsen.workflow.job import Engine, output_plan
 
@@ -215,7 +215,7 @@ def cpu_per_decade():
         def on_finish(self, *a):
             pass
 
-    runner.run(st, eng.constraint, times, spectra, handlers=[Clock()], remesher=eng.remesher)
+    loop.integrate(st, eng.constraint, times, spectra, handlers=[Clock()], remesher=eng.remesher)
     ms = sorted(m for m in marks if m >= 0)
     return {m: marks[m + 1] - marks[m] for m in ms if m + 1 in marks}
 

@@ -123,7 +123,7 @@ def band_run(params, t_end, n=0.0, per_decade=200, t_first_out=1e-2, extra_times
                                  * rem.constraint.value(st.t) / constraint.value(st.t))
 
     keep = Columns()
-    loop.run(state, rem.constraint, ts, [False] * ts.size, [keep], remesher=rem)
+    loop.integrate(state, rem.constraint, ts, [False] * ts.size, [keep], remesher=rem)
     out = keep.series()
     out["remesh"] = keep.remeshes
     out["state"] = keep.final

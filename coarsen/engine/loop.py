@@ -161,8 +161,8 @@ def remeshes_before(state: ModeState, t_target: float, t_final: float, stepper, 
         n = steps_to(state, t_target, floor)
 
 
-def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
-        remesher: GridPolicy | None = None, stepper_factory=None, start: int = 0) -> ModeState:
+def integrate(state: ModeState, constraint: Constraint, times, spectra, handlers=(), progress=None,
+              remesher: GridPolicy | None = None, stepper_factory=None, start: int = 0) -> ModeState:
     """Advance ``state`` through the output times ``times[start:]`` (each rounded to the step
     grid of the current segment, but the last, t_end, reached exactly: ``land``), writing a row
     at each and a spectrum where flagged. The
@@ -172,7 +172,10 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     ``start = i + 1``.
 
     ``remesher`` is the grid's side of the loop (a ``GridPolicy``; default a ``FixedGrid``);
-    ``stepper_factory``, if given, replaces its stepper (an instrumented or variant step)."""
+    ``stepper_factory``, if given, replaces its stepper (an instrumented or variant step).
+
+    Named ``integrate``, not ``run``: ``coarsen.run`` is the user's call (a config to a run
+    file); this is the loop under it (a state to a later state)."""
     remesher = FixedGrid() if remesher is None else remesher
     make_stepper = remesher.stepper_factory if stepper_factory is None else stepper_factory
     stepper = make_stepper(state.grid, constraint)
@@ -246,3 +249,14 @@ def run(state: ModeState, constraint: Constraint, times, spectra, handlers=(), p
     for hnd in handlers:
         hnd.on_finish(state)
     return state
+
+
+def __getattr__(name: str):
+    # ``run`` was this function's name: code written against it keeps working, with a warning
+    if name == "run":
+        import warnings
+
+        warnings.warn("coarsen.engine.loop.run is now coarsen.engine.loop.integrate",
+                      DeprecationWarning, stacklevel=2)
+        return integrate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

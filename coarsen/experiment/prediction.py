@@ -21,7 +21,7 @@ import numpy as np
 
 from coarsen.workflow import problem
 
-from coarsen.engine import loop as runner
+from coarsen.engine import loop
 from coarsen.config import parse_config
 from coarsen.engine.handlers import MemoryHandler
 from coarsen.engine.modes.grid import ModeGrid
@@ -54,7 +54,7 @@ def wrinkle_kstar(t_tilde, t0: float = 0.1, dk: float = WRINKLE_DK, k_max: float
     state = problem.build_state(cfg)
     keep = MemoryHandler()
     times = np.concatenate(([t0], np.sort(t_tilde)))
-    runner.run(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
+    loop.integrate(state, problem.build_constraint(cfg), times, [False] * times.size, handlers=[keep])
     got_t = np.array([r["t"] for r in keep.rows[1:]])
     got_k = np.array([r[key] for r in keep.rows[1:]])
     order = np.argsort(np.argsort(t_tilde))

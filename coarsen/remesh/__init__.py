@@ -37,7 +37,7 @@ the step, spacing and first top the band shares with a fixed grid). Its ``initia
 velocity)`` gives the first band state (a geometric low-k tail down to k_min is needed from t =
 0: k* of a late time lies far below the paper's first node); pass its ``constraint`` (the band's
 target C - S(Pbar), rebound at every remesh) and the policy itself to
-``coarsen.engine.loop.run``: it is what the run loop asks of the grid
+``coarsen.engine.loop.integrate``: it is what the run loop asks of the grid
 (``coarsen.engine.base.GridPolicy``), as a fixed grid's ``FixedGrid`` is. Energy: the loop's
 band-level balance is kept continuous across remeshes; the physical check is
 ``total_energy(state)`` (band plus the out-band's phase-averaged energy) against

@@ -83,8 +83,9 @@ class Remesher:
         self.params = params
         self.log: list[dict] = []
         self.constraint = EffectiveConstraint(constraint) if constraint is not None else None
-        """The constraint to hand to ``runner.run``: (A2) of the band, C - S(Pbar), bound to the
-        current state (rebound at each remesh), so the runner's residual checks are right."""
+        """The constraint to hand to ``coarsen.engine.loop.integrate``: (A2) of the band,
+        C - S(Pbar), bound to the current state (rebound at each remesh), so the loop's
+        residual checks are right."""
 
     start = None
     """None (the paper set-up's uniform spectrum), or ``(kind, payload)``: ("spectrum",
@@ -133,7 +134,7 @@ class Remesher:
         return payload if kind == "spectrum" else None
 
     def stepper_factory(self, grid, constraint) -> BandStepper:
-        """The band's stepper (``runner.run`` makes one per grid)."""
+        """The band's stepper (``coarsen.engine.loop.integrate`` makes one per grid)."""
         return BandStepper(grid, constraint, self.params.kernel)
 
     # what the run loop measures ------------------------------------------------------------

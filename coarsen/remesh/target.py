@@ -65,8 +65,8 @@ def migrate(state, base: Constraint):
 
 class EffectiveConstraint:
     """What the band must satisfy: C(t) - S(Pbar) and its rate. Duck-types ``Constraint`` for
-    ``runner.diagnose`` (value, rate, accel, n, c0) once ``bind(state)`` has been called, so the
-    runner's constraint residual checks the band against its true target."""
+    ``coarsen.engine.loop.diagnose`` (value, rate, accel, n, c0) once ``bind(state)`` has been
+    called, so the loop's constraint residual checks the band against its true target."""
 
     def __init__(self, base: Constraint):
         self.base = base

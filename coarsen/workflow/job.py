@@ -26,7 +26,7 @@ from tqdm import tqdm
 
 from coarsen.workflow import problem
 
-from coarsen.engine import loop as runner, stop
+from coarsen.engine import loop, stop
 from coarsen.config import RunConfig, stored_config  # noqa: F401  (stored_config: re-exported)
 from coarsen.errors import ConfigError, CoarsenError, RunStopped, WriteFailure
 from coarsen.io import checkpoint as ckpt
@@ -111,7 +111,7 @@ class Engine:
 
     @property
     def stepper_factory(self):
-        """The remesher's stepper factory (what ``runner.run`` uses)."""
+        """The remesher's stepper factory (what ``loop.integrate`` uses)."""
         return self.remesher.stepper_factory
 
     def initial_state(self):
@@ -151,7 +151,7 @@ def _integrate(cfg, engine, state, path, record, start, progress, every, wall_of
                       t_now=state.t if start > 0 else None)
     try:
         with stop.writing(path), stop.active():
-            state = runner.run(state, engine.constraint, times, spectra, handlers=[recorder],
+            state = loop.integrate(state, engine.constraint, times, spectra, handlers=[recorder],
                                progress=bar, start=start, remesher=engine.remesher)
     except RunStopped as exc:
         raise exc.located(path, checkpoint_time(record.checkpoint)) from None

@@ -101,7 +101,7 @@ def build_remesher(cfg: RunConfig, table: dict | None = None):
 
         rem = problem.build_remesher(cfg, table)
         state = rem.initial_state(cfg.time.t0, cfg.initial.velocity)
-        coarsen.engine.loop.run(state, rem.constraint, times, spectra, handlers, remesher=rem)
+        coarsen.engine.loop.integrate(state, rem.constraint, times, spectra, handlers, remesher=rem)
     """
     from coarsen import remesh
 
