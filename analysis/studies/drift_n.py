@@ -54,16 +54,23 @@ NS = {"05": 0.5, "1": 1.0, "15": 1.5}
 # brute force: (grid.dk, time.h_omega, time.t_end) on the fixed grid k <= 15
 BRUTE = {"dk800_h07": (1 / 800, 0.7, 1000.0), "dk1600_h07": (1 / 1600, 0.7, 1000.0),
          "dk3200_h07": (1 / 3200, 0.7, 1000.0), "dk1600_h035": (1 / 1600, 0.35, 100.0)}
-# band variants for the check (the [remesh] table of runs/drift_n15_check.toml changed)
+# band variants for the check (the [remesh] table of runs/drift_n15_check.toml changed); step/2
+# and spacing/2 are the refinements of coarsen.workflow.error_estimate: step/2 halves the late
+# step ([time] h_omega) and the early one ([remesh] early_h_omega), spacing/2 the node spacing
+# and the band's largest spacing ([grid] dk)
 BAND = {
     "default": {},
-    "step/2": {"time.h_omega": 0.175},
-    "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25},
+    "step/2": {"time.h_omega": 0.175, "remesh.early_h_omega": 0.05},
+    "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25, "grid.dk": 1 / 800},
     "band x2": {"remesh.kappa_top": 35.0},
     "remesh x2": {"remesh.growth": 2.0 ** 0.5},
 }
-LATE_VARIANTS = {"default": {}, "step/2": {"time.h_omega": 0.175},
-                 "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25}}
+ESTIMATED = {f"band_{st}_default" for st in STARTS}
+"""The check's runs made with the engine's own error estimate (``--error-estimate``: the band's
+step/2, spacing/2 and remesh x2 run beside it), which the check compares with the band's
+difference from brute force."""
+LATE_VARIANTS = {"default": {}, "step/2": {"time.h_omega": 0.175, "remesh.early_h_omega": 0.05},
+                 "spacing/2": {"remesh.ppd": 400.0, "remesh.phase": 0.25, "grid.dk": 1 / 800}}
 REFINED_T_END = 1e20
 """The refined bands run to here (the default to 1e100): their change at the decades they share
 is the error bar, carried to later decades as the largest change seen (flat: the band is
@@ -89,12 +96,14 @@ def _write_config(base: dict, over: dict, path: Path):
     path.write_text("\n".join(lines) + "\n")
 
 
-def _run(cfg: Path, out: Path, no_remesh=False):
-    """One run from the command line, niced; skipped if its file is finished, resumed if not."""
+def _run(cfg: Path, out: Path, no_remesh=False, error_estimate=False):
+    """One run from the command line, niced; skipped if its file is finished (and has its error
+    estimate, if asked for), resumed if not."""
     if out.exists():
         from coarsen import open_run
         try:
-            if open_run(out).status == "finished":
+            r = open_run(out)
+            if r.status == "finished" and (not error_estimate or "kstar_error" in r.series):
                 print(f"skip {out.name} (finished)", flush=True)
                 return
         except Exception:
@@ -104,6 +113,8 @@ def _run(cfg: Path, out: Path, no_remesh=False):
         cmd = [sys.executable, "-m", "coarsen", "run", str(cfg), "--out", str(out), "--no-progress"]
         if no_remesh:
             cmd.append("--no-remesh")
+    if error_estimate:
+        cmd.append("--error-estimate")
     env = {**os.environ, "NUMBA_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     t0 = time.time()
     r = subprocess.run(["nice", "-n", "5", *cmd], env=env, capture_output=True, text=True)
@@ -154,7 +165,7 @@ def cmd_run(runs: dict, folder: Path, only):
         base, over, no_remesh = runs[name]
         cfg = folder / f"{name}.toml"
         _write_config(base, over, cfg)
-        _run(cfg, folder / f"{name}.h5", no_remesh)
+        _run(cfg, folder / f"{name}.h5", no_remesh, error_estimate=name in ESTIMATED)
 
 
 # ------------------------------------------------------------------------------------------
@@ -168,8 +179,12 @@ def _series(path: Path):
     s = r.series
     t = s.t.values
     tm = np.concatenate(([np.nan], 0.5 * (t[1:] + t[:-1])))
-    return {"t": t, "kstar": s.kstar.values, "t_mid": tm, "P_mean": s.P_mean.values,
-            "status": r.status, "message": getattr(r, "message", ""), "t_last": float(t[-1])}
+    d = {"t": t, "kstar": s.kstar.values, "t_mid": tm, "P_mean": s.P_mean.values,
+         "status": r.status, "message": getattr(r, "message", ""), "t_last": float(t[-1])}
+    for key in ("kstar_error", "P_mean_error"):
+        if key in s:
+            d[key] = s[key].values
+    return d
 
 
 def _at(d, tc, key):
@@ -181,6 +196,10 @@ def _at(d, tc, key):
         return np.nan
     if key == "kstar":
         return float(d["kstar"][i] * d["t"][i] ** 0.4)
+    if key in ("kstar_error", "P_mean_error"):  # relative: the estimate over |k*| or |P_mean|
+        if key not in d:
+            return np.nan
+        return float(d[key][i] / abs(d[key.replace("_error", "")][i]))
     return float(-d["P_mean"][i] * d["t_mid"][i] ** 0.8)
 
 
@@ -201,7 +220,7 @@ def analyze_check():
         ref = refs[0]
         for name, d in have.items():
             row = {"start": st, "run": name, "ref": ref, "kstar": [], "P": [],
-                   "kstar_rel": [], "P_rel": []}
+                   "kstar_rel": [], "P_rel": [], "kstar_est": [], "P_est": []}
             for tc in CHECK_TIMES:
                 k, P = _at(d, tc, "kstar"), _at(d, tc, "P_mean")
                 kr, Pr = _at(have[ref], tc, "kstar"), _at(have[ref], tc, "P_mean")
@@ -209,6 +228,8 @@ def analyze_check():
                 row["P"].append(P)
                 row["kstar_rel"].append(k / kr - 1)
                 row["P_rel"].append(P / Pr - 1)
+                row["kstar_est"].append(_at(d, tc, "kstar_error"))
+                row["P_est"].append(_at(d, tc, "P_mean_error"))
             res["rows"].append(row)
     return res
 
@@ -422,10 +443,14 @@ def _fmt(x, f="{:.3g}"):
 
 def report(path: Path):
     """Run the analyses, write the markdown tables to ``path`` and a JSON beside it, print."""
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage("python analysis/studies/drift_n.py check && python analysis/studies/drift_n.py late"
+                       " && python analysis/studies/drift_n.py analyze")
+    page.note(f"The CPU-s are the analysis's; the run files' own wall time is {_wall_seconds(CHECK):.0f} s "
+              f"(check) and {_wall_seconds(LATE):.0f} s (late), each run on one core under nice.")
     chk = analyze_check()
-    L = ["# The drift law for C = c0 t^n (n > 0): runs, error bars and the theory", "",
-         "Made by `python analysis/studies/drift_n.py analyze` from the run files of `check` and `late`.", ""]
-    L += ["## The band against brute force (n = 3/2, k <= 15, t0 = 0.1)", "",
+    L = ["## The band against brute force (n = 3/2, k <= 15, t0 = 0.1)", "",
           "Relative difference of k* t^(2/5) and of -P_mean t_mid^(4/5) (P averaged over the",
           "output interval) from the finest fixed-grid reference (dk = 1/DK, h omega = H).", ""]
     hdr = "| start | run | " + " | ".join(f"t = {t:.3g}" for t in CHECK_TIMES) + " |"
@@ -441,6 +466,7 @@ def report(path: Path):
         if r["run"] in (r["ref"], "band_default"):
             L.append(f"- {r['start']} {r['run']}: k* t^(2/5) = " + ", ".join(_fmt(x, "{:.6f}") for x in r["kstar"])
                      + "; -P t^(4/5) = " + ", ".join(_fmt(x, "{:.5f}") for x in r["P"]))
+    L += _estimate_lines(chk)
     late = analyze_late(floor)
     for key, d in late.items():
         fit = d["law_fit"]
@@ -471,12 +497,86 @@ def report(path: Path):
                         if f else "-")
             L.append(f"- [{wk['window'][0]:.0e}, {wk['window'][1]:.0e}] ({wk['n']} points): k*: best {wk['best']}, {sl(wk)}; "
                      f"P: best {wp['best']}, {sl(wp)}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(L) + "\n")
+    L += _prefactor_lines(late)
+    page.text("\n".join(L))
+    page.write(path)
     js = {"check": chk, "late": late}
     path.with_suffix(".json").write_text(json.dumps(js, indent=1, default=float))
-    print("\n".join(L))
+    print(path.read_text())
     print(f"wrote {path} and {path.with_suffix('.json')}")
+
+
+def _estimate_lines(chk: dict) -> list[str]:
+    """The default band's difference from the reference against its own error estimate
+    (``--error-estimate``), with the reference's uncertainty (its difference from the next
+    coarser brute force: the error of a first-order-in-dk reference is at most that)."""
+    L = []
+    for st in STARTS:
+        rows = {r["run"]: r for r in chk["rows"] if r["start"] == st}
+        b = rows.get("band_default")
+        if b is None or not np.any(np.isfinite(b["kstar_est"])):
+            continue
+        order = [n for n in ("dk3200_h07", "dk1600_h07", "dk800_h07") if n in rows]
+        u = rows[order[1]] if len(order) > 1 else None
+        if not L:
+            L += ["", "## The default band's own error estimate against brute force", "",
+                  "The band's difference from the reference (e), the reference's uncertainty (u: its "
+                  "difference from the next coarser brute force) and the band's own estimate (est: "
+                  "kstar_error / k*, P_mean_error / |P_mean| of `coarsen run --error-estimate`); "
+                  "within: |e| <= est + u.", "",
+                  "| start | t | k*: e | u | est | within | P_mean: e | u | est | within |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for i, tc in enumerate(CHECK_TIMES):
+            cells = []
+            for rel, est in (("kstar_rel", "kstar_est"), ("P_rel", "P_est")):
+                e, uu, es = b[rel][i], (abs(u[rel][i]) if u else 0.0), b[est][i]
+                ok = ("-" if not (np.isfinite(e) and np.isfinite(es)) else
+                      "yes" if abs(e) <= es + (uu if np.isfinite(uu) else 0.0) else "NO")
+                cells += [_fmt(e, "{:+.1e}"), _fmt(uu, "{:.1e}"), _fmt(es, "{:.1e}"), ok]
+            L.append(f"| {st} | {tc:.3g} | " + " | ".join(cells) + " |")
+    return L
+
+
+def _wall_seconds(folder: Path) -> float:
+    """The summed wall time the run files under ``folder`` record (checkpoint/wall_seconds)."""
+    import h5py
+
+    total = 0.0
+    for f in sorted(folder.glob("*.h5")):
+        try:
+            with h5py.File(f, "r") as h:
+                total += float(h["checkpoint"].attrs.get("wall_seconds", 0.0))
+        except (OSError, KeyError):
+            pass
+    return total
+
+
+def _prefactor_lines(late: dict) -> list[str]:
+    """k* t^(2/5) of each n's start at rest over the n = 0 run's at the decades both reach,
+    beside the leading law's ratio ((3/5 + n/2) / (2/5))^(2/5), and the largest deviation of the
+    law with c predicted from the start, early (1e3 <= t <= 1e10) and late (t > 1e10)."""
+    if "n0_rest" not in late:
+        return []
+    ref = {r["t"]: r["kappa"] for r in late["n0_rest"]["rows"]}
+    L = ["", "## Against n = 0, and the law with c predicted", "",
+         "k* t^(2/5) of the start at rest over the n = 0 run's at the same t; the leading law's ratio "
+         "((3/5 + n/2) / (2/5))^(2/5) is its t -> oo limit. Last two columns: the largest |law (c predicted) "
+         "/ run - 1| over 1e3 <= t <= 1e10 and over t > 1e10 (the decades of the table above).", "",
+         "| n | start | ratio at 1e10 | at 1e50 | at 1e90 | leading law | c predicted, early | late |",
+         "|---|---|---|---|---|---|---|---|"]
+    for key, d in late.items():
+        if d["n"] == 0:
+            continue
+        rows = {r["t"]: r for r in d["rows"]}
+        cells = [_fmt(rows[t]["kappa"] / ref[t] if t in rows and t in ref else np.nan, "{:.4f}")
+                 for t in (1e10, 1e50, 1e90)] if d["start"] == "rest" else ["-"] * 3
+        lead = ((0.6 + d["n"] / 2) / 0.4) ** 0.4
+        dev = [(r["t"], abs(r["pred_kappa"] / r["kappa"] - 1)) for r in d["rows"] if np.isfinite(r["pred_kappa"])]
+        early = max([e for t, e in dev if 1e3 <= t <= 1e10], default=np.nan)
+        late_ = max([e for t, e in dev if t > 1e10], default=np.nan)
+        L.append(f"| {d['n']:g} | {d['start']} | " + " | ".join(cells) + f" | {lead:.4f} | "
+                 f"{_fmt(early, '{:.1e}')} | {_fmt(late_, '{:.1e}')} |")
+    return L
 
 
 COLORS = {"n0_rest": "k", "n05_rest": "tab:blue", "n1_rest": "tab:green", "n15_rest": "tab:red",
