@@ -5,15 +5,17 @@ against brute force, runs to t = 1e100, per-decade tables with error bars, the t
         n = 3/2 to t = 1000: the band of runs/drift_n15_check.toml (the late-time study's band)
         and variants of it, against fixed-grid brute force (--no-remesh) on refined uniform grids,
         for the flat start at rest and the experiment's start (consistent velocity), t0 = 0.1;
+        the default band also with its own error estimate (``coarsen run --error-estimate``);
         run files under study_out/drift_n/check/ (finished ones are skipped; one at a time,
         nice -n 5)
     python analysis/studies/drift_n.py late [--only NAME,...]
         runs/drift_n{05,1,15}[_exp]_late.toml to t = 1e100 (default band), and the refined bands
         (step/2, spacing/2) to t = REFINED_T_END, under study_out/drift_n/late/
     python analysis/studies/drift_n.py figure [--out study_out/figures/exponents_n.png]
-        the local exponents of every n on one plot, from the analysis's JSON
+        the local exponents of every n on one plot, from the analysis's JSON (run analyze
+        first; the docs include docs/results/exponents_n.png)
     python analysis/studies/drift_n.py analyze [--out docs/results/drift_n.md]
-        the tables: the band against brute force; per decade k* t^(2/5), -P t^(4/5) with error
+        the tables: the band against brute force, and against its own error estimate; per decade k* t^(2/5), -P t^(4/5) with error
         bars (largest change under the refinements, floored by the band's brute-force error),
         local exponents, the fits of coarsen.science.drift, the n > 0 law of coarsen.science.theory beside them
         (c fitted, and c predicted from the start); written to the results file (markdown) and
