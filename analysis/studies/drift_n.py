@@ -510,8 +510,9 @@ def report(path: Path):
 
 def _estimate_lines(chk: dict) -> list[str]:
     """The default band's difference from the reference against its own error estimate
-    (``--error-estimate``), with the reference's uncertainty (its difference from the next
-    coarser brute force: the error of a first-order-in-dk reference is at most that)."""
+    (``--error-estimate``), with the reference's uncertainty: its difference from the next
+    coarser brute force in dk (the error of a first-order-in-dk reference is at most that) plus,
+    where the h/2 brute force reaches (t <= 100), the change of dk1600 under h/2."""
     L = []
     for st in STARTS:
         rows = {r["run"]: r for r in chk["rows"] if r["start"] == st}
@@ -523,7 +524,8 @@ def _estimate_lines(chk: dict) -> list[str]:
         if not L:
             L += ["", "## The default band's own error estimate against brute force", "",
                   "The band's difference from the reference (e), the reference's uncertainty (u: its "
-                  "difference from the next coarser brute force) and the band's own estimate (est: "
+                  "difference from the next coarser brute force, plus the change of dk1600 under h/2 "
+                  "at t <= 100, where that run reaches) and the band's own estimate (est: "
                   "kstar_error / k*, P_mean_error / |P_mean| of `coarsen run --error-estimate`); "
                   "within: |e| <= est + u.", "",
                   "| start | t | k*: e | u | est | within | P_mean: e | u | est | within |",
@@ -532,6 +534,9 @@ def _estimate_lines(chk: dict) -> list[str]:
             cells = []
             for rel, est in (("kstar_rel", "kstar_est"), ("P_rel", "P_est")):
                 e, uu, es = b[rel][i], (abs(u[rel][i]) if u else 0.0), b[est][i]
+                if "dk1600_h035" in rows and "dk1600_h07" in rows:
+                    uh = abs(rows["dk1600_h035"][rel][i] - rows["dk1600_h07"][rel][i])
+                    uu += uh if np.isfinite(uh) else 0.0
                 ok = ("-" if not (np.isfinite(e) and np.isfinite(es)) else
                       "yes" if abs(e) <= es + (uu if np.isfinite(uu) else 0.0) else "NO")
                 cells += [_fmt(e, "{:+.1e}"), _fmt(uu, "{:.1e}"), _fmt(es, "{:.1e}"), ok]
