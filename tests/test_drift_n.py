@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -100,6 +101,38 @@ def test_band_for_n_three_halves_against_brute_force():
         assert abs(band[1][i] / ref[1][j] - 1) < 3e-5
         assert abs(band[2][i] / ref[2][j] - 1) < (4e-4 if tc <= 1 else 1.5e-4)
 
+
+
+REFERENCE = Path(__file__).parent / "data" / "drift_n15_reference.json"
+
+
+@pytest.mark.parametrize("start", ["rest", "exp"])
+def test_band_for_n_three_halves_within_its_error_estimate_of_brute_force_to_t_1000(start):
+    """n = 3/2, k <= 15, t0 = 0.1: the default band with ``error_estimate=True`` against the
+    converged brute force of ``analysis/studies/drift_n.py check`` (dk = 1/3200, stored by
+    ``drift_n.py reference``: that run costs minutes), at t = 1, 10, 100, 316, 1000. At every
+    point the band's relative difference from the reference is at most its own estimate plus
+    the reference's uncertainty u (its change from dk = 1/1600, and under h/2 where that run
+    reaches), for k* t^(2/5) and for P_mean t^(4/5) alike."""
+    import coarsen
+
+    ref = json.loads(REFERENCE.read_text())
+    r = ref["starts"][start]
+    run = coarsen.run(r["band_config"], error_estimate=True, progress=False)
+    s = run.series
+    t = s.t.values
+    t_mid = np.concatenate(([np.nan], 0.5 * (t[1:] + t[:-1])))
+    for i, tc in enumerate(ref["times"]):
+        j = int(np.argmin(np.abs(np.log(t / tc))))
+        assert abs(np.log(t[j] / tc)) < 1e-3
+        for name, value, ref_value, u in (
+                ("kstar", s.kstar.values[j] * t[j] ** 0.4, r["kstar_compensated"][i], r["kstar_u"][i]),
+                ("P_mean", -s.P_mean.values[j] * t_mid[j] ** 0.8, r["P_mean_compensated"][i],
+                 r["P_mean_u"][i])):
+            e = value / ref_value - 1.0
+            est = s[f"{name}_error"].values[j] / abs(s[name].values[j])
+            assert np.isfinite(est) and est > 0, (name, tc)
+            assert abs(e) <= est + u, f"{start} {name} t = {tc:g}: |e| = {abs(e):.2e} > est {est:.2e} + u {u:.2e}"
 
 def test_predict_law_columns_are_the_theory_in_mm():
     from coarsen.cli import main

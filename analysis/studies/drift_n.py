@@ -11,6 +11,11 @@ against brute force, runs to t = 1e100, per-decade tables with error bars, the t
     python analysis/studies/drift_n.py late [--only NAME,...]
         runs/drift_n{05,1,15}[_exp]_late.toml to t = 1e100 (default band), and the refined bands
         (step/2, spacing/2) to t = REFINED_T_END, under study_out/drift_n/late/
+    python analysis/studies/drift_n.py reference [--out tests/data/drift_n15_reference.json]
+        the check's finest brute force at the check times (k* t^(2/5), -P_mean t_mid^(4/5)) and
+        its uncertainty (the same u as analyze's estimate table), with the band's config: what
+        tests/test_drift_n.py holds the band and its --error-estimate to, without re-running a
+        brute force that costs minutes
     python analysis/studies/drift_n.py figure [--out study_out/figures/exponents_n.png]
         the local exponents of every n on one plot, from the analysis's JSON (run analyze
         first; the docs include docs/results/exponents_n.png)
@@ -633,6 +638,42 @@ def figure(results: Path, path: Path):
     print(f"wrote {path}")
 
 
+def reference(path: Path) -> dict:
+    """The brute-force reference of the check as a small JSON file (see the module docstring):
+    per start, the finest reference's compensated values at CHECK_TIMES and their relative
+    uncertainty u, as ``_estimate_lines`` forms it; the band's config (the check base with the
+    start's velocity) so that a test runs exactly the band that was checked."""
+    chk = analyze_check()
+    base = tomllib.loads(CHECK_BASE.read_text())
+    out = {"made_by": "python analysis/studies/drift_n.py check && "
+                      "python analysis/studies/drift_n.py reference",
+           "date": time.strftime("%Y-%m-%d"), "times": list(CHECK_TIMES), "starts": {}}
+    for st, vel in STARTS.items():
+        rows = {r["run"]: r for r in chk["rows"] if r["start"] == st}
+        order = [n for n in ("dk3200_h07", "dk1600_h07", "dk800_h07") if n in rows]
+        if len(order) < 2:
+            raise SystemExit(f"reference: the {st} start needs two brute-force refinements in "
+                             f"{CHECK} (have {order}); run 'drift_n.py check' first")
+        ref, coarser = rows[order[0]], rows[order[1]]
+        u = {}
+        for rel in ("kstar_rel", "P_rel"):
+            uu = np.abs(np.asarray(coarser[rel], float))
+            if "dk1600_h035" in rows and "dk1600_h07" in rows:
+                uh = np.abs(np.asarray(rows["dk1600_h035"][rel], float)
+                            - np.asarray(rows["dk1600_h07"][rel], float))
+                uu = uu + np.where(np.isfinite(uh), uh, 0.0)
+            u[rel] = [float(x) for x in uu]
+        cfg = copy.deepcopy(base)
+        cfg.setdefault("initial", {})["velocity"] = vel
+        out["starts"][st] = {"reference_run": order[0], "uncertainty_from": order[1],
+                             "kstar_compensated": ref["kstar"], "P_mean_compensated": ref["P"],
+                             "kstar_u": u["kstar_rel"], "P_mean_u": u["P_rel"], "band_config": cfg}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out, indent=1) + "\n")
+    print(f"wrote {path}")
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -642,6 +683,8 @@ def main(argv=None):
     a.add_argument("--only")
     a = sub.add_parser("analyze")
     a.add_argument("--out", default=str(ROOT / "docs" / "results" / "drift_n.md"))
+    a = sub.add_parser("reference")
+    a.add_argument("--out", default=str(ROOT / "tests" / "data" / "drift_n15_reference.json"))
     a = sub.add_parser("figure")
     a.add_argument("--results", default=str(ROOT / "docs" / "results" / "drift_n.md"))
     a.add_argument("--out", default=str(ROOT / "study_out" / "figures" / "exponents_n.png"))
@@ -652,6 +695,8 @@ def main(argv=None):
         cmd_run(late_runs(), LATE, args.only)
     elif args.cmd == "analyze":
         report(Path(args.out))
+    elif args.cmd == "reference":
+        reference(Path(args.out))
     else:
         figure(Path(args.results), Path(args.out))
 
