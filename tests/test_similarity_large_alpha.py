@@ -15,11 +15,13 @@ import time
 import pytest
 from click.testing import CliRunner
 
-from coarsen.similarity import FLAG_TOLERANCE, FULL_SOLVE_MAX, solve, solve_sphere
+from coarsen.similarity import FLAG_TOLERANCE, FULL_SOLVE_MAX, Resolution, solve, solve_sphere
 from coarsen.similarity import command as cmd
+from coarsen.similarity.errors import SimilarityError
 from coarsen.similarity.large_alpha import (
     A3_WAGNER,
     ALPHA_MAX,
+    ALPHA_MIN,
     RHO_WAGNER,
     solve_large_alpha,
 )
@@ -77,6 +79,26 @@ def test_asymptotics_agree_with_the_full_solve(both, key):
         assert asym.relative_error(key) < FLAG_TOLERANCE
         bar = asym.error_estimate[key] + full.error_estimate[key]
         assert abs(v - w) <= 2 * bar, (a, key, v, w, bar)
+
+
+def test_the_asymptotics_estimate_alone_covers_a_refined_full_solve():
+    # held out (neither fitted nor in the floor), the alpha whose full-solve R is the noisiest
+    # of the held-out points: the asymptotics' own estimate, without the full solve's, must
+    # bound the difference to the refined set-up of analysis/studies/similarity_large_alpha.py
+    a = 250.0
+    fine = solve_sphere(a, Resolution(p=20, ppw=0.9, waves=55, sponge_waves=40, far=6.5))
+    asym = solve_large_alpha(a)
+    for key in REPORTED:
+        v, w = getattr(fine, key), getattr(asym, key)
+        assert abs(v - w) <= asym.error_estimate[key], (key, v, w, asym.error_estimate[key])
+
+
+def test_below_the_asymptotics_range_is_refused():
+    with pytest.raises(SimilarityError) as exc:
+        solve_large_alpha(ALPHA_MIN / 2)
+    text = str(exc.value)
+    assert len(text.splitlines()) == 1 and f"{ALPHA_MIN:g}" in text
+    assert solve_large_alpha(ALPHA_MIN).method == "large_alpha"
 
 
 def test_retraction_and_far_field_tend_to_the_wagner_limits(both):

@@ -6,6 +6,7 @@ Run from the repository root (``PYTHONPATH=.`` so this checkout's ``coarsen`` is
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py fit       # constants and table
         (writes the table to docs/results/similarity_accuracy.md; --out PATH elsewhere, - nowhere)
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py orders    # the forms' orders checked
+    PYTHONPATH=. python analysis/studies/similarity_large_alpha.py noise     # the full solve's rounding noise
     PYTHONPATH=. python analysis/studies/similarity_large_alpha.py scan      # the full solve's range
 
 ``collect`` solves the full problem (``solve_sphere``) at alpha = 20..400 (the fit set), 150
@@ -26,6 +27,11 @@ same weighted fit with the terms the forms leave out set free (``ORDERS``: a con
 ``1/alpha`` term in ``R_noslip / xi_c^3``), on both models of ``BASES``; it prints the constant
 against its derived limit (``1/(6 pi)``, ``1``) and the ``1/alpha`` coefficient, with 1-sigma
 errors (scaled by ``chi2/dof``; unscaled in brackets).
+
+``noise`` (also run by ``collect``) re-solves the ``fine`` set-up at ``alpha (1 + eps)``,
+``eps`` = 1e-12 and 3e-12, at the alphas of the error estimate's floor and caches each
+quantity's largest relative change: the full solve's rounding noise, which ``|fine - base|``
+does not bound and which ``fit`` puts into the floor (~1 CPU-min).
 
 ``scan`` runs ``solve(alpha, estimate_error=True)`` (what ``coarsen similarity`` does) on 48
 log-spaced alphas from 1e-3 to ``FULL_SOLVE_MAX`` and 12 from there to 1e6 and prints each
@@ -59,8 +65,9 @@ SETUPS = {"base": Resolution(),
           "coarser": Resolution().coarser()}
 KEYS = ("xi_c", "xi_m", "H_min", "H_prime_0", "retraction_wrap", "retraction_noslip", "tail_A3")
 #: the floor of the error estimate is the largest primary-fit residual, or the full solve's own
-#: accuracy, over FLOOR_FROM <= alpha <= FULL_SOLVE_MAX (beyond, the full solve is less accurate
-#: and its points only enter the fit, with their weights)
+#: accuracy (``|fine - base|`` and its rounding noise, :func:`noise`), over the fitted and EXTRA
+#: alphas from FLOOR_FROM on, up to the largest fitted one: the asymptotics answer beyond
+#: FULL_SOLVE_MAX, so the points there, whose ``R`` is the noisiest, must be covered too
 FLOOR_FROM = 100.0
 
 
@@ -129,14 +136,42 @@ def fit(data):
     for k in KEYS:
         worst = 0.0
         for a in alphas[sel | np.isin(alphas, EXTRA)]:
-            if not FLOOR_FROM <= a <= FULL_SOLVE_MAX:
+            if a < FLOOR_FROM:
                 continue
-            f, b = data[f"{a:g}"]["fine"][k], data[f"{a:g}"]["base"][k]
+            row = data[f"{a:g}"]
+            f, b = row["fine"][k], row["base"][k]
             v = la.large_alpha_values(a)[k]
-            worst = max(worst, abs(v - f) / abs(f), abs(f - b) / abs(f))
-        floor[k] = float(f"{worst:.2g}")
+            worst = max(worst, abs(v - f) / abs(f), abs(f - b) / abs(f), row["noise"][k])
+        floor[k] = _round_up(worst)
     coef["floor"] = floor
     return coef
+
+
+def _round_up(x: float) -> float:
+    """``x`` rounded up to two significant digits (a floor must not shrink by rounding)."""
+    if x <= 0:
+        return 0.0
+    q = 10.0 ** (math.floor(math.log10(x)) - 1)
+    return float(f"{math.ceil(x / q * (1 - 1e-12)) * q:.2g}")
+
+
+def alpha_min(data) -> float:
+    """The smallest alpha of ``data`` from which on, at every alpha of ``data`` (fitted, extra and
+    held out), every reported quantity of the asymptotics (with the constants in
+    ``la.COEFFICIENTS``) is within its error estimate of the ``fine`` full solve: the lower end
+    of the range the asymptotics answer (``large_alpha.ALPHA_MIN``)."""
+    alphas = sorted(float(a) for a in data)
+    ok = []
+    for a in alphas:
+        vals, est = la.asymptotic_values_and_estimate(a)
+        fine = data[f"{a:g}"]["fine"]
+        ok.append(all(abs(fine[k] - vals[k]) <= est[k] for k in KEYS))
+    lo = alphas[-1]
+    for a, good in zip(reversed(alphas), reversed(ok)):
+        if not good:
+            break
+        lo = a
+    return lo
 
 
 #: the order checks: each fitted correction model of ``large_alpha.BASES`` (primary,
@@ -208,22 +243,64 @@ def table(data, page=None):
     for a_txt in sorted(data, key=float):
         a = float(a_txt)
         fine, base = data[a_txt]["fine"], data[a_txt]["base"]
-        r = la.solve_large_alpha(a)
+        vals, est = la.asymptotic_values_and_estimate(a)
         cells = []
         for k in KEYS:
-            v = getattr(r, k)
-            cells.append(f"{(fine[k] - v) / abs(v):+9.1e} {r.relative_error(k):8.1e} "
+            v = vals[k]
+            cells.append(f"{(fine[k] - v) / abs(v):+9.1e} {est[k] / abs(v):8.1e} "
                          f"{abs(fine[k] - base[k]) / abs(fine[k]):7.1e}")
         tag = " (held out)" if a in HELD_OUT else (" (not fitted)" if a in EXTRA else "")
+        if a < la.ALPHA_MIN:
+            tag += " (below ALPHA_MIN: refused)"
         print(f"{a:6g} " + " ".join(f"{c:>26s}" for c in cells) + tag)
         rows.append([f"{a:g}{tag}"] + [
-            f"{(fine[k] - getattr(r, k)) / abs(getattr(r, k)):+.1e} ({r.relative_error(k):.0e} / "
+            f"{(fine[k] - vals[k]) / abs(vals[k]):+.1e} ({est[k] / abs(vals[k]):.0e} / "
             f"{abs(fine[k] - base[k]) / abs(fine[k]):.0e})" for k in KEYS])
     if page is not None:
         page.note("Each cell: the full solve (the `fine` set-up) minus the asymptotics, relative, then "
                   "(the asymptotics' error estimate / the full solve's own accuracy |fine - base|); "
-                  "the asymptotics with the constants just fitted (printed by this command).")
+                  "the asymptotics with the constants just fitted (printed by this command). "
+                  f"`solve_large_alpha` refuses alpha < ALPHA_MIN = {la.ALPHA_MIN:g}, the smallest "
+                  "alpha from which on every cell's difference is within the asymptotics' estimate.")
         page.table(["alpha"] + list(KEYS), rows)
+        noisy = [a for a in sorted(data, key=float) if "noise" in data[a]]
+        if noisy:
+            page.heading("Rounding noise of the full solve (`fine`): the largest relative change "
+                         "of each quantity under alpha -> alpha (1 + eps), eps = "
+                         + ", ".join(f"{e:g}" for e in NOISE_EPS)
+                         + " (in the floor of the asymptotics' error estimate)")
+            page.table(["alpha"] + list(KEYS),
+                       [[a] + [f"{data[a]['noise'][k]:.1e}" for k in KEYS] for a in noisy])
+
+
+NOISE_EPS = (1e-12, 3e-12)
+
+
+def noise(data, alphas=None):
+    """The full solve's sensitivity to rounding: the ``fine`` set-up at ``alpha (1 + eps)`` for
+    the tiny ``NOISE_EPS`` (which move every quantity by far less than 1e-10 analytically)
+    against the cached ``fine`` value at ``alpha``; stores, per quantity, the largest relative
+    change as ``data[alpha]["noise"]`` (computed once, cached like the solves) and prints it.
+    A change far above ``eps`` is the solve's rounding noise, which ``|fine - base|`` (two
+    set-ups, each with its own noise, that may agree by chance) does not bound. ``alphas``:
+    default the points of the error estimate's floor (fitted and EXTRA, from FLOOR_FROM on)."""
+    if alphas is None:
+        alphas = [a for a in FIT_ALPHAS + EXTRA if a >= FLOOR_FROM]
+    print("relative change of the fine full solve under alpha -> alpha (1 + eps), "
+          f"eps = {', '.join(f'{e:g}' for e in NOISE_EPS)}; largest over eps")
+    for a in alphas:
+        row = data[f"{a:g}"]
+        if "noise" not in row:
+            worst = {k: 0.0 for k in KEYS}
+            for eps in NOISE_EPS:
+                r = solve_sphere(a * (1 + eps), SETUPS["fine"])
+                for k in KEYS:
+                    worst[k] = max(worst[k], abs(getattr(r, k) / row["fine"][k] - 1))
+            row["noise"] = worst
+            (OUT / "data.json").write_text(json.dumps(data, indent=1))
+        print(f"alpha={a:g} " + "  ".join(f"{k} {v:.1e}" for k, v in row["noise"].items()),
+              flush=True)
+    return data
 
 
 def scan():
@@ -252,7 +329,7 @@ def scan():
 def main(argv):
     cmd = argv[1] if len(argv) > 1 else "fit"
     if cmd == "collect":
-        collect()
+        noise(collect())
         return
     if cmd == "scan":
         scan()
@@ -261,16 +338,22 @@ def main(argv):
     if cmd == "orders":
         orders(data)
         return
+    if cmd == "noise":
+        noise(data)
+        return
     from coarsen.io.results_page import ResultsPage
 
     out = argv[argv.index("--out") + 1] if "--out" in argv else "docs/results/similarity_accuracy.md"
     page = ResultsPage("PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect && "
                        "PYTHONPATH=. python analysis/studies/similarity_large_alpha.py fit")
-    page.note("`collect` (the full solves, ~2 CPU-min) writes study_out/large_alpha/data.json; `fit` "
-              "reads it, fits the asymptotics' constants and writes this file.")
+    page.note("`collect` (the full solves and their rounding noise, ~3 CPU-min) writes "
+              "study_out/large_alpha/data.json; `fit` reads it, fits the asymptotics' constants and "
+              "writes this file.")
     coef = fit(data)
     print(format_coefficients(coef))
     la.COEFFICIENTS = coef
+    la.ALPHA_MIN = alpha_min(data)
+    print(f"\nALPHA_MIN = {la.ALPHA_MIN!r}")
     print()
     table(data, page)
     if out != "-":

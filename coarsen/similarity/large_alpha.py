@@ -32,8 +32,19 @@ full solves' own accuracy), so it is honest inside the fit range and shrinks to 
 uncertainty as alpha grows (the fits' floors: ``COEFFICIENTS``; the agreement table:
 docs/science/similarity_results.md).
 
-Range: answers for ``FULL_SOLVE_MAX < alpha <= ALPHA_MAX``; beyond ``ALPHA_MAX`` (1e100, where
-``xi_c^3`` is still far from overflow) :func:`check_range` refuses.
+The floors cover the disagreement with the full solves over the whole fit range from
+alpha = 100 on, also beyond ``FULL_SOLVE_MAX`` where only the asymptotics answer, and the full
+solves' rounding noise there: their ``R`` at large alpha moves under a relative change of
+alpha far below any physical effect (``similarity_large_alpha.py noise``), by more than
+``|fine - base|`` shows, and grows with alpha; the asymptotics, fitted to these solves, cannot
+be shown closer to the truth than that.
+
+Range: :func:`solve` uses this for ``FULL_SOLVE_MAX < alpha <= ALPHA_MAX``; beyond ``ALPHA_MAX``
+(1e100, where ``xi_c^3`` is still far from overflow) :func:`check_range` refuses.
+:func:`solve_large_alpha` also refuses ``alpha < ALPHA_MIN``, the smallest alpha of the fit
+data from which on every reported quantity is within its error estimate of the full solve
+(below it the correction models are too far from their asymptotic regime for their
+difference to bound the error).
 """
 
 from __future__ import annotations
@@ -43,7 +54,8 @@ import math
 from .errors import SimilarityError, check_alpha
 from .result import SimilarityResult
 
-__all__ = ["ALPHA_MAX", "BASES", "basis", "COEFFICIENTS", "check_range", "large_alpha_values",
+__all__ = ["ALPHA_MAX", "ALPHA_MIN", "BASES", "asymptotic_values_and_estimate", "basis",
+           "COEFFICIENTS", "check_range", "large_alpha_values",
            "solve_large_alpha", "wagner_contact_constant"]
 
 #: largest alpha answered (the asymptotic forms hold for any larger alpha; this bound keeps
@@ -109,9 +121,13 @@ COEFFICIENTS = {
         (0.2254352942, -0.8670401398),
         (-0.02151530988, -0.8111848842, 1.607279709),
     ),
-    "floor": {'xi_c': 2e-08, 'xi_m': 2e-08, 'H_min': 1.2e-07, 'H_prime_0': 2e-08,
-              'retraction_wrap': 2.5e-07, 'retraction_noslip': 2.5e-07, 'tail_A3': 2.8e-06},
+    "floor": {'xi_c': 2.1e-08, 'xi_m': 2.1e-08, 'H_min': 1.3e-07, 'H_prime_0': 2.1e-08,
+              'retraction_wrap': 1.1e-06, 'retraction_noslip': 1.1e-06, 'tail_A3': 2.8e-06},
 }
+
+#: smallest alpha :func:`solve_large_alpha` answers (printed by
+#: ``python analysis/studies/similarity_large_alpha.py fit`` with the coefficients)
+ALPHA_MIN = 30.0
 
 RHO_WAGNER = 1.0 / (6.0 * math.pi)
 A3_WAGNER = 4.0 / (15.0 * math.pi)
@@ -146,27 +162,36 @@ def large_alpha_values(alpha: float, which: int = 0) -> dict:
     }
 
 
+def asymptotic_values_and_estimate(alpha: float) -> tuple[dict, dict]:
+    """The reported quantities of the primary models at ``alpha`` and their error estimates
+    (absolute: the two models' difference plus the floor times the value), without range
+    checks (for studies of where the asymptotics hold; :func:`solve_large_alpha` is the
+    checked entry point)."""
+    v0, v1 = large_alpha_values(alpha, 0), large_alpha_values(alpha, 1)
+    floor = COEFFICIENTS["floor"]
+    return v0, {k: abs(v0[k] - v1[k]) + floor.get(k, 0.0) * abs(v0[k]) for k in v0}
+
+
 def solve_large_alpha(alpha: float) -> SimilarityResult:
     """The large-alpha asymptotic result with its error estimate (see the module docstring).
 
     Parameters
     ----------
     alpha : float
-        ``> 0``; meant for ``alpha > FULL_SOLVE_MAX`` (valid, with larger error estimates, down
-        to about 20).
+        ``ALPHA_MIN <= alpha <= ALPHA_MAX``; meant for ``alpha > FULL_SOLVE_MAX`` (valid,
+        with larger error estimates, down to ``ALPHA_MIN``).
 
     Raises
     ------
     SimilarityError
-        Bad alpha, or alpha beyond :data:`ALPHA_MAX`.
+        Bad alpha, or alpha outside ``[ALPHA_MIN, ALPHA_MAX]``.
     """
     a = check_alpha(alpha)
     check_range(a)
-    if a <= 0:
-        raise SimilarityError(f"the large-alpha asymptotics need alpha > 0, got {alpha!r}")
-    v0, v1 = large_alpha_values(a, 0), large_alpha_values(a, 1)
-    floor = COEFFICIENTS["floor"]
-    est = {k: abs(v0[k] - v1[k]) + floor.get(k, 0.0) * abs(v0[k]) for k in v0}
+    if not a >= ALPHA_MIN:
+        raise SimilarityError(f"alpha = {alpha!r} is below {ALPHA_MIN:g}, the smallest alpha the "
+                              f"large-alpha asymptotics answer; use solve (the full solve)")
+    v0, est = asymptotic_values_and_estimate(a)
     return SimilarityResult(alpha=a, xi_c=v0["xi_c"], xi_m=v0["xi_m"], H_min=v0["H_min"],
                             H_prime_0=v0["H_prime_0"], retraction_wrap=v0["retraction_wrap"],
                             retraction_noslip=v0["retraction_noslip"], tail_A3=v0["tail_A3"],
