@@ -86,7 +86,11 @@ the remeshed runs need not be monotone in h: a model error of the out-band (h ->
 beta and taper) and the step error can have opposite signs and cancel near some h, so a setting
 can sit below the target only by that cancellation; the robust rule does not count it.
 --replot DIR... redraws the chart and summary from detail CSVs. --interleave R times a few
-deciding runs (--methods/--settings) round-robin R times, so that all see the same load.
+deciding runs (--methods/--settings) round-robin R times, so that all see the same load; with
+--deciding FULL_DIR it takes them from a full study's detail CSV (per problem and target the
+fastest robust engine run and the fastest robust peer run) and writes
+docs/results/work_precision_interleave.md: the full study runs the methods one after another,
+so on a machine whose load changes its speed-ups compare runs made under different loads.
 
 Results (2 cores, single-threaded, CPU seconds; the full run (~28 min) on a quiet machine; the
 deciding runs re-timed interleaved, 7 rounds, at load ~0.9: --interleave 7 with
@@ -388,6 +392,11 @@ def main(argv=None):
                     help="only time the --settings runs of --problems round-robin ROUNDS times "
                          "(under a fluctuating load every method sees the same load); writes "
                          "DIR/interleave.csv and DIR/interleave.txt")
+    ap.add_argument("--deciding", default=None, metavar="FULL_DIR",
+                    help="with --interleave: time the deciding runs of the full study in FULL_DIR "
+                         "(per problem and target the fastest robust engine run and the fastest "
+                         "robust peer run, from its work_precision_detail.csv) instead of "
+                         "--settings, and write docs/results/work_precision_interleave.md")
     ap.add_argument("--page", default=None,
                     help="the results file to write (default docs/results/work_precision.md for the "
                          "full study, none with --quick, --methods or --problems; '-': none)")
@@ -395,6 +404,7 @@ def main(argv=None):
                     help="only redraw the chart and summary of DIR (or of these DIRs merged) "
                          "from work_precision_detail.csv")
     args = ap.parse_args(argv)
+    page_given = args.page is not None
     from coarsen.io.results_page import ResultsPage
 
     page = ResultsPage("python analysis/benchmarks/work_precision.py --out DIR")
@@ -432,6 +442,10 @@ def main(argv=None):
     for m in [m for m in methods if m in peers.PEERS and peers.unavailable(m)]:
         print(f"{peers.unavailable(m)}: skipping {m}", file=sys.stderr)
         methods.remove(m)
+    if args.interleave and args.deciding:
+        if not page_given:
+            args.page = "docs/results/work_precision_interleave.md"
+        return interleave_deciding(out, args, Path(args.deciding))
     if args.interleave:
         return interleave(out, args, table, methods)
     cap = args.cap if args.cap is not None else (8.0 if args.quick else 40.0)
@@ -605,6 +619,105 @@ def interleave(out, args, table, methods):
     text = "\n".join(lines)
     (out / "interleave.txt").write_text(text + "\n")
     print(text)
+
+
+TARGETS = (("kstar_error", 1e-4, "k*(t_end)"), ("spectrum_error", 1e-3, "a(t_end)"))
+
+
+def read_detail(d):
+    """The rows of ``d/work_precision_detail.csv`` (numbers as floats)."""
+    rows = []
+    with open(Path(d) / "work_precision_detail.csv") as f:
+        for r in csv.DictReader(f):
+            r.setdefault("cpu_seconds", "nan")
+            for k in ("kstar_error", "spectrum_error", "seconds", "cpu_seconds"):
+                r[k] = float(r[k] or "nan")
+            rows.append(r)
+    return rows
+
+
+def _sci(x):
+    return f"{x:.0e}".replace("e-0", "e-")
+
+
+def deciding_runs(rows, problem):
+    """Per target of ``problem`` (TARGETS), the fastest robust engine run and the fastest robust
+    peer run of a full study's rows (CPU seconds): ``{(method, setting): [target labels]}``,
+    ``setting`` as run_method takes it (h_omega, rtol or (preset, h_omega))."""
+    out = {}
+    for col, target, what in TARGETS:
+        best = {}
+        for r in rows:
+            if r["problem"] != problem or r["method"].startswith("reference") or r["status"] != "ok":
+                continue
+            kind = "engine" if r["method"] in ENGINE else "peer"
+            if robust(rows, r, col, target) and (kind not in best
+                                                 or r["cpu_seconds"] < best[kind]["cpu_seconds"]):
+                best[kind] = r
+        for kind, r in best.items():
+            fam, x = _family(r)
+            setting = (fam.split(":", 1)[1], x) if r["method"] in REMESHED else x
+            out.setdefault((r["method"], setting), []).append(f"{what} to {_sci(target)} ({kind})")
+    return out
+
+
+def interleave_deciding(out, args, full_dir):
+    """Round-robin timing (``--interleave`` rounds) of the deciding runs of the full study in
+    ``full_dir`` (:func:`deciding_runs`), so that the engine run and the peer run of each target
+    see the same machine load; the page gives per run the median, min and max CPU seconds and
+    the speed-up of the medians, engine against peer, per target."""
+    from coarsen.io.results_page import ResultsPage
+
+    page = ResultsPage(f"python analysis/benchmarks/work_precision.py --out DIR --interleave "
+                       f"{args.interleave} --deciding FULL_DIR (FULL_DIR: the full study's --out)")
+    rows = read_detail(full_dir)
+    cap = args.cap if args.cap is not None else 40.0
+    plan = {p: deciding_runs(rows, p) for p in args.problems.split(",")}
+    warm_up(sorted({m for runs in plan.values() for m, _ in runs} | {"suzuki"}))
+    page.note(f"The deciding runs of the full study (per problem and target the fastest robust "
+              f"engine and peer run), timed again round-robin, {args.interleave} rounds, all in "
+              f"this one process, so that both of a pair see the same load; CPU seconds "
+              f"(time.process_time), t = 0 to {args.t_end:g}.")
+    for pname, runs in plan.items():
+        prob = load_problem(pname, args.t_end)
+        ref_a, _, _ = run_kernel("suzuki", prob, REF_H_OMEGA)
+        ref_k = dg.dominant_wavenumber(prob.grid.k, ref_a)
+        cpu = {r: [] for r in runs}
+        err = {}
+        loads = []
+        for rnd in range(args.interleave):
+            for m, s in runs:
+                tc = time.process_time()
+                a, v, info = run_method(m, prob, s, cap)
+                cpu[(m, s)].append(info.get("cpu", time.process_time() - tc))
+                err[(m, s)] = errors(prob, a, ref_a, ref_k, info)
+            loads.append(os.getloadavg()[0])
+        med = {r: statistics.median(c) for r, c in cpu.items()}
+        label = lambda r: f"{r[0]} {r[1][0]} h_omega={r[1][1]:g}" if r[0] in REMESHED else \
+            f"{r[0]} {'rtol' if r[0] not in KERNELS else 'h_omega'}={r[1]:g}"  # noqa: E731
+        page.heading(f"{pname}: the deciding runs, interleaved (load average after each round "
+                     f"{min(loads):.1f} to {max(loads):.1f})")
+        page.table(["run", "decides", "k* error", "a error", "CPU s median", "min", "max"],
+                   [[label(r), "; ".join(runs[r]), f"{err[r][0]:.1e}",
+                     "" if math.isnan(err[r][1]) else f"{err[r][1]:.1e}",
+                     f"{med[r]:.3g}", f"{min(cpu[r]):.3g}", f"{max(cpu[r]):.3g}"] for r in runs])
+        pairs = []
+        for col, target, what in TARGETS:
+            tag = f"{what} to {_sci(target)}"
+            eng = [r for r, t in runs.items() if f"{tag} (engine)" in t]
+            peer = [r for r, t in runs.items() if f"{tag} (peer)" in t]
+            if eng and peer:
+                e, q = eng[0], peer[0]
+                ratios = [cq / ce for ce, cq in zip(cpu[e], cpu[q])]
+                pairs.append([tag, label(e), label(q), f"{med[q] / med[e]:.0f}x",
+                              f"{min(ratios):.0f}x to {max(ratios):.0f}x"])
+        if pairs:
+            page.heading(f"{pname}: speed-up, engine against peer (ratio of the medians; range of "
+                         "the per-round ratios)")
+            page.table(["target", "engine", "peer", "speed-up", "per round"], pairs)
+        print(page.render(), flush=True)
+    if args.page != "-":
+        print("wrote", page.write(args.page))
 
 
 def write(out, rows):
