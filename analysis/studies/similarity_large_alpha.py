@@ -126,6 +126,11 @@ def _wls(alphas, sel, y, dy, names):
 
 def fit(data):
     alphas, sel, ys = _fit_targets(data)
+    missing = [f"{a:g}" for a in alphas[sel | np.isin(alphas, EXTRA)]
+               if a >= FLOOR_FROM and "noise" not in data[f"{a:g}"]]
+    if missing:
+        raise SystemExit(f"{OUT / 'data.json'} has no rounding noise at alpha = "
+                         f"{', '.join(missing)}: run `collect` (or `noise`) first")
     coef = {}
     for q, models in la.BASES.items():
         y, dy = ys[q]
