@@ -156,7 +156,7 @@ import numpy as np
 import peers  # analysis/benchmarks/peers.py: the problem set-up and the peer solvers
 from coarsen.engine import diagnostics as dg
 from coarsen import remesh
-from coarsen.errors import NumericalFailure
+from coarsen.errors import ConfigError, NumericalFailure
 from coarsen.engine.kernels import rattle, trig
 from coarsen.reference.kernels import band_trig_comp, compose_rattle as compose, trig_extra  # did not pay
 from coarsen.engine.modes.constraint import Constraint
@@ -271,7 +271,10 @@ def remesh_params(prob, setting, dk_floor=None):
               **REMESH_PRESETS[preset], h_omega=h_omega, k_cut=prob.k_cut)
     if dk_floor is not None:
         kw["dk_max"] = max(kw.get("dk_max", remesh.RemeshParams.dk_max), dk_floor)
-    return remesh.RemeshParams(**kw)
+    try:
+        return remesh.RemeshParams(**kw)
+    except ConfigError as exc:  # a setting the [remesh] table refuses is a failed run
+        raise Failure(f"refused by RemeshParams: {str(exc).split(': ', 1)[-1]}") from None
 
 
 def remesh_label(params):
@@ -488,8 +491,11 @@ def main(argv=None):
         for m in methods:
             for s in table[m]:
                 if m in REMESHED:
-                    label = (f"{s[0]} h_omega={s[1]:g} "
-                             f"({remesh_label(remesh_params(prob, s, dk)) or 'RemeshParams defaults'})")
+                    try:
+                        extra = remesh_label(remesh_params(prob, s, dk)) or "RemeshParams defaults"
+                    except Failure:
+                        extra = f"preset {s[0]}"
+                    label = f"{s[0]} h_omega={s[1]:g} ({extra})"
                 else:
                     label = f"h_omega={s:g}" if m in KERNELS else f"rtol={s:g}"
                 times = []
@@ -527,6 +533,7 @@ def main(argv=None):
                 print(f"   {m:12s} {label:16s} k* {ek:9.2e}  a {es:9.2e}  {sec:8.3f} s "
                       f"(cpu {cpu:8.3f})  "
                       f"(A2) {cres:8.1e}  {status if status != 'ok' else ''}", flush=True)
+        write(out, rows)  # after every problem: a run stopped later keeps the finished problems
     write(out, rows)
     summary = summarise(rows, args.problems.split(","))
     (out / "summary.txt").write_text(summary)
