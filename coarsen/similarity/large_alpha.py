@@ -32,8 +32,19 @@ full solves' own accuracy), so it is honest inside the fit range and shrinks to 
 uncertainty as alpha grows (the fits' floors: ``COEFFICIENTS``; the agreement table:
 docs/science/similarity_results.md).
 
-Range: answers for ``FULL_SOLVE_MAX < alpha <= ALPHA_MAX``; beyond ``ALPHA_MAX`` (1e100, where
-``xi_c^3`` is still far from overflow) :func:`check_range` refuses.
+The floors cover the disagreement with the full solves over the whole fit range from
+alpha = 100 on, also beyond ``FULL_SOLVE_MAX`` where only the asymptotics answer, and the full
+solves' rounding noise there: their ``R`` at large alpha moves under a relative change of
+alpha far below any physical effect (``similarity_large_alpha.py noise``), by more than
+``|fine - base|`` shows, and grows with alpha; the asymptotics, fitted to these solves, cannot
+be shown closer to the truth than that.
+
+Range: :func:`solve` uses this for ``FULL_SOLVE_MAX < alpha <= ALPHA_MAX``; beyond ``ALPHA_MAX``
+(1e100, where ``xi_c^3`` is still far from overflow) :func:`check_range` refuses.
+:func:`solve_large_alpha` also refuses ``alpha < ALPHA_MIN``, the smallest alpha of the fit
+data from which on every reported quantity is within its error estimate of the full solve
+(below it the correction models are too far from their asymptotic regime for their
+difference to bound the error).
 """
 
 from __future__ import annotations
@@ -43,7 +54,8 @@ import math
 from .errors import SimilarityError, check_alpha
 from .result import SimilarityResult
 
-__all__ = ["ALPHA_MAX", "BASES", "basis", "COEFFICIENTS", "check_range", "large_alpha_values",
+__all__ = ["ALPHA_MAX", "ALPHA_MIN", "BASES", "asymptotic_values_and_estimate", "basis",
+           "COEFFICIENTS", "check_range", "large_alpha_values",
            "solve_large_alpha", "wagner_contact_constant"]
 
 #: largest alpha answered (the asymptotic forms hold for any larger alpha; this bound keeps
@@ -90,28 +102,32 @@ BASES = {
 #: of the quantity it feeds; produced by ``python analysis/studies/similarity_large_alpha.py fit``
 COEFFICIENTS = {
     'y': (
-        (-0.1438583488, 0.2850085293, -0.6515161472, 0.2156058143),
-        (-0.1087408275, 0.2787456131, -0.3327276428),
+        (-0.1439747481, 0.2850283989, -0.6527637359, 0.2164019667),
+        (-0.1084750756, 0.2786824079, -0.3342556954),
     ),
     'kappa': (
-        (3.716415308, -0.882380205, -3.667336028, -2.845820717),
-        (3.716381601, -0.8767762175, -3.907263034),
+        (3.716418138, -0.8827506772, -3.653670979, -2.993836728),
+        (3.716398047, -0.877846834, -3.89206228),
     ),
     'h': (
-        (12.72010893, -14.80346887, -18.91881982, -12.97349859),
-        (12.72097254, -15.16758387, -76.15588955, 268.8904674),
+        (12.72015245, -14.81401403, -18.71173495, -13.40040833),
+        (12.72082463, -15.13982818, -77.26920464, 281.2407345),
     ),
     'rho': (
-        (-0.09356270596, -0.0454986213),
-        (-0.09852606357, -0.04448255472, 0.04526208366),
+        (-0.09412749803, -0.04533749449),
+        (-0.09894092084, -0.04440471839, 0.04980577448),
     ),
     'a3': (
-        (0.2254088263, -0.867026227),
-        (-0.02276122186, -0.8108813983, 1.614021754),
+        (0.2254352942, -0.8670401398),
+        (-0.02151530988, -0.8111848842, 1.607279709),
     ),
-    "floor": {'xi_c': 2e-08, 'xi_m': 1.9e-08, 'H_min': 1.8e-07, 'H_prime_0': 1.9e-08,
-              'retraction_wrap': 4.5e-07, 'retraction_noslip': 4.5e-07, 'tail_A3': 2.8e-06},
+    "floor": {'xi_c': 2.1e-08, 'xi_m': 2.1e-08, 'H_min': 1.3e-07, 'H_prime_0': 2.1e-08,
+              'retraction_wrap': 1.1e-06, 'retraction_noslip': 1.1e-06, 'tail_A3': 2.8e-06},
 }
+
+#: smallest alpha :func:`solve_large_alpha` answers (printed by
+#: ``python analysis/studies/similarity_large_alpha.py fit`` with the coefficients)
+ALPHA_MIN = 30.0
 
 RHO_WAGNER = 1.0 / (6.0 * math.pi)
 A3_WAGNER = 4.0 / (15.0 * math.pi)
@@ -146,27 +162,36 @@ def large_alpha_values(alpha: float, which: int = 0) -> dict:
     }
 
 
+def asymptotic_values_and_estimate(alpha: float) -> tuple[dict, dict]:
+    """The reported quantities of the primary models at ``alpha`` and their error estimates
+    (absolute: the two models' difference plus the floor times the value), without range
+    checks (for studies of where the asymptotics hold; :func:`solve_large_alpha` is the
+    checked entry point)."""
+    v0, v1 = large_alpha_values(alpha, 0), large_alpha_values(alpha, 1)
+    floor = COEFFICIENTS["floor"]
+    return v0, {k: abs(v0[k] - v1[k]) + floor.get(k, 0.0) * abs(v0[k]) for k in v0}
+
+
 def solve_large_alpha(alpha: float) -> SimilarityResult:
     """The large-alpha asymptotic result with its error estimate (see the module docstring).
 
     Parameters
     ----------
     alpha : float
-        ``> 0``; meant for ``alpha > FULL_SOLVE_MAX`` (valid, with larger error estimates, down
-        to about 20).
+        ``ALPHA_MIN <= alpha <= ALPHA_MAX``; meant for ``alpha > FULL_SOLVE_MAX`` (valid,
+        with larger error estimates, down to ``ALPHA_MIN``).
 
     Raises
     ------
     SimilarityError
-        Bad alpha, or alpha beyond :data:`ALPHA_MAX`.
+        Bad alpha, or alpha outside ``[ALPHA_MIN, ALPHA_MAX]``.
     """
     a = check_alpha(alpha)
     check_range(a)
-    if a <= 0:
-        raise SimilarityError(f"the large-alpha asymptotics need alpha > 0, got {alpha!r}")
-    v0, v1 = large_alpha_values(a, 0), large_alpha_values(a, 1)
-    floor = COEFFICIENTS["floor"]
-    est = {k: abs(v0[k] - v1[k]) + floor.get(k, 0.0) * abs(v0[k]) for k in v0}
+    if not a >= ALPHA_MIN:
+        raise SimilarityError(f"alpha = {alpha!r} is below {ALPHA_MIN:g}, the smallest alpha the "
+                              f"large-alpha asymptotics answer; use solve (the full solve)")
+    v0, est = asymptotic_values_and_estimate(a)
     return SimilarityResult(alpha=a, xi_c=v0["xi_c"], xi_m=v0["xi_m"], H_min=v0["H_min"],
                             H_prime_0=v0["H_prime_0"], retraction_wrap=v0["retraction_wrap"],
                             retraction_noslip=v0["retraction_noslip"], tail_A3=v0["tail_A3"],
