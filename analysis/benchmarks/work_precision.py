@@ -92,48 +92,9 @@ fastest robust engine run and the fastest robust peer run) and writes
 docs/results/work_precision_interleave.md: the full study runs the methods one after another,
 so on a machine whose load changes its speed-ups compare runs made under different loads.
 
-Results (2 cores, single-threaded, CPU seconds; the full run (~28 min) on a quiet machine; the
-deciding runs re-timed interleaved, 7 rounds, at load ~0.9: --interleave 7 with
---problems coarsening --methods rattle,trig_comp,rattle_remesh,trig_remesh,dop853_bg --settings
-"rattle=0.35;trig_comp=1.4;rattle_remesh=narrow:0.1;trig_remesh=narrow:0.35,narrow:0.4,mid:0.3,
-mid:0.35;dop853_bg=1e-6,1.5e-6", medians below; the full run's times agree within 3%):
-  coarsening, k*(10) to 1e-4 (reference k* = 0.6615523; the N = 6000 grid's own k* is within
-  1.2e-5 of the grid-converged 0.661545 (dk = 1/3200), so 1e-4 is a statement about the model)
-    best peer  dop853_bg rtol 1e-6             8.0e-5   4.82 s (rtol 1.5e-6 misses: 1.3e-4)
-    rattle     h_omega 0.35 (fixed grid)       9.7e-5   0.178 s   27x  (0.36: 1.02e-4; the error is
-               7.9e-4 (h omega)^2, stable only to h omega 1.4, which gives 2.3e-3)
-    trig_comp  h_omega 1.4                     3.5e-5   0.207 s   23x
-    rattle_remesh narrow h_omega 0.1           5.4e-5   0.067 s   72x  robust (finer: 2-5e-5)
-    trig_remesh   narrow h_omega 0.4           7.4e-5   0.024 s  200x  robust (finer: 1.7-5.4e-5)
-    trig_remesh   narrow h_omega 0.35          4.3e-5   0.026 s  187x  robust
-    trig_remesh   mid h_omega 0.3              7.1e-5   0.037 s  130x  no cancellation: the mid
-               band's h -> 0 error is 2-7e-6, so this is the step's own error
-    trig_remesh   mid h_omega 0.35             9.9e-5   0.033 s  145x  (on the edge)
-    So the 100x target on k*(10) is met by the trigonometric band, robustly and also without any
-    cancellation of errors. Errors of the remeshed runs, e(h) = e0 + c h_omega^2 with e0 the
-    h -> 0 limit (the out-band's model error: +5.5e-5 narrow, +1.6e-4 narrower, +2-7e-6 mid,
-    -3e-5 beta 10 with taper 1.5; the same for both band kernels) and c = -1.1e-2 (RATTLE band), -8e-4 (trigonometric band), +1e-4 (Suzuki
-    composition of it: 4th order only for h K^2.5 -> 0, five passes a step; 0.053 s at best,
-    did not pay). RATTLE's error is its phase error in the stiff band-top modes; the trigonometric
-    step has none (free flow exact). Where it fails: the trigonometric band fails (no real
-    multiplier) at h_omega 2 on the narrow band and at 3 (near the band top's first resonance,
-    h omega = pi) it finishes with k* wrong by a factor 16 (these steps are in FULL now; they were
-    measured in a separate run, --methods trig_remesh,rattle_remesh --settings
-    "trig_remesh=narrow:1.4,narrow:1.7,narrow:2.0,narrow:3.0;rattle_remesh=narrow:1.4,narrow:2.0",
-    merged with --replot); the [remesh] table refuses h_omega >= 2. Of the 200x, ~27x is the kernel on a fixed grid and
-    ~7x the band (fewer modes, a step that grows as k* falls), which a peer on the full grid
-    does not have. Under --quick these rows are not meaningful (dk = 1/100 reference).
-  coarsening, spectrum a(10) to 1e-3: trig_comp h_omega 1.4 (8.2e-4) 0.209 s against dop853_bg
-    rtol 1e-6 (6.6e-4) 4.82 s: 23x (target 10x: met).
-  experiment (n = 3/2, t0 = 0.1): k*(10) to 1e-4: trig_remesh narrow h_omega 1 (1.8e-5) 0.024 s
-    and trig h_omega 2 (1.6e-5) 0.027 s against dop853_bg rtol 3e-2 (2.6e-5) 1.02 s: 43x / 38x
-    (the band pays little here); spectrum to 1e-3: trig h_omega 1.5 (4.0e-4) 0.036 s against
-    dop853_bg rtol 1e-2 (9.9e-4) 1.11 s: 31x. (The earlier 137x / 104x compared against
-    dop853_bg at rtol >= 1e-4 / 1e-5 only; this problem's peer is stability-limited and accurate
-    at loose tolerance: rtol 1e-2 already gives 4e-6 in k*; rtol 0.1 gives up.)
-  Not reached by any peer within the 40 CPU-s cap: radau_bg, bdf_bg (rtol 1e-3..1e-5), ida_bg
-  on the coarsening set-up; on the experiment ida_bg reaches both targets at rtol 1e-5 (32-38 s),
-  bdf_bg at rtol 1e-3 (40 s, at the cap).
+Results: docs/results/work_precision.md (the full study; this script writes it) and
+docs/results/work_precision_interleave.md (--interleave with --deciding), both included in
+docs/science/work_precision.md. Measured numbers live there, not here.
 """
 
 from __future__ import annotations
