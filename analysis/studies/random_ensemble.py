@@ -1,4 +1,4 @@
-"""Issue 17, item 4: the science of random starts with statistics.
+"""The science of random starts with statistics: ensembles of random-phase runs.
 
     python analysis/studies/random_ensemble.py run [--seeds 1:64] [--workers 2] [--late]
         coarsen ensemble of runs/random_phase.toml (correlation 1) and runs/random_phase_c05.toml
@@ -72,6 +72,21 @@ def cmd_run(args):
         plot_summary(ens.summary_path, OUT / f"bands_{name}.png", reference=uni)
 
 
+def seeds_option(seed_lists):
+    """The run command's --seeds for the seeds the summaries hold ("" when they are the default
+    1:64 for every case; "1:N" for a contiguous range, else the list)."""
+    if not seed_lists:
+        return ""
+    seeds = seed_lists[0]
+    if any(x != seeds for x in seed_lists):
+        return " --seeds " + "/".join(",".join(map(str, x)) for x in seed_lists)  # cases differ
+    if seeds == list(range(seeds[0], seeds[-1] + 1)):
+        text = f"{seeds[0]}:{seeds[-1]}"
+    else:
+        text = ",".join(map(str, seeds))
+    return "" if text == "1:64" else f" --seeds {text}"
+
+
 def every(n, thin):
     """Mask of every thin-th of n outputs (the fits' points; --thin)."""
     return np.arange(n) % thin == 0
@@ -96,8 +111,7 @@ def cmd_analyze(args):
     from coarsen.science.drift import GAMMA, drift_test
     from coarsen.io.results_page import ResultsPage
 
-    page = ResultsPage("python analysis/studies/random_ensemble.py run" + (" --late --seeds 1:32" if args.late else "")
-                       + " && python analysis/studies/random_ensemble.py analyze" + (" --late" if args.late else ""))
+    page = ResultsPage("")  # the command is set below from the seeds the summaries hold
     if args.out is None:
         args.out = "docs/results/ensembles_late.md" if args.late else "docs/results/ensembles.md"
     from coarsen.workflow.ensemble import read_summary
@@ -108,13 +122,14 @@ def cmd_analyze(args):
     tu_mid = np.concatenate(([tu[0]], 0.5 * (tu[1:] + tu[:-1])))
     uni = {"kstar_t25": (tu, u["kstar"] * tu ** 0.4), "kstar_robust_t25": (tu, u["kstar_robust"] * tu ** 0.4),
            "P_mean_t45": (tu_mid, u["P_mean"] * tu_mid ** 0.8)}
-    res = {}
+    res, seeds_run = {}, []
     for name in CASES:
         path = OUT / name / "summary.h5"
         if not path.exists():
             continue
         s = read_summary(path)
         n = len(s["seed"])
+        seeds_run.append(sorted(int(x) for x in s["seed"]))
         res[name] = {"n_seeds": n, "decades": {}, "fits": {}, "spread_law": {}}
         print(f"\n# {name}: {n} seeds ({path})")
         for q in ("kstar_t25", "kstar_robust_t25", "P_mean_t45"):
@@ -167,8 +182,11 @@ def cmd_analyze(args):
             b = -np.polyfit(np.log(np.log(t[m])), np.log(rs), 1)[0]
             res[name]["spread_law"][q] = {"t_power": float(a), "lnt_power": float(b)}
             print(f"  spread: rel. std ~ t^(-{a:.3f}) ~ (ln t)^(-{b:.2f}) over t >= {args.t_fit:g}")
-        res[name]["memory"] = memory(name, u, args.thin)
+        res[name]["memory"] = memory(name, u, args.thin, seeds=seeds_run[-1])
     (OUT / "science.json").write_text(json.dumps(res, indent=1, default=float))
+    page.command = ("python analysis/studies/random_ensemble.py run" + (" --late" if args.late else "")
+                    + seeds_option(seeds_run) + " && python analysis/studies/random_ensemble.py analyze"
+                    + (" --late" if args.late else ""))
     if args.out != "-" and res:
         write_page(res, args, page)
 
@@ -218,7 +236,7 @@ def write_page(res, args, page):
             x = m[key]
             rows.append([name, key, f"{m['uniform_c'][key]:.3f}",
                          f"{x['mean_fit']:.3f} +- {x['std_fit']:.3f}",
-                         f"{x['mean_pred']:.3f} +- {x['std_pred']:.3f}", f"{x['corr']:.3f}",
+                         f"{x['mean_pred']:.3f} +- {x['std_pred']:.3f}", f"{x['corr']:.4f}",
                          f"{x['mean_fit_minus_pred']:+.3f} +- {x['std_fit_minus_pred']:.3f}", x["n"]])
     page.table(["case", "series", "c (uniform)", "c fitted (mean +- std over seeds)", "c predicted",
                 "correlation", "fitted - predicted", "seeds"], rows)
@@ -238,8 +256,9 @@ def theory_c(t, y, key, t_min=1e3, thin=1):
     return f["theory"].params["c"] if "theory" in f else math.nan
 
 
-def memory(name, uniform_series, thin=1):
-    """Per seed: the theory's c from its run, and predicted from its a_0 (see the docstring)."""
+def memory(name, uniform_series, thin=1, seeds=None):
+    """Per seed (those of ``seeds``, default every seed-*.h5 of the case): the theory's c from
+    its run, and predicted from its a_0 (see the docstring)."""
     from coarsen.io.runfile import read_series
 
     def cs(s):
@@ -251,6 +270,8 @@ def memory(name, uniform_series, thin=1):
     a0u = start_amplitude(OUT / "uniform.h5")
     rows = []
     for f in sorted((OUT / name).glob("seed-*.h5")):
+        if seeds is not None and int(f.stem.split("-")[1]) not in seeds:
+            continue
         c = cs(read_series(f))
         a0 = start_amplitude(f)
         rows.append({"seed": int(f.stem.split("-")[1]), "a0_ratio": a0 / a0u,
