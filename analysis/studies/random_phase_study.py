@@ -385,7 +385,10 @@ def cmd_indicator(args):
                   f"{REF_H_OMEGA:g} (study_out/random/brute_*.npz, run if missing), the default band "
                   "to the reference's t_end; the indicator "
                   f"is the largest |projection| over the remeshes (flagged above OUTBAND_TOL = "
-                  f"{OUTBAND_TOL:g}); the k* error is the largest at the check times t >= 2.")
+                  f"{OUTBAND_TOL:g}); the k* error is the largest at the check times t >= 2. The "
+                  "reference's own high modes come back into the constraint sum from t ~ pi / (omega'(15) "
+                  f"dk) = {np.pi * args.ref_dk / (2.5 * 15.0 ** 1.5):.0f}, so errors later than that include "
+                  "the reference's.")
         page.table(["start", "reference dk", "to t", "indicator", "flagged", "max k* error",
                     "error / indicator"], rows)
         if ratios:
