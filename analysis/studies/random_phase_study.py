@@ -621,6 +621,11 @@ def cmd_page(args):
     ref_note = ", ".join(f"{case} 1/{r[0][0]}" for case, r in refs.items())
     t_head = [f"t = {tc:g}" if i == 0 else f"{tc:g}" for i, tc in enumerate(CHECK_TIMES)]
 
+    cpu_refs = sum(float(load(path)["cpu"]) for case in refs for path in refs_of(case).values())
+    cpu_rem = sum(float(o["cpu"]) for o in list(rem.values()) + list(var.values()))
+    cpu_late = sum(v[0]["cpu"] + v[1]["cpu"] for v in late.values()) + wide["cpu"]
+    page.note(f"The runs it read (made by this command when missing, else reused) took {cpu_refs:.0f} CPU-s "
+              f"(references), {cpu_rem:.0f} (remeshed runs to 300) and {cpu_late:.0f} (late runs to 1e10) when made.")
     page.note(f"References: brute force on a uniform grid at h omega_max = {REF_H_OMEGA:g}, the finest "
               f"of each start ({ref_note}). Errors are relative, run / reference - 1.")
     # --- the references
@@ -641,6 +646,12 @@ def cmd_page(args):
                         + [f"{e[tc]:+.1e}" if tc in e else "" for tc in CHECK_TIMES])
     page.heading(f"Seed 1, correlation 1: each reference's k* against the finest (dk = 1/{key[0]})")
     page.table(["dk", "h omega", "recurrence t"] + t_head, rows)
+    if (1600, REF_H_OMEGA) in refs_of("s1_c1") and key[0] > 1600:
+        e16 = errors(load(refs_of("s1_c1")[(1600, REF_H_OMEGA)]), best)
+        page.text(f"The other starts' references are on dk = 1/1600: up to t = 30 within "
+                  f"{max(abs(e16[tc]) for tc in CHECK_TIMES if tc <= 30):.0e} of the finer one, at t = 100-300 "
+                  f"past their recurrence and {_rng([e16[tc] for tc in (100.0, 300.0)])} off (seed 1), so "
+                  "differences of that size there are the reference's.")
     # --- the default band's error
     rows = []
     for corr in (1.0, 0.5):
@@ -699,6 +710,7 @@ def cmd_page(args):
     s2 = lines[0][5]
     top = max(s2["bands"], key=lambda b: b[2])
     kl = [_k_of(x) for x in s2["lines"] if _k_of(x) > 3]
+    ub = max(lines[3][5]["bands"], key=lambda b: b[2])
     page.text(
         "Measured cause: the modes handed to the adiabatic out-band while they are still coherent. A random "
         "start's P is rough, and made of sharp lines from its high-k modes (`python "
@@ -706,7 +718,8 @@ def cmd_page(args):
         f"{LINES_DT:g}): for seed 2 at t = 3-5 P's fluctuation is {s2['rms']:.2f} rms "
         f"({s2['rms'] / abs(s2['mean']):.1f}x its mean), {top[2]:.0%} of its power at nu = {top[0]}-{top[1]}, "
         f"its sharpest lines above k = 3 at 2 omega of k = {min(kl):.2f}-{max(kl):.2f} (table); for the uniform start it is "
-        f"{lines[3][5]['rms']:.3f} rms, at 2 omega(15) = {2 * 15 ** 2.5:.0f}, the spectrum's edge.")
+        f"{lines[3][5]['rms']:.3f} rms, {ub[2]:.0%} of its power at nu = {ub[0]}-{ub[1]}, its sharpest line at "
+        f"nu = {lines[3][5]['lines'][0]:.0f} (2 omega(15) = {2 * 15 ** 2.5:.0f} at P = 0, the grid's top).")
     rows = []
     for seed, corr, kind, t0, t1, res in lines:
         tb = max(res["bands"], key=lambda b: b[2])
@@ -724,15 +737,18 @@ def cmd_page(args):
                     for j, (k0, _) in enumerate(act[0][1])])
         first, last = act[0][1], act[-1][1]
         up = [j for j, (_, x) in enumerate(first) if x > 2]
-        page.text(f"{len(up)} of these {len(first)} lines sit on modes amplified before t = 1 (action over the "
-                  f"start {_rng([first[j][1] for j in up], '{:.1f}')}x the median at t = {act[0][0]:g}, "
-                  f"{_rng([last[j][1] for j in up], '{:.1f}')}x at t = {act[-1][0]:g}), the others on modes that "
-                  f"were not ({_rng([x for j, (_, x) in enumerate(first) if j not in up], '{:.1f}')}x).")
+        rest = [x for j, (_, x) in enumerate(first) if j not in up]
+        if up and rest:
+            page.text(f"{len(up)} of these {len(first)} lines sit on modes amplified before t = 1 (action over "
+                      f"the start {_rng([first[j][1] for j in up], '{:.1f}')}x the median at t = {act[0][0]:g}, "
+                      f"{_rng([last[j][1] for j in up], '{:.1f}')}x at t = {act[-1][0]:g}), the others on modes "
+                      f"that were not ({_rng(rest, '{:.1f}')}x).")
     w = slab
     page.text(
         f"The modes above the first remesh's band top (k >= {SLAB['K']:g}, seed 2) keep their actions (`slab`, "
-        f"brute force at dk = 1/{SLAB['dk']}): summed, constant to {max(x['J_rms'] for x in w):.0e} (rms) over "
-        f"each window from t = {w[0]['lo']:g} to {SLAB['t_end']:g}, and their share of (A2) fluctuates by "
+        f"brute force at dk = 1/{SLAB['dk']}): summed, constant to {max(x['J_rms'] for x in w):.0e} (rms) within "
+        f"each window and to {(max(x['J'] for x in w) - min(x['J'] for x in w)) / w[0]['J']:.0e} from t = "
+        f"{w[0]['lo']:g} to {SLAB['t_end']:g}, and their share of (A2) fluctuates by "
         f"{w[0]['share_rms']:.0e} of C at t = {w[0]['lo']:g}, {w[-1]['share_rms']:.0e} at {w[-1]['lo']:g}; the "
         "out-band keeps the actions; what it drops is their coherent part, and that is what matters.")
     page.table(["t window", "share of (A2)", "rms", "phase-averaged share", "summed action", "rel. rms"],
@@ -741,15 +757,20 @@ def cmd_page(args):
     # --- the band variants
     ref2 = refs["s2_c1"][1]
     rows, verr = [], {}
+    prev = None
     for tag, tab, t_end, what in VARIANTS:
         e = errors(var[tag], ref2)
         verr[tag] = e
+        same = prev is not None and np.array_equal(var[tag]["kstar"], var[prev]["kstar"])
+        prev = tag
         if not tab:
             label = f"default (beta {LEGACY_REMESH['beta']:g}, taper {LEGACY_REMESH['taper']:g})"
         else:
             label = ", ".join(f"{k} {v}" for k, v in tab.items())
             if what:
                 label += f" ({what.format(tau=tab.get('tau_omega', 1) / LEGACY_REMESH['tau_omega']):s})"
+        if same:
+            label += " (the run above, bit for bit: the band top is held at the grid's top, so the taper hands nothing out)"
         rows.append([label] + [f"{e[tc]:+.1e}" if tc in e else "" for tc in CHECK_TIMES[1:]]
                     + [f"{float(var[tag]['cpu']):.1f} s to {t_end:g}"])
     page.text("On seed 2, correlation 1: the k* error of band variants (`python analysis/studies/"
@@ -774,9 +795,10 @@ def cmd_page(args):
     later = [e[tc] for e in tf_err.values() for tc in CHECK_TIMES if tc > 30 and tc in e]
     cpu_b = [v[0]["cpu"] for v in late.values()]
     cpu_v = [v[1]["cpu"] for v in late.values()]
-    bias = [v[1]["kt25"][str(d)] / v[0]["kt25"][str(d)] - 1 for v in late.values() for d in range(3, 11)]
+    # the default band's bias: its k* t^(2/5) over the variant's, less 1
+    bias = [v[0]["kt25"][str(d)] / v[1]["kt25"][str(d)] - 1 for v in late.values() for d in range(3, 11)]
     wb = late_run(LATE_WIDE[0], LATE_WIDE[1], {})
-    wbias = [wide["kt25"][str(d)] / wb["kt25"][str(d)] - 1 for d in range(3, 11)]
+    wbias = [wb["kt25"][str(d)] / wide["kt25"][str(d)] - 1 for d in range(3, 11)]
     spread = []
     for corr in (1.0, 0.5):
         for d in range(3, 11):
@@ -803,7 +825,8 @@ def cmd_page(args):
         "effect on the slow P is what is left; not built.")
     wt = ", ".join(f"{k} {v}" for k, v in LATE_WIDE[2].items())
     page.text(
-        f"The early error survives to late times as a bias of {_srng(bias)} in k* t^(2/5) (t = 1e3-1e10, "
+        f"The early error survives to late times as a bias of the default band's k* t^(2/5) of {_srng(bias)} "
+        f"(default / variant - 1, t = 1e3-1e10, "
         f"against `{tab}`, seeds 1-3 at correlation 1 and 0.5; `late`); seed {LATE_WIDE[0]} against {wt}: "
         f"{_srng(wbias)}, {wbias[-1]:+.1e} at 1e10 (`late --seed {LATE_WIDE[0]} --corr {LATE_WIDE[1]:g} "
         + " ".join(f"--set {k}={v}" for k, v in LATE_WIDE[2].items())
