@@ -778,14 +778,14 @@ def cmd_page(args):
               "shared machine):")
     page.table(["band"] + t_head[1:] + ["CPU"], rows)
     cpu0 = float(var["base"]["cpu"])
-    cure = [t for t in ("beta20_taper1.05", "beta30_taper1.05")]
+    cure = ["beta20_taper1.05", "beta30_taper1.05"]  # the wider bands with a sharp taper
     page.text(
         "Two more variants were measured before the remesh clock and not kept (the leaving actions taken from "
         "the instantaneous P instead of the filtered one; the remesh's corrections carried by the taper "
         "window's modes only): neither moved the error. So neither the out-band's share (the actions, its P "
         "filter) nor where the remesh's corrections land moves the error; which modes leave the resolved "
         "dynamics, and when, does. A wider band and a sharper taper cure the early times (to t = 10: "
-        + _rng([verr[t][tc] for t in cure for tc in (3.0, 10.0)]) + f") for "
+        + _rng([verr[t][tc] for t in cure for tc in (3.0, 10.0)]) + ") for "
         + _rng([float(var[t]["cpu"]) / cpu0 for t in cure], "{:.0f}") + "x the CPU, but once the band top "
         "falls below the spectrum's top the error is back (" + _rng([verr[t][tc] for t in cure for tc in (100.0, 300.0)])
         + " at t = 100-300): the lines stay coherent past t = 300.")
