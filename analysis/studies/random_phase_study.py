@@ -697,7 +697,7 @@ def cmd_page(args):
                  "second lobe over its tallest, the relative errors of k*, of the robust wavenumber "
                  "(stored series; recomputed from both spectra), of the peak amplitude and of P "
                  "averaged over the trailing 0.1 decade")
-    page.table(["start", "t", "ref. h2/h1", "k*", "robust (series)", "robust (spectra)", "peak |a|",
+    page.table(["start", "t", "ref. h2/h1", "k*", "robust (series)", "robust (spectra)", "peak amplitude",
                 "P (0.1 decade)"], rows)
     r100 = errors(rem["s2_c1"], refs["s2_c1"][1])
     r20 = check_errors(late["s2_c1"][0]["kstar_check"], refs["s2_c1"][1])
