@@ -28,6 +28,7 @@ shared: quote medians and ratios. The table is written as markdown to ``--out``.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import statistics
@@ -136,6 +137,21 @@ def table(results: dict, labels: list[str]) -> str:
     return "\n".join(lines)
 
 
+def machine_speed(repeats: int = 3) -> float:
+    """CPU seconds of a fixed pure-Python loop (best of ``repeats``): the machine's speed at the
+    time, printed beside the table. A shared virtual machine's single-core speed drifts (by up
+    to 2x within one session, seen here), so absolute times of two sessions compare only
+    through this number; the this/base ratios, measured interleaved, do not need it."""
+    best = math.inf
+    for _ in range(repeats):
+        t = time.process_time()
+        s = 0
+        for i in range(3_000_000):
+            s += i * i
+        best = min(best, time.process_time() - t)
+    return best
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -147,14 +163,19 @@ def main(argv=None):
     if args.base is not None:
         checkouts["base"] = args.base.resolve()
     load0 = os.getloadavg()[0]
+    speed0 = machine_speed()
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as d:
         results = measure(checkouts, args.repeats, Path(d))
+    speed1 = machine_speed()
     text = (f"**Regenerate:** `python analysis/benchmarks/bench_startup.py --repeats {args.repeats}"
             + (" --base BASE" if args.base else "") + "` (this script writes this file)\n\n"
             f"Measured {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, load average "
             f"{load0:.2f} before and {os.getloadavg()[0]:.2f} after; medians over "
             f"{args.repeats} rounds, [min-max] of the wall time; cold = an empty numba cache "
-            "(the first run after an install), warm = every later run.\n\n"
+            "(the first run after an install), warm = every later run. The machine's speed: "
+            f"a fixed pure-Python loop (`machine_speed`) took {speed0:.3f} CPU-s before and "
+            f"{speed1:.3f} after (compare absolute times of two pages through it; the ratios "
+            "are interleaved and need no such correction).\n\n"
             + table(results, list(checkouts)))
     print(text)
     if args.out:
