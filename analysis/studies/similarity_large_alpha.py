@@ -187,12 +187,13 @@ LIMITS = {"rho": ("R_noslip / xi_c^3", "1/(6 pi)", la.RHO_WAGNER),
           "a3": ("15 pi A3 / (4 xi_c^3)", "1", 1.0)}
 
 
-def orders(data):
+def orders(data, page=None):
     """Fit ``c + d / alpha + (BASES' correction terms)`` to ``fine`` on the fit set, weights as
     in :func:`fit`, and print ``c`` against its derived limit and ``d`` against zero, each with
     its 1-sigma error: from the covariance ``(A^T A)^-1`` scaled by ``chi2 / dof`` (the
     residuals' scatter), and, in brackets, unscaled (the weights' ``|fine - base|`` taken as the
-    points' standard errors)."""
+    points' standard errors). With ``page`` (a ResultsPage) also add them as a table."""
+    rows = []
     alphas, sel, ys = _fit_targets(data)
     print(f"fit set alpha = {', '.join(f'{a:g}' for a in FIT_ALPHAS)} ({sel.sum()} points), "
           f"fine values, weights 1/|fine - base|")
@@ -212,12 +213,25 @@ def orders(data):
                   f"dof = {dof})")
             print(f"  constant c = {lim + c[0]:.10f} +- {err[0]:.1e} [{err0[0]:.1e}]  "
                   f"c - {lim_txt} = {c[0]:+.2e}  ({c[0] / err[0]:+.1f} sigma)")
+            d_txt = "-"
             if "1/a" in names:
                 i = names.index("1/a")
                 print(f"  1/alpha coefficient d = {c[i]:+.2e} +- {err[i]:.1e} [{err0[i]:.1e}]"
                       f"  ({c[i] / err[i]:+.1f} sigma)")
+                d_txt = f"{c[i]:+.2e} +- {err[i]:.1e} [{err0[i]:.1e}]"
+            rows.append([label, which, f"{chi2 / dof:.3g}", f"c - {lim_txt}",
+                         f"{c[0]:+.2e} +- {err[0]:.1e} [{err0[0]:.1e}]",
+                         f"{c[0] / lim:+.1e}" if lim else "-", d_txt])
             print("  all: " + ", ".join(f"{n}: {v:+.6g} +- {e:.1e}"
                                         for n, v, e in zip(names, c, err)))
+    if page is not None:
+        page.text(f"Fit set alpha = {', '.join(f'{a:g}' for a in FIT_ALPHAS)} ({sel.sum()} "
+                  "points), the `fine` values, weights 1/|fine - base|; each quantity with the "
+                  "terms its form leaves out set free (a constant and, for R_noslip / xi_c^3, "
+                  "a 1/alpha term), on both correction models of `large_alpha.BASES`. Errors: "
+                  "1-sigma from the residuals' scatter, [unscaled] in brackets.")
+        page.table(["quantity", "correction model", "chi2/dof", "constant", "its offset",
+                    "offset / limit", "1/alpha coefficient d"], rows)
 
 
 def format_coefficients(coef) -> str:
@@ -341,7 +355,15 @@ def main(argv):
         return
     data = json.loads((OUT / "data.json").read_text())
     if cmd == "orders":
-        orders(data)
+        from coarsen.io.results_page import ResultsPage
+
+        out = (argv[argv.index("--out") + 1] if "--out" in argv
+               else "docs/results/similarity_orders.md")
+        page = ResultsPage("PYTHONPATH=. python analysis/studies/similarity_large_alpha.py collect && "
+                           "PYTHONPATH=. python analysis/studies/similarity_large_alpha.py orders")
+        orders(data, page)
+        page.write(out)
+        print(f"wrote {out}")
         return
     if cmd == "noise":
         noise(data)
