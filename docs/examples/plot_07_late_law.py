@@ -6,7 +6,7 @@ Why :math:`k_* t^{2/5}` drifts (:doc:`/drift_theory`): the dominant mode is the 
 :math:`k^2 = -P`, amplified from its frozen start by parametric growth, and the constraint is held by
 the bath of modes left behind. That ties the two compensated series together with no free
 parameter: :math:`k_* t^{2/5}` = kappa(p), :math:`p = -P t^{4/5}` (``coarsen.science.theory.kappa_of_p``); and it gives
-the late-time law p(t), :math:`k_* t^{2/5}`(t) up to one constant c, the memory of the start, and the
+the late-time law p(t), :math:`k_* t^{2/5}(t)` up to one constant c, the memory of the start, and the
 exponent gamma of its next order (``coarsen.science.theory.law_kappa``). Here both are held against the
 paper run to :math:`t = 10^{10}` (the first example's file); the study's run to :math:`10^{100}` is
 ``runs/paper_late.toml``, and its comparison :doc:`/science/late_time`.
