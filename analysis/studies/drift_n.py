@@ -513,19 +513,31 @@ def report(path: Path):
     print(f"wrote {path} and {path.with_suffix('.json')}")
 
 
+def _reference_uncertainty(rows: dict, rel: str) -> np.ndarray:
+    """u of the check's finest brute force at CHECK_TIMES, relative: its difference from the
+    next coarser one in dk (the error of a first-order-in-dk reference is at most that) plus,
+    where the h/2 brute force reaches (t <= 100), the change of dk1600 under h/2. ``rows``:
+    one start's rows of ``analyze_check`` by run name; zeros without a coarser reference."""
+    order = [n for n in ("dk3200_h07", "dk1600_h07", "dk800_h07") if n in rows]
+    u = (np.abs(np.asarray(rows[order[1]][rel], float)) if len(order) > 1
+         else np.zeros(len(CHECK_TIMES)))
+    if "dk1600_h035" in rows and "dk1600_h07" in rows:
+        uh = np.abs(np.asarray(rows["dk1600_h035"][rel], float)
+                    - np.asarray(rows["dk1600_h07"][rel], float))
+        u = u + np.where(np.isfinite(uh), uh, 0.0)
+    return u
+
+
 def _estimate_lines(chk: dict) -> list[str]:
     """The default band's difference from the reference against its own error estimate
-    (``--error-estimate``), with the reference's uncertainty: its difference from the next
-    coarser brute force in dk (the error of a first-order-in-dk reference is at most that) plus,
-    where the h/2 brute force reaches (t <= 100), the change of dk1600 under h/2."""
+    (``--error-estimate``), with the reference's uncertainty (``_reference_uncertainty``)."""
     L = []
     for st in STARTS:
         rows = {r["run"]: r for r in chk["rows"] if r["start"] == st}
         b = rows.get("band_default")
         if b is None or not np.any(np.isfinite(b["kstar_est"])):
             continue
-        order = [n for n in ("dk3200_h07", "dk1600_h07", "dk800_h07") if n in rows]
-        u = rows[order[1]] if len(order) > 1 else None
+        u = {rel: _reference_uncertainty(rows, rel) for rel in ("kstar_rel", "P_rel")}
         if not L:
             L += ["", "## The default band's own error estimate against brute force", "",
                   "The band's difference from the reference (e), the reference's uncertainty (u: its "
@@ -538,10 +550,7 @@ def _estimate_lines(chk: dict) -> list[str]:
         for i, tc in enumerate(CHECK_TIMES):
             cells = []
             for rel, est in (("kstar_rel", "kstar_est"), ("P_rel", "P_est")):
-                e, uu, es = b[rel][i], (abs(u[rel][i]) if u else 0.0), b[est][i]
-                if "dk1600_h035" in rows and "dk1600_h07" in rows:
-                    uh = abs(rows["dk1600_h035"][rel][i] - rows["dk1600_h07"][rel][i])
-                    uu += uh if np.isfinite(uh) else 0.0
+                e, uu, es = b[rel][i], float(u[rel][i]), b[est][i]
                 ok = ("-" if not (np.isfinite(e) and np.isfinite(es)) else
                       "yes" if abs(e) <= es + (uu if np.isfinite(uu) else 0.0) else "NO")
                 cells += [_fmt(e, "{:+.1e}"), _fmt(uu, "{:.1e}"), _fmt(es, "{:.1e}"), ok]
@@ -641,8 +650,9 @@ def figure(results: Path, path: Path):
 def reference(path: Path) -> dict:
     """The brute-force reference of the check as a small JSON file (see the module docstring):
     per start, the finest reference's compensated values at CHECK_TIMES and their relative
-    uncertainty u, as ``_estimate_lines`` forms it; the band's config (the check base with the
-    start's velocity) so that a test runs exactly the band that was checked."""
+    uncertainty u (``_reference_uncertainty``, as in the page's estimate table); the band's
+    config (the check base with the start's velocity) so that a test runs exactly the band
+    that was checked."""
     chk = analyze_check()
     base = tomllib.loads(CHECK_BASE.read_text())
     out = {"made_by": "python analysis/studies/drift_n.py check && "
@@ -654,15 +664,9 @@ def reference(path: Path) -> dict:
         if len(order) < 2:
             raise SystemExit(f"reference: the {st} start needs two brute-force refinements in "
                              f"{CHECK} (have {order}); run 'drift_n.py check' first")
-        ref, coarser = rows[order[0]], rows[order[1]]
-        u = {}
-        for rel in ("kstar_rel", "P_rel"):
-            uu = np.abs(np.asarray(coarser[rel], float))
-            if "dk1600_h035" in rows and "dk1600_h07" in rows:
-                uh = np.abs(np.asarray(rows["dk1600_h035"][rel], float)
-                            - np.asarray(rows["dk1600_h07"][rel], float))
-                uu = uu + np.where(np.isfinite(uh), uh, 0.0)
-            u[rel] = [float(x) for x in uu]
+        ref = rows[order[0]]
+        u = {rel: [float(x) for x in _reference_uncertainty(rows, rel)]
+             for rel in ("kstar_rel", "P_rel")}
         cfg = copy.deepcopy(base)
         cfg.setdefault("initial", {})["velocity"] = vel
         out["starts"][st] = {"reference_run": order[0], "uncertainty_from": order[1],
