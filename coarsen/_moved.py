@@ -51,6 +51,7 @@ MOVED = {
     "coarsen.remesh.stepper": "coarsen.remesh.band_stepper",
     "coarsen.remesh.config": "coarsen.remesh.build",
     "coarsen.remesh.schedule": "coarsen.remesh.source",
+    "coarsen.remesh.spline": "coarsen.engine.spline",
 }
 """Old module path -> the module it is now."""
 

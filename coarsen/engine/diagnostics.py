@@ -9,6 +9,7 @@ import numpy as np
 
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.engine.modes.grid import ModeGrid
+from coarsen.engine.spline import dense_slopes
 
 
 def constraint_value(grid: ModeGrid, a: np.ndarray) -> float:
@@ -91,29 +92,6 @@ def dominant_wavenumber(k: np.ndarray, a: np.ndarray) -> float:
     return float(min(max(xv, x0), x2))
 
 
-def _not_a_knot_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """The node slopes of the not-a-knot cubic spline through (x, y), len(x) >= 4 (the spline
-    ``scipy.interpolate.CubicSpline`` makes by default, from the same equations: C2 at the
-    interior nodes, a continuous third derivative at the second and the last but one)."""
-    n = x.size
-    dx = np.diff(x)
-    m = np.diff(y) / dx
-    A = np.zeros((n, n))
-    b = np.empty(n)
-    i = np.arange(1, n - 1)  # rows 1 .. n-2, elementwise the same operations as a loop over them
-    A[i, i - 1] = dx[1:]
-    A[i, i] = 2.0 * (dx[:-1] + dx[1:])
-    A[i, i + 1] = dx[:-1]
-    b[1:-1] = 3.0 * (dx[1:] * m[:-1] + dx[:-1] * m[1:])
-    d = x[2] - x[0]
-    A[0, 0], A[0, 1] = dx[1], d
-    b[0] = ((dx[0] + 2.0 * d) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d
-    d = x[-1] - x[-3]
-    A[-1, -1], A[-1, -2] = dx[-2], d
-    b[-1] = (dx[-1] ** 2 * m[-2] + (2.0 * d + dx[-1]) * dx[-2] * m[-1]) / d
-    return np.linalg.solve(A, b)
-
-
 def spline_peak(k: np.ndarray, amp: np.ndarray, i: int, half: int = 4):
     """(position, height) of the highest maximum, within [k[i-1], k[i+1]], of the not-a-knot
     cubic spline through the 2 half + 1 nodes around node i; None when that spline has no
@@ -145,7 +123,7 @@ _PEAKS: dict = {}
 def _spline_peak(x: np.ndarray, y: np.ndarray, i: int):
     """``spline_peak`` on the window (x, y) around its node i."""
     lo, hi = 0, x.size
-    s = _not_a_knot_slopes(x, y)
+    s = dense_slopes(x, y)
     best = None
     for j in range(max(i - 1, lo), min(i + 1, hi - 1)):  # the intervals either side of node i
         h = x[j + 1 - lo] - x[j - lo]

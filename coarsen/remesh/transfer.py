@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from coarsen.engine.modes.grid import ModeGrid
-from coarsen.remesh.spline import not_a_knot
+from coarsen.engine.spline import not_a_knot
 
 
 def demod_interp(k_old: np.ndarray, a: np.ndarray, v: np.ndarray, t: float,

@@ -34,9 +34,36 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import special  # integrate and optimize are imported where used: a law curve needs neither
 
-C1 = 1.25 * float(special.beta(0.75, 1.5))
+from coarsen.engine.spline import NotAKnot
+
+# scipy (integrate, optimize, special) is imported where used: a law curve needs none of it, and
+# ``coarsen plot`` draws one (importing scipy.special alone costs ~0.3 s)
+
+
+def _beta(a: float, b: float) -> float:
+    """Euler's Beta function Gamma(a) Gamma(b) / Gamma(a + b) (a, b, a + b not 0, -1, ...;
+    negative arguments continue it analytically), from ``math.gamma``: within a few ulps of
+    ``scipy.special.beta``."""
+    return math.gamma(a) * math.gamma(b) / math.gamma(a + b)
+
+
+def _airy_ai(x: float) -> float:
+    """Ai(x) for |x| <= ~3 from its Maclaurin series, Ai = Ai(0) f - |Ai'(0)| g (DLMF 9.4.1;
+    no cancellation there): within a few ulps of ``scipy.special.airy(x)[0]``."""
+    ai0 = 1.0 / (3.0 ** (2.0 / 3.0) * math.gamma(2.0 / 3.0))
+    dai0 = 1.0 / (3.0 ** (1.0 / 3.0) * math.gamma(1.0 / 3.0))
+    f = g = 0.0
+    tf, tg, k, x3 = 1.0, x, 0, x ** 3
+    while abs(tf) + abs(tg) > 1e-18 * (abs(f) + abs(g)) or k == 0:
+        f, g = f + tf, g + tg
+        tf *= x3 / ((3 * k + 2) * (3 * k + 3))
+        tg *= x3 / ((3 * k + 3) * (3 * k + 4))
+        k += 1
+    return ai0 * f - dai0 * g
+
+
+C1 = 1.25 * _beta(0.75, 1.5)
 """WKB amplification exponent: (5/2) int_0^1 u^(1/2) (1 - u^2)^(1/2) du p^(5/4) = C1 p^(5/4)."""
 
 AIRY_ZERO = 1.0187929716474710  # |a'_1|, the first zero of Ai'
@@ -47,10 +74,10 @@ C2 = 0.625
 """Coefficient of ln p in Gamma(p): 5/8, from the Bessel -> WKB -> Airy matching (the Bessel
 prefactor gives p^(5/12), the Airy scale of the turning point p^(5/24))."""
 
-AIRY_MAX = float(special.airy(-AIRY_ZERO)[0])
+AIRY_MAX = _airy_ai(-AIRY_ZERO)
 """Ai(a'_1): the largest value of Ai, reached at its first stationary point."""
 
-C3 = math.log(float(special.gamma(1.0 / 6.0)) * (5.0 / 6.0) ** (1.0 / 3.0)
+C3 = math.log(math.gamma(1.0 / 6.0) * (5.0 / 6.0) ** (1.0 / 3.0)
               * 1.25 ** (1.0 / 6.0) * AIRY_MAX)
 """Constant of Gamma(p), in closed form: ln[Gamma(1/6) (5/6)^(1/3) (5/4)^(1/6) Ai(a'_1)]. The
 regular Bessel solution's growth e^x / sqrt(2 pi x) (times Gamma(1/6) (x/2)^(5/6)), matched to
@@ -61,7 +88,7 @@ C4 = 0.18 * 1.25 ** (1.0 / 3.0) * AIRY_ZERO
 Langer form (Z/f)^(1/4) Ai(lambda^(2/3) Z) at its maximum: d ln (Z/f)^(1/4) / dZ at the turning
 point times a'_1 (f = u^(-4/5) - 1, lambda = p^(5/4), u = t / p^(5/4) at k = 1)."""
 
-C45 = 1.25 * (0.18 * float(special.beta(-0.75, -0.5)) - 0.1 * float(special.beta(-0.75, -1.5)))
+C45 = 1.25 * (0.18 * _beta(-0.75, -0.5) - 0.1 * _beta(-0.75, -1.5))
 """Coefficient of p^(-5/4) = 1/lambda: the second-order WKB term, the finite part of
 int_0^1 [f''/(8 f^(3/2)) - 5 f'^2/(32 f^(5/2))] du = (5/4) [(9/50) B(-3/4, -1/2) - (1/10) B(-3/4, -3/2)]
 (the Betas analytically continued; their endpoint singularities are what the Bessel zone's 1/x
@@ -121,7 +148,7 @@ def growth(p: float) -> tuple[float, float]:
     d ln a / d sigma minus its WKB value lambda sqrt(u^(6/5) - u^2) up to u = 0.8, then for
     d ln a / d sigma itself; ln a is carried as ln a - lambda int sqrt(f_+) du, so that the large
     part C1 p^(5/4) is added exactly. Accurate to a few 1e-10 absolute for p <= 3000."""
-    from scipy import integrate
+    from scipy import integrate, special
     if not p > 0:
         raise ValueError(f"p = {p!r} must be > 0")
     lam = p ** 1.25
@@ -336,16 +363,14 @@ class _History:
     """Cubic splines in ln p through ``_TABLE``: Gamma - C1 p^(5/4), kappa_pk / sqrt(p), T, K1."""
 
     def __init__(self, table):
-        from scipy.interpolate import CubicSpline
-
         tab = np.asarray(table, float)
         p = tab[:, 0]
         self.lo, self.hi = float(p[0]), float(p[-1])
         x = np.log(p)
-        self.g = CubicSpline(x, tab[:, 1] - C1 * p ** 1.25)
-        self.r = CubicSpline(x, tab[:, 2] / np.sqrt(p))
-        self.T = CubicSpline(x, tab[:, 3])
-        self.K1 = CubicSpline(x, tab[:, 4])
+        self.g = NotAKnot(x, tab[:, 1] - C1 * p ** 1.25)
+        self.r = NotAKnot(x, tab[:, 2] / np.sqrt(p))
+        self.T = NotAKnot(x, tab[:, 3])
+        self.K1 = NotAKnot(x, tab[:, 4])
 
     def gamma(self, p):
         return C1 * p ** 1.25 + self.g(np.log(p))
@@ -485,8 +510,8 @@ BATH_RATIO = math.pi ** -0.5 * 0.8 ** (1.0 / 6.0) / AIRY_MAX
 turning point over its peak amplitude (Ai(-x) ~ pi^(-1/2) x^(-1/4) sin(...) on the Airy scale
 lambda^(2/3) (4/5)^(1/3) of the turning point, against the peak Ai(a'_1))."""
 
-SECOND_SOLUTION = (2.0 ** (5.0 / 3.0) * float(special.gamma(11.0 / 6.0))
-                   / (float(special.gamma(1.0 / 6.0)) * (5.0 / 3.0) ** (5.0 / 3.0)))
+SECOND_SOLUTION = (2.0 ** (5.0 / 3.0) * math.gamma(11.0 / 6.0)
+                   / (math.gamma(1.0 / 6.0) * (5.0 / 3.0) ** (5.0 / 3.0)))
 """R(p) = SECOND_SOLUTION p^(-25/12): a mode started as a = t (the free drift of a mode with an
 initial velocity) over one started at rest from a = 1, both once they grow (WKB zone) and at the
 time of the same turning point t_turn; the peak of the first is R t_turn times the second's."""
@@ -573,7 +598,7 @@ def law_constant_n(n: float, c0: float, a_frozen: float) -> float:
     initial velocity), up to the early transient (P is not self-similar there)."""
     if not n > 0:
         raise ValueError(f"n = {n!r} must be > 0 (n = 0 is law_p)")
-    B = float(special.beta(1.25 * n, 0.5))
+    B = _beta(1.25 * n, 0.5)
     return 0.5 * math.log(4.0 * c0 / (a_frozen ** 2 * B)) / mu_n(n)
 
 

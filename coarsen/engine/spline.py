@@ -1,0 +1,130 @@
+"""Not-a-knot cubic splines without importing ``scipy.interpolate``.
+
+What. Two solves of the same spline, for two uses:
+
+* ``not_a_knot(x, y, x_new)`` (the remesh transfer, thousands of nodes) is ``scipy.interpolate.CubicSpline(x, y)(x_new)`` (the default
+not-a-knot ends, extrapolating the end pieces) for 1-D float64 data with at least 4 nodes, to the
+last bit: the same banded system (built element by element with the same float operations),
+solved by the same call (``scipy.linalg.solve_banded``, LAPACK's tridiagonal ``dgtsv``), then
+the same Hermite coefficients and the same evaluation order as scipy's ``PPoly``
+(``res = c3 + c2 s + c1 s^2 + c0 s^3``, summed in that order, s^2 = s s, s^3 = s^2 s).
+* ``dense_slopes(x, y)`` and ``NotAKnot`` (a few dozen nodes at most: the peak refinement of
+  ``coarsen.engine.diagnostics``, the law's table in ``coarsen.science.theory``): the same
+  equations as one dense ``numpy.linalg.solve``, with no scipy at all; equal to scipy's spline to
+  rounding (a few ulps), not to the bit.
+
+Why. ``scipy.interpolate`` costs ~0.25-0.7 s to import (scipy.special, scipy.optimize,
+scipy.sparse, the array-API layer), more than all of a remeshed run's transfers together, and a
+run needs nothing else from it; ``scipy.linalg`` is imported by numba in every engine process
+anyway (its BLAS check), so the banded solve costs no import there. Fewer than 4 nodes (never a
+band) go to scipy's CubicSpline itself. ``coarsen plot`` imports no numba and so no
+``scipy.linalg`` (~0.2 s): the small splines it draws the law from use the dense solve.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The node slopes of the not-a-knot cubic spline through (x, y), x increasing, n >= 4:
+    scipy's system (``CubicSpline.__init__``) and its solution, operation for operation."""
+    n = x.size
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    A = np.zeros((3, n))  # scipy's banded layout: rows super-diagonal, diagonal, sub-diagonal
+    b = np.empty(n)
+    A[1, 1:-1] = 2 * (dx[:-1] + dx[1:])
+    A[0, 2:] = dx[:-1]
+    A[-1, :-2] = dx[1:]
+    b[1:-1] = 3 * (dx[1:] * slope[:-1] + dx[:-1] * slope[1:])
+    A[1, 0] = dx[1]
+    A[0, 1] = x[2] - x[0]
+    d = x[2] - x[0]
+    b[0] = ((dx[0] + 2 * d) * dx[1] * slope[0] + dx[0] ** 2 * slope[1]) / d
+    A[1, -1] = dx[-2]
+    A[-1, -2] = x[-1] - x[-3]
+    d = x[-1] - x[-3]
+    b[-1] = ((dx[-1] ** 2 * slope[-2] + (2 * d + dx[-1]) * dx[-2] * slope[-1]) / d)
+    from scipy.linalg import solve_banded
+
+    return solve_banded((1, 1), A, b.reshape(n, -1), overwrite_ab=True, overwrite_b=True,
+                        check_finite=False).reshape(n)
+
+
+def not_a_knot(x, y, x_new) -> np.ndarray:
+    """``scipy.interpolate.CubicSpline(x, y)(x_new)`` bit for bit (module docstring): the
+    not-a-knot cubic spline through (x, y), x strictly increasing, evaluated at x_new (the end
+    pieces extended beyond the nodes)."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    x_new = np.asarray(x_new, dtype=np.float64)
+    if x.ndim != 1 or x.size != y.size or x.size < 4 or not np.all(np.diff(x) > 0) \
+            or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        from scipy.interpolate import CubicSpline  # the general case, its checks and errors
+
+        return CubicSpline(x, y)(x_new)
+    s = slopes(x, y)
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    t = (s[:-1] + s[1:] - 2 * slope) / dx
+    c0, c1, c2, c3 = t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1]
+    i = np.clip(np.searchsorted(x, x_new, side="right") - 1, 0, x.size - 2)
+    u = x_new - x[i]
+    u2 = u * u
+    return ((0.0 + c3[i] + c2[i] * u) + c1[i] * u2) + c0[i] * (u2 * u)
+
+
+def dense_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The node slopes of the not-a-knot cubic spline through (x, y), len(x) >= 4, x increasing,
+    by one dense ``numpy.linalg.solve`` (no scipy; meant for a few dozen nodes). The equations
+    of ``slopes``: C2 at the interior nodes, a continuous third derivative at the second and
+    the last but one node."""
+    n = x.size
+    dx = np.diff(x)
+    m = np.diff(y) / dx
+    A = np.zeros((n, n))
+    b = np.empty(n)
+    i = np.arange(1, n - 1)  # rows 1 .. n-2, elementwise the same operations as a loop over them
+    A[i, i - 1] = dx[1:]
+    A[i, i] = 2.0 * (dx[:-1] + dx[1:])
+    A[i, i + 1] = dx[:-1]
+    b[1:-1] = 3.0 * (dx[1:] * m[:-1] + dx[:-1] * m[1:])
+    d = x[2] - x[0]
+    A[0, 0], A[0, 1] = dx[1], d
+    b[0] = ((dx[0] + 2.0 * d) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d
+    d = x[-1] - x[-3]
+    A[-1, -1], A[-1, -2] = dx[-2], d
+    b[-1] = (dx[-1] ** 2 * m[-2] + (2.0 * d + dx[-1]) * dx[-2] * m[-1]) / d
+    return np.linalg.solve(A, b)
+
+
+class NotAKnot:
+    """The not-a-knot cubic spline through (x, y) (``dense_slopes``), called like scipy's
+    ``CubicSpline``: ``s(x_new)`` its values, ``s(x_new, 1)`` its first derivative; the end
+    pieces are extended beyond the nodes. For tables of a few dozen nodes."""
+
+    def __init__(self, x, y):
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        if x.ndim != 1 or x.size != y.size or x.size < 4 or not np.all(np.diff(x) > 0):
+            raise ValueError(f"a not-a-knot spline needs >= 4 strictly increasing nodes with one "
+                             f"value each (got {x.size} nodes, {y.size} values)")
+        s = dense_slopes(x, y)
+        dx = np.diff(x)
+        slope = np.diff(y) / dx
+        t = (s[:-1] + s[1:] - 2 * slope) / dx
+        self.x = x
+        # on node interval j: y_j + c2 u + c1 u^2 + c0 u^3, u = x_new - x_j
+        self.c = (t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1])
+
+    def __call__(self, x_new, nu: int = 0):
+        x_new = np.asarray(x_new, dtype=np.float64)
+        i = np.clip(np.searchsorted(self.x, x_new, side="right") - 1, 0, self.x.size - 2)
+        u = x_new - self.x[i]
+        c0, c1, c2, c3 = (c[i] for c in self.c)
+        if nu == 0:
+            return c3 + u * (c2 + u * (c1 + u * c0))
+        if nu == 1:
+            return c2 + u * (2.0 * c1 + u * 3.0 * c0)
+        raise ValueError(f"nu = {nu!r}: only values (0) and first derivatives (1)")
