@@ -207,8 +207,8 @@ def _law_fit(t: np.ndarray, y: np.ndarray, err, which: str) -> LawFit | None:
     if fit is None:
         return None
     c = fit.params["c"]
-    law = (theory.law_kappa if which == "kstar" else theory.law_p)(t, c)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):  # rows at t = 0 have no law
+        law = (theory.law_kappa if which == "kstar" else theory.law_p)(t, c)
         residual = (y - law) / err if err is not None else y / law - 1.0
     return LawFit(c, fit.errors["c"], law, residual, err is not None)
 

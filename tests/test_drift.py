@@ -138,3 +138,34 @@ def test_local_exponents_of_a_power_of_log():
     assert len(out) > 40
     for r in out:
         assert abs(r["beta_eff"] - 0.37) < 1e-6 + 3 * r["err"]
+
+
+@pytest.mark.parametrize("series", ["kstar", "P"])
+def test_theory_law_fit_in_numpy_is_curve_fits_fit(series):
+    # fit_laws fits the one-constant theory law by fit_one (Gauss-Newton, no scipy); scipy's
+    # curve_fit on the same data, weights and start must land on the same c and error bar
+    from scipy.optimize import curve_fit
+
+    from coarsen.science import theory
+
+    law = theory.law_kappa if series == "kstar" else theory.law_p
+    tt = np.geomspace(1e3, 1e90, 60)
+    for seed, (c_true, rel) in enumerate([(5.9, 1e-4), (3.2, 3e-3), (8.0, 1e-6)]):
+        rng = np.random.default_rng(300 + seed)
+        truth = law(tt, c_true)
+        sig = rel * truth * rng.uniform(0.5, 2.0, tt.size)
+        y = truth + rng.normal(0.0, 1.0, tt.size) * sig
+        f = fit_laws(tt, y, sig, series=series, laws=("theory",))["theory"]
+        popt, pcov = curve_fit(law, tt, y, p0=[5.0], sigma=sig, absolute_sigma=True,
+                               xtol=1e-14, ftol=1e-14)
+        # the same minimum to far below its error bar (chi^2 is flat there to rounding: a shift
+        # of 1e-5 error bars changes it by 1e-10)
+        assert abs(f.params["c"] - popt[0]) < 1e-5 * f.errors["c"]
+        assert f.errors["c"] == pytest.approx(np.sqrt(pcov[0, 0]), rel=1e-5)
+        assert abs(f.params["c"] - c_true) < 5 * f.errors["c"]
+
+
+def test_theory_law_fit_is_left_out_where_the_law_is_undefined():
+    # law_p is NaN below its table (p < 1.5: early times); a fit through such rows does not hold
+    y = np.full(T.size, 0.5)
+    assert "theory" not in fit_laws(T, y, 1e-3, series="P", laws=("theory",))

@@ -32,7 +32,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import optimize
+
+# scipy.optimize (curve_fit) is imported in fit_laws when a law needs it: the theory's one-constant
+# law is fitted by ``fit_one`` in numpy, so that ``coarsen plot`` (which fits only that law) does
+# not import scipy (~0.3 s of its start)
 
 GAMMA = {"kstar": 0.4, "P": 0.8}
 
@@ -133,19 +136,70 @@ def fit_laws(t, y, sigma, gamma: float = 0.4, series: str | None = None,
             continue
         if len(names) >= t.size:
             continue
-        try:
-            with np.errstate(all="ignore"):
-                popt, pcov = optimize.curve_fit(f, t, y, p0=guess(t, y), sigma=sigma,
-                                                absolute_sigma=True, maxfev=20000)
-        except (RuntimeError, ValueError, optimize.OptimizeWarning):
-            continue
+        if len(names) == 1 and name == "theory":
+            fitted = fit_one(f, t, y, sigma, guess(t, y)[0])
+            if fitted is None:
+                continue
+            popt, err = [fitted[0]], np.array([fitted[1]])
+        else:
+            from scipy import optimize
+
+            try:
+                with np.errstate(all="ignore"):
+                    popt, pcov = optimize.curve_fit(f, t, y, p0=guess(t, y), sigma=sigma,
+                                                    absolute_sigma=True, maxfev=20000)
+            except (RuntimeError, ValueError, optimize.OptimizeWarning):
+                continue
+            err = np.sqrt(np.diag(pcov))
         r = (y - f(t, *popt)) / sigma
-        err = np.sqrt(np.diag(pcov))
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(err))):
             continue
         fits[name] = Fit(name, dict(zip(names, map(float, popt))), dict(zip(names, map(float, err))),
                          float(r @ r), t.size, len(names))
     return fits
+
+
+def fit_one(f, t, y, sigma, c0: float, rtol: float = 1e-12, max_iter: int = 200):
+    """(c, its standard error) of the weighted least-squares fit of y = f(t, c) in one parameter
+    c with known error bars sigma, by Gauss-Newton from c0, each step halved until chi^2 does
+    not grow; the Jacobian by central differences (step 1e-6 max(1, |c|)). The error is
+    (J^T J)^(-1/2) of the weighted residuals at the fit, as ``scipy.optimize.curve_fit`` with
+    ``absolute_sigma=True`` gives it (``tests/test_drift.py`` holds the two together). None when
+    chi^2 is not finite at c0 or the iteration does not settle to ``rtol``: the fit is then
+    left out, like a curve_fit that fails."""
+    def chi2(c):
+        with np.errstate(all="ignore"):
+            r = (y - f(t, c)) / sigma
+        return float(r @ r) if np.all(np.isfinite(r)) else np.inf
+
+    def jacobian(c):
+        d = 1e-6 * max(1.0, abs(c))
+        with np.errstate(all="ignore"):
+            return (f(t, c + d) - f(t, c - d)) / (2.0 * d * sigma)  # d residual / dc, up to sign
+
+    c, q = float(c0), chi2(float(c0))
+    if not np.isfinite(q):
+        return None
+    for _ in range(max_iter):
+        J = jacobian(c)
+        jj = float(J @ J)
+        if not (np.all(np.isfinite(J)) and jj > 0):
+            return None
+        with np.errstate(all="ignore"):
+            step = float(J @ ((y - f(t, c)) / sigma)) / jj
+        for _ in range(60):  # halve until chi^2 does not grow
+            q_new = chi2(c + step)
+            if q_new <= q:
+                break
+            step *= 0.5
+        else:
+            step = 0.0
+        c, q = c + step, min(q, q_new)
+        if abs(step) <= rtol * max(1.0, abs(c)):
+            J = jacobian(c)
+            jj = float(J @ J)
+            return (c, 1.0 / np.sqrt(jj)) if np.all(np.isfinite(J)) and jj > 0 else None
+    return None
 
 
 @dataclass
