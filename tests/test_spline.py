@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import CubicSpline
 
-from coarsen.engine.spline import NotAKnot, dense_slopes, not_a_knot, slopes
+from coarsen.engine.spline import NotAKnot, small_slopes, not_a_knot, slopes
 
 
 def _nodes(rng, kind, n):
@@ -51,7 +51,7 @@ def test_jumps_do_swap_rows():
 
 
 @pytest.mark.parametrize("kind", ["log", "jumps", "random"])
-def test_dense_spline_is_scipys_cubic_spline_and_its_derivative_to_rounding(kind):
+def test_small_spline_is_scipys_cubic_spline_and_its_derivative_to_rounding(kind):
     rng = np.random.default_rng(11)
     for n in (4, 5, 9, 23, 57):
         x = _nodes(rng, kind, n)
@@ -63,10 +63,10 @@ def test_dense_spline_is_scipys_cubic_spline_and_its_derivative_to_rounding(kind
         assert np.max(np.abs(got(x_new) - ref(x_new))) < 1e-11 * scale, (kind, n)
         dscale = np.max(np.abs(ref(x_new, 1))) + 1.0
         assert np.max(np.abs(got(x_new, 1) - ref(x_new, 1))) < 1e-11 * dscale, (kind, n)
-        assert np.allclose(dense_slopes(x, y), slopes(x, y), rtol=1e-11, atol=1e-11 * dscale)
+        assert np.allclose(small_slopes(x, y), slopes(x, y), rtol=1e-11, atol=1e-11 * dscale)
 
 
-def test_dense_spline_refuses_what_it_cannot_fit():
+def test_small_spline_refuses_what_it_cannot_fit():
     with pytest.raises(ValueError, match="3 nodes"):
         NotAKnot([0.0, 1.0, 2.0], [1.0, 2.0, 0.0])
     with pytest.raises(ValueError, match="nu = 2"):

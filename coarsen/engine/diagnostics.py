@@ -5,11 +5,13 @@ All sums use the one-sided convention of ``coarsen.engine.modes.grid`` (modes k 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from coarsen.engine.modes.constraint import Constraint
 from coarsen.engine.modes.grid import ModeGrid
-from coarsen.engine.spline import dense_slopes
+from coarsen.engine.spline import small_slopes
 
 
 def constraint_value(grid: ModeGrid, a: np.ndarray) -> float:
@@ -121,9 +123,11 @@ _PEAKS: dict = {}
 
 
 def _spline_peak(x: np.ndarray, y: np.ndarray, i: int):
-    """``spline_peak`` on the window (x, y) around its node i."""
+    """``spline_peak`` on the window (x, y) around its node i (in Python floats: a window is
+    9 nodes, and numpy's per-call cost would be most of the work)."""
     lo, hi = 0, x.size
-    s = dense_slopes(x, y)
+    s = small_slopes(x, y)
+    x, y = x.tolist(), y.tolist()
     best = None
     for j in range(max(i - 1, lo), min(i + 1, hi - 1)):  # the intervals either side of node i
         h = x[j + 1 - lo] - x[j - lo]
@@ -138,7 +142,7 @@ def _spline_peak(x: np.ndarray, y: np.ndarray, i: int):
             if disc < 0.0:
                 roots = []
             else:
-                r = -0.5 * (qb + np.copysign(np.sqrt(disc), qb))
+                r = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
                 roots = [r / qa] + ([qc / r] if r != 0.0 else [])
         for u in roots:
             if 0.0 <= u <= 1.0 and 2.0 * c2 + 6.0 * c3 * u <= 0.0:  # a maximum
@@ -146,6 +150,7 @@ def _spline_peak(x: np.ndarray, y: np.ndarray, i: int):
                 if best is None or val > best[1]:
                     best = (float(x[j - lo] + u * h), float(val))
     return best
+
 
 KSTAR_STATUS = ("interior_peak", "flat_maximum", "peak_at_bottom_edge", "peak_at_top_edge")
 """Why a row has (status 0) or has not (1-3) a k*, by the code stored in the series

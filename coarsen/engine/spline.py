@@ -8,17 +8,17 @@ last bit: the same banded system (built element by element with the same float o
 solved by the same call (``scipy.linalg.solve_banded``, LAPACK's tridiagonal ``dgtsv``), then
 the same Hermite coefficients and the same evaluation order as scipy's ``PPoly``
 (``res = c3 + c2 s + c1 s^2 + c0 s^3``, summed in that order, s^2 = s s, s^3 = s^2 s).
-* ``dense_slopes(x, y)`` and ``NotAKnot`` (a few dozen nodes at most: the peak refinement of
+* ``small_slopes(x, y)`` and ``NotAKnot`` (a few dozen nodes at most: the peak refinement of
   ``coarsen.engine.diagnostics``, the law's table in ``coarsen.science.theory``): the same
-  equations as one dense ``numpy.linalg.solve``, with no scipy at all; equal to scipy's spline to
-  rounding (a few ulps), not to the bit.
+  equations and the same pivoting elimination in plain Python floats, no numpy call and no scipy;
+  equal to scipy's spline to rounding (a few ulps), not to the bit.
 
 Why. ``scipy.interpolate`` costs ~0.25-0.7 s to import (scipy.special, scipy.optimize,
 scipy.sparse, the array-API layer), more than all of a remeshed run's transfers together, and a
 run needs nothing else from it; ``scipy.linalg`` is imported by numba in every engine process
 anyway (its BLAS check), so the banded solve costs no import there. Fewer than 4 nodes (never a
 band) go to scipy's CubicSpline itself. ``coarsen plot`` imports no numba and so no
-``scipy.linalg`` (~0.2 s): the small splines it draws the law from use the dense solve.
+``scipy.linalg`` (~0.2 s): the small spline it draws the law from uses ``small_slopes``.
 """
 
 from __future__ import annotations
@@ -75,32 +75,51 @@ def not_a_knot(x, y, x_new) -> np.ndarray:
     return ((0.0 + c3[i] + c2[i] * u) + c1[i] * u2) + c0[i] * (u2 * u)
 
 
-def dense_slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def small_slopes(x, y) -> list[float]:
     """The node slopes of the not-a-knot cubic spline through (x, y), len(x) >= 4, x increasing,
-    by one dense ``numpy.linalg.solve`` (no scipy; meant for a few dozen nodes). The equations
-    of ``slopes``: C2 at the interior nodes, a continuous third derivative at the second and
-    the last but one node."""
-    n = x.size
-    dx = np.diff(x)
-    m = np.diff(y) / dx
-    A = np.zeros((n, n))
-    b = np.empty(n)
-    i = np.arange(1, n - 1)  # rows 1 .. n-2, elementwise the same operations as a loop over them
-    A[i, i - 1] = dx[1:]
-    A[i, i] = 2.0 * (dx[:-1] + dx[1:])
-    A[i, i + 1] = dx[:-1]
-    b[1:-1] = 3.0 * (dx[1:] * m[:-1] + dx[:-1] * m[1:])
-    d = x[2] - x[0]
-    A[0, 0], A[0, 1] = dx[1], d
-    b[0] = ((dx[0] + 2.0 * d) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / d
-    d = x[-1] - x[-3]
-    A[-1, -1], A[-1, -2] = dx[-2], d
-    b[-1] = (dx[-1] ** 2 * m[-2] + (2.0 * d + dx[-1]) * dx[-2] * m[-1]) / d
-    return np.linalg.solve(A, b)
+    as a list of floats: the equations of ``slopes`` (C2 at the interior nodes, a continuous
+    third derivative at the second and the last but one node; the system is tridiagonal),
+    solved by Gaussian elimination with partial pivoting (LAPACK ``dgtsv``'s algorithm, the one
+    ``slopes`` calls) in plain Python floats. Meant for a few dozen nodes: a run refines a peak
+    on 9 at every output, where the call overhead of a numpy solve (~50 us) is most of the
+    work."""
+    x = [float(v) for v in x]
+    y = [float(v) for v in y]
+    n = len(x)
+    dx = [x[j + 1] - x[j] for j in range(n - 1)]
+    m = [(y[j + 1] - y[j]) / dx[j] for j in range(n - 1)]
+    # row j: dl[j - 1] s[j - 1] + d[j] s[j] + du[j] s[j + 1] = b[j]
+    d = [dx[1]] + [2.0 * (dx[j - 1] + dx[j]) for j in range(1, n - 1)] + [dx[-2]]
+    du = [x[2] - x[0]] + [dx[j - 1] for j in range(1, n - 1)]
+    dl = [dx[j + 1] for j in range(n - 2)] + [x[-1] - x[-3]]
+    b = ([((dx[0] + 2.0 * du[0]) * dx[1] * m[0] + dx[0] ** 2 * m[1]) / du[0]]
+         + [3.0 * (dx[j] * m[j - 1] + dx[j - 1] * m[j]) for j in range(1, n - 1)]
+         + [(dx[-1] ** 2 * m[-2] + (2.0 * dl[-1] + dx[-1]) * dx[-2] * m[-1]) / dl[-1]])
+    du2 = [0.0] * (n - 2)  # the second super-diagonal that row interchanges fill in
+    for j in range(n - 1):
+        if abs(d[j]) >= abs(dl[j]):  # no interchange
+            f = dl[j] / d[j]
+            d[j + 1] -= f * du[j]
+            b[j + 1] -= f * b[j]
+        else:  # interchange rows j and j + 1
+            f = d[j] / dl[j]
+            d[j], dl_j = dl[j], d[j + 1]
+            d[j + 1] = du[j] - f * dl_j
+            if j < n - 2:
+                du2[j] = du[j + 1]
+                du[j + 1] = -f * du2[j]
+            du[j] = dl_j
+            b[j], b[j + 1] = b[j + 1], b[j] - f * b[j + 1]
+    s = [0.0] * n
+    s[-1] = b[-1] / d[-1]
+    s[-2] = (b[-2] - du[-1] * s[-1]) / d[-2]
+    for j in range(n - 3, -1, -1):
+        s[j] = (b[j] - du[j] * s[j + 1] - du2[j] * s[j + 2]) / d[j]
+    return s
 
 
 class NotAKnot:
-    """The not-a-knot cubic spline through (x, y) (``dense_slopes``), called like scipy's
+    """The not-a-knot cubic spline through (x, y) (``small_slopes``), called like scipy's
     ``CubicSpline``: ``s(x_new)`` its values, ``s(x_new, 1)`` its first derivative; the end
     pieces are extended beyond the nodes. For tables of a few dozen nodes."""
 
@@ -110,7 +129,7 @@ class NotAKnot:
         if x.ndim != 1 or x.size != y.size or x.size < 4 or not np.all(np.diff(x) > 0):
             raise ValueError(f"a not-a-knot spline needs >= 4 strictly increasing nodes with one "
                              f"value each (got {x.size} nodes, {y.size} values)")
-        s = dense_slopes(x, y)
+        s = np.array(small_slopes(x, y))
         dx = np.diff(x)
         slope = np.diff(y) / dx
         t = (s[:-1] + s[1:] - 2 * slope) / dx

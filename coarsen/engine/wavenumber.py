@@ -54,15 +54,15 @@ DIP = 0.5
 """A lobe counts fully once |a| dips by this fraction of its height on the way to a taller lobe."""
 
 
-def _smooth_step(x: np.ndarray) -> np.ndarray:
-    """C-infinity step: 0 for x <= 0, 1 for x >= 1."""
-    x = np.clip(np.asarray(x, float), 0.0, 1.0)
-    out = (x >= 1).astype(float)
-    inner = (x > 0) & (x < 1)
-    a = np.exp(-1.0 / x[inner])
-    b = np.exp(-1.0 / (1.0 - x[inner]))
-    out[inner] = a / (a + b)
-    return out
+def _smooth_step(x: float) -> float:
+    """C-infinity step: 0 for x <= 0, 1 for x >= 1 (of one float: a spectrum has a few lobes)."""
+    if not x > 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    a = math.exp(-1.0 / x)
+    b = math.exp(-1.0 / (1.0 - x))
+    return a / (a + b)
 
 
 def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
@@ -72,12 +72,17 @@ def prominences(x: np.ndarray, peaks: np.ndarray) -> np.ndarray:
     (without its window), here so that a run does not import scipy.signal."""
     x = np.asarray(x, float)
     out = np.empty(len(peaks))
+    if len(peaks) == 0:
+        return out
+    # every point higher than some peak, found in one pass (a point higher than peak p is
+    # among them): each peak then searches these few instead of all of x
+    tall = np.flatnonzero(x > x[peaks].min())
     for j, p in enumerate(peaks):
         h = x[p]
-        higher = np.flatnonzero(x[:p] > h)
-        left = x[(higher[-1] + 1 if higher.size else 0):p + 1].min()
-        higher = np.flatnonzero(x[p:] > h)
-        right = x[p:(p + higher[0] if higher.size else x.size)].min()
+        higher = tall[x[tall] > h]
+        i = int(np.searchsorted(higher, p))  # higher[:i] lie left of p, higher[i:] right
+        left = x[(higher[i - 1] + 1 if i > 0 else 0):p + 1].min()
+        right = x[p:(higher[i] if i < higher.size else x.size)].min()
         out[j] = h - max(left, right)
     return out
 
@@ -95,10 +100,13 @@ def lobes(k: np.ndarray, a: np.ndarray, floor: float = 0.0, half: int = 4):
     prominence), positions and heights spline-refined. End nodes count if they are maxima."""
     amp = np.abs(np.asarray(a, float))
     n = amp.size
-    padded = np.concatenate(([-np.inf], amp, [-np.inf]))
-    mid = padded[1:-1]
-    is_max = (mid > padded[:-2]) & (mid >= padded[2:])
-    idx = np.flatnonzero(is_max & (amp >= floor * amp.max()))
+    # the nodes tall enough, then those of them that are maxima (strictly above the left
+    # neighbour, not below the right one; beyond the ends is -inf)
+    cand = np.flatnonzero(amp >= floor * amp.max())
+    c = amp[cand]
+    left = np.where(cand > 0, amp[np.maximum(cand - 1, 0)], -np.inf)
+    right = np.where(cand < n - 1, amp[np.minimum(cand + 1, n - 1)], -np.inf)
+    idx = cand[(c > left) & (c >= right)]
     if idx.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros(0)
     base = np.concatenate(([0.0], amp, [0.0]))  # the ends are a dip to zero
@@ -143,7 +151,11 @@ def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: f
     if kstar is not None:
         pos[top] = kstar
     hmax = height[top]
-    w = _smooth_step((height / hmax - 1.0 + blend) / blend) * _smooth_step(prom / (dip * height))
-    if not w.sum() > 0:  # the tallest lobe always has w = 1 unless its prominence is tiny
+    w = [_smooth_step((h / hmax - 1.0 + blend) / blend) * _smooth_step(q / (dip * h))
+         for h, q in zip(height.tolist(), prom.tolist())]
+    total = math.fsum(w)
+    if not total > 0:  # the tallest lobe always has w = 1 unless its prominence is tiny
         return float(pos[top])
-    return float(math.exp(np.dot(w, np.log(pos)) / w.sum()))
+    if total == w[top]:  # one lobe carries all the weight: its position, exactly
+        return float(pos[top])
+    return math.exp(math.fsum(wj * math.log(x) for wj, x in zip(w, pos.tolist())) / total)
