@@ -59,7 +59,53 @@ LAZY_COMMANDS = {"similarity": "coarsen.similarity.command:similarity"}
 """Subcommands defined in their own subsystem, imported only when used (fast start-up)."""
 
 
+def _own_process() -> bool:
+    """Whether this process is the ``coarsen`` command (``coarsen ...`` or ``python -m
+    coarsen``), not a Python session that called the CLI in-process (tests, notebooks)."""
+    return os.path.basename(sys.argv[0]) in ("coarsen", "__main__.py")
+
+
+def _leave(code) -> None:
+    """End the ``coarsen`` process with exit status ``code`` without the interpreter's teardown.
+
+    Why: with the kernels loaded, tearing the interpreter down (freeing numba's and LLVM's
+    objects module by module) takes ~0.3 s, on every command, after the work is done. Nothing
+    is lost by skipping it: the run file is written, fsynced and closed and its lock released
+    before a command returns; the atexit handlers (logging, weakref finalizers such as temporary
+    folders, multiprocessing) still run here, and the standard streams are flushed. Returns
+    (the normal exit follows) when a non-daemon thread is still running, which Python's exit
+    would wait for, or when ``code`` is a message rather than a status."""
+    import threading
+
+    if code is None:
+        code = 0
+    if not isinstance(code, int):
+        return
+    if any(t.is_alive() and not t.daemon for t in threading.enumerate()
+           if t is not threading.main_thread()):
+        return
+    import atexit
+
+    run_exit_handlers = getattr(atexit, "_run_exitfuncs", None)
+    if run_exit_handlers is not None:
+        run_exit_handlers()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe: nothing more can be said there
+            pass
+    os._exit(code)
+
+
 class _Group(click.Group):
+    def main(self, *args, **kwargs):
+        try:
+            return super().main(*args, **kwargs)
+        except SystemExit as exc:  # every standalone command ends here, success or not
+            if _own_process():
+                _leave(exc.code)
+            raise
+
     def list_commands(self, ctx):
         return sorted(set(super().list_commands(ctx)) | set(LAZY_COMMANDS))
 
@@ -86,13 +132,7 @@ class _Group(click.Group):
             sys.exit(EXIT_WRITE)
         except RunStopped as exc:
             click.echo(f"coarsen: {exc}", err=True)
-            # everything is on disk and every lock released: skip the interpreter's teardown
-            # (over a second with the kernels loaded), a batch system's grace period is short
-            sys.stdout.flush()
-            sys.stderr.flush()
-            if os.path.basename(sys.argv[0]) in ("coarsen", "__main__.py"):  # not in-process
-                os._exit(exc.exit_status)
-            sys.exit(exc.exit_status)
+            sys.exit(exc.exit_status)  # _Group.main leaves at once: a grace period is short
         except CoarsenError as exc:
             click.echo(f"coarsen: failed: {exc}", err=True)
             sys.exit(EXIT_FAILED)
