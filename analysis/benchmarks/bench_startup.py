@@ -23,11 +23,17 @@ of the process and its children (the child that compiles the kernels on a cold s
 With ``--base`` the same cases run on another checkout (``PYTHONPATH``) in turn with this one,
 case by case, and the table gives the ratio this / base of each pair's medians. The machine is
 shared: quote medians and ratios. The table is written as markdown to ``--out``.
+
+After the table, ``late_split``: where the warm late run's time goes (this checkout only), from
+the same command run with its parts clocked: the kernel calls, loading the cached kernels, the
+remeshes, the per-output diagnostics, the checkpoint writes, the imports and the rest. The
+kernel's share is the floor that start-up work cannot lower.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import resource
@@ -137,6 +143,90 @@ def table(results: dict, labels: list[str]) -> str:
     return "\n".join(lines)
 
 
+SPLIT = r"""
+import json, sys, time
+t_start = time.perf_counter()
+import coarsen.cli as cli
+import coarsen.engine.kernels.coupled as coupled
+from coarsen.engine import loop
+from coarsen.io.recorder import RunRecorder
+from coarsen.remesh.band_stepper import BandStepper
+from coarsen.remesh.remesher import Remesher
+t_imported = time.perf_counter()
+spent = {}
+
+def clocked(key, f):
+    def g(*a, **k):
+        t = time.perf_counter()
+        try:
+            return f(*a, **k)
+        finally:
+            spent[key] = spent.get(key, 0.0) + time.perf_counter() - t
+    return g
+
+class Kernel:  # the dispatcher's attributes stay reachable (compiled.ready reads them)
+    def __init__(self, f):
+        self.f, self.call = f, clocked("kernel", f)
+    def __call__(self, *a):
+        return self.call(*a)
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+first = {}
+init = BandStepper.__init__
+def first_init(self, *a, **k):  # the run's first stepper (before any remesh) loads the kernels
+    t = time.perf_counter()
+    init(self, *a, **k)
+    if "load" not in first:
+        first["load"] = time.perf_counter() - t
+BandStepper.__init__ = first_init
+coupled.advance_band_trig = Kernel(coupled.advance_band_trig)
+loop.diagnose = clocked("diagnostics per output", loop.diagnose)
+Remesher.remesh = clocked("remesh", Remesher.remesh)
+RunRecorder.checkpoint = clocked("checkpoint writes", RunRecorder.checkpoint)
+sys.argv = ["bench"] + sys.argv[1:]  # not "coarsen": the command returns here
+t0 = time.perf_counter()
+try:
+    cli.main()
+except SystemExit as exc:
+    assert not exc.code, exc.code
+spent["loading the kernels"] = first.get("load", 0.0)
+spent["imports"] = t_imported - t_start
+spent["run"] = time.perf_counter() - t0
+print(json.dumps(spent))
+"""
+"""A child that runs ``coarsen run`` with the time of its parts clocked (wrappers, ~1 us a
+call): the kernel calls, the first stepper (which loads the cached kernels), the remeshes, the
+per-output diagnostics, the checkpoint writes and the imports before the command."""
+
+
+def late_split(work: Path, repeats: int) -> str:
+    """Where the warm late run's time goes (this checkout): a table of the parts of
+    ``SPLIT``'s clock, median over ``repeats`` runs, with the process's wall time."""
+    cmd = cases(work)["run late"]
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(work / "this" / "numba-warm"))
+    rows = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-c", SPLIT, *cmd[3:]], env=env, cwd=ROOT,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        wall = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"the late split failed: {proc.stderr.strip().splitlines()[-1:]}")
+        rows.append(dict(json.loads(proc.stdout.strip().splitlines()[-1]), process=wall))
+    med = {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+    parts = ["kernel", "loading the kernels", "remesh", "diagnostics per output",
+             "checkpoint writes"]
+    med["the rest of the run (loop, outputs, set-up)"] = med["run"] - sum(med[k] for k in parts)
+    med["start and exit of the process"] = med["process"] - med["run"] - med["imports"]
+    order = parts + ["the rest of the run (loop, outputs, set-up)", "imports",
+                     "start and exit of the process"]
+    lines = ["| part of `run late` (warm, this checkout) | wall s | share |", "|---|---|---|"]
+    lines += [f"| {k} | {med[k]:.2f} | {med[k] / med['process']:.0%} |" for k in order]
+    lines.append(f"| the process | {med['process']:.2f} | 100% |")
+    return "\n".join(lines)
+
+
 def machine_speed(repeats: int = 3) -> float:
     """CPU seconds of a fixed pure-Python loop (best of ``repeats``): the machine's speed at the
     time, printed beside the table. A shared virtual machine's single-core speed drifts (by up
@@ -166,6 +256,7 @@ def main(argv=None):
     speed0 = machine_speed()
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as d:
         results = measure(checkouts, args.repeats, Path(d))
+        split = late_split(Path(d), args.repeats)
     speed1 = machine_speed()
     text = (f"**Regenerate:** `python analysis/benchmarks/bench_startup.py --repeats {args.repeats}"
             + (" --base BASE" if args.base else "") + "` (this script writes this file)\n\n"
@@ -176,7 +267,10 @@ def main(argv=None):
             f"a fixed pure-Python loop (`machine_speed`) took {speed0:.3f} CPU-s before and "
             f"{speed1:.3f} after (compare absolute times of two pages through it; the ratios "
             "are interleaved and need no such correction).\n\n"
-            + table(results, list(checkouts)))
+            + table(results, list(checkouts))
+            + "\n\nWhere the warm late run's time goes (`late_split`: the same command with its "
+            "parts clocked; medians over the rounds; the rest is everything not clocked):\n\n"
+            + split)
     print(text)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
