@@ -69,7 +69,7 @@ def _leave(code) -> None:
     """End the ``coarsen`` process with exit status ``code`` without the interpreter's teardown.
 
     Why: with the kernels loaded, tearing the interpreter down (freeing numba's and LLVM's
-    objects module by module) takes ~0.3 s, on every command, after the work is done. Nothing
+    objects module by module) is paid by every command after its work is done. Nothing
     is lost by skipping it: the run file is written, fsynced and closed and its lock released
     before a command returns; the atexit handlers (logging, weakref finalizers such as temporary
     folders, multiprocessing) still run here, and the standard streams are flushed. Returns

@@ -13,12 +13,12 @@ the same Hermite coefficients and the same evaluation order as scipy's ``PPoly``
   equations and the same pivoting elimination in plain Python floats, no numpy call and no scipy;
   equal to scipy's spline to rounding (a few ulps), not to the bit.
 
-Why. ``scipy.interpolate`` costs ~0.25-0.7 s to import (scipy.special, scipy.optimize,
-scipy.sparse, the array-API layer), more than all of a remeshed run's transfers together, and a
+Why. Importing ``scipy.interpolate`` (scipy.special, scipy.optimize, scipy.sparse, the
+array-API layer) costs more than all of a remeshed run's transfers together, and a
 run needs nothing else from it; ``scipy.linalg`` is imported by numba in every engine process
 anyway (its BLAS check), so the banded solve costs no import there. Fewer than 4 nodes (never a
 band) go to scipy's CubicSpline itself. ``coarsen plot`` imports no numba and so no
-``scipy.linalg`` (~0.2 s): the small spline it draws the law from uses ``small_slopes``.
+``scipy.linalg``: the small spline it draws the law from uses ``small_slopes``.
 """
 
 from __future__ import annotations
@@ -81,8 +81,7 @@ def small_slopes(x, y) -> list[float]:
     third derivative at the second and the last but one node; the system is tridiagonal),
     solved by Gaussian elimination with partial pivoting (LAPACK ``dgtsv``'s algorithm, the one
     ``slopes`` calls) in plain Python floats. Meant for a few dozen nodes: a run refines a peak
-    on 9 at every output, where the call overhead of a numpy solve (~50 us) is most of the
-    work."""
+    on 9 at every output, where the call overhead of a numpy solve would be most of the work."""
     x = [float(v) for v in x]
     y = [float(v) for v in y]
     n = len(x)

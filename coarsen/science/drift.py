@@ -35,7 +35,7 @@ import numpy as np
 
 # scipy.optimize (curve_fit) is imported in fit_laws when a law needs it: the theory's one-constant
 # law is fitted by ``fit_one`` in numpy, so that ``coarsen plot`` (which fits only that law) does
-# not import scipy (~0.3 s of its start)
+# not import scipy (a large part of its start: docs/results/startup.md)
 
 GAMMA = {"kstar": 0.4, "P": 0.8}
 
@@ -136,7 +136,7 @@ def fit_laws(t, y, sigma, gamma: float = 0.4, series: str | None = None,
             continue
         if len(names) >= t.size:
             continue
-        if len(names) == 1 and name == "theory":
+        if name == "theory":
             fitted = fit_one(f, t, y, sigma, guess(t, y)[0])
             if fitted is None:
                 continue

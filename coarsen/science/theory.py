@@ -38,7 +38,7 @@ import numpy as np
 from coarsen.engine.spline import NotAKnot
 
 # scipy (integrate, optimize, special) is imported where used: a law curve needs none of it, and
-# ``coarsen plot`` draws one (importing scipy.special alone costs ~0.3 s)
+# ``coarsen plot`` draws one (importing any of scipy is a large part of its start)
 
 
 def _beta(a: float, b: float) -> float:
