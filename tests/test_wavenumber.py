@@ -127,3 +127,14 @@ def test_spline_peak_is_the_maximum_of_scipys_not_a_knot_spline():
         assert got[1] == pytest.approx(float(cs(best)), rel=1e-12)
         compared += 1
     assert compared > 150
+
+
+def test_robust_wavenumber_refuses_weights_it_cannot_form():
+    k = np.linspace(0.1, 10.0, 200)
+    a = np.exp(-(k - 3.0) ** 2)
+    for bad in ({"blend": 0.0}, {"blend": 1.0}, {"dip": 0.0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            robust_wavenumber(k, a, **bad)
+    # a blend so wide that zero-height nodes count as lobes: they carry no weight
+    a[:50] = 0.0
+    assert robust_wavenumber(k, a, blend=0.99) == pytest.approx(3.0, abs=1e-3)

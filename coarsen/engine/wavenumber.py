@@ -126,7 +126,8 @@ def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: f
     ----------
     k : increasing positive nodes.
     a : amplitudes on them (any sign).
-    blend : lobes whose height is within this fraction of the tallest share the weight.
+    blend : lobes whose height is within this fraction of the tallest share the weight, in
+        (0, 1).
     dip : prominence (as a fraction of a lobe's height) above which a lobe counts fully.
     half : nodes on each side of a maximum for its spline refinement.
     kstar : the caller's own refined argmax (the run's series ``kstar``), used as the tallest
@@ -140,6 +141,9 @@ def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: f
         exp of the weighted mean of the lobes' log-positions (module docstring); NaN for a zero
         spectrum.
     """
+    if not (0.0 < blend < 1.0 and dip > 0.0):
+        raise ValueError(f"robust_wavenumber: blend = {blend!r} must be in (0, 1) and dip = "
+                         f"{dip!r} > 0")
     k = np.asarray(k, float)
     amp = np.abs(np.asarray(a, float))
     if amp.size == 0 or not amp.max() > 0:
@@ -152,7 +156,7 @@ def robust_wavenumber(k: np.ndarray, a: np.ndarray, blend: float = BLEND, dip: f
         pos[top] = kstar
     hmax = height[top]
     w = [_smooth_step((h / hmax - 1.0 + blend) / blend) * _smooth_step(q / (dip * h))
-         for h, q in zip(height.tolist(), prom.tolist())]
+         if h > 0.0 else 0.0 for h, q in zip(height.tolist(), prom.tolist())]
     total = math.fsum(w)
     if not total > 0:  # the tallest lobe always has w = 1 unless its prominence is tiny
         return float(pos[top])
