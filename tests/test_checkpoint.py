@@ -343,3 +343,35 @@ def test_band_state_checkpoint_keeps_its_tag_and_restores():
             restore_state({**c, "state_class": bad})
     with pytest.raises(CoarsenError, match="from_the_future"):
         restore_state({**c, "fields": {**c["fields"], "from_the_future": 1.0}})
+
+
+def _versions(tmp_path, sequences):
+    """FILE.h5 written len(sequences) times by atomic_write (so FILE.h5.prev is the one before),
+    each holding its sequence number as data."""
+    path = tmp_path / "v.h5"
+    for s in sequences:
+        ckpt.atomic_write(path, lambda f, s=s: f.create_dataset("x", data=np.full(50, s)), s)
+    return path
+
+
+def test_latest_valid_reads_the_newest_version_only_and_always_checks_the_file(tmp_path,
+                                                                              monkeypatch):
+    calls = []
+    digest = ckpt.digest
+    monkeypatch.setattr(ckpt, "digest", lambda f: calls.append(f.filename) or digest(f))
+    path = _versions(tmp_path, [1, 2])
+    calls.clear()
+    assert ckpt.latest_valid(path) == (path, []) and calls == [str(path)]  # backup not read
+    # the newest damaged: the backup is read, and the damage said
+    with h5py.File(path, "r+") as f:
+        f["x"][0] = -1.0
+    calls.clear()
+    source, warnings = ckpt.latest_valid(path)
+    assert source == ckpt.prev_path(path) and len(warnings) == 1 and "v.h5:" in warnings[0]
+    # a damaged file that claims to be older than its backup is still checked and reported
+    (tmp_path / "b").mkdir()
+    path = _versions(tmp_path / "b", [5, 6])
+    with h5py.File(path, "r+") as f:
+        f.attrs["sequence"] = 3  # the claim is damaged too: the digest no longer holds
+    source, warnings = ckpt.latest_valid(path)
+    assert source == ckpt.prev_path(path) and len(warnings) == 1 and "checksum" in warnings[0]

@@ -133,16 +133,17 @@ class NotAKnot:
         slope = np.diff(y) / dx
         t = (s[:-1] + s[1:] - 2 * slope) / dx
         self.x = x
+        self._inner = x[1:-1].copy()  # searchsorted on these is the piece, the ends extended
         # on node interval j: y_j + c2 u + c1 u^2 + c0 u^3, u = x_new - x_j
         self.c = (t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1])
 
     def __call__(self, x_new, nu: int = 0):
+        if nu not in (0, 1):
+            raise ValueError(f"nu = {nu!r}: only values (0) and first derivatives (1)")
         x_new = np.asarray(x_new, dtype=np.float64)
-        i = np.clip(np.searchsorted(self.x, x_new, side="right") - 1, 0, self.x.size - 2)
+        i = np.searchsorted(self._inner, x_new, side="right")
         u = x_new - self.x[i]
-        c0, c1, c2, c3 = (c[i] for c in self.c)
+        c0, c1, c2, c3 = self.c
         if nu == 0:
-            return c3 + u * (c2 + u * (c1 + u * c0))
-        if nu == 1:
-            return c2 + u * (2.0 * c1 + u * 3.0 * c0)
-        raise ValueError(f"nu = {nu!r}: only values (0) and first derivatives (1)")
+            return c3[i] + u * (c2[i] + u * (c1[i] + u * c0[i]))
+        return c2[i] + u * (2.0 * c1[i] + u * 3.0 * c0[i])

@@ -173,6 +173,16 @@ def atomic_write(path, fill, sequence: int) -> None:
         raise WriteFailure(write_error(path, exc)) from None
 
 
+def _read_failure(path, exc: Exception) -> Exception:
+    """What a failure to open or read ``path`` means: another program holds HDF5's write lock
+    (``RunFileLocked``: not damage, and not to be replaced under it), or damage
+    (``CorruptFile``)."""
+    if isinstance(exc, BlockingIOError) or "unable to lock file" in str(exc):
+        return RunFileLocked(f"{path} is open for writing in another program (HDF5's file "
+                             "lock refuses readers); close it there first")
+    return CorruptFile(f"{path}: cannot be read ({type(exc).__name__}: {exc})")
+
+
 def verify(path) -> int:
     """The file's sequence number if it opens and its digest matches; else ``CorruptFile``."""
     try:
@@ -186,29 +196,46 @@ def verify(path) -> int:
     except CorruptFile:
         raise
     except Exception as exc:  # h5py raises OSError, KeyError, RuntimeError... on damage
-        if isinstance(exc, BlockingIOError) or "unable to lock file" in str(exc):
-            # HDF5's own lock: another program has the file open for writing (h5py "r+",
-            # "a"): not damage, and not to be replaced under it
-            raise RunFileLocked(f"{path} is open for writing in another program (HDF5's file "
-                                "lock refuses readers); close it there first") from None
-        raise CorruptFile(f"{path}: cannot be read ({type(exc).__name__}: {exc})") from None
+        raise _read_failure(path, exc) from None
+
+
+def _claimed_sequence(path) -> int | None:
+    """The sequence number a version says it has, unchecked (None if it does not say)."""
+    try:
+        with h5py.File(path, "r") as f:
+            return int(f.attrs["sequence"])
+    except Exception as exc:  # noqa: BLE001 - damage is for verify to name
+        failure = _read_failure(path, exc)
+        if isinstance(failure, RunFileLocked):
+            raise failure from None
+        return None
 
 
 def latest_valid(path):
     """(the newest valid version of a run file among FILE.h5, FILE.h5.prev and a complete
-    FILE.h5.tmp, the warnings about versions that were damaged). ``CorruptFile`` if none."""
+    FILE.h5.tmp, the warnings about the damaged versions passed over). ``CorruptFile`` if none.
+
+    The versions are checked newest first by the sequence number each claims (one that claims
+    none last), and the first whose digest holds is the answer; FILE.h5 itself is always
+    checked (its damage is reported), an older backup is not read (its digest would cost as
+    much as the answer's, on every read)."""
     path = Path(path)
-    found = []
+    candidates = [c for c in (path, prev_path(path), tmp_path(path)) if c.exists()]
+    claimed = {c: _claimed_sequence(c) for c in candidates}
+    order = sorted(candidates, reverse=True,  # ties as before: .tmp, then .prev, then FILE.h5
+                   key=lambda c: (-1 if claimed[c] is None else claimed[c], c))
     warnings = []
-    for candidate in (path, prev_path(path), tmp_path(path)):
-        if not candidate.exists():
-            continue
+    for n, candidate in enumerate(order):
         try:
-            found.append((verify(candidate), candidate))
+            verify(candidate)
         except CorruptFile as exc:
             if candidate != tmp_path(path):  # a half-written temp file is expected after a kill
                 warnings.append(f"ignoring damaged {exc}")
-    if not found:
-        raise CorruptFile(f"{path}: no readable checkpoint" + (f" ({'; '.join(warnings)})" if warnings else ""))
-    found.sort()
-    return found[-1][1], warnings
+            continue
+        if candidate != path and path in order[n + 1:]:  # the file itself is always checked:
+            try:                                          # its damage is news even when an
+                verify(path)                              # older-claiming version is read
+            except CorruptFile as exc:
+                warnings.append(f"ignoring damaged {exc}")
+        return candidate, warnings
+    raise CorruptFile(f"{path}: no readable checkpoint" + (f" ({'; '.join(warnings)})" if warnings else ""))
