@@ -5,6 +5,7 @@ and remeshed runs and refuses missing or damaged files in one line."""
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -421,9 +422,13 @@ def test_plot_of_a_missing_or_damaged_file_is_one_line_exit_2(tmp_path, cli_runs
 # -- reading while a run writes ----------------------------------------------------------------
 
 def test_open_run_while_another_process_writes_the_file(tmp_path):
+    """A reader polling a file another process is writing always opens it, always sees the
+    newest version and a consistent one (the first rows of what the writer ends with). The
+    run is far longer than the test: the writer is stopped (SIGTERM) once it has been read
+    running at three different sizes, so the test does not depend on the machine's speed."""
     cfg = tmp_path / "c.toml"
     cfg.write_text(FIXED.replace("dk = 0.05", "dk = 0.01").replace("k_max = 6.0", "k_max = 15.0")
-                   .replace("k_cut = 6.0", "k_cut = 15.0").replace("t_end = 3.0", "t_end = 10.0"))
+                   .replace("k_cut = 6.0", "k_cut = 15.0").replace("t_end = 3.0", "t_end = 1e4"))
     out = tmp_path / "live.h5"
     proc = subprocess.Popen([sys.executable, "-m", "coarsen", "run", str(cfg), "--out", str(out),
                              "--checkpoint-every", "0.02"], stdout=subprocess.DEVNULL,
@@ -435,16 +440,21 @@ def test_open_run_while_another_process_writes_the_file(tmp_path):
             if out.exists():
                 run = coarsen.open_run(out)  # must never fail, whatever the writer is doing
                 seen.append((run.status, run.series.sizes["t"], run.series))
+                if len({n for status, n, _ in seen if status == "running"}) >= 3:
+                    proc.send_signal(signal.SIGTERM)  # a stop: the writer checkpoints and exits
+                    break
             time.sleep(0.01)
     finally:
-        if proc.poll() is None:
+        try:
+            _, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
             proc.kill()
-        _, err = proc.communicate()
-    assert proc.returncode == 0, err
+            _, err = proc.communicate()
+    assert proc.returncode == 128 + signal.SIGTERM, err
     final = coarsen.open_run(out)
-    assert final.status == "finished"
+    assert final.status == "running" and final.t < 1e4
     running = [s for s in seen if s[0] == "running"]
-    assert len(running) >= 3, "the run finished before it could be read while running"
+    assert len({n for _, n, _ in running}) >= 3, "the writer was not read at three sizes"
     sizes = [s[1] for s in seen]
     assert sizes == sorted(sizes)  # each read is the newest version, never an older one
     for _, n, series in running:  # and a consistent one: the final run's first rows

@@ -68,9 +68,11 @@ def test_signals_and_max_wall_stop_between_calls_and_resume_bit_for_bit(tmp_path
     cfg, ref = reference
     out = tmp_path / "run.h5"
     t_prev = 0.1  # t0: the only checkpoint before the first signal (--checkpoint-every 1e9)
-    steps = [(["run", str(cfg), "--out", str(out)], "call:40:int", 130, "stopped by SIGINT"),
-             (["resume", str(out)], "call:60:term", 143, "stopped by SIGTERM"),
-             (["resume", str(out)], "call:20:hup", 129, "stopped by SIGHUP"),
+    # each call:N counts the boundaries of its own process: a few, so that a fast machine,
+    # whose calls of 1e-4 s are fewer, still has them
+    steps = [(["run", str(cfg), "--out", str(out)], "call:10:int", 130, "stopped by SIGINT"),
+             (["resume", str(out)], "call:15:term", 143, "stopped by SIGTERM"),
+             (["resume", str(out)], "call:10:hup", 129, "stopped by SIGHUP"),
              (["resume", str(out), "--max-wall", "0.5"], None, EXIT_UNFINISHED,
               "stopped by the wall-time limit (--max-wall 0.5)")]
     for args, hook, status, what in steps:
@@ -102,7 +104,7 @@ def test_second_signal_exits_at_once_with_a_valid_file(tmp_path, reference):
     cfg, ref = reference
     out = tmp_path / "run.h5"
     proc = coarsen("run", str(cfg), "--out", str(out), "--checkpoint-every", "1e9",
-                   hook="call:30:term,checkpoint:2:term")
+                   hook="call:10:term,checkpoint:2:term")
     assert proc.returncode == 128 + signal.SIGTERM, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert lines == [f"coarsen: second SIGTERM: exiting at once; {out} keeps its last checkpoint "
@@ -140,7 +142,9 @@ def test_stop_between_calls_resumes_bit_for_bit_on_every_kernel(tmp_path, monkey
         run_to_file(cfg, ref, **quiet)
         monkeypatch.setenv(CALL_SECONDS_ENV, "1e-4")
         ts = []
-        for k, hook in enumerate(["call:25:term", "call:40:int"]):
+        # each hook counts the boundaries of its own call (the run, then the resume); a few
+        # are enough, so that a fast machine, making fewer and longer calls, still has them
+        for k, hook in enumerate(["call:5:term", "call:5:int"]):
             monkeypatch.setenv(ckpt.CRASH_HOOK_ENV, hook)
             with pytest.raises(RunStopped) as stopped, stop.handling():
                 run_to_file(cfg, out, **quiet) if k == 0 else resume_file(out, **quiet)
@@ -163,14 +167,21 @@ def test_max_wall_from_python_stops_in_time_and_resumes(tmp_path):
     the same limit continues it, and the result equals the run made without a limit."""
     import coarsen
 
-    cfg = coarsen.load_config({"grid": {"kind": "uniform", "dk": 0.002, "k_max": 15.0},
-                               "initial": {"kind": "uniform"}, "constraint": {"n": 1.5},
-                               "time": {"t0": 0.1, "t_end": 200.0}, "output": {"per_decade": 5}})
+    def config(t_end):
+        return coarsen.load_config({"grid": {"kind": "uniform", "dk": 0.002, "k_max": 15.0},
+                                    "initial": {"kind": "uniform"}, "constraint": {"n": 1.5},
+                                    "time": {"t0": 0.1, "t_end": t_end},
+                                    "output": {"per_decade": 5}})
+
+    coarsen.run(config(2.0), tmp_path / "load.h5", checkpoint_every=1e9)  # loads the kernels
     began = time.monotonic()
-    ref = coarsen.run(cfg, tmp_path / "ref.h5", checkpoint_every=1e9)  # loads the kernels
-    # a limit that cuts the run into a few sessions on this machine, loaded or not (a stop
-    # keeps a reserve of about two kernel calls, so a limit must be well above one call)
-    limit = max(2.0, (time.monotonic() - began) / 4)
+    coarsen.run(config(20.0), tmp_path / "probe.h5", checkpoint_every=1e9)
+    per_t = (time.monotonic() - began) / (20.0 - 0.1)  # a fixed step: work grows as t
+    # a limit well above what a stop keeps in reserve (about two kernel calls and a margin),
+    # and a run of about three limits' work on this machine, whatever its speed
+    limit = 2.0
+    cfg = config(0.1 + 3 * limit / per_t)
+    ref = coarsen.run(cfg, tmp_path / "ref.h5", checkpoint_every=1e9)
     out = tmp_path / "run.h5"
     began = time.monotonic()
     with pytest.raises(coarsen.RunStopped) as stopped:
