@@ -224,7 +224,18 @@ def late_split(work: Path, repeats: int) -> str:
     lines = ["| part of `run late` (warm, this checkout) | wall s | share |", "|---|---|---|"]
     lines += [f"| {k} | {med[k]:.2f} | {med[k] / med['process']:.0%} |" for k in order]
     lines.append(f"| the process | {med['process']:.2f} | 100% |")
+    lines.append(f"\nThe process takes {med['process'] / med['kernel']:.2f} times its kernel's time "
+                 f"({med['process'] - med['kernel']:.2f} s beyond it).")
     return "\n".join(lines)
+
+
+def commit(root: Path) -> str:
+    """The checkout's commit (short hash, ``+changes`` if its tree differs from it)."""
+    def git(*args):
+        return subprocess.run(["git", "-C", str(root), *args], capture_output=True,
+                              text=True).stdout.strip()
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + ("+changes" if git("status", "--porcelain", "--untracked-files=no") else "")
 
 
 def machine_speed(repeats: int = 3) -> float:
@@ -266,7 +277,9 @@ def main(argv=None):
             "(the first run after an install), warm = every later run. The machine's speed: "
             f"a fixed pure-Python loop (`machine_speed`) took {speed0:.3f} CPU-s before and "
             f"{speed1:.3f} after (compare absolute times of two pages through it; the ratios "
-            "are interleaved and need no such correction).\n\n"
+            "are interleaved and need no such correction). "
+            + ", ".join(f"{lb} = commit {commit(root)}" for lb, root in checkouts.items())
+            + ".\n\n"
             + table(results, list(checkouts))
             + "\n\nWhere the warm late run's time goes (`late_split`: the same command with its "
             "parts clocked; medians over the rounds; the rest is everything not clocked):\n\n"
