@@ -322,6 +322,16 @@ class RunConfig(BaseModel):
         if self.constraint.n > 0 and t.t0 <= 0:
             raise ValueError(f"time.t0 = {t.t0}: with constraint.n = {self.constraint.n} "
                              "C(t0) = 0 would force a = 0; start at t0 > 0")
+        if self.constraint.n > 0:  # C, C', C'' in double precision over the run (t0 to t_end)
+            from coarsen.engine.modes.constraint import Constraint
+
+            con = Constraint(n=self.constraint.n, c0=self.constraint.c0)
+            for key, when in (("time.t0", t.t0), ("time.t_end", t.t_end)):
+                bad = con.unrepresentable(when)
+                if bad:
+                    raise ValueError(f"{key} = {when}: with constraint.n = {self.constraint.n} "
+                                     f"and c0 = {self.constraint.c0}, {bad} in double "
+                                     "precision; start later or end sooner")
         if ini.kind in ("uniform", "random_phase") and ini.k_cut > g.k_max * (1 + 1e-12):
             raise ValueError(f"initial.k_cut = {ini.k_cut} > grid.k_max = {g.k_max}: the start "
                              "would be cut at k_max; raise grid.k_max (both methods start on "

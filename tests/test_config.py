@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from coarsen.engine import loop
@@ -102,6 +102,8 @@ def _cheap(cfg: RunConfig, state) -> bool:
 
 
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@example(base="fixed", draws=[(("constraint", "n"), 1e-300), (("time", "t0"), 1e-300)])  # C'' overflowed
+@example(base="remeshed", draws=[(("constraint", "n"), 7), (("time", "t_end"), 1e300)])  # C overflows
 @given(base=st.sampled_from(["fixed", "remeshed"]),
        draws=st.lists(st.tuples(st.sampled_from(KEYS), st.sampled_from(HOSTILE)),
                       min_size=1, max_size=2))

@@ -30,6 +30,21 @@ class Constraint:
             raise ValueError(f"t0 = {t0!r}: with n = {self.n} the constraint C(t0) = 0 forces a = 0; "
                              "start at t0 > 0")
 
+    def unrepresentable(self, t: float) -> str | None:
+        """Which of C, C', C'' at t double precision cannot hold (a power that overflows, or
+        C that underflows to 0), as a phrase; None when all three are finite and C > 0. Each
+        is monotone in t, so a run's start and end time bound them over the run."""
+        for name, f in (("C", self.value), ("C'", self.rate), ("C''", self.accel)):
+            try:
+                x = f(t)
+            except (OverflowError, ZeroDivisionError):
+                return f"{name}(t) overflows"
+            if not math.isfinite(x):
+                return f"{name}(t) overflows"
+            if name == "C" and not x > 0:
+                return "C(t) underflows to 0"
+        return None
+
     def value(self, t: float) -> float:
         return self.c0 if self.n == 0 else self.c0 * t ** self.n
 
