@@ -122,8 +122,9 @@ def test_band_kernel_without_outband_is_rattle():
 
 
 def test_trig_band_kernel_without_outband_is_trig():
-    """kernel = "trig" with no out-band takes the fixed-grid trigonometric steps (an independent
-    implementation: trig.advance's own pass, not the band's)."""
+    """kernel = "trig" with no out-band takes the fixed-grid trigonometric steps (trig.advance's
+    own loop, multipliers and coefficients, not the band's; the per-mode pass is the same,
+    ``trig._step_sums``, which the next test checks against the compositions' two-set pass)."""
     from coarsen.engine.kernels import trig
     g = ModeGrid.uniform(1 / 100, 5.0)
     c = Constraint(n=1.5)
@@ -136,6 +137,25 @@ def test_trig_band_kernel_without_outband_is_trig():
     R.BandStepper(g, c, "trig").advance(s2, 500)
     assert np.allclose(s1.a, s2.a, rtol=0, atol=1e-13 * np.abs(s1.a).max())
     assert np.allclose(s1.v, s2.v, rtol=0, atol=1e-12 * np.abs(s1.v).max())
+
+
+def test_trig_band_one_set_pass_is_the_two_set_pass():
+    """The band's single-stage step (kernel "trig": trig's one-set pass) against the general
+    pass of the compositions (``trig._pass2``, the pending and the next coefficient sets apart),
+    with an out-band: 2n steps of h/2, and n steps of h composed of two equal stages (gam =
+    [1/2, 1/2]: one coefficient set, through the two-set pass) are the same arithmetic, the
+    same filter and the same targets; equal to the rounding of the sums."""
+    st, c = _band_with_outband("trig")
+    half = dataclasses.replace(st, a=st.a.copy(), v=st.v.copy(), h=st.h / 2)
+    R.BandStepper(half.grid, c, "trig").advance(half, 600)
+    two = R.BandStepper(st.grid, c, "trig")
+    two.stages = np.array([0.5, 0.5])
+    two.advance(st, 300)
+    assert st.t == pytest.approx(half.t, rel=1e-15)
+    assert np.allclose(st.a, half.a, rtol=0, atol=1e-13 * np.abs(st.a).max())
+    assert np.allclose(st.v, half.v, rtol=0, atol=1e-12 * np.abs(st.v).max())
+    assert st.Pbar == pytest.approx(half.Pbar, rel=1e-12)
+    assert st.P_integral == pytest.approx(half.P_integral, rel=1e-13)
 
 
 def _band_with_outband(kernel):

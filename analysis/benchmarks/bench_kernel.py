@@ -28,9 +28,9 @@ Bounds measured on the same core in the same run:
   FMAs (GFlop/s); the fused pass's flop count divided by it is the compute bound.
 
 The band kernels (``coupled.advance_band``, ``advance_band_trig``: the remeshed band with an
-out-band share of 5% of (A2) and the P-filter) cost what the fixed-grid kernels do: measured
-1.26 and 1.10-1.15 ns against rattle.advance 1.19-1.21 at N = 1e3-1e4 (the band's work is its
-nine sums; the target C - S(Pbar) is per step, not per mode).
+out-band share of 5% of (A2) and the P-filter) should cost what the fixed-grid kernels do
+(``rattle.advance``, ``trig.advance``): the band's work is its nine sums, and the target
+C - S(Pbar) is per step, not per mode. The table shows whether they do.
 
 Flop count of one fused mode-step (``rattle._step_sums`` with the pending update): the update
 (s, b, c, e, f, a', v') is 21 flops, the next step's b, c, e, f 12 and the nine sums 26, so

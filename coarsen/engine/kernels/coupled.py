@@ -42,6 +42,7 @@ from coarsen.engine.kernels.rattle import _step_sums as _sums  # the same fused 
 from coarsen.engine.kernels.trig import _coefficients as _trig_coefficients
 from coarsen.engine.kernels.trig import _multipliers as _trig_multipliers
 from coarsen.engine.kernels.trig import _pass2 as _trig_pass2
+from coarsen.engine.kernels.trig import _step_sums as _trig_step_sums
 from coarsen.engine.kernels.trig import _update as _trig_update
 
 N_OUT = 12  # the layout above: slots.BandOut
@@ -344,7 +345,14 @@ def advance_band_trig(a, v, k3, k5, q2, q5, h, t_start, nsteps, target, P_start,
             t = t + hs if i < ns - 1 else t0 + (off + s + 1) * h
             Pbar_next = Pbar + relax[i] * (mu - Pbar)
             C, Cp = _target(t, target, smom, Pbar_next, mu)
-            _trig_pass2(a, v, cset[prev], cset[which[i]], q2, lam, mu, pending, sums)
+            if ns == 1:  # one coefficient set, the pending update's and the next step's:
+                # trig's own pass on its rows, 7 coefficient loads a mode where the two-set
+                # pass makes 12 (analysis/benchmarks/bench_kernel.py times the two)
+                c = cset[0]
+                _trig_step_sums(a, v, c[0], c[1], c[2], c[3], c[4], c[5], q2, c[6], lam, mu,
+                                pending, sums)
+            else:
+                _trig_pass2(a, v, cset[prev], cset[which[i]], q2, lam, mu, pending, sums)
             status, new_lam, new_mu = _trig_multipliers(sums, hs, C, Cp, out)
             if status != OK:
                 out[6] = t
