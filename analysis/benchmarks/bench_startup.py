@@ -229,13 +229,18 @@ def late_split(work: Path, repeats: int) -> str:
     return "\n".join(lines)
 
 
-def commit(root: Path) -> str:
-    """The checkout's commit (short hash, ``+changes`` if its tree differs from it)."""
+def commit(root: Path, results: Path | None = None) -> str:
+    """The checkout's commit (short hash, ``+changes`` if its tracked files differ from it,
+    the ``results`` file this script rewrites not counted)."""
     def git(*args):
         return subprocess.run(["git", "-C", str(root), *args], capture_output=True,
                               text=True).stdout.strip()
     head = git("rev-parse", "--short", "HEAD") or "unknown"
-    return head + ("+changes" if git("status", "--porcelain", "--untracked-files=no") else "")
+    changed = git("status", "--porcelain", "--untracked-files=no").splitlines()
+    if results is not None:
+        mine = Path(results).resolve()
+        changed = [ln for ln in changed if (root / ln[3:]).resolve() != mine]
+    return head + ("+changes" if changed else "")
 
 
 def machine_speed(repeats: int = 3) -> float:
@@ -278,7 +283,7 @@ def main(argv=None):
             f"a fixed pure-Python loop (`machine_speed`) took {speed0:.3f} CPU-s before and "
             f"{speed1:.3f} after (compare absolute times of two pages through it; the ratios "
             "are interleaved and need no such correction). "
-            + ", ".join(f"{lb} = commit {commit(root)}" for lb, root in checkouts.items())
+            + ", ".join(f"{lb} = commit {commit(root, args.out)}" for lb, root in checkouts.items())
             + ".\n\n"
             + table(results, list(checkouts))
             + "\n\nWhere the warm late run's time goes (`late_split`: the same command with its "
