@@ -234,8 +234,8 @@ def commit(root: Path, results: Path | None = None) -> str:
     the ``results`` file this script rewrites not counted)."""
     def git(*args):
         return subprocess.run(["git", "-C", str(root), *args], capture_output=True,
-                              text=True).stdout.strip()
-    head = git("rev-parse", "--short", "HEAD") or "unknown"
+                              text=True).stdout
+    head = git("rev-parse", "--short", "HEAD").strip() or "unknown"
     changed = git("status", "--porcelain", "--untracked-files=no").splitlines()
     if results is not None:
         mine = Path(results).resolve()
