@@ -40,10 +40,15 @@ t_end = 10.0
 per_decade = 10
 """
 N_OUTPUTS = 32  # of each run: t = 0, then 0.01 .. 10 at 10 per decade
+CLUSTER_BASE = BASE.replace("t_end = 10.0", "t_end = 1000.0")
+"""The cluster test's runs: long after their 20th output (t = 0.79; the fixed step makes the
+work grow as t), so that a worker told to close at it still has its run to hand over on any
+machine (to t = 10 a fast one finished it first)."""
+N_CLUSTER_OUTPUTS = 52  # t = 0, then 0.01 .. 1000 at 10 per decade
 
 
 def sweep(tmp_path, out_dir):
-    (tmp_path / "base.toml").write_text(BASE)
+    (tmp_path / "base.toml").write_text(CLUSTER_BASE)
     p = tmp_path / f"{out_dir}.toml"
     p.write_text(f'base = "base.toml"\nout_dir = "{out_dir}"\ncheckpoint_every = 1e-9\n'
                  '[vary]\n"initial.seed" = [1, 2]\n')
@@ -102,7 +107,7 @@ def test_sweep_survives_a_worker_killed_mid_run(tmp_path, fault):
         sweeping.start()
         wait_for(lambda: state(victim_worker.pid) == "T", 120, "worker a to stop mid-run")
         victim = next(r for r in runs if (holder(r.out) or {}).get("pid") == victim_worker.pid)
-        with h5py.File(victim.out, "r") as f:  # mid-run: 19 outputs checkpointed, of 32
+        with h5py.File(victim.out, "r") as f:  # mid-run: 19 outputs checkpointed, of 52
             assert f.attrs["status"] == "running" and f["series/t"].shape[0] == 19
         if fault == "kill":
             victim_worker.send_signal(signal.SIGKILL)
@@ -123,9 +128,15 @@ def test_sweep_survives_a_worker_killed_mid_run(tmp_path, fault):
     for a, b in zip(serial, runs):
         same_content(a.out, b.out)
         with h5py.File(b.out, "r") as f:
-            assert f.attrs["status"] == "finished" and f["series/t"].shape[0] == N_OUTPUTS
+            assert f.attrs["status"] == "finished" and f["series/t"].shape[0] == N_CLUSTER_OUTPUTS
             sessions = list(f["checkpoint"].attrs["sessions"])
         # the killed run went on from output 19 (its last checkpoint), it did not start over;
-        # the closed worker's run wrote one at its 20th output before the worker left
-        assert sessions == ([0, 19 if fault == "kill" else 20] if b is victim else [0])
+        # the closed worker's run checkpointed where the close reached it: at its 20th output
+        # (written once SIGCONT let it go on) or later, as the worker's close and the run race
+        if b is not victim:
+            assert sessions == [0]
+        elif fault == "kill":
+            assert sessions == [0, 19]
+        else:
+            assert len(sessions) == 2 and sessions[0] == 0 and 20 <= sessions[1] < N_CLUSTER_OUTPUTS
         assert not lock_path(b.out).exists()
