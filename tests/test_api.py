@@ -473,6 +473,7 @@ def test_predict_tables_and_bad_input():
 
 # -- the tour ----------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_tour_runs_and_reports_what_the_file_holds(tmp_path):
     root = Path(__file__).resolve().parents[1]
     proc = subprocess.run([sys.executable, str(root / "analysis" / "examples" / "tour.py"), "--out", str(tmp_path)],

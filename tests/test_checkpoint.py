@@ -245,6 +245,7 @@ def test_file_from_before_a_new_series_still_resumes(tmp_path, reference):
     assert np.array_equal(sa["kstar_robust"][n_old:], sb["kstar_robust"][n_old:])
 
 
+@pytest.mark.slow
 def test_remeshed_run_killed_and_resumed_is_bit_for_bit(tmp_path):
     """Same schedule of steps and remeshes after a resume: the band state is checkpointed whole.
     Two outputs per decade and a remesh every factor 1.5 in t: most remeshes fall between

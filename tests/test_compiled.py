@@ -53,6 +53,7 @@ np.save(sys.argv[1], np.stack([run.series["kstar"].values, run.series["P"].value
 """
 
 
+@pytest.mark.slow
 def test_two_compilations_from_empty_caches_run_the_same_code(tmp_path):
     """The child compiles an entry point from source alone (callees are not cached), so the code
     does not depend on what a cache held before: two empty caches, the same bits."""

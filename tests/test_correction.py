@@ -54,6 +54,7 @@ def point():
 # ---------------------------------------------------------------------------------------------
 # convergence under refinement (more nodes per panel and per wavelength, longer wave zone)
 # ---------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_sphere_correction_five_digits(sphere):
     _, c = sphere
     f = solve_correction(ALPHA, CHECK_RESOLUTION)
@@ -62,6 +63,7 @@ def test_sphere_correction_five_digits(sphere):
         assert _rel(getattr(c, key), getattr(f, key)) < 1e-5, key
 
 
+@pytest.mark.slow
 def test_point_correction_five_digits(point):
     f = solve_correction(0.0, CHECK_RESOLUTION)
     for key in ("xi_m1", "H1_prime_c"):

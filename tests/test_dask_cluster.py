@@ -76,6 +76,7 @@ def wait_for(condition, timeout, what):
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", ["kill", "term"])
 def test_sweep_survives_a_worker_killed_mid_run(tmp_path, fault):
     from dask import distributed  # a test dependency: missing it must fail, not skip

@@ -9,6 +9,7 @@ import sys
 
 import h5py
 import numpy as np
+import pytest
 
 import coarsen
 from coarsen.workflow.error_estimate import ERROR_SERIES, ErrorEstimate, _on_times, interval_means, sidecar
@@ -41,6 +42,7 @@ def cmd(*args, env=None):
                           text=True, env=full)
 
 
+@pytest.mark.slow
 def test_series_labelled_and_a_run_killed_twice_resumes_bit_for_bit(tmp_path):
     """A remeshed run with --error-estimate killed in the run, resumed and killed again in its
     first refined run, then resumed, equals the uninterrupted estimated run bit for bit: every

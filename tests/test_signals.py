@@ -161,6 +161,7 @@ def test_stop_between_calls_resumes_bit_for_bit_on_every_kernel(tmp_path, monkey
         assert_same_run(out, ref)
 
 
+@pytest.mark.slow
 def test_max_wall_from_python_stops_in_time_and_resumes(tmp_path):
     """``coarsen.run(..., max_wall=W)`` raises RunStopped (its ``run`` the file so far) after a
     checkpoint written less than W seconds after the call, past t0; ``coarsen.resume`` with
