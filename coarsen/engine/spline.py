@@ -52,6 +52,15 @@ def slopes(x: np.ndarray, y: np.ndarray) -> np.ndarray:
                         check_finite=False).reshape(n)
 
 
+def _pieces(x: np.ndarray, y: np.ndarray, s: np.ndarray):
+    """(c0, c1, c2, c3) of the cubic Hermite pieces with node slopes s, scipy's operations: on
+    node interval j, y_j + c2 u + c1 u^2 + c0 u^3 with u = x_new - x_j."""
+    dx = np.diff(x)
+    slope = np.diff(y) / dx
+    t = (s[:-1] + s[1:] - 2 * slope) / dx
+    return t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1]
+
+
 def not_a_knot(x, y, x_new) -> np.ndarray:
     """``scipy.interpolate.CubicSpline(x, y)(x_new)`` bit for bit (module docstring): the
     not-a-knot cubic spline through (x, y), x strictly increasing, evaluated at x_new (the end
@@ -64,11 +73,7 @@ def not_a_knot(x, y, x_new) -> np.ndarray:
         from scipy.interpolate import CubicSpline  # the general case, its checks and errors
 
         return CubicSpline(x, y)(x_new)
-    s = slopes(x, y)
-    dx = np.diff(x)
-    slope = np.diff(y) / dx
-    t = (s[:-1] + s[1:] - 2 * slope) / dx
-    c0, c1, c2, c3 = t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1]
+    c0, c1, c2, c3 = _pieces(x, y, slopes(x, y))
     i = np.clip(np.searchsorted(x, x_new, side="right") - 1, 0, x.size - 2)
     u = x_new - x[i]
     u2 = u * u
@@ -128,14 +133,9 @@ class NotAKnot:
         if x.ndim != 1 or x.size != y.size or x.size < 4 or not np.all(np.diff(x) > 0):
             raise ValueError(f"a not-a-knot spline needs >= 4 strictly increasing nodes with one "
                              f"value each (got {x.size} nodes, {y.size} values)")
-        s = np.array(small_slopes(x, y))
-        dx = np.diff(x)
-        slope = np.diff(y) / dx
-        t = (s[:-1] + s[1:] - 2 * slope) / dx
         self.x = x
         self._inner = x[1:-1].copy()  # searchsorted on these is the piece, the ends extended
-        # on node interval j: y_j + c2 u + c1 u^2 + c0 u^3, u = x_new - x_j
-        self.c = (t / dx, (slope - s[:-1]) / dx - t, s[:-1], y[:-1])
+        self.c = _pieces(x, y, np.array(small_slopes(x, y)))
 
     def __call__(self, x_new, nu: int = 0):
         if nu not in (0, 1):
